@@ -1,0 +1,1 @@
+"""The kirigami-fab command line: one module per subcommand, each with add_parser() and run()."""

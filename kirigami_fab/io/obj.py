@@ -1,0 +1,99 @@
+"""Wavefront OBJ for quad meshes (millimetres). Vertex and face order are kept."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DesignError
+from ..mesh.checks import check_quad_mesh
+from ..mesh.quadmesh import QuadMesh
+from .atomic import write_text
+
+
+def parse_obj(text: str, source: str = "<text>"):
+    """Parse OBJ text into (vertices (n,3), polygons list[list[int]] 0-based, face_lines).
+
+    Accepts ``v``, ``f`` (``i``, ``i/t``, ``i/t/n``, ``i//n``, negative indices), and ignores
+    ``vt vn vp o g s usemtl mtllib l`` and comments. Anything else is an error naming the line.
+    """
+    vertices: list[tuple[float, float, float]] = []
+    polygons: list[list[int]] = []
+    face_lines: list[int] = []
+    ignored = {"vt", "vn", "vp", "o", "g", "s", "usemtl", "mtllib", "l", "cstype", "deg", "curv", "parm", "end"}
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        tag, *rest = line.split()
+        if tag == "v":
+            if len(rest) < 3:
+                raise DesignError(f"{source}: line {lineno}: a vertex needs 3 coordinates")
+            try:
+                xyz = tuple(float(t) for t in rest[:3])
+            except ValueError:
+                raise DesignError(f"{source}: line {lineno}: cannot parse vertex coordinates {' '.join(rest[:3])!r}") from None
+            if not all(math.isfinite(c) for c in xyz):
+                raise DesignError(f"{source}: line {lineno}: vertex has a NaN or infinite coordinate")
+            vertices.append(xyz)
+        elif tag == "f":
+            if len(rest) < 3:
+                raise DesignError(f"{source}: line {lineno}: a face needs at least 3 vertices")
+            poly = []
+            for token in rest:
+                head = token.split("/", 1)[0]
+                try:
+                    index = int(head)
+                except ValueError:
+                    raise DesignError(f"{source}: line {lineno}: cannot parse face index {token!r}") from None
+                if index == 0:
+                    raise DesignError(f"{source}: line {lineno}: OBJ indices start at 1, got 0")
+                index = index - 1 if index > 0 else len(vertices) + index
+                if not 0 <= index < len(vertices):
+                    raise DesignError(f"{source}: line {lineno}: face index {head} out of range (only {len(vertices)} vertices so far)")
+                poly.append(index)
+            polygons.append(poly)
+            face_lines.append(lineno)
+        elif tag in ignored:
+            continue
+        else:
+            raise DesignError(f"{source}: line {lineno}: unknown OBJ statement {tag!r}")
+    return np.array(vertices, dtype=np.float64).reshape(-1, 3), polygons, np.array(face_lines, dtype=np.int64)
+
+
+def read_quad_obj(path) -> QuadMesh:
+    """Read and validate a quad mesh. Raises DesignError naming file, line or face."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8", errors="strict")
+    except FileNotFoundError:
+        raise DesignError(f"{path}: file not found") from None
+    except UnicodeDecodeError:
+        raise DesignError(f"{path}: not a text OBJ file") from None
+    except OSError as exc:
+        raise DesignError(f"{path}: cannot read ({exc.strerror})") from None
+    vertices, polygons, face_lines = parse_obj(text, str(path))
+    if not polygons:
+        raise DesignError(f"{path}: no faces (empty or vertex-only file)")
+    for face, poly in enumerate(polygons):
+        if len(poly) != 4:
+            raise DesignError(f"{path}: face {face} (line {face_lines[face]}) has {len(poly)} vertices; a base mesh needs quads")
+    mesh = QuadMesh(vertices, np.array(polygons, dtype=np.int64), name=path.stem, source=str(path))
+    return check_quad_mesh(mesh, face_lines=face_lines)
+
+
+def format_obj(vertices, faces, header: str = "") -> str:
+    """OBJ text; 2D vertices get z = 0. Fixed %.10g formatting so output is byte-stable."""
+    vertices = np.asarray(vertices, dtype=np.float64)
+    if vertices.shape[1] == 2:
+        vertices = np.column_stack([vertices, np.zeros(len(vertices))])
+    lines = [f"# {line}" for line in header.splitlines()] if header else []
+    lines += [f"v {x:.10g} {y:.10g} {z:.10g}" for x, y, z in vertices]
+    lines += ["f " + " ".join(str(int(i) + 1) for i in face) for face in np.asarray(faces)]
+    return "\n".join(lines) + "\n"
+
+
+def write_obj(path, vertices, faces, header: str = "") -> None:
+    """Write a polygon mesh atomically."""
+    write_text(path, format_obj(vertices, faces, header))

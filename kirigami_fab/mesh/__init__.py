@@ -1,0 +1,5 @@
+"""Quad meshes, their combinatorics, validation and built-in design surfaces."""
+from .quadmesh import QuadMesh
+from .checks import check_quad_mesh
+
+__all__ = ["QuadMesh", "check_quad_mesh"]

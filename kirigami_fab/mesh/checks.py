@@ -1,0 +1,56 @@
+"""Validation of a base mesh at the boundary (readers, API entry). Raises DesignError."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import DesignError
+from ..tolerances import DEFAULT_TOLERANCES
+from .quadmesh import QuadMesh
+
+
+def check_quad_mesh(mesh: QuadMesh, *, face_lines: np.ndarray | None = None) -> QuadMesh:
+    """Raise :class:`DesignError` for the first problem found, naming the face (and line).
+
+    Checks: finite coordinates, repeated corners, zero-area faces, non-manifold edges
+    (more than two faces, or a face pair using an edge twice), inconsistent orientation.
+    ``face_lines`` maps face index -> source line for messages.
+    """
+    where = mesh.source
+
+    def at(face: int) -> str:
+        line = f" (line {int(face_lines[face])})" if face_lines is not None else ""
+        return f"{where}: face {face}{line}"
+
+    finite = np.isfinite(mesh.vertices).all(axis=1)
+    if not finite.all():
+        v = int(np.flatnonzero(~finite)[0])
+        raise DesignError(f"{where}: vertex {v} has a NaN or infinite coordinate")
+    f = mesh.faces
+    repeated = (np.sort(f, axis=1)[:, 1:] == np.sort(f, axis=1)[:, :-1]).any(axis=1)
+    if repeated.any():
+        raise DesignError(f"{at(int(np.flatnonzero(repeated)[0]))} uses a vertex twice")
+    scale = max(mesh.bbox_diagonal, 1e-300)
+    p = mesh.vertices[f]
+    # area of both triangulations: a bow-tie or a collapsed quad has a tiny one
+    tri_a = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1) + \
+        0.5 * np.linalg.norm(np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]), axis=1)
+    tri_b = 0.5 * np.linalg.norm(np.cross(p[:, 2] - p[:, 1], p[:, 3] - p[:, 1]), axis=1) + \
+        0.5 * np.linalg.norm(np.cross(p[:, 0] - p[:, 1], p[:, 3] - p[:, 1]), axis=1)
+    degenerate = np.minimum(tri_a, tri_b) <= DEFAULT_TOLERANCES.zero_area * scale**2
+    if degenerate.any():
+        raise DesignError(f"{at(int(np.flatnonzero(degenerate)[0]))} is degenerate (zero area)")
+
+    he = mesh.halfedges
+    face_of_he = np.repeat(np.arange(mesh.n_faces), 4)
+    directed, counts = np.unique(he, axis=0, return_counts=True)
+    undirected_counts = np.bincount(mesh.halfedge_edge, minlength=len(mesh.edges))
+    if (undirected_counts > 2).any():
+        e = int(np.flatnonzero(undirected_counts > 2)[0])
+        faces = np.unique(face_of_he[mesh.halfedge_edge == e])
+        i, j = mesh.edges[e]
+        raise DesignError(f"{at(int(faces[-1]))}: edge ({i}, {j}) is non-manifold (shared by faces {faces.tolist()})")
+    if (counts > 1).any():
+        i, j = directed[int(np.flatnonzero(counts > 1)[0])]
+        faces = face_of_he[(he[:, 0] == i) & (he[:, 1] == j)]
+        raise DesignError(f"{at(int(faces[-1]))}: orientation inconsistent with face {int(faces[0])} along edge ({i}, {j})")
+    return mesh

@@ -1,0 +1,78 @@
+"""Index-array queries on quad meshes (vectorised; used by topology and energies)."""
+from __future__ import annotations
+
+import numpy as np
+
+from .quadmesh import QuadMesh
+
+
+def halfedge_lookup(mesh: QuadMesh):
+    """Return ``find(i, j) -> halfedge index (or -1)`` for arrays of directed vertex pairs."""
+    he = mesh.halfedges
+    n = mesh.n_vertices
+    keys = he[:, 0] * n + he[:, 1]
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+
+    def find(i, j):
+        q = np.asarray(i, dtype=np.int64) * n + np.asarray(j, dtype=np.int64)
+        pos = np.searchsorted(sorted_keys, q)
+        pos_c = np.minimum(pos, len(sorted_keys) - 1)
+        hit = sorted_keys[pos_c] == q
+        return np.where(hit, order[pos_c], -1)
+
+    return find
+
+
+def polyline_triples(mesh: QuadMesh) -> np.ndarray:
+    """(t, 3) triples (a, v, b) of successive vertices along mesh polylines.
+
+    Through an interior valence-4 vertex run two polylines (opposite edges); along the
+    boundary, a boundary vertex of valence 3 continues the boundary polyline. Irregular
+    vertices end polylines. Each triple appears once.
+    """
+    faces = mesh.faces
+    find = halfedge_lookup(mesh)
+    v = faces.ravel()
+    nxt = np.roll(faces, -1, axis=1).ravel()
+    prv = np.roll(faces, 1, axis=1).ravel()
+    interior4 = (mesh.valence == 4) & ~mesh.boundary_vertices
+    # across edge v-nxt lies the face g that runs nxt -> v; its next vertex after v is opposite prv
+    twin = find(nxt, v)
+    ok = interior4[v] & (twin >= 0)
+    g_face, g_corner = np.divmod(twin[ok], 4)
+    opposite = faces[g_face, (g_corner + 2) % 4]  # g runs nxt -> v -> opposite
+    triples = [np.column_stack([prv[ok], v[ok], opposite])]
+    # boundary: vertex with exactly two boundary edges and valence 3
+    boundary_edges = mesh.edges[mesh.boundary_edges]
+    bv = mesh.boundary_vertices & (mesh.valence == 3)
+    ends = np.concatenate([boundary_edges, boundary_edges[:, ::-1]])
+    ends = ends[np.argsort(ends[:, 0], kind="stable")]
+    centre, start, count = np.unique(ends[:, 0], return_index=True, return_counts=True)
+    pick = (count == 2) & bv[centre]
+    s = start[pick]
+    triples.append(np.column_stack([ends[s, 1], centre[pick], ends[s + 1, 1]]))
+    t = np.concatenate(triples)
+    canon = np.column_stack([np.minimum(t[:, 0], t[:, 2]), t[:, 1], np.maximum(t[:, 0], t[:, 2])])
+    return np.unique(canon, axis=0)
+
+
+def face_two_colouring(mesh: QuadMesh) -> np.ndarray:
+    """(m,) 0/1 checkerboard colouring of faces across edges, or raise ValueError(face)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components, shortest_path
+
+    ef = mesh.edge_faces
+    inner = (ef >= 0).all(axis=1)
+    a, b = ef[inner, 0], ef[inner, 1]
+    m = mesh.n_faces
+    adj = coo_matrix((np.ones(2 * len(a)), (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(m, m)).tocsr()
+    _, labels = connected_components(adj, directed=False)
+    _, roots = np.unique(labels, return_index=True)
+    depth = shortest_path(adj, unweighted=True, indices=roots)  # (components, m), inf off-component
+    colour = (np.nanmin(np.where(np.isfinite(depth), depth, np.nan), axis=0).astype(np.int64)) % 2
+    conflict = colour[a] == colour[b]
+    if conflict.any():
+        k = int(np.flatnonzero(conflict)[0])
+        raise ValueError(int(max(a[k], b[k])))
+    return colour

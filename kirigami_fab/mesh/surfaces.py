@@ -1,0 +1,186 @@
+"""Built-in design surfaces: analytic principal curvature nets and a plain height field.
+
+``--surface NAME[:key=value,...]``, e.g. ``enneper:n=16,size=200``. ``n`` (or ``nu``, ``nv``)
+is the number of faces per direction and ``size`` the largest bounding-box extent in mm.
+Formulas: ../shared/notes/solver-anchors.md section 4.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Callable
+
+import numpy as np
+
+from ..errors import DesignError
+from .quadmesh import QuadMesh
+
+
+def _enneper(u, v, p):
+    return np.stack([u - u**3 / 3 + u * v**2, v - v**3 / 3 + u**2 * v, u**2 - v**2], axis=-1)
+
+
+def _revolution(u, v, p):
+    r = 1.0 + p["bulge"] * np.cos(np.pi * v)
+    return np.stack([r * np.cos(u), r * np.sin(u), 1.2 * v], axis=-1)
+
+
+def _torus(u, v, p):
+    R, r = p["R"], p["r"]
+    return np.stack([(R + r * np.cos(v)) * np.cos(u), (R + r * np.cos(v)) * np.sin(u), r * np.sin(v)], axis=-1)
+
+
+def _ellipsoid(u, v, p):
+    a, b, c = p["a"], p["b"], p["c"]
+    x = np.sqrt(a * (a - u) * (a - v) / ((a - b) * (a - c)))
+    y = np.sqrt(b * (b - u) * (b - v) / ((b - a) * (b - c)))
+    z = np.sqrt(c * (c - u) * (c - v) / ((c - a) * (c - b)))
+    return np.stack([x, y, z], axis=-1)
+
+
+def _heightfield(u, v, p):
+    return np.stack([u, v, p["amplitude"] * np.sin(np.pi * u) * np.cos(0.5 * np.pi * v) + 0.15 * u * v], axis=-1)
+
+
+def _enneper_K(u, v, p):
+    return -4.0 / (1 + u**2 + v**2) ** 4
+
+
+def _torus_K(u, v, p):
+    R, r = p["R"], p["r"]
+    return np.cos(v) / (r * (R + r * np.cos(v)))
+
+
+def _ellipsoid_K(u, v, p):
+    return p["a"] * p["b"] * p["c"] / (u * v) ** 2
+
+
+def _revolution_K(u, v, p):
+    # x = (r(v) cos u, r(v) sin u, k v): K = -r'' k^2 / (r (r'^2 + k^2)^2)
+    k, b = 1.2, p["bulge"]
+    r = 1.0 + b * np.cos(np.pi * v)
+    r1 = -b * np.pi * np.sin(np.pi * v)
+    r2 = -b * np.pi**2 * np.cos(np.pi * v)
+    return -r2 * k**2 / (r * (r1**2 + k**2) ** 2)
+
+
+@dataclass(frozen=True)
+class SurfaceSpec:
+    evaluate: Callable
+    domain: tuple[float, float, float, float]   # u0, u1, v0, v1
+    defaults: dict
+    principal: bool
+    gauss_curvature: Callable | None
+    description: str
+
+
+SURFACES: dict[str, SurfaceSpec] = {
+    "enneper": SurfaceSpec(_enneper, (-1.0, 1.0, -1.0, 1.0), {}, True, _enneper_K,
+                           "Enneper's minimal surface in its isothermic curvature-line parameters"),
+    "revolution": SurfaceSpec(_revolution, (-0.5 * np.pi, 0.5 * np.pi, -1.0, 1.0), {"bulge": 0.3}, True, _revolution_K,
+                              "a surface of revolution (meridians and parallels)"),
+    "torus": SurfaceSpec(_torus, (0.0, 0.5 * np.pi, -0.5 * np.pi, 0.5 * np.pi), {"R": 2.0, "r": 1.0}, True, _torus_K,
+                         "a torus patch, outer (K > 0) and inner (K < 0) parts"),
+    "ellipsoid": SurfaceSpec(_ellipsoid, (1.08, 1.85, 2.2, 3.85), {"a": 4.0, "b": 2.0, "c": 1.0}, True, _ellipsoid_K,
+                             "an ellipsoid patch in confocal (curvature-line) coordinates"),
+    "heightfield": SurfaceSpec(_heightfield, (-1.0, 1.0, -1.0, 1.0), {"amplitude": 0.25}, False, None,
+                               "a plain height-field grid (orthogonal-ish, not principal)"),
+}
+DEFAULT_SURFACE = "enneper"
+
+
+@dataclass(frozen=True, eq=False)
+class DesignSurface:
+    """An analytic surface sampled on an (nu x nv)-face grid, scaled to ``size`` mm."""
+
+    name: str
+    nu: int = 16
+    nv: int = 16
+    size: float = 200.0
+    params: dict = field(default_factory=dict)
+
+    @cached_property
+    def spec(self) -> SurfaceSpec:
+        return SURFACES[self.name]
+
+    @cached_property
+    def _all_params(self) -> dict:
+        return {**self.spec.defaults, **self.params}
+
+    @cached_property
+    def scale(self) -> float:
+        p = self.points(*self._grid(8 * self.nu, 8 * self.nv), scaled=False)
+        extent = (p.reshape(-1, 3).max(axis=0) - p.reshape(-1, 3).min(axis=0)).max()
+        return self.size / extent
+
+    def _grid(self, nu, nv):
+        u0, u1, v0, v1 = self.spec.domain
+        return np.meshgrid(np.linspace(u0, u1, nu + 1), np.linspace(v0, v1, nv + 1), indexing="xy")
+
+    def points(self, u, v, scaled: bool = True) -> np.ndarray:
+        p = self.spec.evaluate(np.asarray(u, float), np.asarray(v, float), self._all_params)
+        return p * self.scale if scaled else p
+
+    def gauss_curvature(self, u, v) -> np.ndarray:
+        """Exact K (1/mm^2) at parameters (u, v), for surfaces that know it."""
+        if self.spec.gauss_curvature is None:
+            raise DesignError(f"surface {self.name!r} has no closed-form Gauss curvature")
+        return self.spec.gauss_curvature(np.asarray(u, float), np.asarray(v, float), self._all_params) / self.scale**2
+
+    def grid_mesh(self, nu: int, nv: int) -> QuadMesh:
+        u, v = self._grid(nu, nv)
+        vertices = self.points(u, v).reshape(-1, 3)
+        i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="xy")
+        k = (j * (nu + 1) + i).ravel()
+        faces = np.column_stack([k, k + 1, k + nu + 2, k + nu + 1])
+        return QuadMesh(vertices, faces, grid_shape=(nv + 1, nu + 1), name=self.name, source=f"surface {self.name}")
+
+    def base_mesh(self) -> QuadMesh:
+        """The base mesh B: the parameter grid, faces oriented with normal f_u x f_v."""
+        return self.grid_mesh(self.nu, self.nv)
+
+    def reference_triangles(self, refine: int = 6):
+        """(vertices, triangles) of a fine triangulation used as the reference surface."""
+        mesh = self.grid_mesh(self.nu * refine, self.nv * refine)
+        return np.asarray(mesh.vertices), mesh.triangles()
+
+    def parameters(self) -> tuple[np.ndarray, np.ndarray]:
+        """(u, v) of the base mesh vertices, each (n,)."""
+        u, v = self._grid(self.nu, self.nv)
+        return u.ravel(), v.ravel()
+
+
+def parse_surface(text: str) -> DesignSurface:
+    """Parse ``NAME[:key=value,...]`` (keys: n, nu, nv, size, and the surface's own)."""
+    name, _, rest = text.partition(":")
+    name = name.strip().lower()
+    if name not in SURFACES:
+        raise DesignError(f"unknown surface {name!r}; built-in surfaces are {', '.join(SURFACES)}")
+    kwargs: dict = {"name": name}
+    params: dict = {}
+    for item in filter(None, (s.strip() for s in rest.split(","))):
+        key, eq, value = item.partition("=")
+        if not eq:
+            raise DesignError(f"surface option {item!r} must be key=value")
+        key = key.strip()
+        try:
+            number = float(value)
+        except ValueError:
+            raise DesignError(f"surface option {key}: {value!r} is not a number") from None
+        if key in ("n", "nu", "nv"):
+            if number != int(number) or not 1 <= number <= 2000:
+                raise DesignError(f"surface option {key}={value}: expected a whole number of faces from 1 to 2000")
+            if key == "n":
+                kwargs["nu"] = kwargs["nv"] = int(number)
+            else:
+                kwargs[key] = int(number)
+        elif key == "size":
+            if not number > 0:
+                raise DesignError(f"surface option size={value}: must be positive (mm)")
+            kwargs["size"] = number
+        elif key in SURFACES[name].defaults:
+            params[key] = number
+        else:
+            known = ", ".join(["n", "nu", "nv", "size", *SURFACES[name].defaults])
+            raise DesignError(f"surface {name!r} has no option {key!r}; options: {known}")
+    return DesignSurface(params=params, **kwargs)

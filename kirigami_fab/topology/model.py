@@ -1,0 +1,174 @@
+"""The combinatorial model shared by M (folded) and M-bar (unfolded)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from .._arrays import frozen_array
+
+FACE_KINDS = ("top", "side", "flat")
+TOP, SIDE, FLAT = 0, 1, 2
+
+
+@dataclass(frozen=True, eq=False)
+class KirigamiTopology:
+    """Combinatorics of a box kirigami over a base mesh B.
+
+    All index arrays refer to the vertices of M, which are the vertices of M-bar too.
+
+    faces          (F, 4) int   quads, oriented like the base faces (M-bar counter-clockwise)
+    face_kind      (F,) int8    index into FACE_KINDS
+    face_base      (F,) int     base face the M face belongs to
+    face_base_edge (F,) int     base edge under a side face, -1 for top/flat faces
+    base_vertex    (V,) int     base vertex a vertex copies, -1 for box-top corners
+    top_face       (V,) int     base face whose box-top corner a vertex is, -1 otherwise
+    top_corner     (V,) int     corner (0..3) of that base face, -1 otherwise
+    closing_pairs  (P, 2) int   vertex pairs that coincide in M (the paper's G)
+    box_faces      (b,) int     base faces that carry a box
+    """
+
+    kind: str
+    n_base_vertices: int
+    n_base_faces: int
+    faces: np.ndarray
+    face_kind: np.ndarray
+    face_base: np.ndarray
+    face_base_edge: np.ndarray
+    base_vertex: np.ndarray
+    top_face: np.ndarray
+    top_corner: np.ndarray
+    closing_pairs: np.ndarray
+    box_faces: np.ndarray
+    options: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        for name in ("faces", "face_kind", "face_base", "face_base_edge", "base_vertex",
+                     "top_face", "top_corner", "closing_pairs", "box_faces"):
+            object.__setattr__(self, name, frozen_array(getattr(self, name)))
+
+    @property
+    def n_vertices(self) -> int:
+        return len(self.base_vertex)
+
+    @property
+    def n_faces(self) -> int:
+        return len(self.faces)
+
+    @cached_property
+    def face_kind_names(self) -> list[str]:
+        return [FACE_KINDS[k] for k in self.face_kind]
+
+    # ---- edges of M-bar --------------------------------------------------------------------
+    @cached_property
+    def _edges(self):
+        f = self.faces
+        he = np.stack([f, np.roll(f, -1, axis=1)], axis=2).reshape(-1, 2)
+        keep = he[:, 0] != he[:, 1]  # collapsed edges (pyramid apex) are not edges
+        face_of = np.repeat(np.arange(len(f)), 4)[keep]
+        he = he[keep]
+        key = np.sort(he, axis=1)
+        edges, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+        inverse = inverse.reshape(-1)
+        edge_faces = np.full((len(edges), 2), -1, dtype=np.int64)
+        forward = he[:, 0] < he[:, 1]
+        edge_faces[inverse[forward], 0] = face_of[forward]
+        edge_faces[inverse[~forward], 1] = face_of[~forward]
+        return edges, edge_faces, counts
+
+    @cached_property
+    def edges(self) -> np.ndarray:
+        """(E, 2) unique edges of M-bar (i < j)."""
+        return frozen_array(self._edges[0])
+
+    @cached_property
+    def edge_faces(self) -> np.ndarray:
+        """(E, 2) faces on each side of an edge (-1: none). Column 0 runs edges[:,0] -> edges[:,1]."""
+        return frozen_array(self._edges[1])
+
+    @cached_property
+    def fold_edges(self) -> np.ndarray:
+        """(E,) bool: interior edges of M-bar (two faces): folded, not cut."""
+        return frozen_array((self._edges[1] >= 0).all(axis=1))
+
+    @cached_property
+    def cut_edges(self) -> np.ndarray:
+        """(E,) bool: boundary edges of M-bar (hole or outline): cut."""
+        return frozen_array(~self.fold_edges)
+
+    @cached_property
+    def boundary_loops(self) -> tuple[np.ndarray, ...]:
+        """Closed loops of M-bar's boundary, each (k,) vertex indices in halfedge order.
+
+        Hole loops run clockwise and the outline counter-clockwise in M-bar (faces are CCW).
+        """
+        f = self.faces
+        he = np.stack([f, np.roll(f, -1, axis=1)], axis=2).reshape(-1, 2)
+        he = he[he[:, 0] != he[:, 1]]
+        n = self.n_vertices
+        keys = he[:, 0] * n + he[:, 1]
+        twin_keys = he[:, 1] * n + he[:, 0]
+        boundary = he[~np.isin(keys, twin_keys)]
+        succ = {}
+        for a, b in boundary:
+            succ.setdefault(int(a), []).append(int(b))
+        loops, seen = [], set()
+        for start in sorted(succ):
+            for first in succ[start]:
+                if (start, first) in seen:
+                    continue
+                loop, a, b = [start], start, first
+                while True:
+                    seen.add((a, b))
+                    if b == start:
+                        break
+                    loop.append(b)
+                    options = [c for c in succ[b] if (b, c) not in seen]
+                    a, b = b, options[0]
+                loops.append(np.array(loop, dtype=np.int64))
+        return tuple(frozen_array(x) for x in loops)
+
+    @cached_property
+    def holes(self) -> tuple[np.ndarray, ...]:
+        """Loops that close into one interior base vertex (the M-bar holes), see hole_base_vertex."""
+        return tuple(loop for loop, v in zip(self.boundary_loops, self._loop_vertex) if v >= 0)
+
+    @cached_property
+    def hole_base_vertex(self) -> np.ndarray:
+        return frozen_array([v for v in self._loop_vertex if v >= 0])
+
+    @cached_property
+    def outlines(self) -> tuple[np.ndarray, ...]:
+        """Loops that are the outline of the sheet (not holes)."""
+        return tuple(loop for loop, v in zip(self.boundary_loops, self._loop_vertex) if v < 0)
+
+    @cached_property
+    def _loop_vertex(self) -> list[int]:
+        out = []
+        for loop in self.boundary_loops:
+            bv = np.unique(self.base_vertex[loop])
+            bv = bv[bv >= 0]
+            out.append(int(bv[0]) if len(bv) == 1 else -1)
+        return out
+
+    # ---- unknown classes -------------------------------------------------------------------
+    @cached_property
+    def closing_classes(self) -> np.ndarray:
+        """(V,) class id per vertex: vertices joined by closing pairs share one class."""
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        n = self.n_vertices
+        p = self.closing_pairs
+        graph = coo_matrix((np.ones(len(p)), (p[:, 0], p[:, 1])), shape=(n, n))
+        _, labels = connected_components(graph, directed=False)
+        return frozen_array(labels)
+
+    @cached_property
+    def base_vertex_class(self) -> np.ndarray:
+        """(n_base_vertices,) a representative M vertex copying each base vertex."""
+        rep = np.full(self.n_base_vertices, -1, dtype=np.int64)
+        copies = np.flatnonzero(self.base_vertex >= 0)
+        rep[self.base_vertex[copies[::-1]]] = copies[::-1]
+        return frozen_array(rep)

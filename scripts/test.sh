@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# The test command of the README: sets up (including FreeCAD) and runs every test.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh --freecad
+export MPLBACKEND=Agg
+.venv/bin/python -m pytest "$@"
