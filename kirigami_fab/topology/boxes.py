@@ -109,6 +109,7 @@ def _box_topology(base: QuadMesh, kind: str, has_box: np.ndarray) -> KirigamiTop
         kind=kind, n_base_vertices=base.n_vertices, n_base_faces=m, faces=all_faces, face_kind=kinds,
         face_base=face_base, face_base_edge=face_base_edge, base_vertex=base_vertex, top_face=top_face,
         top_corner=top_corner, closing_pairs=closing, box_faces=box,
+        base_boundary_edge=base.boundary_edges,
     )
 
 

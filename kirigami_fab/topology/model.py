@@ -27,6 +27,7 @@ class KirigamiTopology:
     top_corner     (V,) int     corner (0..3) of that base face, -1 otherwise
     closing_pairs  (P, 2) int   vertex pairs that coincide in M (the paper's G)
     box_faces      (b,) int     base faces that carry a box
+    base_boundary_edge (e,) bool base edges on the boundary of B (indexing QuadMesh.edges)
     """
 
     kind: str
@@ -41,11 +42,12 @@ class KirigamiTopology:
     top_corner: np.ndarray
     closing_pairs: np.ndarray
     box_faces: np.ndarray
+    base_boundary_edge: np.ndarray
     options: dict = field(default_factory=dict)
 
     def __post_init__(self):
         for name in ("faces", "face_kind", "face_base", "face_base_edge", "base_vertex",
-                     "top_face", "top_corner", "closing_pairs", "box_faces"):
+                     "top_face", "top_corner", "closing_pairs", "box_faces", "base_boundary_edge"):
             object.__setattr__(self, name, frozen_array(getattr(self, name)))
 
     @property

@@ -1,0 +1,1 @@
+"""Correspondence, initialisation and sparse Levenberg-Marquardt optimisation of M and M-bar."""

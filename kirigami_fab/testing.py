@@ -1,0 +1,39 @@
+"""Exact reference kirigami for tests of everything downstream of the solver."""
+from __future__ import annotations
+
+import numpy as np
+
+from .mesh.quadmesh import QuadMesh
+from .result import KirigamiResult, Metrics
+from .solver.initialization import initial_kirigami
+from .topology import build_topology
+
+
+def flat_grid(nu: int, nv: int, edge: float = 20.0) -> QuadMesh:
+    """A flat (nu x nv)-face square grid in the xy-plane, faces counter-clockwise."""
+    x, y = np.meshgrid(np.arange(nu + 1) * edge, np.arange(nv + 1) * edge, indexing="xy")
+    vertices = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
+    i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="xy")
+    k = (j * (nu + 1) + i).ravel()
+    faces = np.column_stack([k, k + 1, k + nu + 2, k + nu + 1])
+    return QuadMesh(vertices, faces, grid_shape=(nv + 1, nu + 1), name="flat", source="flat grid")
+
+
+def flat_box_kirigami(nu: int = 3, nv: int = 3, kind: str = "B", sf: float = 0.5, edge: float = 20.0,
+                      height: float | None = None) -> KirigamiResult:
+    """Boxes of height ``height`` (default edge/3) on a flat grid: M and M-bar exactly isometric."""
+    base = flat_grid(nu, nv, edge)
+    topology = build_topology(base, kind)
+    h = edge / 3 if height is None else height
+    d = 0.5 * edge * (1 - sf)
+    eta2 = np.hypot(h, d) - d
+    growth = 2 * eta2 if kind.upper() == "B" else eta2   # B-bar edge = a + eta_j^2 + eta_l^2
+    Bbar = base.vertices[:, :2] * (edge + growth) / edge
+    eta2_faces = np.where(np.isin(np.arange(base.n_faces), topology.box_faces), eta2, 0.0)
+    M, Mbar = initial_kirigami(topology, base.faces, base.vertices, Bbar, eta2_faces, np.full(base.n_faces, sf))
+    metrics = Metrics(l_err=0.0, planarity_max=0.0, planarity_avg=0.0, surface_err_max=0.0, surface_err_avg=0.0,
+                      closure_max=0.0, flipped_faces=0, overlapping_pairs=0, box_height_min=h / edge,
+                      box_height_max=h / edge)
+    return KirigamiResult(topology=topology, base=base, M=M, Mbar=Mbar, B=base.vertices, Bbar=Bbar, metrics=metrics,
+                          converged=True, failed=(), iterations=0, seconds=0.0,
+                          parameters={"type": kind.upper(), "sf": sf, "edge": edge, "height": h})
