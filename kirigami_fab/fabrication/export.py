@@ -1,0 +1,232 @@
+"""``export_sheets``: solved kirigami -> laser files, manifest and preview, written all-or-nothing.
+
+Every file of the set is first written into a staging folder beside the output folder; only
+when all of them exist are they moved into place (a new output folder is renamed into place in
+one step). Any failure leaves the output folder as it was.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ExportError
+from .materials import Material, load_material
+from .operations import CUT_ORDER, OUTPUT_ORDER, THROUGH_CUTS, Operation
+from .sheets import build_layout
+
+MANIFEST = "manifest.json"
+PREVIEW = "sheets.png"
+
+
+def parse_formats(formats) -> tuple[str, ...]:
+    from ..io.registry import EXTRA_FORMATS, WRITERS
+    if isinstance(formats, str):
+        formats = [f for f in formats.split(",")]
+    out = []
+    for f in formats:
+        f = f.strip().lower()
+        if not f:
+            continue
+        if f not in WRITERS and f not in EXTRA_FORMATS:
+            raise ExportError(f"unknown format {f!r} (choose from {', '.join([*WRITERS, *EXTRA_FORMATS])})")
+        if f not in out:
+            out.append(f)
+    if not out:
+        raise ExportError("no output format given")
+    return tuple(out)
+
+
+def job_estimate(sheet) -> dict:
+    """Cut length per operation (mm) and estimated time (s): path length x passes / speed plus
+    travel between paths (in cutting order, from the origin) at the preset's travel speed."""
+    m = sheet.material
+    lengths, seconds = {}, 0.0
+    pos = np.zeros(2)
+    travel = 0.0
+    for op in OUTPUT_ORDER:
+        items = sheet.by_op(op)
+        if not items:
+            continue
+        s = m.setting(op.style.laser_key)
+        total = sum(it.length for it in items)
+        lengths[op.style.layer] = round(total, 3)
+        seconds += total * s.passes / s.speed
+        for it in items:
+            travel += float(np.linalg.norm(it.points[0] - pos)) * s.passes
+            end = it.points[0] if it.closed else it.points[-1]
+            pos = end
+    travel += float(np.linalg.norm(pos))
+    seconds += travel / m.travel_speed
+    through = sum(v for k, v in lengths.items() if Operation(k) in THROUGH_CUTS)
+    return {"lengths_mm": lengths, "through_cut_mm": round(through, 3), "travel_mm": round(travel, 3),
+            "seconds": round(seconds, 1)}
+
+
+def render_preview(layout, path: Path, dpi: int = 110) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.collections import LineCollection
+    from matplotlib.figure import Figure
+
+    from .operations import OPERATIONS
+
+    n = len(layout.sheets)
+    cols = min(n, 3)
+    rows = math.ceil(n / cols)
+    W, H = layout.sheets[0].width, layout.sheets[0].height
+    fig = Figure(figsize=(4.6 * cols * max(W / H, 0.6), 4.6 * rows + 0.4))
+    for i, sheet in enumerate(layout.sheets):
+        ax = fig.add_subplot(rows, cols, i + 1)
+        ax.add_patch(matplotlib.patches.Rectangle((0, 0), W, H, fill=True, fc="#f6efe2", ec="#999999", lw=0.6))
+        for op in CUT_ORDER:
+            segs = [np.vstack([it.points, it.points[:1]]) if it.closed else it.points for it in sheet.by_op(op)]
+            if segs:
+                lw = 0.35 if op in (Operation.ENGRAVE, Operation.REFERENCE) else 0.6
+                ax.add_collection(LineCollection(segs, colors=[np.array(OPERATIONS[op].rgb) / 255], linewidths=lw))
+        ax.set_xlim(-2, W + 2)
+        ax.set_ylim(-2, H + 2)
+        ax.set_aspect("equal")
+        ax.set_title(f"sheet {sheet.index}: {', '.join(sheet.part_names)}", fontsize=8)
+        ax.tick_params(labelsize=6)
+    fig.suptitle(f"{layout.material.name}: {n} sheet(s) {W:g} x {H:g} mm  (red outer, blue inner, "
+                 f"magenta mountain, cyan valley, yellow hinge, green engrave)", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+
+
+def _stage_dir(out: Path) -> Path:
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise ExportError(f"{out}: parent folder {parent} does not exist")
+    if out.exists() and not out.is_dir():
+        raise ExportError(f"{out}: exists and is not a folder")
+    try:
+        return Path(tempfile.mkdtemp(prefix=f".{out.name}.export-", dir=parent))
+    except OSError as exc:
+        raise ExportError(f"{out}: cannot write ({exc.strerror or exc})") from None
+
+
+def _commit(stage: Path, out: Path, names: list[str]) -> None:
+    """Move the staged files into ``out`` (rename the whole folder when ``out`` is new)."""
+    if not out.exists():
+        os.replace(stage, out)
+        return
+    old = []
+    manifest = out / MANIFEST
+    if manifest.is_file():
+        try:
+            old = json.loads(manifest.read_text(encoding="utf-8")).get("files", [])
+        except (OSError, ValueError):
+            old = []
+    if not os.access(out, os.W_OK):
+        raise ExportError(f"{out}: folder is not writable")
+    for name in names:
+        os.replace(stage / name, out / name)
+    for name in old:  # files of a previous export that this one does not have (e.g. more sheets)
+        if name not in names and "/" not in name and (out / name).is_file():
+            (out / name).unlink()
+
+
+def export_sheets(result, material, out_dir, formats=("dxf", "svg", "lbrn2", "gcode"), reproducible: bool = False,
+                  progress=None, *, preview: bool = True, step_options: dict | None = None) -> dict:
+    """Write ``out_dir/sheet-NN.<ext>`` for every format, ``manifest.json`` and ``sheets.png``.
+
+    ``material`` is a :class:`Material` or a preset name / path. Returns the manifest dict.
+    ``progress(stage: str, fraction: float)`` is called as work proceeds. Formats: see
+    :data:`kirigami_fab.io.registry.WRITERS`; ``"step"`` calls ``kirigami_fab.io.step.write_step``
+    (imported only then). Raises ExportError / MaterialError; on error nothing is written.
+    """
+    from ..io.registry import WRITERS
+
+    material = material if isinstance(material, Material) else load_material(material)
+    formats = parse_formats(formats)
+    out = Path(out_dir)
+    layout = build_layout(result, material, progress=progress)
+    stage = _stage_dir(out)
+    try:
+        names: list[str] = []
+        sheets_info = []
+        for sheet in layout.sheets:
+            files = []
+            for fmt in formats:
+                if fmt not in WRITERS:
+                    continue
+                writer = WRITERS[fmt]
+                name = f"sheet-{sheet.index:02d}.{writer.extension}"
+                (stage / name).write_bytes(writer.render(sheet, reproducible=reproducible))
+                files.append(name)
+            names += files
+            est = job_estimate(sheet)
+            sheets_info.append({"index": sheet.index, "files": files, "parts": sheet.part_names, **est})
+            if progress:
+                progress(f"sheet {sheet.index}/{len(layout.sheets)} written", 0.8 + 0.15 * sheet.index / len(layout.sheets))
+        if "step" in formats:
+            from ..io.step import write_step   # lazy: cadquery only when STEP is asked for
+            step_files = write_step(result, material, stage, **(step_options or {}))
+            names += sorted(str(Path(p).relative_to(stage)) if Path(p).is_absolute() else str(p)
+                            for p in (step_files or []))
+        manifest = make_manifest(result, layout, sheets_info, formats, reproducible)
+        if preview:
+            render_preview(layout, stage / PREVIEW)
+            names.append(PREVIEW)
+        names.append(MANIFEST)
+        manifest["files"] = sorted(names)
+        (stage / MANIFEST).write_text(json.dumps(manifest, indent=1, sort_keys=False) + "\n", encoding="utf-8")
+        _commit(stage, out, names)
+    except OSError as exc:
+        raise ExportError(f"{out}: cannot write ({exc.strerror or exc})") from None
+    finally:
+        if stage.exists():
+            shutil.rmtree(stage, ignore_errors=True)
+    if progress:
+        progress("done", 1.0)
+    return manifest
+
+
+def make_manifest(result, layout, sheets_info, formats, reproducible) -> dict:
+    m = layout.material
+    parts = []
+    for part, pl in zip(layout.parts, layout.placements):
+        parts.append({"name": part.name, "sheet": pl.sheet, "faces": [int(f) for f in part.faces],
+                      "transform": [[round(float(v), 6) for v in row] for row in pl.transform],
+                      "rotated": pl.rotated, "joints": [f"J{j}" for j in part.joints],
+                      "unlabelled_faces": list(part.unlabelled)})
+    total_len = {}
+    for s in sheets_info:
+        for k, v in s["lengths_mm"].items():
+            total_len[k] = round(total_len.get(k, 0.0) + v, 3)
+    manifest = {
+        "generator": "kirigami_fab export",
+        "formats": list(formats),
+        "material": {"name": m.name, "description": m.description, "thickness_mm": m.thickness, "kerf_mm": m.kerf,
+                     "kerf_compensation": m.kerf_compensation, "fold_method": m.fold.method,
+                     "source": Path(m.source).name if m.source else "",
+                     "bed_mm": [m.layout.bed_width, m.layout.bed_height]},
+        "design": {"type": result.kind, "faces": int(result.topology.n_faces), "converged": bool(result.converged),
+                   "parameters": {k: v for k, v in result.parameters.items() if isinstance(v, (int, float, str, bool))}},
+        "hinges": layout.info,
+        "sheets": sheets_info,
+        "parts": parts,
+        "labels": layout.label_map,
+        "total_cut_length_mm": round(sum(total_len.values()), 3),
+        "cut_length_by_layer_mm": total_len,
+        "through_cut_length_mm": round(sum(s["through_cut_mm"] for s in sheets_info), 3),
+        "estimated_job_seconds": round(sum(s["seconds"] for s in sheets_info), 1),
+    }
+    if m.fold.method == "bend":
+        from .folds import fold_lines
+        f = fold_lines(result)
+        r, t, k = m.fold.inner_radius, m.thickness, m.fold.k_factor
+        ba = (r + k * t) * f.rho
+        bd = 2 * (r + t) * np.tan(f.rho / 2) - ba
+        manifest["bends"] = {"k_factor": k, "inner_radius_mm": r,
+                             "bend_allowance_mm": [round(float(ba.min()), 4), round(float(ba.max()), 4)] if len(f) else [],
+                             "bend_deduction_mm": [round(float(bd.min()), 4), round(float(bd.max()), 4)] if len(f) else [],
+                             "applied": False}
+    return manifest
