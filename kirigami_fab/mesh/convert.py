@@ -37,21 +37,20 @@ def quad_mesh_from_corners(corners, normals=None, *, tolerance: float = 1e-7, na
     """A quad mesh from loose quads, merging corners closer than ``tolerance`` x bbox diagonal.
 
     corners  (m, 4, 3) the corners of each quad in boundary order
-    normals  (m, 3) optional outward normals; a quad whose corner order disagrees is reversed
-             (CAD faces keep their orientation apart from their wire's direction)
+    normals  (m, 3) optional normals saying which side is "up"
+
+    Loose CAD faces run either way round, so the quads are then oriented consistently across
+    their shared edges (:func:`orient_consistently`); each connected piece is finally turned
+    to agree with the majority of ``normals`` (or, without normals, with its first quad).
+    A non-orientable piece (a Moebius strip) raises DesignError.
     """
     c = np.asarray(corners, dtype=np.float64)
     if c.ndim != 3 or c.shape[1:] != (4, 3) or len(c) == 0:
         raise DesignError(f"{source}: quad corners must have shape (m > 0, 4, 3), got {c.shape}")
     if not np.isfinite(c).all():
         raise DesignError(f"{source}: a corner coordinate is NaN or infinite")
-    if normals is not None:
-        n = np.asarray(normals, dtype=np.float64)
-        if n.shape != (len(c), 3):
-            raise DesignError(f"{source}: normals must have shape ({len(c)}, 3), got {n.shape}")
-        own = np.cross(c[:, 2] - c[:, 0], c[:, 3] - c[:, 1])
-        flip = np.einsum("ij,ij->i", own, n) < 0
-        c = np.where(flip[:, None, None], c[:, ::-1], c)
+    if normals is not None and np.shape(normals) != (len(c), 3):
+        raise DesignError(f"{source}: normals must have shape ({len(c)}, 3), got {np.shape(normals)}")
     flat = c.reshape(-1, 3)
     diagonal = float(np.linalg.norm(flat.max(axis=0) - flat.min(axis=0)))
     step = max(tolerance * diagonal, 1e-300)
@@ -74,8 +73,64 @@ def quad_mesh_from_corners(corners, normals=None, *, tolerance: float = 1e-7, na
     vertices = np.zeros((len(order), 3))
     np.add.at(vertices, index, flat)
     vertices /= np.bincount(index)[:, None]
-    mesh = QuadMesh(vertices, index.reshape(-1, 4), name=name, source=source)
+    faces = orient_consistently(index.reshape(-1, 4), source=source)
+    if normals is not None:
+        faces = _agree_with_normals(vertices, faces, np.asarray(normals, dtype=np.float64))
+    mesh = QuadMesh(vertices, faces, name=name, source=source)
     return check_quad_mesh(mesh)
+
+
+def _edge_pairs(faces: np.ndarray):
+    """(face a, face b, same direction?) for every edge shared by exactly two faces."""
+    m = len(faces)
+    he = np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2)
+    face_of = np.repeat(np.arange(m), 4)
+    n = int(faces.max()) + 1
+    key = np.minimum(he[:, 0], he[:, 1]) * n + np.maximum(he[:, 0], he[:, 1])
+    order = np.argsort(key, kind="stable")
+    k = key[order]
+    pair = np.flatnonzero(k[1:] == k[:-1])
+    a, b = order[pair], order[pair + 1]
+    return face_of[a], face_of[b], he[a, 0] == he[b, 0]
+
+
+def orient_consistently(faces, *, source: str = "quads") -> np.ndarray:
+    """(m, 4) the faces, some reversed, so that neighbours run their shared edges oppositely.
+
+    Each connected piece keeps the orientation of its lowest-numbered face.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    faces = np.asarray(faces, dtype=np.int64)
+    m = len(faces)
+    fa, fb, same = _edge_pairs(faces)
+    # node 2f: face f as given, 2f + 1: reversed; same direction -> one of the two must flip
+    rows = np.concatenate([2 * fa, 2 * fa + 1])
+    cols = np.concatenate([2 * fb + same, 2 * fb + 1 - same])
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(2 * m, 2 * m))
+    _, label = connected_components(graph, directed=False)
+    keep, flip = label[0::2], label[1::2]
+    bad = np.flatnonzero(keep == flip)
+    if len(bad):
+        raise DesignError(f"{source}: face {bad[0]} lies on a non-orientable piece (no consistent up side)")
+    reverse = keep > flip
+    return np.where(reverse[:, None], faces[:, ::-1], faces)
+
+
+def _agree_with_normals(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Reverse whole connected pieces whose quads mostly disagree with ``normals``."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = len(faces)
+    fa, fb, _ = _edge_pairs(faces)
+    _, piece = connected_components(coo_matrix((np.ones(len(fa)), (fa, fb)), shape=(m, m)), directed=False)
+    p = vertices[faces]
+    own = np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
+    vote = np.bincount(piece, weights=np.sign(np.einsum("ij,ij->i", own, normals)))
+    reverse = vote[piece] < 0
+    return np.where(reverse[:, None], faces[:, ::-1], faces)
 
 
 def quad_mesh_from_triangles(vertices, triangles, *, name: str = "mesh", source: str = "triangle mesh") -> QuadMesh:

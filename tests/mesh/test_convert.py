@@ -34,13 +34,30 @@ def test_corners_merge_back_into_the_mesh(base):
     np.testing.assert_array_equal(mesh.edges.shape, base.edges.shape)
 
 
-def test_corners_reoriented_by_normals(base):
+def test_corners_oriented_consistently_and_by_normals(base):
     corners = np.asarray(base.vertices)[base.faces].copy()
     corners[::3] = corners[::3, ::-1]        # CAD wires can run either way
-    with pytest.raises(DesignError, match="orientation"):
-        quad_mesh_from_corners(corners)
+    mesh = quad_mesh_from_corners(corners)   # consistent, up side of face 0
+    np.testing.assert_allclose(mesh.face_normals, -np.asarray(base.face_normals), atol=1e-12)
     mesh = quad_mesh_from_corners(corners, normals=base.face_normals)
     np.testing.assert_allclose(mesh.face_normals, base.face_normals, atol=1e-12)
+    # a majority vote: a few wrong normals do not turn the sheet over
+    normals = np.asarray(base.face_normals).copy()
+    normals[:3] *= -1
+    mesh = quad_mesh_from_corners(corners, normals=normals)
+    np.testing.assert_allclose(mesh.face_normals, base.face_normals, atol=1e-12)
+
+
+def test_a_moebius_strip_is_refused():
+    n = 12
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    def point(t, s):
+        return np.stack([(1 + s * np.cos(t / 2)) * np.cos(t), (1 + s * np.cos(t / 2)) * np.sin(t), s * np.sin(t / 2)], -1)
+    t1 = np.roll(t, -1)
+    t1[-1] = 2 * np.pi
+    corners = np.stack([point(t, -0.3), point(t1, -0.3), point(t1, 0.3), point(t, 0.3)], axis=1)
+    with pytest.raises(DesignError, match="non-orientable"):
+        quad_mesh_from_corners(corners)
 
 
 def test_corners_bad_shape_is_refused():
