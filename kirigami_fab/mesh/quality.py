@@ -1,0 +1,180 @@
+"""How close a quad mesh is to an orthogonal net and to a principal net of a reference surface.
+
+- orthogonality: per face, the deviation from 90 degrees of the angle between the face's two
+  midlines (p1 + p2 - p0 - p3 and p2 + p3 - p0 - p1); zero exactly when the diagonals are
+  equally long -- the discrete orthogonal net of the geometrylab family;
+- planarity: distance between the diagonals / mean edge length (the solver's Pl-Err): a
+  planar-quad mesh is a discrete conjugate net;
+- conjugacy: for the unit midlines m_u, m_v (projected to the reference's tangent plane) and
+  the reference's smoothed shape operator II at the face centre, the angle
+  psi = asin(min(1, 2 |II(m_u, m_v)| / (k1 - k2))) / 2 in degrees: zero when the midlines are
+  conjugate, and for orthogonal midlines exactly their angle to the principal directions.
+  Measured only where the surface is clearly anisotropic ((k1 - k2) / max|k| > 0.3); at
+  umbilics and on flat parts every orthogonal net is principal, so orthogonality says it all;
+- surface distance: vertex distance to the reference / its bounding-box diagonal (Pr-Err).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .quadmesh import QuadMesh
+from .trisurface import TriSurface
+
+
+@dataclass(frozen=True)
+class NetQuality:
+    angle_dev_max: float     # degrees
+    angle_dev_mean: float
+    angle_dev_p95: float
+    planarity_max: float     # / mean edge length
+    planarity_avg: float
+    conjugacy_max: float     # degrees, see module docstring (nan: no anisotropic face / no reference)
+    conjugacy_avg: float
+    conjugacy_p95: float
+    conjugacy_coverage: float  # fraction of faces where conjugacy is measured
+    surface_err_max: float   # / bbox diagonal of the reference
+    surface_err_avg: float
+    n_faces: int
+    n_vertices: int
+    irregular_vertices: int  # interior vertices of valence != 4
+    odd_valence_vertices: int
+
+    def as_dict(self) -> dict:
+        return {k: (float(v) if isinstance(v, float) else int(v)) for k, v in asdict(self).items()}
+
+    def summary(self) -> str:
+        return (f"{self.n_faces} quads, {self.n_vertices} vertices; orthogonality dev max {self.angle_dev_max:.2f} deg, "
+                f"mean {self.angle_dev_mean:.2f} deg; planarity max {self.planarity_max:.2e}, avg {self.planarity_avg:.2e}; "
+                f"conjugacy max {self.conjugacy_max:.2f} deg, avg {self.conjugacy_avg:.2f} deg on {100 * self.conjugacy_coverage:.0f}% of faces; "
+                f"surface err max {self.surface_err_max:.2e}; irregular {self.irregular_vertices}, "
+                f"odd {self.odd_valence_vertices}")
+
+
+def midlines(vertices: np.ndarray, faces: np.ndarray):
+    p = vertices[faces]
+    mu = 0.5 * (p[:, 1] + p[:, 2] - p[:, 0] - p[:, 3])
+    mv = 0.5 * (p[:, 2] + p[:, 3] - p[:, 0] - p[:, 1])
+    return mu, mv
+
+
+def angle_deviation(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(m,) |90 - angle(midlines)| in degrees."""
+    mu, mv = midlines(vertices, faces)
+    c = (mu * mv).sum(1) / np.maximum(np.linalg.norm(mu, axis=1) * np.linalg.norm(mv, axis=1), 1e-300)
+    return np.degrees(np.abs(np.arcsin(np.clip(c, -1, 1))))
+
+
+def planarity(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(m,) distance between the diagonals (absolute length)."""
+    p = vertices[faces]
+    d1, d2 = p[:, 2] - p[:, 0], p[:, 3] - p[:, 1]
+    n = np.cross(d1, d2)
+    return np.abs(((p[:, 1] - p[:, 0]) * n).sum(1)) / np.maximum(np.linalg.norm(n, axis=1), 1e-300)
+
+
+class Reference:
+    """A reference surface with closest-point queries and a smoothed curvature tensor.
+
+    Closest points: the ``candidates`` triangles with the nearest centroids (cKDTree), then the
+    exact point-triangle distance to each (inside: plane projection; outside: the three
+    edges), vectorised. Exact whenever the true closest triangle is among the candidates,
+    which holds on smooth meshes for points near the surface (the use here).
+    """
+
+    def __init__(self, surface: TriSurface, curvature_smoothing: int = 2, curvature_surface: TriSurface | None = None,
+                 candidates: int = 12):
+        from scipy.spatial import cKDTree
+
+        self.surface = surface
+        self._tree = cKDTree(surface.face_centroids)
+        self._k = min(candidates, surface.n_faces)
+        self._curv_surface = curvature_surface if curvature_surface is not None else surface
+        self._smoothing = curvature_smoothing
+        self._tensor = None
+
+    @property
+    def tensor(self):
+        if self._tensor is None:
+            from .fields import curvature_tensor
+
+            self._tensor = curvature_tensor(self._curv_surface, self._smoothing)
+        return self._tensor
+
+    def closest(self, points: np.ndarray):
+        """(closest (k,3), distance (k,), face (k,))."""
+        q = np.asarray(points, float)
+        _, cand = self._tree.query(q, k=self._k)
+        cand = cand.reshape(len(q), -1)
+        T = self.surface.vertices[self.surface.faces[cand]]          # (k, c, 3, 3)
+        P = q[:, None, :]
+        best = _closest_on_triangles(P, T[:, :, 0], T[:, :, 1], T[:, :, 2])
+        d = np.linalg.norm(best - P, axis=2)
+        pick = np.argmin(d, axis=1)
+        rows = np.arange(len(q))
+        return best[rows, pick], d[rows, pick], cand[rows, pick]
+
+
+def _closest_on_segment(P, A, B):
+    ab = B - A
+    t = np.clip(((P - A) * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300), 0.0, 1.0)
+    return A + t[..., None] * ab
+
+
+def _closest_on_triangles(P, A, B, C):
+    """Closest points on triangles ABC (broadcast, (..., 3)) to points P."""
+    n = np.cross(B - A, C - A)
+    nn = np.maximum((n * n).sum(-1), 1e-300)
+    proj = P - (((P - A) * n).sum(-1) / nn)[..., None] * n
+    # barycentric signs of the projection
+    inside = ((np.cross(B - A, proj - A) * n).sum(-1) >= 0) & ((np.cross(C - B, proj - B) * n).sum(-1) >= 0) & \
+        ((np.cross(A - C, proj - C) * n).sum(-1) >= 0)
+    e = [_closest_on_segment(P, A, B), _closest_on_segment(P, B, C), _closest_on_segment(P, C, A)]
+    d = np.stack([np.linalg.norm(x - P, axis=-1) for x in e], axis=-1)
+    k = np.argmin(d, axis=-1)
+    edge_best = np.where((k == 0)[..., None], e[0], np.where((k == 1)[..., None], e[1], e[2]))
+    return np.where(inside[..., None], proj, edge_best)
+
+
+def conjugacy(mesh_vertices: np.ndarray, faces: np.ndarray, reference: Reference):
+    """(m,) conjugacy angle psi in degrees per face and (m,) bool: faces where it is defined."""
+    mu, mv = midlines(mesh_vertices, faces)
+    centre = mesh_vertices[faces].mean(axis=1)
+    _, _, f = reference.closest(centre)
+    T = reference.tensor
+    k1, k2, _ = T.principal
+    k1, k2 = k1[f], k2[f]
+    kappa = np.maximum(np.abs(k1), np.abs(k2))
+    n = reference.surface.face_normals[f]
+    mu = mu - (mu * n).sum(1, keepdims=True) * n
+    mv = mv - (mv * n).sum(1, keepdims=True) * n
+    mu /= np.maximum(np.linalg.norm(mu, axis=1, keepdims=True), 1e-300)
+    mv /= np.maximum(np.linalg.norm(mv, axis=1, keepdims=True), 1e-300)
+    gap = np.maximum(k1 - k2, 1e-300)
+    psi = 0.5 * np.degrees(np.arcsin(np.clip(2 * np.abs(T.second_form(mu, mv, f)) / gap, 0.0, 1.0)))
+    defined = (k1 - k2) > 0.3 * (kappa + 1.0 / reference.surface.bbox_diagonal)
+    return psi, defined
+
+
+def net_quality(mesh: QuadMesh, reference: Reference | None = None) -> NetQuality:
+    V, F = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    ang = angle_deviation(V, F)
+    pl = planarity(V, F) / mesh.mean_edge_length
+    if reference is not None:
+        conj, ok = conjugacy(V, F, reference)
+        coverage = float(ok.mean())
+        if ok.any():
+            cmax, cavg, cp95 = float(conj[ok].max()), float(conj[ok].mean()), float(np.percentile(conj[ok], 95))
+        else:
+            cmax = cavg = cp95 = float("nan")
+        _, d, _ = reference.closest(V)
+        d = d / reference.surface.bbox_diagonal
+        smax, savg = float(d.max()), float(d.mean())
+    else:
+        cmax = cavg = cp95 = smax = savg = float("nan")
+        coverage = 0.0
+    interior = ~mesh.boundary_vertices
+    val = mesh.valence[interior]
+    return NetQuality(float(ang.max()), float(ang.mean()), float(np.percentile(ang, 95)), float(pl.max()), float(pl.mean()),
+                      cmax, cavg, cp95, coverage, smax, savg, mesh.n_faces, mesh.n_vertices, int((val != 4).sum()), int((val % 2 == 1).sum()))

@@ -1,0 +1,87 @@
+"""Triangle test surfaces for the base-mesh generator (tests, benchmarks, examples).
+
+Each is an irregular (jittered, diagonal-flipped) triangulation, so nothing is aligned with the
+principal directions by construction. Sizes in mm.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .trisurface import TriSurface
+
+
+def _grid_triangles(nu: int, nv: int, rng) -> np.ndarray:
+    i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="xy")
+    k = (j * (nu + 1) + i).ravel()
+    a, b, c, d = k, k + 1, k + nu + 2, k + nu + 1
+    flip = rng.random(len(k)) < 0.5
+    t1 = np.where(flip[:, None], np.column_stack([a, b, c]), np.column_stack([a, b, d]))
+    t2 = np.where(flip[:, None], np.column_stack([a, c, d]), np.column_stack([b, c, d]))
+    return np.concatenate([t1, t2])
+
+
+def _param_grid(nu, nv, rng, jitter):
+    s, t = np.meshgrid(np.linspace(0, 1, nu + 1), np.linspace(0, 1, nv + 1), indexing="xy")
+    s, t = s.ravel(), t.ravel()
+    inner = (s > 0) & (s < 1) & (t > 0) & (t < 1)
+    s = s + inner * jitter / nu * (rng.random(len(s)) - 0.5)
+    t = t + inner * jitter / nv * (rng.random(len(t)) - 0.5)
+    return s, t
+
+
+def sphere_cap(radius: float = 100.0, opening_deg: float = 60.0, n: int = 40, seed: int = 0) -> TriSurface:
+    """A spherical cap (half-angle ``opening_deg``): a square grid mapped to the disk (no pole)."""
+    rng = np.random.default_rng(seed)
+    s, t = _param_grid(n, n, rng, 0.6)
+    # square domain mapped to the disk, then lifted to the sphere
+    x, y = 2 * s - 1, 2 * t - 1
+    dx, dy = x * np.sqrt(np.maximum(1 - y**2 / 2, 0)), y * np.sqrt(np.maximum(1 - x**2 / 2, 0))
+    rho = np.hypot(dx, dy)
+    ang = np.arctan2(dy, dx)
+    phi = np.radians(opening_deg) * rho
+    P = radius * np.column_stack([np.sin(phi) * np.cos(ang), np.sin(phi) * np.sin(ang), np.cos(phi)])
+    return TriSurface(P, _grid_triangles(n, n, rng), name="sphere_cap", source="sample sphere_cap")
+
+
+def torus_patch(R: float = 80.0, r: float = 35.0, n: int = 40, seed: int = 0,
+                u_range=(0.0, 0.5 * np.pi), v_range=(-0.6 * np.pi, 0.6 * np.pi)) -> TriSurface:
+    """A torus patch over both the outer (K > 0) and inner (K < 0) parts."""
+    rng = np.random.default_rng(seed)
+    s, t = _param_grid(n, n, rng, 0.6)
+    u = u_range[0] + (u_range[1] - u_range[0]) * s
+    v = v_range[0] + (v_range[1] - v_range[0]) * t
+    P = np.column_stack([(R + r * np.cos(v)) * np.cos(u), (R + r * np.cos(v)) * np.sin(u), r * np.sin(v)])
+    return TriSurface(P, _grid_triangles(n, n, rng), name="torus_patch", source="sample torus_patch")
+
+
+def noisy_scan(size: float = 200.0, n: int = 50, noise: float = 0.003, seed: int = 0) -> TriSurface:
+    """A scanned-like height field: a smooth saddle-and-bump shape plus normal noise of
+    ``noise`` x size (default 0.3 % of the size, i.e. 0.6 mm on 200 mm)."""
+    rng = np.random.default_rng(seed)
+    s, t = _param_grid(n, n, rng, 0.8)
+    x, y = size * (s - 0.5), size * (t - 0.5)
+    z = 0.12 * size * ((x / size) ** 2 * 2.0 - (y / size) ** 2 * 1.2) + 0.06 * size * np.sin(2.2 * x / size) * np.cos(1.7 * y / size)
+    z = z + noise * size * rng.standard_normal(len(z))
+    return TriSurface(np.column_stack([x, y, z]), _grid_triangles(n, n, rng), name="noisy_scan", source="sample noisy_scan")
+
+
+def icosphere(radius: float = 100.0, subdivisions: int = 3) -> TriSurface:
+    """A closed sphere (for cutting tests)."""
+    import trimesh
+
+    m = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
+    return TriSurface(np.asarray(m.vertices), np.asarray(m.faces), name="sphere", source="sample icosphere")
+
+
+def closed_torus(R: float = 80.0, r: float = 30.0, n: int = 48, m: int = 24) -> TriSurface:
+    """A closed torus (genus 1) triangulated on its (u, v) grid."""
+    u, v = np.meshgrid(np.arange(n) * 2 * np.pi / n, np.arange(m) * 2 * np.pi / m, indexing="xy")
+    u, v = u.ravel(), v.ravel()
+    P = np.column_stack([(R + r * np.cos(v)) * np.cos(u), (R + r * np.cos(v)) * np.sin(u), r * np.sin(v)])
+    i, j = np.meshgrid(np.arange(n), np.arange(m), indexing="xy")
+    a = (j * n + i).ravel()
+    b = (j * n + (i + 1) % n).ravel()
+    c = (((j + 1) % m) * n + (i + 1) % n).ravel()
+    d = (((j + 1) % m) * n + i).ravel()
+    F = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
+    return TriSurface(P, F, name="torus", source="sample closed_torus")

@@ -1,0 +1,346 @@
+"""A triangle mesh used as a reference surface (from STL/OBJ/PLY or sampled), read-only.
+
+Derived quantities (edges, adjacency, per-face frames, cotangent Laplacian) are cached
+properties over the two source arrays. Construction checks shapes and index ranges only;
+:func:`check_tri_surface` does the geometric and manifold checks (called by the readers).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from .._arrays import frozen_array
+from ..errors import DesignError
+from ..tolerances import DEFAULT_TOLERANCES
+
+
+@dataclass(frozen=True, eq=False)
+class TriSurface:
+    """vertices (n, 3) float64, faces (m, 3) int64 (counter-clockwise seen from the normal side)."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    name: str = "surface"
+    source: str = field(default="<memory>", compare=False)
+
+    def __post_init__(self):
+        vertices = np.asarray(self.vertices, dtype=np.float64)
+        faces = np.asarray(self.faces)
+        if vertices.ndim != 2 or vertices.shape[1] != 3:
+            raise DesignError(f"{self.source}: vertices must have shape (n, 3), got {vertices.shape}")
+        if faces.ndim != 2 or faces.shape[1] != 3:
+            raise DesignError(f"{self.source}: triangles must have shape (m, 3), got {faces.shape}")
+        if len(faces) == 0:
+            raise DesignError(f"{self.source}: the mesh has no faces")
+        if not np.issubdtype(faces.dtype, np.integer):
+            raise DesignError(f"{self.source}: face indices must be integers")
+        bad = np.flatnonzero(((faces < 0) | (faces >= len(vertices))).any(axis=1))
+        if len(bad):
+            raise DesignError(f"{self.source}: face {bad[0]} has a vertex index out of range 0..{len(vertices) - 1}")
+        object.__setattr__(self, "vertices", frozen_array(vertices))
+        object.__setattr__(self, "faces", frozen_array(faces, dtype=np.int64))
+
+    @property
+    def n_vertices(self) -> int:
+        return len(self.vertices)
+
+    @property
+    def n_faces(self) -> int:
+        return len(self.faces)
+
+    # ---- combinatorics ----------------------------------------------------------------------
+    @cached_property
+    def halfedges(self) -> np.ndarray:
+        """(3m, 2) directed edges, face-major: halfedge 3f+k goes faces[f,k] -> faces[f,k+1]."""
+        return frozen_array(np.stack([self.faces, np.roll(self.faces, -1, axis=1)], axis=2).reshape(-1, 2))
+
+    @cached_property
+    def _edge_data(self):
+        key = np.sort(self.halfedges, axis=1)
+        edges, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+        return edges, inverse.reshape(-1), counts
+
+    @cached_property
+    def edges(self) -> np.ndarray:
+        """(e, 2) unique undirected edges (i < j)."""
+        return frozen_array(self._edge_data[0])
+
+    @cached_property
+    def halfedge_edge(self) -> np.ndarray:
+        """(3m,) edge index of every halfedge."""
+        return frozen_array(self._edge_data[1])
+
+    @cached_property
+    def edge_faces(self) -> np.ndarray:
+        """(e, 2) faces on either side (-1 on the boundary); column 0 runs edges[:,0] -> edges[:,1]."""
+        out = np.full((len(self.edges), 2), -1, dtype=np.int64)
+        he = self.halfedges
+        face_of_he = np.repeat(np.arange(self.n_faces), 3)
+        forward = he[:, 0] < he[:, 1]
+        out[self.halfedge_edge[forward], 0] = face_of_he[forward]
+        out[self.halfedge_edge[~forward], 1] = face_of_he[~forward]
+        return frozen_array(out)
+
+    @cached_property
+    def boundary_edges(self) -> np.ndarray:
+        return frozen_array((self.edge_faces < 0).any(axis=1))
+
+    @cached_property
+    def boundary_vertices(self) -> np.ndarray:
+        mask = np.zeros(self.n_vertices, dtype=bool)
+        mask[self.edges[self.boundary_edges].ravel()] = True
+        return frozen_array(mask)
+
+    @cached_property
+    def euler_characteristic(self) -> int:
+        used = np.unique(self.faces).size
+        return int(used - len(self.edges) + self.n_faces)
+
+    @cached_property
+    def n_boundary_loops(self) -> int:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        b = self.edges[self.boundary_edges]
+        if len(b) == 0:
+            return 0
+        verts, inv = np.unique(b, return_inverse=True)
+        inv = inv.reshape(-1, 2)
+        g = coo_matrix((np.ones(len(b)), (inv[:, 0], inv[:, 1])), shape=(len(verts), len(verts)))
+        return int(connected_components(g, directed=False)[0])
+
+    @cached_property
+    def n_components(self) -> int:
+        from scipy.sparse.csgraph import connected_components
+
+        return int(connected_components(self.face_adjacency_matrix, directed=False)[0])
+
+    @cached_property
+    def genus(self) -> int:
+        """Genus of a connected surface: chi = 2 - 2g - b."""
+        return int((2 - self.euler_characteristic - self.n_boundary_loops) // 2)
+
+    @cached_property
+    def is_disk(self) -> bool:
+        return self.n_components == 1 and self.n_boundary_loops == 1 and self.euler_characteristic == 1
+
+    @cached_property
+    def face_adjacency_matrix(self):
+        from scipy.sparse import coo_matrix
+
+        ef = self.edge_faces
+        inner = (ef >= 0).all(axis=1)
+        a, b = ef[inner, 0], ef[inner, 1]
+        m = self.n_faces
+        return coo_matrix((np.ones(2 * len(a)), (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(m, m)).tocsr()
+
+    # ---- geometry ---------------------------------------------------------------------------
+    @cached_property
+    def _face_cross(self) -> np.ndarray:
+        p = self.vertices[self.faces]
+        return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+
+    @cached_property
+    def face_areas(self) -> np.ndarray:
+        return frozen_array(0.5 * np.linalg.norm(self._face_cross, axis=1))
+
+    @cached_property
+    def face_normals(self) -> np.ndarray:
+        n = self._face_cross
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        return frozen_array(n / np.where(length > 0, length, 1.0))
+
+    @cached_property
+    def face_centroids(self) -> np.ndarray:
+        return frozen_array(self.vertices[self.faces].mean(axis=1))
+
+    @cached_property
+    def vertex_normals(self) -> np.ndarray:
+        """(n, 3) area-weighted unit vertex normals."""
+        acc = np.zeros((self.n_vertices, 3))
+        for k in range(3):
+            np.add.at(acc, self.faces[:, k], self._face_cross)
+        length = np.linalg.norm(acc, axis=1, keepdims=True)
+        return frozen_array(acc / np.where(length > 0, length, 1.0))
+
+    @cached_property
+    def face_frames(self) -> np.ndarray:
+        """(m, 2, 3) orthonormal tangent frame (e1, e2) per face; e1 along edge 0->1, e2 = n x e1."""
+        p = self.vertices[self.faces]
+        e1 = p[:, 1] - p[:, 0]
+        e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+        e2 = np.cross(self.face_normals, e1)
+        return frozen_array(np.stack([e1, e2], axis=1))
+
+    @cached_property
+    def edge_lengths(self) -> np.ndarray:
+        e = self.edges
+        return frozen_array(np.linalg.norm(self.vertices[e[:, 1]] - self.vertices[e[:, 0]], axis=1))
+
+    @cached_property
+    def mean_edge_length(self) -> float:
+        return float(self.edge_lengths.mean())
+
+    @cached_property
+    def bbox_diagonal(self) -> float:
+        return float(np.linalg.norm(self.vertices.max(axis=0) - self.vertices.min(axis=0)))
+
+    @cached_property
+    def area(self) -> float:
+        return float(self.face_areas.sum())
+
+    @cached_property
+    def angle_defect(self) -> np.ndarray:
+        """(n,) 2pi - sum of corner angles (pi - sum at boundary vertices): discrete Gauss curvature."""
+        p = self.vertices[self.faces]
+        total = np.zeros(self.n_vertices)
+        for k in range(3):
+            a = p[:, (k + 1) % 3] - p[:, k]
+            b = p[:, (k + 2) % 3] - p[:, k]
+            ang = np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), (a * b).sum(axis=1))
+            np.add.at(total, self.faces[:, k], ang)
+        return frozen_array(np.where(self.boundary_vertices, np.pi, 2 * np.pi) - total)
+
+    @cached_property
+    def cotangent_laplacian(self):
+        """(n, n) csr, positive semi-definite: sum over edges of w_ij (x_i - x_j)^2 with cot weights."""
+        from scipy.sparse import coo_matrix
+
+        p = self.vertices[self.faces]
+        rows, cols, vals = [], [], []
+        for k in range(3):
+            i, j = self.faces[:, (k + 1) % 3], self.faces[:, (k + 2) % 3]
+            a = p[:, (k + 1) % 3] - p[:, k]
+            b = p[:, (k + 2) % 3] - p[:, k]
+            cot = (a * b).sum(axis=1) / np.maximum(np.linalg.norm(np.cross(a, b), axis=1), 1e-300)
+            w = 0.5 * cot
+            rows += [i, j, i, j]
+            cols += [j, i, i, j]
+            vals += [-w, -w, w, w]
+        n = self.n_vertices
+        return coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).tocsr()
+
+    @cached_property
+    def gradient_operator(self):
+        """(3m, n) csr: the per-face gradient (rows 3f..3f+2 = x, y, z of face f) of a P1 function."""
+        from scipy.sparse import coo_matrix
+
+        p = self.vertices[self.faces]
+        n = self.face_normals
+        twice_area = np.maximum(2 * self.face_areas, 1e-300)[:, None]
+        rows, cols, vals = [], [], []
+        base = 3 * np.arange(self.n_faces)
+        for k in range(3):
+            opposite = p[:, (k + 2) % 3] - p[:, (k + 1) % 3]
+            g = np.cross(n, opposite) / twice_area       # gradient of the hat function of corner k
+            for c in range(3):
+                rows.append(base + c)
+                cols.append(self.faces[:, k])
+                vals.append(g[:, c])
+        return coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(3 * self.n_faces, self.n_vertices)).tocsr()
+
+    def with_vertices(self, vertices) -> "TriSurface":
+        return TriSurface(vertices, self.faces, name=self.name, source=self.source)
+
+
+def check_tri_surface(surface: TriSurface, *, face_name=None) -> TriSurface:
+    """Raise :class:`DesignError` for the first problem, naming the face.
+
+    ``face_name(f)`` names triangle f in messages (e.g. "face 3 (line 12)" of the source file).
+
+    Checks: finite coordinates, repeated corners, zero-area faces, non-manifold edges,
+    inconsistent orientation, non-manifold vertices (two fans meeting in one vertex).
+    """
+    where = surface.source
+
+    def at(face: int) -> str:
+        return f"{where}: {face_name(face) if face_name is not None else f'face {face}'}"
+
+    finite = np.isfinite(surface.vertices).all(axis=1)
+    if not finite.all():
+        raise DesignError(f"{where}: vertex {int(np.flatnonzero(~finite)[0])} has a NaN or infinite coordinate")
+    f = surface.faces
+    s = np.sort(f, axis=1)
+    repeated = (s[:, 1:] == s[:, :-1]).any(axis=1)
+    if repeated.any():
+        raise DesignError(f"{at(int(np.flatnonzero(repeated)[0]))} uses a vertex twice")
+    scale = max(surface.bbox_diagonal, 1e-300)
+    degenerate = surface.face_areas <= DEFAULT_TOLERANCES.zero_area * scale**2
+    if degenerate.any():
+        raise DesignError(f"{at(int(np.flatnonzero(degenerate)[0]))} is degenerate (zero area)")
+    he = surface.halfedges
+    face_of_he = np.repeat(np.arange(surface.n_faces), 3)
+    counts = np.bincount(surface.halfedge_edge, minlength=len(surface.edges))
+    if (counts > 2).any():
+        e = int(np.flatnonzero(counts > 2)[0])
+        faces = np.unique(face_of_he[surface.halfedge_edge == e])
+        i, j = surface.edges[e]
+        raise DesignError(f"{at(int(faces[-1]))}: edge ({i}, {j}) is non-manifold (shared by faces {faces.tolist()})")
+    directed, dcounts = np.unique(he, axis=0, return_counts=True)
+    if (dcounts > 1).any():
+        i, j = directed[int(np.flatnonzero(dcounts > 1)[0])]
+        faces = face_of_he[(he[:, 0] == i) & (he[:, 1] == j)]
+        raise DesignError(f"{at(int(faces[-1]))}: orientation inconsistent with face {int(faces[0])} along edge ({i}, {j})")
+    bad_vertex = _nonmanifold_vertex(surface)
+    if bad_vertex >= 0:
+        raise DesignError(f"{where}: vertex {bad_vertex} is non-manifold (two separate fans of faces meet there)")
+    return surface
+
+
+def _nonmanifold_vertex(surface: TriSurface) -> int:
+    """First vertex whose incident faces form more than one edge-connected fan, or -1."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = surface.n_faces
+    corner_v = surface.faces.ravel()
+    corner_f = np.repeat(np.arange(m), 3)
+    # two corners at the same vertex are joined when their faces share an edge through that vertex
+    ef = surface.edge_faces
+    inner = np.flatnonzero((ef >= 0).all(axis=1))
+    key = corner_f * surface.n_vertices + corner_v
+    order = np.argsort(key)
+    sk = key[order]
+
+    def corner(face, vertex):
+        return order[np.searchsorted(sk, face * surface.n_vertices + vertex)]
+
+    rows, cols = [], []
+    for end in (0, 1):
+        v = surface.edges[inner, end]
+        rows.append(corner(ef[inner, 0], v))
+        cols.append(corner(ef[inner, 1], v))
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    g = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * m, 3 * m))
+    _, labels = connected_components(g, directed=False)
+    fans = np.zeros(surface.n_vertices, dtype=np.int64)
+    unique_pairs = np.unique(np.column_stack([corner_v, labels]), axis=0)
+    np.add.at(fans, unique_pairs[:, 0], 1)
+    bad = np.flatnonzero(fans > 1)
+    return int(bad[0]) if len(bad) else -1
+
+
+def smooth_surface(surface: TriSurface, length: float) -> TriSurface:
+    """A denoised copy (same faces): one implicit step of uniform Laplacian smoothing whose
+    diffusion length is about ``length`` (features much smaller than it are removed). Used to
+    estimate directions on scans; positions of the result are never the output."""
+    from scipy.sparse import coo_matrix, identity
+
+    from ._linalg import spd_solve
+
+    e = surface.edges
+    n = surface.n_vertices
+    t = 0.5 * (length / max(surface.mean_edge_length, 1e-300)) ** 2
+    if t <= 0:
+        return surface
+    W = coo_matrix((np.ones(2 * len(e)), (np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]]))), shape=(n, n)).tocsr()
+    deg = np.asarray(W.sum(axis=1)).ravel()
+    from scipy.sparse import diags
+
+    L = diags(deg) - W
+    A = (identity(n) + t * L).tocsc()
+    V = np.column_stack([spd_solve(A, surface.vertices[:, c]) for c in range(3)])
+    return TriSurface(V, surface.faces, name=surface.name, source=surface.source)
