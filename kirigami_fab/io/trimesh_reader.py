@@ -71,16 +71,23 @@ def read_polygons(path):
 def _ply_polygons(raw) -> list:
     """The PLY's own polygons (trimesh already triangulated ``faces``; its raw element keeps them)."""
     face = raw.get("metadata", {}).get("_ply_raw", {}).get("face")
+    lists = None
     if face is not None:
-        data = face.get("data", {})
+        data = face.get("data")
+        names = data.dtype.names if isinstance(data, np.ndarray) and data.dtype.names else \
+            (tuple(data) if isinstance(data, dict) else ())
         for key in ("vertex_indices", "vertex_index"):
-            if key in data:
+            if key in names:
                 lists = data[key]
-                if isinstance(lists, np.ndarray) and lists.dtype != object:
-                    return [np.asarray(p, dtype=np.int64) for p in lists.reshape(len(lists), -1)]
-                return [np.asarray(p, dtype=np.int64).ravel() for p in lists]
-    faces = raw.get("faces")
-    return [] if faces is None else list(np.asarray(faces, dtype=np.int64).reshape(-1, 3))
+                break
+    if lists is None:
+        faces = raw.get("faces")
+        return [] if faces is None else list(np.asarray(faces, dtype=np.int64).reshape(-1, 3))
+    if isinstance(lists, np.ndarray) and lists.dtype.names:      # binary fixed-size lists: (count, indices)
+        lists = lists[lists.dtype.names[-1]]
+    if isinstance(lists, np.ndarray) and lists.dtype != object:
+        return list(np.asarray(lists, dtype=np.int64).reshape(len(lists), -1))
+    return [np.asarray(p, dtype=np.int64).ravel() for p in lists]
 
 
 def _validate_polygons(path, vertices, polys, label):

@@ -1,0 +1,105 @@
+"""``kirigami-fab base INPUT --field principal|arap|guide --faces N --out B.obj``.
+
+INPUT is a triangle or mixed mesh (STL, OBJ, PLY): a base mesh is generated along the chosen
+field and optimised to an orthogonal (arap, guide) or principal (principal) net. INPUT may also
+be a quad mesh (all faces quads): then it is improved in place towards the chosen net, staying
+on ``--reference`` (default: its own surface). Writes the quad OBJ atomically, with the
+quality figures in its header, and optionally a JSON report.
+"""
+from __future__ import annotations
+
+import argparse
+
+
+def _guide(text: str):
+    parts = text.replace(",", " ").split()
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--guide {text!r}: expected three numbers x,y,z") from None
+    if len(values) != 3:
+        raise argparse.ArgumentTypeError(f"--guide {text!r}: expected three numbers x,y,z")
+    return values
+
+
+def _denoise(text: str):
+    if text == "auto":
+        return "auto"
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--denoise {text!r}: expected 'auto' or a length in mm") from None
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f"--denoise {text!r}: must be >= 0")
+    return value
+
+
+def _positive_int(text: str):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must not be negative")
+    return value
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("base", help="make (or improve) a quad base mesh from a triangle/quad mesh file",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("input", metavar="INPUT", help="STL, OBJ or PLY (triangles, mixed, or quads to improve)")
+    p.add_argument("--field", choices=("principal", "arap", "guide"), default="principal",
+                   help="direction field: principal curvature (needed for CB), ARAP distortion (smaller holes), "
+                        "or a guide vector (default: principal)")
+    p.add_argument("--faces", type=_positive_int, default=400, help="target number of quads (default 400)")
+    p.add_argument("--guide", type=_guide, default=None, metavar="X,Y,Z", help="guide direction for --field guide")
+    p.add_argument("--target", choices=("orthogonal", "principal"), default=None,
+                   help="net to optimise towards (default: principal for --field principal, else orthogonal)")
+    p.add_argument("--iterations", type=_positive_int, default=30, help="optimisation iterations (0: none)")
+    p.add_argument("--denoise", type=_denoise, default="auto", metavar="auto|MM",
+                   help="smooth a noisy (scanned) reference over this length; auto detects noise")
+    p.add_argument("--max-distortion", type=float, default=None, metavar="X",
+                   help="cut the surface further while its ARAP map expands more than X (e.g. 2.5)")
+    p.add_argument("--reference", default=None, metavar="REF", help="reference surface when improving a quad mesh")
+    p.add_argument("--report", default=None, metavar="JSON", help="write the quality report here")
+    p.add_argument("--out", required=True, metavar="B.obj", help="output quad mesh (OBJ)")
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    import json
+    from pathlib import Path
+
+    from ..errors import DesignError
+    from ..io.atomic import write_text
+    from ..io.obj import write_obj
+    from ..io.trimesh_reader import read_polygons, read_tri_surface
+    from ..mesh.load import _all_quads, load_design
+    from ..mesh.remesh import BaseMeshOptions, generate_base_mesh, improve_quad_mesh
+
+    out = Path(args.out)
+    if out.suffix.lower() != ".obj":
+        raise DesignError(f"--out {out}: the base mesh is written as OBJ; give a .obj path")
+    if args.faces < 4:
+        raise DesignError(f"--faces {args.faces}: need at least 4 quads")
+    if args.field == "guide" and args.guide is not None and not any(args.guide):
+        raise DesignError("--guide 0,0,0: the guide vector must not be zero")
+    if _all_quads(Path(args.input), read_polygons):
+        mesh = load_design(args.input)
+        reference = read_tri_surface(args.reference) if args.reference else None
+        result = improve_quad_mesh(mesh, reference, target=args.target or "orthogonal", iterations=args.iterations)
+    else:
+        surface = read_tri_surface(args.input)
+        options = BaseMeshOptions(field=args.field, faces=args.faces, guide=args.guide, target=args.target,
+                                  iterations=args.iterations, denoise=args.denoise, max_distortion=args.max_distortion)
+        result = generate_base_mesh(surface, options)
+    report = result.report()
+    report["input"] = str(args.input)
+    header = f"kirigami-fab base mesh from {Path(args.input).name}\n{result.quality.summary()}"
+    write_obj(out, result.mesh.vertices, result.mesh.faces, header=header)
+    if args.report:
+        write_text(args.report, json.dumps(report, indent=2, allow_nan=True) + "\n")
+    print(f"{out}: {result.quality.summary()}")
+    for note in result.notes:
+        print(f"  note: {note}")
+    return 0

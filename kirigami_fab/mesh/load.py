@@ -1,0 +1,55 @@
+"""``load_design(path)``: a quad base mesh from whatever mesh file a designer has.
+
+- an OBJ (or PLY) whose faces are all quads is read as the base mesh as it is
+  (:func:`kirigami_fab.io.obj.read_quad_obj`, with all its validation);
+- a triangle or mixed mesh (STL, OBJ, PLY) is the reference surface of the base-mesh
+  generator (:func:`kirigami_fab.mesh.remesh.generate_base_mesh`), by default along the
+  principal curvature directions (good for B and required for CB) with about 400 quads.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DesignError
+from .quadmesh import QuadMesh
+
+
+def load_design(path, *, field: str = "principal", faces: int = 400, **options) -> QuadMesh:
+    """A validated quad base mesh from an STL/OBJ/PLY file (see the module docstring).
+
+    Extra keyword arguments go to :class:`kirigami_fab.mesh.remesh.BaseMeshOptions`.
+    Raises :class:`DesignError` (one line naming file and face/line) for unusable input.
+    """
+    from ..io.trimesh_reader import SUFFIXES, read_polygons, read_tri_surface
+
+    path = Path(path)
+    if path.suffix.lower() not in SUFFIXES:
+        raise DesignError(f"{path}: unsupported design file {path.suffix!r}; expected .obj (quads or triangles), .stl or .ply")
+    if _all_quads(path, read_polygons):
+        if path.suffix.lower() == ".obj":
+            from ..io.obj import read_quad_obj
+
+            return read_quad_obj(path)
+        return _quad_ply(path, read_polygons)
+    from .remesh import generate_base_mesh
+
+    surface = read_tri_surface(path)
+    return generate_base_mesh(surface, field=field, faces=faces, **options).mesh
+
+
+def _all_quads(path, read_polygons) -> bool:
+    vertices, polys, _ = read_polygons(path)
+    return bool(polys) and all(len(p) == 4 for p in polys)
+
+
+def _quad_ply(path, read_polygons) -> QuadMesh:
+    from .checks import check_quad_mesh
+
+    vertices, polys, _ = read_polygons(path)
+    if not np.isfinite(vertices).all():
+        v = int(np.flatnonzero(~np.isfinite(vertices).all(axis=1))[0])
+        raise DesignError(f"{path}: vertex {v} has a NaN or infinite coordinate")
+    mesh = QuadMesh(vertices, np.array(polys, dtype=np.int64), name=path.stem, source=str(path))
+    return check_quad_mesh(mesh)
