@@ -76,8 +76,7 @@ class CreateKirigami(_Command):
         FreeCADGui.Selection.addSelection(obj)
         if FreeCADGui.ActiveDocument.ActiveView is not None and hasattr(FreeCADGui.ActiveDocument.ActiveView, "fitAll"):
             FreeCADGui.ActiveDocument.ActiveView.fitAll()
-        FreeCADGui.Control.closeDialog()
-        FreeCADGui.Control.showDialog(kirigami_wb_taskpanels.KirigamiTaskPanel(obj, created=True))
+        kirigami_wb_taskpanels.show(kirigami_wb_taskpanels.KirigamiTaskPanel(obj, created=True))
 
 
 class ShowUnfolding(_Command):
@@ -111,8 +110,7 @@ class Fold(_Command):
     def Activated(self):
         import kirigami_wb_taskpanels
 
-        FreeCADGui.Control.closeDialog()
-        FreeCADGui.Control.showDialog(kirigami_wb_taskpanels.FoldTaskPanel(selected_kirigami()))
+        kirigami_wb_taskpanels.show(kirigami_wb_taskpanels.FoldTaskPanel(selected_kirigami()))
 
 
 class ExportSheets(_Command):
@@ -125,8 +123,7 @@ class ExportSheets(_Command):
     def Activated(self):
         import kirigami_wb_taskpanels
 
-        FreeCADGui.Control.closeDialog()
-        FreeCADGui.Control.showDialog(kirigami_wb_taskpanels.ExportSheetsTaskPanel(selected_kirigami()))
+        kirigami_wb_taskpanels.show(kirigami_wb_taskpanels.ExportSheetsTaskPanel(selected_kirigami()))
 
 
 class ExportStep(_Command):
@@ -139,8 +136,7 @@ class ExportStep(_Command):
     def Activated(self):
         import kirigami_wb_taskpanels
 
-        FreeCADGui.Control.closeDialog()
-        FreeCADGui.Control.showDialog(kirigami_wb_taskpanels.ExportStepTaskPanel(selected_kirigami()))
+        kirigami_wb_taskpanels.show(kirigami_wb_taskpanels.ExportStepTaskPanel(selected_kirigami()))
 
 
 for _name, _command in zip(COMMANDS, (CreateKirigami(), ShowUnfolding(), Fold(), ExportSheets(), ExportStep())):

@@ -16,7 +16,26 @@ import kirigami_wb_feature
 import kirigami_wb_locator
 
 
+_shown = None
+
+
+def show(panel):
+    """Show a task panel (closing any open one); :func:`current_panel` returns it."""
+    global _shown
+    FreeCADGui.Control.closeDialog()
+    FreeCADGui.Control.showDialog(panel)
+    _shown = panel
+    return panel
+
+
+def current_panel():
+    """The panel shown by :func:`show` while it is open, else None."""
+    return _shown if _shown is not None and FreeCADGui.Control.activeDialog() else None
+
+
 def _close():
+    global _shown
+    _shown = None
     FreeCADGui.Control.closeDialog()
 
 
@@ -266,10 +285,15 @@ class _ExportPanel:
         row.addWidget(self.folder)
         row.addWidget(browse)
         self.layout.addRow("Folder", row)
+        self.force = QtGui.QCheckBox("Export even if the kirigami did not converge")
+        self.force.setChecked(False)
+        self.reproducible = QtGui.QCheckBox("Reproducible (no dates: byte-identical files)")
         self.status = QtGui.QLabel()
         self.status.setWordWrap(True)
 
     def _finish_layout(self):
+        self.layout.addRow(self.force)
+        self.layout.addRow(self.reproducible)
         self.layout.addRow(self.status)
 
     def _browse_folder(self):
@@ -336,7 +360,9 @@ class ExportSheetsTaskPanel(_ExportPanel):
         import kirigami_wb_export
 
         formats = [name for name, box in self.formats.items() if box.isChecked()]
-        return kirigami_wb_export.export_sheets(self.obj, self.folder.text(), formats, self.material_choice())
+        return kirigami_wb_export.export_sheets(self.obj, self.folder.text(), formats, self.material_choice(),
+                                                reproducible=self.reproducible.isChecked(),
+                                                force=self.force.isChecked())
 
 
 class ExportStepTaskPanel(_ExportPanel):
@@ -347,9 +373,13 @@ class ExportStepTaskPanel(_ExportPanel):
 
     def __init__(self, obj, folder: str | None = None):
         super().__init__(obj, folder)
+        self.fused = QtGui.QCheckBox("Also one fused solid (fused.step)")
+        self.layout.addRow(self.fused)
         self._finish_layout()
 
     def export(self) -> list[str]:
         import kirigami_wb_export
 
-        return kirigami_wb_export.export_step(self.obj, self.folder.text(), self.material_choice())
+        return kirigami_wb_export.export_step(self.obj, self.folder.text(), self.material_choice(),
+                                              fused=self.fused.isChecked(), reproducible=self.reproducible.isChecked(),
+                                              force=self.force.isChecked())

@@ -65,13 +65,15 @@ class ViewProviderKirigami(_ViewProviderBase):
             return None
         import kirigami_wb_taskpanels
 
-        FreeCADGui.Control.showDialog(kirigami_wb_taskpanels.KirigamiTaskPanel(vobj.Object))
+        kirigami_wb_taskpanels.show(kirigami_wb_taskpanels.KirigamiTaskPanel(vobj.Object))
         return True
 
     def unsetEdit(self, vobj, mode=0):
         if mode != 0:
             return None
-        FreeCADGui.Control.closeDialog()
+        import kirigami_wb_taskpanels
+
+        kirigami_wb_taskpanels._close()
         return True
 
     def doubleClicked(self, vobj):

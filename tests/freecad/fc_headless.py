@@ -307,18 +307,19 @@ def main():
 
             obj = self.kirigami(Material="plywood1.5")
             out = os.path.join(OUT, "sheets-wb")
-            written = kirigami_wb_export.export_sheets(obj, out, ["dxf", "svg"])
+            written = kirigami_wb_export.export_sheets(obj, out, ["dxf", "svg"], reproducible=True)
             names = sorted(os.path.basename(p) for p in written)
             self.assertIn("manifest.json", names)
             self.assertTrue(any(n.endswith(".dxf") for n in names) and any(n.endswith(".svg") for n in names))
             cli = os.path.join(OUT, "sheets-cli")
             exe = os.path.join(kirigami_wb_locator.REPO_DIR, ".venv", "bin", "kirigami-fab")
             run = subprocess.run([exe, "export", "--surface", DESIGN, "--material", "plywood1.5", "--out", cli,
-                                  "--formats", "dxf,svg"], capture_output=True, text=True, timeout=600)
-            self.assertIn(run.returncode, (0, 1), run.stderr)
+                                  "--formats", "dxf,svg", "--reproducible", "--quiet"],
+                                 capture_output=True, text=True, timeout=600)
+            self.assertEqual(run.returncode, 0, run.stderr)
             self.assertEqual(sorted(os.listdir(cli)), names)
-            for name in names:
-                if name.endswith(".svg"):
+            for name in names:                  # the same solve, the same files, byte for byte
+                if name.endswith((".svg", ".dxf", ".json")):
                     with open(os.path.join(out, name), "rb") as a, open(os.path.join(cli, name), "rb") as b:
                         self.assertEqual(a.read(), b.read(), name)
 

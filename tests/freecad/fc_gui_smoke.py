@@ -1,0 +1,307 @@
+"""GUI smoke test of the workbench in real FreeCAD under Xvfb:
+
+    QTWEBENGINE_DISABLE_SANDBOX=1 xvfb-run -a -s "-screen 0 1280x1024x24" freecad tests/freecad/fc_gui_smoke.py
+
+Activates the workbench, runs every command (opening and closing its task panel), drives the
+panels like a user, and saves a screenshot of the 3D view. The GUI would stay open, so the
+script ends with os._exit(status) and prints ``KIRIGAMI-GUI: ran N failures F errors E`` and
+``KIRIGAMI-SCREENSHOT: <path>``.
+
+Environment: KIRIGAMI_TEST_OUT (writable folder), KIRIGAMI_SCREENSHOT (PNG path; default
+OUT/kirigami-3dview.png).
+"""
+import os
+import sys
+import time
+import traceback
+import unittest
+
+OUT = os.environ.get("KIRIGAMI_TEST_OUT") or os.path.join(os.getcwd(), "kirigami-fc-gui")
+SCREENSHOT = os.environ.get("KIRIGAMI_SCREENSHOT") or os.path.join(OUT, "kirigami-3dview.png")
+DESIGN = "enneper:n=4"
+N_BASE = 16
+
+
+def main():
+    import FreeCAD
+    import FreeCADGui as Gui
+    import numpy as np
+    from PySide import QtCore, QtGui
+
+    os.makedirs(OUT, exist_ok=True)
+    os.makedirs(os.path.dirname(os.path.abspath(SCREENSHOT)), exist_ok=True)
+
+    def process_events(seconds=0.05):
+        end = time.time() + seconds
+        while time.time() < end:
+            QtGui.QApplication.processEvents()
+            time.sleep(0.005)
+
+    class TestWorkbenchGui(unittest.TestCase):
+        doc = None
+
+        @classmethod
+        def setUpClass(cls):
+            Gui.activateWorkbench("KirigamiWorkbench")
+            cls.doc = FreeCAD.newDocument("KirigamiGui")
+
+        def setUp(self):
+            Gui.Selection.clearSelection()
+            Gui.Control.closeDialog()
+            process_events()
+
+        def kirigami(self):
+            import kirigami_wb_feature
+
+            objs = [o for o in self.doc.Objects if kirigami_wb_feature.is_kirigami(o) and not o.Base]
+            if not objs:
+                Gui.runCommand("KirigamiFab_Create")
+                panel = self._panel()
+                panel.surface.setText(DESIGN)
+                panel.accept()
+                process_events()
+                objs = [o for o in self.doc.Objects if kirigami_wb_feature.is_kirigami(o) and not o.Base]
+            return objs[0]
+
+        def _panel(self):
+            """The task panel object FreeCAD shows (kept by the command module)."""
+            import kirigami_wb_taskpanels
+
+            panel = kirigami_wb_taskpanels.current_panel()
+            self.assertIsNotNone(panel)
+            return panel
+
+        def test_00_workbench_activates_with_its_commands(self):
+            self.assertIn("KirigamiWorkbench", Gui.listWorkbenches())
+            self.assertEqual(Gui.activeWorkbench().name(), "KirigamiWorkbench")
+            import kirigami_wb_commands
+
+            for name in kirigami_wb_commands.COMMANDS:
+                self.assertIn(name, Gui.listCommands())
+            mw = Gui.getMainWindow()
+            toolbar = mw.findChild(QtGui.QToolBar, "Kirigami")
+            self.assertIsNotNone(toolbar)
+            self.assertGreaterEqual(len([a for a in toolbar.actions() if a.text()]), 5)
+
+        def test_01_create_opens_the_panel_and_cancel_removes_the_object(self):
+            before = len(self.doc.Objects)
+            Gui.runCommand("KirigamiFab_Create")
+            process_events()
+            self.assertTrue(Gui.Control.activeDialog())
+            panel = self._panel()
+            panel.surface.setText(DESIGN)
+            panel.reject()
+            process_events()
+            self.assertFalse(Gui.Control.activeDialog())
+            self.assertEqual(len(self.doc.Objects), before)
+
+        def test_02_create_solves_and_shows_metrics(self):
+            Gui.runCommand("KirigamiFab_Create")
+            process_events()
+            panel = self._panel()
+            panel.surface.setText(DESIGN)
+            panel.kind.setCurrentText("B")
+            panel.apply()
+            self.assertIn("converged", panel.metrics.text().lower())
+            self.assertIn(str(5 * N_BASE), panel.metrics.text())
+            self.assertTrue(panel.accept())
+            process_events()
+            self.assertFalse(Gui.Control.activeDialog())
+            obj = self.kirigami()
+            self.assertTrue(obj.isValid())
+            self.assertEqual(obj.FaceCount, 5 * N_BASE)
+            self.assertEqual(obj.ViewObject.Proxy.__class__.__name__, "ViewProviderKirigami")
+            self.assertEqual(len(obj.ViewObject.DiffuseColor), 5 * N_BASE)   # coloured by face kind
+
+        def test_03_edit_panel_on_double_click_and_cancel_restores(self):
+            obj = self.kirigami()
+            Gui.ActiveDocument.setEdit(obj.Name, 0)
+            process_events()
+            self.assertTrue(Gui.Control.activeDialog())
+            panel = self._panel()
+            panel.top_size.setValue(0.3)
+            panel.reject()
+            process_events()
+            self.assertFalse(Gui.Control.activeDialog())
+            self.assertAlmostEqual(obj.TopSize, 0.5)
+
+        def test_04_show_unfolding(self):
+            import kirigami_wb_feature
+
+            obj = self.kirigami()
+            Gui.Selection.addSelection(obj)
+            Gui.runCommand("KirigamiFab_ShowUnfolding")
+            process_events()
+            unfolding = kirigami_wb_feature.unfolding_of(obj)
+            self.assertIsNotNone(unfolding)
+            self.assertTrue(unfolding.isValid())
+            self.assertTrue(unfolding.ViewObject.Visibility)
+            self.assertIn(unfolding, obj.ViewObject.Proxy.claimChildren())
+
+        def test_05_fold_slider_and_animation(self):
+            obj = self.kirigami()
+            Gui.Selection.addSelection(obj)
+            Gui.runCommand("KirigamiFab_Fold")
+            process_events()
+            self.assertTrue(Gui.Control.activeDialog())
+            panel = self._panel()
+            panel.slider.setValue(25)
+            self.assertAlmostEqual(obj.Fold, 0.25)
+            self.assertLess(obj.Shape.BoundBox.ZLength, float(np.ptp(obj.Proxy.result(obj).M[:, 2])) + 1e-6)
+            panel.play(True)
+            deadline = time.time() + 30
+            frames = set()
+            while panel.playing and time.time() < deadline:
+                process_events(0.02)
+                frames.add(round(obj.Fold, 2))
+            self.assertFalse(panel.playing)
+            self.assertAlmostEqual(obj.Fold, 1.0)
+            self.assertGreater(len(frames), 5)          # it went through the path, not in one jump
+            panel.slider.setValue(60)
+            self.assertTrue(panel.accept())
+            process_events()
+            self.assertFalse(Gui.Control.activeDialog())
+            self.assertAlmostEqual(obj.Fold, 0.6)
+            obj.Fold = 1.0
+            self.doc.recompute()
+
+        def test_06_export_sheets_panel(self):
+            obj = self.kirigami()
+            Gui.Selection.addSelection(obj)
+            Gui.runCommand("KirigamiFab_ExportSheets")
+            process_events()
+            panel = self._panel()
+            folder = os.path.join(OUT, "gui-sheets")
+            panel.folder.setText(folder)
+            panel.material.setCurrentText("paper300gsm")
+            for name, box in panel.formats.items():
+                box.setChecked(name in ("svg", "dxf"))
+            self.assertTrue(panel.accept())
+            process_events()
+            self.assertFalse(Gui.Control.activeDialog())
+            names = os.listdir(folder)
+            self.assertIn("manifest.json", names)
+            self.assertTrue(any(n.endswith(".svg") for n in names))
+            import json
+
+            with open(os.path.join(folder, "manifest.json")) as f:
+                self.assertIn("paper300gsm", json.dumps(json.load(f)))
+
+        def test_07_export_step_panel(self):
+            obj = self.kirigami()
+            Gui.Selection.addSelection(obj)
+            Gui.runCommand("KirigamiFab_ExportStep")
+            process_events()
+            panel = self._panel()
+            folder = os.path.join(OUT, "gui-step")
+            panel.folder.setText(folder)
+            self.assertTrue(panel.accept())
+            process_events()
+            self.assertFalse(Gui.Control.activeDialog())
+            self.assertTrue({"folded.step", "flat.step"} <= set(os.listdir(folder)))
+
+        def test_08_create_from_a_selected_mesh(self):
+            import Mesh
+            from kirigami_fab.io.obj import write_obj
+            from kirigami_fab.mesh.surfaces import parse_surface
+
+            base = parse_surface("enneper:n=3").base_mesh()
+            path = os.path.join(OUT, "gui-design.obj")
+            write_obj(path, base.vertices, base.faces)
+            feature = self.doc.addObject("Mesh::Feature", "Design")
+            feature.Mesh = Mesh.Mesh(path)
+            self.doc.recompute()
+            Gui.Selection.addSelection(feature)
+            Gui.runCommand("KirigamiFab_Create")
+            process_events()
+            panel = self._panel()
+            self.assertIsNone(panel.surface)                # the design is the selection
+            self.assertTrue(panel.accept())
+            obj = [o for o in self.doc.Objects if getattr(o, "Base", None) and o.Base[0] == feature][0]
+            self.assertTrue(obj.isValid())
+            self.assertEqual(obj.FaceCount, 5 * 9)
+            self.assertFalse(feature.ViewObject.Visibility)   # the design is hidden under the kirigami
+            obj.ViewObject.Visibility = False                 # keep the screenshot to the first one
+
+        def test_09_screenshot_of_the_3d_view(self):
+            obj = self.kirigami()
+            view = Gui.ActiveDocument.ActiveView
+            view.viewIsometric()
+            view.fitAll()
+            process_events(0.3)
+            view.saveImage(SCREENSHOT, 1000, 750, "White")
+            image = QtGui.QImage(SCREENSHOT)
+            self.assertFalse(image.isNull())
+            self.assertEqual((image.width(), image.height()), (1000, 750))
+            # the kirigami is in the picture: enough pixels in the top (blue) and side (orange) colours
+            blue = orange = 0
+            for y in range(0, image.height(), 5):
+                for x in range(0, image.width(), 5):
+                    c = QtGui.QColor(image.pixel(x, y))
+                    r, g, b = c.red(), c.green(), c.blue()
+                    blue += b > r + 40 and b > g
+                    orange += r > b + 60 and g > b + 20
+            self.assertGreater(blue, 200)
+            self.assertGreater(orange, 200)
+            self.assertTrue(obj.ViewObject.Visibility)
+
+        def test_10_saved_document_reopens_with_its_view_providers(self):
+            import kirigami_wb_feature
+
+            obj = self.kirigami()
+            import shutil
+
+            path = os.path.join(OUT, "gui-saved.FCStd")
+            self.doc.saveAs(path)
+            copy = os.path.join(OUT, "gui-reopened.FCStd")
+            shutil.copyfile(path, copy)
+            doc = FreeCAD.openDocument(copy)           # opened like a user would
+            try:
+                process_events(0.2)
+                kirigamis = [o for o in doc.Objects if kirigami_wb_feature.is_kirigami(o)]
+                self.assertTrue(kirigamis)
+                for o in kirigamis:
+                    self.assertEqual(o.ViewObject.Proxy.__class__.__name__, "ViewProviderKirigami")
+                unfolding = [o for o in doc.Objects if kirigami_wb_feature.is_unfolding(o)]
+                self.assertEqual(unfolding[0].ViewObject.Proxy.__class__.__name__, "ViewProviderUnfolding")
+                k = doc.getObject(obj.Name)
+                self.assertEqual(len(k.ViewObject.DiffuseColor), k.FaceCount)
+                Gui.Selection.clearSelection()
+                Gui.Selection.addSelection(k)
+                Gui.runCommand("KirigamiFab_Fold")          # works on the re-opened object
+                process_events()
+                panel = self._panel()
+                panel.slider.setValue(40)
+                self.assertAlmostEqual(k.Fold, 0.4)
+                self.assertEqual(k.Proxy.solve_count, 0)      # the solution came from the file
+                panel.reject()
+                self.assertAlmostEqual(k.Fold, 1.0)
+            finally:
+                Gui.Control.closeDialog()
+                FreeCAD.closeDocument(doc.Name)
+                FreeCAD.setActiveDocument(self.doc.Name)
+                Gui.setActiveDocument(self.doc.Name)
+
+    suite = unittest.TestLoader().loadTestsFromTestCase(TestWorkbenchGui)
+    result = unittest.TextTestRunner(stream=sys.stdout, verbosity=2).run(suite)
+    print(f"KIRIGAMI-GUI: ran {result.testsRun} failures {len(result.failures)} errors {len(result.errors)}", flush=True)
+    if os.path.isfile(SCREENSHOT):
+        print(f"KIRIGAMI-SCREENSHOT: {os.path.abspath(SCREENSHOT)}", flush=True)
+    return 0 if result.wasSuccessful() else 1
+
+
+def run():
+    try:
+        status = main()
+    except Exception:          # an error outside the tests must not leave the GUI open or exit 0
+        traceback.print_exc()
+        status = 3
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
+
+
+# FreeCAD runs this file before its event loop starts: run once the main window is up.
+from PySide import QtCore  # noqa: E402
+
+QtCore.QTimer.singleShot(0, run)

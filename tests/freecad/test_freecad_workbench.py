@@ -1,0 +1,60 @@
+"""The FreeCAD workbench in real FreeCAD (Debian 0.20.2): headless and GUI, as subprocesses.
+
+* ``freecadcmd fc_headless.py``: feature object, recompute, save / re-open, inputs, exports.
+* ``xvfb-run freecad fc_gui_smoke.py``: workbench, every command and task panel, screenshot.
+
+Both load the workbench the way a user's FreeCAD does (FREECAD_USER_DATA/Mod/KirigamiFab ->
+the repository) and print one summary line; freecadcmd's exit code is set by the script
+(os._exit), since freecadcmd itself exits 0 after an uncaught exception.
+"""
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[1]
+pytestmark = pytest.mark.freecad
+
+
+def run(cmd, env, timeout):
+    proc = subprocess.run(cmd, env=env, cwd=str(REPO), capture_output=True, text=True, timeout=timeout)
+    return proc.returncode, proc.stdout + proc.stderr
+
+
+def summary(pattern, output):
+    m = re.search(pattern, output)
+    assert m, f"no summary line in FreeCAD's output:\n{output[-4000:]}"
+    return [int(x) for x in m.groups()]
+
+
+def test_headless_freecadcmd(freecad_env, require, tmp_path):
+    exe = require("freecadcmd")
+    env = dict(freecad_env, KIRIGAMI_TEST_OUT=str(tmp_path))
+    rc, out = run([exe, str(HERE / "fc_headless.py")], env, timeout=900)
+    ran, failures, errors, skipped = summary(r"KIRIGAMI-HEADLESS: ran (\d+) failures (\d+) errors (\d+) skipped (\d+)", out)
+    assert (failures, errors, skipped) == (0, 0, 0), out[-8000:]
+    assert ran >= 19, out[-4000:]
+    assert rc == 0, out[-4000:]
+
+
+def test_gui_smoke_under_xvfb(freecad_env, require, artifacts, tmp_path):
+    require("freecadcmd")
+    exe = require("freecad")
+    xvfb = require("xvfb-run")
+    folder, record_screenshot = artifacts
+    shot = tmp_path / "kirigami-3dview.png"
+    env = dict(freecad_env, KIRIGAMI_TEST_OUT=str(tmp_path), KIRIGAMI_SCREENSHOT=str(shot))
+    rc, out = run([xvfb, "-a", "-s", "-screen 0 1280x1024x24", exe, str(HERE / "fc_gui_smoke.py")], env, timeout=900)
+    ran, failures, errors = summary(r"KIRIGAMI-GUI: ran (\d+) failures (\d+) errors (\d+)", out)
+    assert (failures, errors) == (0, 0), out[-8000:]
+    assert ran >= 10
+    assert rc == 0, out[-4000:]
+    assert f"KIRIGAMI-SCREENSHOT: {shot}" in out
+    assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    kept = folder / shot.name
+    shutil.copyfile(shot, kept)                # kept for CI: build/freecad/ is the artefact folder
+    record_screenshot(str(kept))
+    print(f"screenshot: {kept}")
