@@ -13,6 +13,12 @@ class KirigamiWorkbench(Workbench):  # noqa: F821 (Workbench is provided by Free
     del kirigami_wb_locator
 
     def Initialize(self):
+        import FreeCAD
+        import kirigami_wb_locator
+
+        problem = kirigami_wb_locator.check_library()
+        if problem:
+            FreeCAD.Console.PrintError(problem + "\n")
         import kirigami_wb_commands
 
         self.appendToolbar("Kirigami", list(kirigami_wb_commands.COMMANDS))

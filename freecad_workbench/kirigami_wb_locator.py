@@ -74,3 +74,17 @@ def setup_library_path() -> list[str]:
             sys.path.remove(path)
         sys.path.insert(0, path)
     return notes
+
+
+def check_library() -> str | None:
+    """None when kirigami_fab and its dependencies import, else a one-line fix for the user."""
+    try:
+        import numpy  # noqa: F401
+        import scipy.sparse  # noqa: F401
+        import kirigami_fab.mesh.surfaces  # noqa: F401
+        import kirigami_fab.fabrication  # noqa: F401
+    except ImportError as exc:
+        return (f"KirigamiFab cannot import {exc.name or exc}: run `bash scripts/setup.sh` in {REPO_DIR} "
+                f"(makes .venv), or set {VENV_VARIABLE} to a Python {sys.version_info.major}."
+                f"{sys.version_info.minor} venv with kirigami_fab's dependencies")
+    return None

@@ -90,6 +90,11 @@ def main():
             self.assertLessEqual(version, (0, 20, 2))
             self.assertTrue(os.path.isfile(os.path.join(kirigami_wb_locator.REPO_DIR, md.Icon)))
 
+        def test_library_imports_inside_freecad(self):
+            import kirigami_wb_locator
+
+            self.assertIsNone(kirigami_wb_locator.check_library())
+
         def test_every_icon_exists(self):
             import kirigami_wb_locator
 
