@@ -306,6 +306,8 @@ def _order_paths(items: list[SheetItem], band: float = 25.0) -> list[SheetItem]:
 
 def build_layout(result, material: Material, progress=None) -> Layout:
     """Split, build, nest and place: the sheets to cut (see module docstring)."""
+    from .materials import load_material
+    material = load_material(material)
     topo = result.topology
     lay = material.layout
     W = lay.bed_width - 2 * lay.margin
@@ -396,17 +398,24 @@ def _reference_items(material: Material) -> list[SheetItem]:
     """100 mm bar with 10 mm ticks at the sheet's bottom-left, material and kerf written beside it."""
     from .labels import text_strokes
     m = material.layout.margin
+    usable = material.layout.bed_width - 2 * m
+    bar_len = 100.0 if usable >= 100.0 else 50.0
     x0, y0 = m, m + 2.0
-    bar = np.array([[x0, y0 + 3], [x0, y0], [x0 + 100, y0], [x0 + 100, y0 + 3]])
+    bar = np.array([[x0, y0 + 3], [x0, y0], [x0 + bar_len, y0], [x0 + bar_len, y0 + 3]])
     items = [SheetItem("reference", Operation.REFERENCE, bar, False)]
-    for k in range(1, 10):
+    for k in range(1, int(bar_len // 10)):
         items.append(SheetItem("reference", Operation.REFERENCE,
                                np.array([[x0 + 10 * k, y0], [x0 + 10 * k, y0 + (2.0 if k == 5 else 1.2)]]), False))
     mode = "geometry" if material.kerf_compensation == "geometry" else "laser software"
-    text = f"100 mm  {material.name}  t {material.thickness:g} mm  kerf {material.kerf:g} mm ({mode})"
+    text = f"{bar_len:g} mm  {material.name}  t {material.thickness:g} mm  kerf {material.kerf:g} mm ({mode})"
     strokes, w, h = text_strokes(text, material.labels.font)
-    size = 2.5
-    origin = np.array([x0 + 104 + size * w / 2, y0 + size * h / 2])
+    room = usable - bar_len - 4.0
+    if room >= 2.5 * w:        # beside the bar
+        size = 2.5
+        origin = np.array([x0 + bar_len + 4.0 + size * w / 2, y0 + size * h / 2])
+    else:                      # above it, as large as fits
+        size = min(2.5, usable / w)
+        origin = np.array([x0 + size * w / 2, y0 + 4.5 + size * h / 2])
     for s in strokes:
         items.append(SheetItem("reference", Operation.REFERENCE, origin + size * s, False))
     return items

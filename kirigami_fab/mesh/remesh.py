@@ -40,6 +40,7 @@ class BaseMeshOptions:
     iterations: int = 30                # optimisation iterations (0: no optimisation)
     denoise: float | str = "auto"       # diffusion length in mm for the reference, "auto", or 0
     field_smoothing: float = 1.0        # direction estimation scale, in target edge lengths
+    field_weights: str = "cotan"        # smoothing used for the directions: cotan | uniform
     alignment: float = 0.1              # field alignment vs smoothness
     max_distortion: float | None = None  # extra cuts while the ARAP expansion exceeds this
     weights: NetWeights = NetWeights()
@@ -114,7 +115,7 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
         if not denoise >= 0:
             raise DesignError(f"denoise must be a length >= 0 (mm) or 'auto', got {opt.denoise!r}")
     ref_surface = smooth_surface(surface, denoise) if denoise > 0 else surface
-    dir_surface = smooth_surface(surface, opt.field_smoothing * h) if opt.field_smoothing > 0 else surface
+    dir_surface = smooth_surface(surface, opt.field_smoothing * h, opt.field_weights) if opt.field_smoothing > 0 else surface
     timings["prepare"] = time.perf_counter() - t0
 
     # 1. field (on a disk for ARAP: cut closed surfaces first)
@@ -145,12 +146,17 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
     disk_field = fields.CrossField(disk, u, fld.kind)
     timings["cut"] = time.perf_counter() - t
 
-    # 3. parametrisation and lattice
+    # 3. parametrisation (on the input's own geometry: the field moved to its tangent planes)
     t = time.perf_counter()
     phi = fields.comb(disk, disk_field)
-    X, Y = disk_field.directions(phi)
-    uv = param.aligned_parametrization(disk, X, Y)
+    X, _ = disk_field.directions(phi)
     points = np.asarray(surface.vertices)[origin]
+    flat = TriSurface(points, disk.faces, name=surface.name, source=surface.source)
+    n = flat.face_normals
+    X = X - (X * n).sum(1, keepdims=True) * n
+    X /= np.maximum(np.linalg.norm(X, axis=1, keepdims=True), 1e-300)
+    Y = np.cross(n, X)
+    uv = param.aligned_parametrization(flat, X, Y)
     scale = 1.0 / h
     quads = None
     for _ in range(4):

@@ -323,24 +323,34 @@ def _nonmanifold_vertex(surface: TriSurface) -> int:
     return int(bad[0]) if len(bad) else -1
 
 
-def smooth_surface(surface: TriSurface, length: float) -> TriSurface:
-    """A denoised copy (same faces): one implicit step of uniform Laplacian smoothing whose
-    diffusion length is about ``length`` (features much smaller than it are removed). Used to
-    estimate directions on scans; positions of the result are never the output."""
-    from scipy.sparse import coo_matrix, identity
+def smooth_surface(surface: TriSurface, length: float, weights: str = "cotan") -> TriSurface:
+    """A denoised copy (same faces): one implicit smoothing step (M + t L) x' = M x, t = length^2/2,
+    so features much smaller than ``length`` are removed.
+
+    ``weights="cotan"``: L the cotangent Laplacian, M the lumped mass (mean curvature flow:
+    vertices move mostly along the normal; used for the reference of a noisy scan).
+    ``weights="uniform"``: L the graph Laplacian over the squared mean edge length, M = I (robust
+    on very noisy triangles, but drifts tangentially; used only to estimate directions).
+    """
+    from scipy.sparse import coo_matrix, diags
 
     from ._linalg import spd_solve
 
-    e = surface.edges
-    n = surface.n_vertices
-    t = 0.5 * (length / max(surface.mean_edge_length, 1e-300)) ** 2
-    if t <= 0:
+    if length <= 0:
         return surface
-    W = coo_matrix((np.ones(2 * len(e)), (np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]]))), shape=(n, n)).tocsr()
-    deg = np.asarray(W.sum(axis=1)).ravel()
-    from scipy.sparse import diags
-
-    L = diags(deg) - W
-    A = (identity(n) + t * L).tocsc()
-    V = np.column_stack([spd_solve(A, surface.vertices[:, c]) for c in range(3)])
+    if weights == "cotan":
+        mass = np.zeros(surface.n_vertices)
+        for k in range(3):
+            np.add.at(mass, surface.faces[:, k], surface.face_areas / 3.0)
+        L = surface.cotangent_laplacian
+    elif weights == "uniform":
+        e = surface.edges
+        n = surface.n_vertices
+        W = coo_matrix((np.ones(2 * len(e)), (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])), shape=(n, n)).tocsr()
+        L = (diags(np.asarray(W.sum(axis=1)).ravel()) - W) / surface.mean_edge_length**2
+        mass = np.ones(n)
+    else:
+        raise ValueError(f"weights must be 'cotan' or 'uniform', got {weights!r}")
+    A = (diags(mass) + 0.5 * length**2 * L).tocsc()
+    V = np.column_stack([spd_solve(A, mass * surface.vertices[:, c]) for c in range(3)])
     return TriSurface(V, surface.faces, name=surface.name, source=surface.source)

@@ -21,6 +21,12 @@ def box_height(edge: np.ndarray, eta2: np.ndarray, sf: np.ndarray) -> np.ndarray
     return np.sqrt(np.maximum(slant**2 - d**2, 0.0))
 
 
+def expansion_for_height(edge, height, sf):
+    """eta^2 of a symmetric box of the given height (inverse of :func:`box_height`)."""
+    d = 0.5 * np.asarray(edge) * (1.0 - np.asarray(sf))
+    return np.hypot(height, d) - d
+
+
 def _bilinear(cell: np.ndarray, st: np.ndarray) -> np.ndarray:
     """cell (m, 4, d) corners, st (m, k, 2) parameters -> (m, k, d)."""
     s, t = st[..., 0:1], st[..., 1:2]

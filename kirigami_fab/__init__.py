@@ -1,0 +1,16 @@
+"""kirigami_fab: freeform quad-based box kirigami (Jiang et al. 2020) from design to laser sheets."""
+from .errors import DesignError, ExportError, KirigamiError, MaterialError, SolverError
+from .io.obj import read_quad_obj, write_obj
+from .mesh.quadmesh import QuadMesh
+from .mesh.surfaces import DEFAULT_SURFACE, DesignSurface, parse_surface
+from .result import KirigamiResult, Metrics
+from .solver.solve import solve
+from .tolerances import DEFAULT_TOLERANCES, Tolerances
+from .topology import KirigamiTopology, build_topology
+
+__all__ = [
+    "DEFAULT_SURFACE", "DEFAULT_TOLERANCES", "DesignError", "DesignSurface", "ExportError", "KirigamiError",
+    "KirigamiResult", "KirigamiTopology", "MaterialError", "Metrics", "QuadMesh", "SolverError", "Tolerances",
+    "build_topology", "parse_surface", "read_quad_obj", "solve", "write_obj",
+]
+__version__ = "0.1.0"

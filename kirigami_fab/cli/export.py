@@ -1,0 +1,129 @@
+"""``kirigami-fab export``: solve a design (or read a solved folder) and write laser files.
+
+    kirigami-fab export [SOLVED_DIR | INPUT.obj | --surface NAME] --material plywood1.5 --out OUT
+                        [--formats dxf,svg,lbrn2,gcode]
+
+With no design it exports the built-in default design (kirigami_fab.mesh.surfaces.DEFAULT_SURFACE)
+solved with default settings. Writes OUT/sheet-NN.<ext>, OUT/manifest.json and OUT/sheets.png,
+all or nothing.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser("export", help="write laser-cutter files (DXF, SVG, LightBurn, G-code) for a kirigami",
+                              description=__doc__.split("\n\n")[0])
+    p.add_argument("source", nargs="?", help="solved folder (from `kirigami-fab solve`) or a quad mesh .obj to solve first")
+    p.add_argument("--surface", help="built-in design surface NAME[:params] to solve first (default: the built-in design)")
+    p.add_argument("--type", dest="kind", choices=("B", "CB"), default="B", help="kirigami type when solving (default B)")
+    p.add_argument("--sf", type=float, default=0.5, help="box top-size factor when solving (default 0.5)")
+    p.add_argument("--material", default="plywood1.5",
+                   help="preset name or PATH.toml (default plywood1.5; --list-materials shows the presets)")
+    p.add_argument("--out", help="output folder (created; files of an earlier export there are replaced)")
+    p.add_argument("--formats", default="dxf,svg,lbrn2,gcode",
+                   help="comma-separated: dxf, dxf-r12, svg, lbrn2, gcode, step (default dxf,svg,lbrn2,gcode)")
+    p.add_argument("--kerf-mode", choices=("geometry", "software"),
+                   help="geometry: offset cuts by kerf/2 here; software: kerf 0, the laser software compensates")
+    p.add_argument("--glue-tabs", dest="glue_tabs", action="store_true", default=None, help="glue tabs on split edges")
+    p.add_argument("--no-glue-tabs", dest="glue_tabs", action="store_false", help="no glue tabs")
+    p.add_argument("--bed", metavar="WxH", help="bed size in mm, overriding the preset (e.g. 300x200)")
+    p.add_argument("--reproducible", action="store_true", help="byte-identical output for identical input (no dates)")
+    p.add_argument("--no-preview", action="store_true", help="do not write sheets.png")
+    p.add_argument("--force", action="store_true", help="export even if the solve did not converge")
+    p.add_argument("--list-materials", action="store_true", help="list the built-in material presets and exit")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress display")
+    p.set_defaults(run=run)
+    return p
+
+
+def _parse_bed(text: str):
+    from .main import CliError
+    try:
+        w, h = (float(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise CliError(f"--bed: expected WIDTHxHEIGHT in mm, got {text!r}") from None
+    if not (w > 0 and h > 0):
+        raise CliError(f"--bed: sizes must be positive, got {text!r}")
+    return w, h
+
+
+def load_design(args, progress=None):
+    """The KirigamiResult to export: read a solved folder, or solve an OBJ / surface / the default."""
+    from ..errors import DesignError
+    from .main import CliError
+
+    source = Path(args.source) if args.source else None
+    if source is not None and args.surface:
+        raise CliError("give either a SOLVED_DIR / INPUT.obj or --surface, not both")
+    if source is not None and source.is_dir():
+        from ..io.solved import read_solved
+        return read_solved(source)
+    if source is not None:
+        if not source.is_file():
+            raise DesignError(f"{source}: no such file or folder")
+        from ..io.obj import read_quad_obj
+        design = read_quad_obj(source)
+    else:
+        from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
+        design = parse_surface(args.surface or DEFAULT_SURFACE)
+    try:
+        from .. import solve
+    except ImportError:
+        raise CliError("the solver (kirigami_fab.solve) is not available in this installation") from None
+    kwargs = {"sf": args.sf}
+    if progress is not None:
+        kwargs["progress"] = progress
+    return solve(design, kind=args.kind, **kwargs)
+
+
+def run(args) -> int:
+    from ..fabrication import export_sheets, list_materials, load_material
+    from .main import CliError
+
+    if args.list_materials:
+        for name in list_materials():
+            m = load_material(name)
+            print(f"{name:18s} {m.description}")
+        return 0
+    if not args.out:
+        raise CliError("--out: an output folder is required")
+    material = load_material(args.material)
+    changes = {}
+    if args.kerf_mode:
+        changes["kerf_compensation"] = args.kerf_mode
+    layout = {}
+    if args.glue_tabs is not None:
+        layout["glue_tabs"] = args.glue_tabs
+    if args.bed:
+        layout["bed_width"], layout["bed_height"] = _parse_bed(args.bed)
+    if layout:
+        changes["layout"] = layout
+    if changes:
+        material = material.with_options(**changes)
+    from ..fabrication.export import parse_formats
+    formats = parse_formats(args.formats)
+
+    quiet = args.quiet or not sys.stderr.isatty()
+
+    def progress(stage, fraction=None, *_):
+        if not quiet:
+            pct = f" {100 * fraction:3.0f}%" if isinstance(fraction, (int, float)) else ""
+            print(f"\rkirigami-fab export:{pct} {stage:40.40s}", end="", file=sys.stderr, flush=True)
+
+    result = load_design(args, progress=None if quiet else progress)
+    if not result.converged and not args.force:
+        failed = ", ".join(result.failed) or "unknown"
+        raise CliError(f"the design did not converge ({failed}); fix it or pass --force to export anyway")
+    manifest = export_sheets(result, material, args.out, formats=formats, reproducible=args.reproducible,
+                             progress=progress, preview=not args.no_preview)
+    if not quiet:
+        print(file=sys.stderr)
+    n = len(manifest["sheets"])
+    minutes = manifest["estimated_job_seconds"] / 60
+    print(f"{args.out}: {n} sheet(s), {len(manifest['parts'])} part(s), {material.name}, "
+          f"cut {manifest['through_cut_length_mm'] / 1000:.2f} m, total path {manifest['total_cut_length_mm'] / 1000:.2f} m, "
+          f"about {minutes:.1f} min of laser time")
+    return 0

@@ -1,0 +1,82 @@
+"""Base-mesh correspondence B -> B-bar (paper 4.1.3): auxiliary meshes C, C-bar with face centres,
+an expansion eta_l^2 per box face, constraints (4) and (5), solved by the same LM from an ARAP
+initial guess uniformly expanded so that the boxes start with a non-zero height."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..mesh.quadmesh import QuadMesh
+from .arap import arap
+from .energies.expansion import eta_target_block, expansion_block
+from .initialization import expansion_for_height
+from .energies.orthogonality import orthogonality_block
+from .lm import LeastSquaresProblem, levenberg_marquardt
+from .unknowns import Unknowns
+
+
+@dataclass(frozen=True)
+class Correspondence:
+    Bbar: np.ndarray       # (n, 2)
+    Cbar: np.ndarray       # (m, 2)
+    eta2: np.ndarray       # (m,) expansion of every face (0 for flat faces)
+    iterations: int
+    residual: float        # max |constraint| / mean edge length
+    seconds: float
+
+
+def signed_quad_areas(points2: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    p = points2[faces]
+    x, y = p[..., 0], p[..., 1]
+    return 0.5 * (x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y).sum(axis=1)
+
+
+def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *, height: float = 0.3,
+                        target_weight: float = 1e-2, minimal_height: bool = False, iterations: int = 15,
+                        backend: str = "auto", progress=None) -> Correspondence:
+    """Compute B-bar and eta^2 for a base mesh whose faces ``box_faces`` carry boxes.
+
+    ``height`` is the wished box height as a fraction of the mean edge length: it sets the target
+    expansion eta^2 of every box (Fig. 13) that the low-weight target term keeps the solution near.
+    With ``minimal_height`` the target is 0 (paper 5.1): boxes only as high as the surface needs.
+    """
+    V = np.asarray(base.vertices)
+    faces = base.faces
+    scale = base.mean_edge_length
+    flat_map = arap(V, base.triangles())
+    if signed_quad_areas(flat_map, faces).sum() < 0:
+        flat_map[:, 0] *= -1                       # M-bar faces must run counter-clockwise
+    has_box = np.zeros(base.n_faces, dtype=bool)
+    has_box[box_faces] = True
+    share = 2.0 if has_box.all() else 1.0           # B edges grow by eta_j^2 + eta_l^2
+    target_eta2 = expansion_for_height(scale, height * scale, sf[box_faces])
+    expansion = 1.0 + share * float(target_eta2.mean()) / scale
+    centre = flat_map.mean(axis=0)
+    Bbar0 = centre + expansion * (flat_map - centre)
+    Cbar0 = Bbar0[faces].mean(axis=1)
+
+    face_eta = np.full(base.n_faces, -1, dtype=np.int64)
+    face_eta[box_faces] = np.arange(len(box_faces))
+    growth = (np.linalg.norm(Bbar0[np.roll(faces, -1, 1)] - Bbar0[faces], axis=2)
+              - np.linalg.norm(V[np.roll(faces, -1, 1)] - V[faces], axis=2)).mean(axis=1) / share
+    eta0 = np.sqrt(np.maximum(growth[box_faces], 1e-3 * scale))
+
+    unknowns = Unknowns((("Bbar", base.n_vertices, 2), ("Cbar", base.n_faces, 2), ("eta", len(box_faces), 1)))
+    blocks = [expansion_block(unknowns, V, np.asarray(base.face_centroids), base.edges, base.edge_faces,
+                              face_eta, scale),
+              orthogonality_block(unknowns, base.edges, base.edge_faces, scale)]
+    blocks.append(eta_target_block(unknowns, 0.0 * target_eta2 if minimal_height else target_eta2, scale,
+                                   target_weight))
+    problem = LeastSquaresProblem(unknowns.size, blocks, [])
+    x0 = unknowns.pack(Bbar=Bbar0, Cbar=Cbar0, eta=eta0)
+    result = levenberg_marquardt(problem, x0, max_iterations=iterations, backend=backend, progress=progress,
+                                 cost_tol=0.5 * (1e-10) ** 2 * problem.n_nonlinear_rows)
+    Bbar = unknowns.view(result.x, "Bbar").copy()
+    eta = unknowns.view(result.x, "eta")[:, 0]
+    eta2 = np.zeros(base.n_faces)
+    eta2[box_faces] = eta**2
+    r = blocks[0].evaluate(result.x).r
+    return Correspondence(Bbar=Bbar, Cbar=unknowns.view(result.x, "Cbar").copy(), eta2=eta2,
+                          iterations=result.iterations, residual=float(np.abs(r).max()),
+                          seconds=result.seconds["total"])

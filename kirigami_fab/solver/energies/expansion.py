@@ -1,0 +1,92 @@
+"""Base-mesh correspondence, constraint (4) of the paper (4.1.3): every face grows by eta^2 on
+all four sides, so across the edge w_i w_k = f_j n f_l both diagonals of the auxiliary mesh C
+expand by eta_j^2 + eta_l^2:
+
+    |c_j - c_l| + eta_j^2 + eta_l^2 - |cbar_j - cbar_l| = 0      (face centres)
+    |w_i - w_k| + eta_j^2 + eta_l^2 - |wbar_i - wbar_k| = 0      (the edge)
+
+A boundary edge of a box grows by 2 eta_j^2 in B (the missing neighbour is a box like it) and by
+eta_j^2 in CB (the missing neighbour would be flat); a flat face's boundary edge gives no row.
+Flat faces have eta = 0.
+Unknowns: ``Bbar`` (n, 2), ``Cbar`` (m, 2), ``eta`` (boxes, 1).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..blocks import Jacobian, NonlinearBlock
+from ..unknowns import Unknowns
+
+
+def _unit_and_length(d):
+    length = np.linalg.norm(d, axis=1)
+    return d / np.maximum(length, 1e-300)[:, None], length
+
+
+def expansion_block(unknowns: Unknowns, B: np.ndarray, centroids: np.ndarray, edges: np.ndarray,
+                    edge_faces: np.ndarray, face_eta: np.ndarray, scale: float) -> NonlinearBlock:
+    """``face_eta`` (m,) index into the ``eta`` block, -1 for flat faces."""
+    inner = (edge_faces >= 0).all(axis=1)
+    j = np.where(edge_faces[:, 0] >= 0, edge_faces[:, 0], edge_faces[:, 1])
+    l = np.where(inner, edge_faces[:, 1], -1)
+    eta_j = face_eta[j]
+    eta_l = np.where(inner, face_eta[np.maximum(l, 0)], -1)
+    # multiplicities: a boundary edge counts its face twice
+    all_boxes = bool((face_eta >= 0).all())
+    mult_j = np.where(eta_j >= 0, np.where(inner, 1.0, 2.0 if all_boxes else 1.0), 0.0)
+    mult_l = np.where(eta_l >= 0, 1.0, 0.0)
+    row_weight = np.where(~inner & (eta_j < 0), 0.0, 1.0)  # flat face on the boundary: unconstrained
+    row_weight = np.concatenate([row_weight, np.ones(int(inner.sum()))])
+    eta_cols_j = unknowns.columns("eta", np.maximum(eta_j, 0))[:, 0]
+    eta_cols_l = unknowns.columns("eta", np.maximum(eta_l, 0))[:, 0]
+
+    rest_edge = np.linalg.norm(B[edges[:, 1]] - B[edges[:, 0]], axis=1)
+    ji, li = j[inner], l[inner]
+    rest_centre = np.linalg.norm(centroids[ji] - centroids[li], axis=1)
+    n_e, n_c = len(edges), int(inner.sum())
+    w_i = unknowns.columns("Bbar", edges[:, 0])
+    w_k = unknowns.columns("Bbar", edges[:, 1])
+    c_j = unknowns.columns("Cbar", ji)
+    c_l = unknowns.columns("Cbar", li)
+    # rows: edges first, then face-centre diagonals of inner edges; 6 entries each
+    cols_edges = np.concatenate([w_i, w_k, eta_cols_j[:, None], eta_cols_l[:, None]], axis=1)
+    cols_centres = np.concatenate([c_j, c_l, eta_cols_j[inner, None], eta_cols_l[inner, None]], axis=1)
+    cols = np.concatenate([cols_edges, cols_centres]).ravel()
+    rows = np.repeat(np.arange(n_e + n_c), 6)
+
+    def evaluate(x: np.ndarray) -> Jacobian:
+        Bbar = unknowns.view(x, "Bbar")
+        Cbar = unknowns.view(x, "Cbar")
+        eta = unknowns.view(x, "eta")[:, 0]
+        ej = np.where(eta_j >= 0, eta[np.maximum(eta_j, 0)], 0.0)
+        el = np.where(eta_l >= 0, eta[np.maximum(eta_l, 0)], 0.0)
+        grow = mult_j * ej**2 + mult_l * el**2
+        u_e, len_e = _unit_and_length(Bbar[edges[:, 1]] - Bbar[edges[:, 0]])
+        u_c, len_c = _unit_and_length(Cbar[li] - Cbar[ji])
+        r = np.concatenate([rest_edge + grow - len_e, rest_centre + grow[inner] - len_c]) * row_weight / scale
+        d_eta = np.column_stack([2 * mult_j * ej, 2 * mult_l * el])
+        vals_e = np.concatenate([u_e, -u_e, d_eta], axis=1)             # d/dw_i = +u (length grows with -w_i)
+        vals_c = np.concatenate([u_c, -u_c, d_eta[inner]], axis=1)
+        vals = np.concatenate([vals_e, vals_c]) * (row_weight / scale)[:, None]
+        return Jacobian(r, rows, cols, vals.ravel())
+
+    return NonlinearBlock("expansion", n_e + n_c, evaluate)
+
+
+def eta_target_block(unknowns: Unknowns, target_eta2: np.ndarray, scale: float, weight: float) -> NonlinearBlock:
+    """Low-weight pull of every eta^2 towards a target, r = sqrt(w) (eta^2 - target) / s.
+
+    Constraints (4)-(5) leave the overall expansion free (any larger B-bar fits too); this term
+    fixes it at the box size the user asked for. A target of 0 is the paper's minimal-height
+    term sum eta_l^2 (5.1, Fig. 15).
+    """
+    w = np.sqrt(weight) / scale
+    n_eta = len(target_eta2)
+    cols = unknowns.columns("eta", np.arange(n_eta))[:, 0]
+    rows = np.arange(n_eta)
+
+    def evaluate(x: np.ndarray) -> Jacobian:
+        eta = unknowns.view(x, "eta")[:, 0]
+        return Jacobian(w * (eta**2 - target_eta2), rows, cols, 2 * w * eta)
+
+    return NonlinearBlock("eta_target", n_eta, evaluate)

@@ -1,0 +1,97 @@
+"""Sparse SPD solvers behind one interface: analyse(pattern) once, then factor(values) and
+solve(b) every LM trial (numerics.md: CHOLMOD through cvxopt's wheel is the portable fast
+choice; SciPy's SuperLU with a symmetric ordering is the zero-dependency fallback)."""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..errors import SolverError
+
+
+class CholmodSolver:
+    """CHOLMOD (cvxopt) on the lower triangle of a fixed pattern; symbolic analysis reused."""
+
+    name = "cholmod"
+
+    def __init__(self, pattern: sp.csc_matrix):
+        import cvxopt
+        import cvxopt.cholmod
+
+        self._cvxopt = cvxopt
+        self._cholmod = cvxopt.cholmod
+        lower = sp.tril(pattern, format="csc")
+        lower.sort_indices()
+        self.n = pattern.shape[0]
+        # positions of the lower triangle inside the full pattern's data (both canonical CSC)
+        full = pattern.copy()
+        full.data = np.arange(full.nnz, dtype=np.float64)
+        self._take = sp.tril(full, format="csc")
+        self._take.sort_indices()
+        self._take = self._take.data.astype(np.int64)
+        self._rows = cvxopt.matrix(lower.indices.astype(np.int64))
+        self._cols = cvxopt.matrix(np.repeat(np.arange(self.n, dtype=np.int64), np.diff(lower.indptr)))
+        self._matrix(np.ones(pattern.nnz))
+        cvxopt.cholmod.options["supernodal"] = 2
+        self._factor = cvxopt.cholmod.symbolic(self._A)
+
+    def _matrix(self, data):
+        self._A = self._cvxopt.spmatrix(self._cvxopt.matrix(np.ascontiguousarray(data[self._take])),
+                                        self._rows, self._cols, (self.n, self.n))
+
+    def factor(self, data: np.ndarray) -> None:
+        self._matrix(data)
+        try:
+            self._cholmod.numeric(self._A, self._factor)
+        except ArithmeticError as exc:
+            raise np.linalg.LinAlgError(f"CHOLMOD: matrix not positive definite ({exc})") from None
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        rhs = self._cvxopt.matrix(np.ascontiguousarray(b, dtype=np.float64))
+        self._cholmod.solve(self._factor, rhs)
+        return np.asarray(rhs).ravel()
+
+
+class SuperLUSolver:
+    """SciPy SuperLU with MMD on A^T+A and symmetric mode (never the default COLAMD)."""
+
+    name = "superlu"
+
+    def __init__(self, pattern: sp.csc_matrix):
+        self.pattern = pattern.copy()
+
+    def factor(self, data: np.ndarray) -> None:
+        self.pattern.data = data
+        try:
+            self._lu = spla.splu(self.pattern, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                 options={"SymmetricMode": True})
+        except RuntimeError as exc:
+            raise np.linalg.LinAlgError(f"SuperLU: {exc}") from None
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return self._lu.solve(b)
+
+
+BACKENDS = {"cholmod": CholmodSolver, "superlu": SuperLUSolver}
+
+
+def available_backends() -> list[str]:
+    out = []
+    try:
+        import cvxopt.cholmod  # noqa: F401
+        out.append("cholmod")
+    except ImportError:
+        pass
+    out.append("superlu")
+    return out
+
+
+def make_solver(pattern: sp.csc_matrix, backend: str = "auto"):
+    if backend == "auto":
+        backend = available_backends()[0]
+    if backend not in BACKENDS:
+        raise SolverError(f"unknown linear solver {backend!r}; available: {', '.join(available_backends())}")
+    if backend not in available_backends():
+        raise SolverError(f"linear solver {backend!r} is not installed (pip install cvxopt)")
+    return BACKENDS[backend](pattern)

@@ -1,0 +1,209 @@
+"""Sparse Levenberg-Marquardt (Madsen, Nielsen, Tingleff 2004, section 3.2).
+
+Normal equations (J^T J + mu I) h = -J^T r on a pattern fixed once per problem: the sparsity of
+J^T J comes from the topology (SciPy drops entries that cancel to 0, which would change the
+pattern between iterations), and the constant part A^T A of the linear blocks is computed once.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+
+from .blocks import LinearBlock, NonlinearBlock
+from .linalg import make_solver
+
+_TINY = 1e-300  # keeps structural entries that cancel to exactly 0 in the fixed pattern
+
+
+@dataclass
+class LMResult:
+    x: np.ndarray
+    cost: float
+    iterations: int
+    converged: bool
+    message: str
+    history: list = field(default_factory=list)
+    residual_by_block: dict = field(default_factory=dict)
+    seconds: dict = field(default_factory=dict)
+    backend: str = ""
+
+
+class LeastSquaresProblem:
+    """Sum of squares of nonlinear and linear residual blocks over one unknown vector."""
+
+    def __init__(self, n_unknowns: int, nonlinear: Sequence[NonlinearBlock], linear: Sequence[LinearBlock]):
+        self.n = n_unknowns
+        self.nonlinear = list(nonlinear)
+        self.linear = [b for b in linear if b.n_rows]
+        self.n_nonlinear_rows = sum(b.n_rows for b in self.nonlinear)
+        if self.linear:
+            self.A = sp.vstack([b.A for b in self.linear]).tocsr()
+            self.b = np.concatenate([b.b for b in self.linear])
+        else:
+            self.A = sp.csr_matrix((0, n_unknowns))
+            self.b = np.zeros(0)
+        self.AtA = (self.A.T @ self.A).tocsc()
+        self.linear_factor = 1.0   # scales every linear block (penalty continuation)
+
+    @property
+    def A_eff(self):
+        return self.A * self.linear_factor
+
+    @property
+    def AtA_eff(self):
+        return self.AtA * self.linear_factor**2
+
+    def evaluate(self, x: np.ndarray):
+        """Residuals (nonlinear, linear) and the nonlinear Jacobian (csr)."""
+        rs, rows, cols, vals = [], [], [], []
+        offset = 0
+        for block in self.nonlinear:
+            jac = block.evaluate(x)
+            rs.append(jac.r)
+            rows.append(jac.rows + offset)
+            cols.append(jac.cols)
+            vals.append(jac.vals)
+            offset += block.n_rows
+        if rs:
+            J = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                              shape=(offset, self.n))
+            r = np.concatenate(rs)
+        else:
+            J, r = sp.csr_matrix((0, self.n)), np.zeros(0)
+        return r, self.linear_factor * (self.A @ x - self.b), J
+
+    def cost(self, x: np.ndarray) -> float:
+        r_nl, r_lin, _ = self.evaluate(x)
+        return 0.5 * (r_nl @ r_nl + r_lin @ r_lin)
+
+    def residual_by_block(self, x: np.ndarray) -> dict:
+        out = {}
+        for block in self.nonlinear:
+            r = block.evaluate(x).r
+            out[block.name] = float(np.sqrt(r @ r))
+        for block in self.linear:
+            r = self.linear_factor * block.residual(x)
+            out[block.name] = float(np.sqrt(r @ r))
+        return out
+
+
+def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_iterations: int = 30,
+                        tau: float = 1e-6, gradient_tol: float = 1e-14, step_tol: float = 1e-13,
+                        cost_tol: float = 0.0, backend: str = "auto",
+                        progress: Callable[[int, float, float], None] | None = None,
+                        stop: Callable[[np.ndarray], bool] | None = None,
+                        penalty_decay: float = 1.0, penalty_floor: float = 1.0) -> LMResult:
+    """Minimise 1/2 |r(x)|^2. ``stop(x)`` ends the iteration early when the caller is satisfied.
+
+    With ``penalty_decay`` < 1 the linear blocks (soft regularisers) are scaled down by that factor
+    after every accepted step, to at least ``penalty_floor``: the regularisers shape the first steps
+    and the last ones satisfy the nonlinear constraints (isometry) to solver precision.
+    """
+    timings = {"assemble": 0.0, "factor": 0.0, "analyse": 0.0}
+    x = np.array(x0, dtype=np.float64)
+    t0 = time.perf_counter()
+    r_nl, r_lin, J = problem.evaluate(x)
+    structure = J.copy()
+    structure.data = np.ones_like(structure.data)
+    pattern = (structure.T @ structure).tocsc() + abs(problem.AtA) + sp.identity(problem.n, format="csc")
+    pattern = pattern.tocsc()
+    pattern.sort_indices()
+    pattern.data[:] = _TINY
+    diagonal_index = _diagonal_positions(pattern)
+    t1 = time.perf_counter()
+    solver = make_solver(pattern, backend)
+    timings["analyse"] = time.perf_counter() - t1
+    timings["assemble"] += t1 - t0
+
+    def normal_matrix(J):
+        N = (J.T @ J).tocsc() + problem.AtA_eff + pattern
+        N.sort_indices()
+        if N.nnz != pattern.nnz:
+            raise RuntimeError("normal-matrix pattern changed between iterations")
+        return N
+
+    def gradient(r_nl, r_lin, J):
+        return J.T @ r_nl + problem.A_eff.T @ r_lin
+
+    cost = 0.5 * (r_nl @ r_nl + r_lin @ r_lin)
+    N = normal_matrix(J)
+    g = gradient(r_nl, r_lin, J)
+    mu = tau * float(N.data[diagonal_index].max())
+    mu_floor = 1e-15 * float(N.data[diagonal_index].max())
+    nu = 2.0
+    history = [cost]
+    message = "maximum number of iterations reached"
+    converged = False
+    iterations = 0
+    if stop is not None and stop(x):
+        converged, message = True, "initial guess satisfies the tolerances"
+        max_iterations = 0
+    while iterations < max_iterations:
+        if np.abs(g).max() <= gradient_tol:
+            converged, message = True, "gradient below tolerance"
+            break
+        data = N.data.copy()
+        data[diagonal_index] += mu
+        t = time.perf_counter()
+        try:
+            solver.factor(data)
+            h = solver.solve(-g)
+        except np.linalg.LinAlgError:
+            mu *= nu
+            nu *= 2
+            timings["factor"] += time.perf_counter() - t
+            continue
+        timings["factor"] += time.perf_counter() - t
+        if np.linalg.norm(h) <= step_tol * (np.linalg.norm(x) + step_tol):
+            converged, message = True, "step below tolerance"
+            break
+        x_new = x + h
+        t = time.perf_counter()
+        r_nl_new, r_lin_new, J_new = problem.evaluate(x_new)
+        cost_new = 0.5 * (r_nl_new @ r_nl_new + r_lin_new @ r_lin_new)
+        predicted = 0.5 * h @ (mu * h - g)
+        rho = (cost - cost_new) / predicted if predicted > 0 else -1.0
+        iterations += 1
+        if rho > 0 and np.isfinite(cost_new):
+            x, cost, r_nl, r_lin, J = x_new, cost_new, r_nl_new, r_lin_new, J_new
+            if penalty_decay < 1.0 and problem.linear_factor > penalty_floor:
+                problem.linear_factor = max(problem.linear_factor * penalty_decay, penalty_floor)
+                r_lin = problem.linear_factor * (problem.A @ x - problem.b)
+                cost = 0.5 * (r_nl @ r_nl + r_lin @ r_lin)
+            N = normal_matrix(J)
+            g = gradient(r_nl, r_lin, J)
+            mu = max(mu * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), mu_floor)
+            nu = 2.0
+            accepted = True
+        else:
+            mu *= nu
+            nu *= 2.0
+            accepted = False
+        timings["assemble"] += time.perf_counter() - t
+        history.append(cost)
+        if progress is not None:
+            progress(iterations, cost, mu)
+        if accepted and cost <= cost_tol:
+            converged, message = True, "cost below tolerance"
+            break
+        if accepted and stop is not None and stop(x):
+            converged, message = True, "tolerances met"
+            break
+    timings["total"] = time.perf_counter() - t0
+    return LMResult(x=x, cost=cost, iterations=iterations, converged=converged, message=message,
+                    history=history, residual_by_block=problem.residual_by_block(x), seconds=timings,
+                    backend=solver.name)
+
+
+def _diagonal_positions(csc: sp.csc_matrix) -> np.ndarray:
+    """Index into csc.data of every diagonal entry (all present)."""
+    n = csc.shape[0]
+    cols = np.repeat(np.arange(n), np.diff(csc.indptr))
+    pos = np.flatnonzero(csc.indices == cols)
+    if len(pos) != n:
+        raise RuntimeError("pattern lacks diagonal entries")
+    return pos

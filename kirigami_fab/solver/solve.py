@@ -1,0 +1,133 @@
+"""solve(): design -> topology -> base correspondence -> initial M, M-bar -> sparse LM -> verified result."""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..errors import DesignError
+from ..mesh.quadmesh import QuadMesh
+from ..mesh.surfaces import DesignSurface
+from ..result import KirigamiResult
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from ..topology import build_topology
+from ..mesh.combinatorics import polyline_triples
+from .correspondence import base_correspondence
+from .energies.closure import closure_block
+from .energies.fairness import fairness_block, hole_centre_operator
+from .energies.isometry import isometry_block
+from .energies.proximity import proximity_block
+from .initialization import initial_kirigami
+from .lm import LeastSquaresProblem, levenberg_marquardt
+from .unknowns import Unknowns
+from .verify import edge_length_error, face_planarity, verify
+
+ProgressCallback = Callable[[str, int, float], None]
+
+
+def _as_base(design) -> tuple[QuadMesh, tuple]:
+    """The base mesh and the reference surface (vertices, triangles) for Pr-Err."""
+    if isinstance(design, DesignSurface):
+        return design.base_mesh(), design.reference_triangles()
+    if isinstance(design, (str, Path)):
+        from ..io.obj import read_quad_obj
+        design = read_quad_obj(design)
+    if isinstance(design, QuadMesh):
+        return design, (np.asarray(design.vertices), design.triangles())
+    raise DesignError(f"cannot solve a {type(design).__name__}; give a QuadMesh, a DesignSurface or an OBJ path")
+
+
+def _per_face(value, n_faces: int, name: str) -> np.ndarray:
+    array = np.broadcast_to(np.asarray(value, dtype=np.float64), (n_faces,)) if np.ndim(value) == 0 \
+        else np.asarray(value, dtype=np.float64)
+    if array.shape != (n_faces,):
+        raise DesignError(f"{name} must be a number or one value per base face ({n_faces}), got shape {array.shape}")
+    bad = np.flatnonzero(~np.isfinite(array) | (array < 0) | (array > 1))
+    if len(bad):
+        raise DesignError(f"{name} of face {bad[0]} is {array[bad[0]]}; expected 0 <= {name} <= 1")
+    return np.array(array)
+
+
+def solve(design, kind: str = "B", *, sf=0.5, w_fair: float = 1e-4, w_prox: float = 1e-2,
+          iterations: int = 30, height: float = 0.3, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
+          penalty_decay: float = 0.5, penalty_floor: float = 1e-3,
+          backend: str = "auto", tolerances: Tolerances = DEFAULT_TOLERANCES,
+          progress: ProgressCallback | None = None) -> KirigamiResult:
+    """Compute a box kirigami M and its unfolding M-bar from a quad base mesh or a built-in surface.
+
+    kind "B" or "CB"; ``sf`` top-size factor (number or one per base face); ``w_fair`` fairness
+    weight (dimensionless: residuals are scaled by the mean edge length); ``w_prox`` weight of
+    the base vertices' distance to the reference tangent planes; ``height`` the wished box height
+    as a fraction of the mean edge length (``minimal_height``: as low as the surface allows). The result is verified a posteriori;
+    ``result.converged`` is true only when every tolerance holds (``result.failed`` says which not).
+    """
+    start = time.perf_counter()
+    for name, value, low in (("w_fair", w_fair, 0.0), ("w_prox", w_prox, 0.0)):
+        if not (np.isfinite(value) and value >= low):
+            raise DesignError(f"{name} must be a non-negative number, got {value}")
+    if not (np.isfinite(height) and height > 0.0):
+        raise DesignError(f"height must be a positive fraction of the edge length, got {height}")
+    if not (isinstance(iterations, (int, np.integer)) and iterations >= 0):
+        raise DesignError(f"iterations must be a non-negative whole number, got {iterations}")
+    base, reference = _as_base(design)
+    sf = _per_face(sf, base.n_faces, "sf")
+    topology = build_topology(base, kind, cb_parity=cb_parity)
+
+    def report(stage):
+        return None if progress is None else (lambda k, cost, mu: progress(stage, k, cost))
+
+    corr = base_correspondence(base, topology.box_faces, sf, height=height, minimal_height=minimal_height,
+                               backend=backend,
+                               progress=report("correspondence"))
+    B = np.asarray(base.vertices)
+    M0, Mbar0 = initial_kirigami(topology, base.faces, B, corr.Bbar, corr.eta2, sf)
+
+    classes = topology.closing_classes if merge_closing else np.arange(topology.n_vertices)
+    n_classes = int(classes.max()) + 1
+    counts = np.bincount(classes, minlength=n_classes)
+    M_class0 = np.zeros((n_classes, 3))
+    np.add.at(M_class0, classes, M0)
+    M_class0 /= counts[:, None]
+
+    unknowns = Unknowns((("M", n_classes, 3), ("Mbar", topology.n_vertices, 2)))
+    scale = base.mean_edge_length
+    rep = topology.base_vertex_class
+    nonlinear = [isometry_block(unknowns, topology.faces, classes, scale)]
+    linear = [
+        closure_block(unknowns, topology.closing_pairs, classes, scale),
+        fairness_block(unknowns, polyline_triples(base), classes[rep], topology.base_vertex, base.n_vertices,
+                       scale, w_fair),
+        proximity_block(unknowns, classes[rep], B, np.asarray(base.vertex_normals), scale, w_prox),
+    ]
+    problem = LeastSquaresProblem(unknowns.size, nonlinear, linear)
+    x0 = unknowns.pack(M=M_class0, Mbar=Mbar0)
+    edges = topology.edges
+
+    def positions(x):
+        return unknowns.view(x, "M")[classes], unknowns.view(x, "Mbar")
+
+    def satisfied(x) -> bool:
+        M, Mbar = positions(x)
+        if edge_length_error(M, Mbar, edges) > 0.1 * tolerances.l_err:
+            return False
+        return float(face_planarity(M, topology.faces, scale).max()) <= 0.1 * tolerances.planarity_max
+
+    lm = levenberg_marquardt(problem, x0, max_iterations=iterations, backend=backend,
+                             progress=report("optimisation"), stop=satisfied,
+                             penalty_decay=penalty_decay, penalty_floor=penalty_floor)
+    M, Mbar = positions(lm.x)
+    M, Mbar = np.array(M), np.array(Mbar)
+    metrics, failed, planarity = verify(M, Mbar, topology, base.faces, reference, tolerances)
+    Bbar = hole_centre_operator(topology.base_vertex, base.n_vertices) @ Mbar
+    seconds = time.perf_counter() - start
+    parameters = {"type": topology.kind, "sf": float(sf.mean()) if np.ptp(sf) == 0 else sf.tolist(),
+                  "w_fair": w_fair, "w_prox": w_prox, "height": height, "minimal_height": minimal_height, "cb_parity": cb_parity,
+                  "iterations_max": iterations, "penalty_decay": penalty_decay, "penalty_floor": penalty_floor, "backend": lm.backend, "lm_message": lm.message,
+                  "correspondence_iterations": corr.iterations, "correspondence_residual": corr.residual,
+                  "timings": {k: round(v, 4) for k, v in lm.seconds.items()},
+                  "residual_by_block": lm.residual_by_block}
+    return KirigamiResult(topology=topology, base=base, M=M, Mbar=Mbar, B=M[rep], Bbar=Bbar, metrics=metrics,
+                          converged=not failed, failed=failed, iterations=lm.iterations, seconds=seconds,
+                          parameters=parameters, history=tuple(lm.history), face_planarity=planarity)

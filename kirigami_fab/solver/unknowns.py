@@ -1,0 +1,42 @@
+"""Unknowns addressed by name: each name is an (count, dim) block of the vector x."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Unknowns:
+    """Layout of the unknown vector, e.g. ``Unknowns((("M", n, 3), ("Mbar", V, 2)))``."""
+
+    blocks: tuple[tuple[str, int, int], ...]
+
+    @cached_property
+    def _offsets(self) -> dict[str, tuple[int, int, int]]:
+        out, offset = {}, 0
+        for name, count, dim in self.blocks:
+            out[name] = (offset, count, dim)
+            offset += count * dim
+        return out
+
+    @property
+    def size(self) -> int:
+        return sum(count * dim for _, count, dim in self.blocks)
+
+    def view(self, x: np.ndarray, name: str) -> np.ndarray:
+        """(count, dim) view of block ``name`` in x."""
+        offset, count, dim = self._offsets[name]
+        return x[offset:offset + count * dim].reshape(count, dim)
+
+    def columns(self, name: str, items: np.ndarray) -> np.ndarray:
+        """(k, dim) column indices of the given items of block ``name``."""
+        offset, _, dim = self._offsets[name]
+        return offset + np.asarray(items, dtype=np.int64)[..., None] * dim + np.arange(dim)
+
+    def pack(self, **arrays) -> np.ndarray:
+        x = np.zeros(self.size)
+        for name, value in arrays.items():
+            self.view(x, name)[...] = np.asarray(value).reshape(self.view(x, name).shape)
+        return x

@@ -1,0 +1,134 @@
+"""A-posteriori verification (paper Fig. 17 error measures, closure, a cuttable unfolding)."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..result import Metrics
+from ..tolerances import Tolerances
+from ..topology.model import TOP, KirigamiTopology
+
+
+def edge_length_error(M: np.ndarray, Mbar: np.ndarray, edges: np.ndarray) -> float:
+    """Relative L2 error of edge lengths ||L_bar - L|| / ||L|| (Fig. 17)."""
+    L = np.linalg.norm(M[edges[:, 1]] - M[edges[:, 0]], axis=1)
+    Lbar = np.linalg.norm(Mbar[edges[:, 1]] - Mbar[edges[:, 0]], axis=1)
+    return float(np.linalg.norm(Lbar - L) / max(np.linalg.norm(L), 1e-300))
+
+
+def face_planarity(M: np.ndarray, faces: np.ndarray, mean_edge: float) -> np.ndarray:
+    """(F,) distance between the two diagonals of each face / mean edge length (Fig. 17).
+
+    Parallel diagonals (a collapsed face) measure the distance of a point to the other line.
+    """
+    p = M[faces]
+    d1 = p[:, 2] - p[:, 0]
+    d2 = p[:, 3] - p[:, 1]
+    n = np.cross(d1, d2)
+    norm = np.linalg.norm(n, axis=1)
+    w = p[:, 1] - p[:, 0]
+    skew = np.abs(np.einsum("ij,ij->i", w, n)) / np.maximum(norm, 1e-300)
+    d1n = np.linalg.norm(d1, axis=1)
+    line = np.linalg.norm(np.cross(w, d1), axis=1) / np.maximum(d1n, 1e-300)
+    parallel = norm <= 1e-9 * np.maximum(d1n * np.linalg.norm(d2, axis=1), 1e-300)
+    return np.where(parallel, np.where(d1n > 0, line, 0.0), skew) / mean_edge
+
+
+def quad_signed_areas(Mbar: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    p = Mbar[faces]
+    x, y = p[..., 0], p[..., 1]
+    return 0.5 * (x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y).sum(axis=1)
+
+
+def flipped_faces(Mbar: np.ndarray, faces: np.ndarray, zero: float) -> np.ndarray:
+    """(F,) bool: face of M-bar clockwise or self-intersecting (two reflex corners: a bow-tie).
+
+    Collapsed faces (zero area with coincident corners, as pyramid tops) are not flips.
+    """
+    p = Mbar[faces]
+    a = np.roll(p, -1, axis=1) - p
+    b = np.roll(p, 1, axis=1) - p
+    corner = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]      # > 0 at a convex corner of a CCW face
+    area = quad_signed_areas(Mbar, faces)
+    collapsed = (np.roll(faces, -1, axis=1) == faces).any(axis=1) & (np.abs(area) <= zero)
+    return ~collapsed & ((area <= zero) | ((corner < -zero).sum(axis=1) >= 2))
+
+
+def overlapping_pairs(Mbar: np.ndarray, faces: np.ndarray, relative: float = 1e-6) -> np.ndarray:
+    """(k, 2) pairs of M-bar faces whose interiors overlap by more than ``relative`` of the smaller."""
+    import shapely
+
+    polys = shapely.make_valid(shapely.polygons(Mbar[faces]))
+    areas = shapely.area(polys)
+    valid = areas > 0
+    index = np.flatnonzero(valid)
+    tree = shapely.STRtree(polys[index])
+    a, b = tree.query(polys[index], predicate="intersects")
+    a, b = index[a], index[b]
+    keep = a < b
+    a, b = a[keep], b[keep]
+    if len(a) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    shared = shapely.area(shapely.intersection(polys[a], polys[b], grid_size=None))
+    bad = shared > relative * np.minimum(areas[a], areas[b])
+    return np.column_stack([a[bad], b[bad]])
+
+
+def box_heights(M: np.ndarray, topology: KirigamiTopology, base_faces: np.ndarray) -> np.ndarray:
+    """(boxes,) height of the box-top centroid over the plane of its base face (signed)."""
+    tops = topology.faces[topology.face_kind == TOP]
+    fb = topology.face_base[topology.face_kind == TOP]
+    rep = topology.base_vertex_class
+    base = M[rep[base_faces[fb]]]
+    n = np.cross(base[:, 2] - base[:, 0], base[:, 3] - base[:, 1])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    return np.einsum("ij,ij->i", M[tops].mean(axis=1) - base.mean(axis=1), n)
+
+
+def surface_distances(points: np.ndarray, reference) -> np.ndarray:
+    """Distance of points to the reference triangle mesh ``(vertices, triangles)``."""
+    import trimesh
+
+    vertices, triangles = reference
+    mesh = trimesh.Trimesh(vertices, triangles, process=False)
+    _, distance, _ = trimesh.proximity.closest_point(mesh, points)
+    return np.asarray(distance)
+
+
+def verify(M, Mbar, topology: KirigamiTopology, base_faces: np.ndarray, reference, tolerances: Tolerances):
+    """Return (Metrics, failed tuple of names, per-face planarity)."""
+    edges = topology.edges
+    L = np.linalg.norm(M[edges[:, 1]] - M[edges[:, 0]], axis=1)
+    mean_edge = float(L[L > 0].mean())
+    planarity = face_planarity(M, topology.faces, mean_edge)
+    B = M[topology.base_vertex_class]
+    ref_vertices = np.asarray(reference[0])
+    diag = float(np.linalg.norm(ref_vertices.max(axis=0) - ref_vertices.min(axis=0)))
+    surface = surface_distances(B, reference) / diag
+    pairs = topology.closing_pairs
+    closure = np.linalg.norm(M[pairs[:, 0]] - M[pairs[:, 1]], axis=1) / mean_edge if len(pairs) else np.zeros(1)
+    zero = tolerances.zero_area * mean_edge**2
+    flips = int(flipped_faces(Mbar, topology.faces, zero).sum())
+    overlaps = len(overlapping_pairs(Mbar, topology.faces))
+    heights = box_heights(M, topology, base_faces) / mean_edge
+    metrics = Metrics(
+        l_err=edge_length_error(M, Mbar, edges), planarity_max=float(planarity.max()),
+        planarity_avg=float(planarity.mean()), surface_err_max=float(surface.max()),
+        surface_err_avg=float(surface.mean()), closure_max=float(closure.max()), flipped_faces=flips,
+        overlapping_pairs=overlaps, box_height_min=float(heights.min()) if len(heights) else 0.0,
+        box_height_max=float(heights.max()) if len(heights) else 0.0)
+    failed = []
+    if not metrics.l_err <= tolerances.l_err:
+        failed.append(f"L-Err {metrics.l_err:.2e} > {tolerances.l_err:.0e}")
+    if not metrics.planarity_max <= tolerances.planarity_max:
+        failed.append(f"Pl-Err {metrics.planarity_max:.2e} > {tolerances.planarity_max:.0e}")
+    if not metrics.closure_max <= tolerances.closure:
+        failed.append(f"closure {metrics.closure_max:.2e} > {tolerances.closure:.0e}")
+    if not metrics.surface_err_max <= tolerances.surface_err_max:
+        failed.append(f"Pr-Err {metrics.surface_err_max:.2e} > {tolerances.surface_err_max:.0e}")
+    if flips:
+        failed.append(f"{flips} flipped faces in the unfolding")
+    if overlaps:
+        failed.append(f"{overlaps} overlapping face pairs in the unfolding")
+    if len(heights) and not metrics.box_height_min > tolerances.min_box_height:
+        failed.append(f"box height {metrics.box_height_min:.2e} <= {tolerances.min_box_height:.0e} of the edge length")
+    return metrics, tuple(failed), planarity
