@@ -60,4 +60,6 @@ def export_step(obj, out_dir: str, material=None, *, fused: bool = False, reprod
     result = _result(obj, force)
     folder = _folder(out_dir)
     entry = write_step(result, material or obj.Material, folder, fused=fused, reproducible=reproducible)
-    return [p if os.path.isabs(p) else os.path.join(folder, p) for p in map(str, entry["files"])]
+    files = entry["files"]                      # {"folded": "folded.step", "flat": ...}
+    names = files.values() if isinstance(files, dict) else files
+    return [os.path.join(folder, str(name)) for name in names]

@@ -279,6 +279,7 @@ class UnfoldingFeature:
     def __init__(self, obj):
         obj.Proxy = self
         self.Type = self.TYPE
+        self._built = None
         self.ensure_properties(obj)
 
     def ensure_properties(self, obj):
@@ -294,6 +295,9 @@ class UnfoldingFeature:
         parent = obj.Kirigami
         if not is_kirigami(parent):
             raise ValueError(f"{obj.Label}: Kirigami must link a Kirigami object")
+        built = (parent.Name, parent.SolveKey)
+        if built == getattr(self, "_built", None) and not obj.Shape.isNull():
+            return                  # the parent only folded: the flat sheet is unchanged
         result = parent.Proxy.result(parent)
         shape = kirigami_wb_shapes.quads_shape(result.Mbar3, result.faces)
         placement = obj.Placement
@@ -304,9 +308,11 @@ class UnfoldingFeature:
         obj.SheetWidth = box.XLength
         obj.SheetHeight = box.YLength
         obj.Holes = len(result.topology.holes)
+        self._built = (parent.Name, parent.SolveKey)
 
     def onDocumentRestored(self, obj):
         self.Type = self.TYPE
+        self._built = None
         self.ensure_properties(obj)
 
     def dumps(self):
@@ -314,6 +320,7 @@ class UnfoldingFeature:
 
     def loads(self, state):
         self.Type = self.TYPE
+        self._built = None
         return None
 
     __getstate__ = dumps
