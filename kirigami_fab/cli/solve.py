@@ -1,0 +1,94 @@
+"""``kirigami-fab solve (INPUT.obj | --surface NAME) --type B|CB --out DIR``."""
+from __future__ import annotations
+
+import sys
+
+
+def add_design_arguments(parser) -> None:
+    """Design and solver options shared by ``solve`` and ``export``."""
+    parser.add_argument("--surface", metavar="NAME[:k=v,...]",
+                        help="built-in design surface, e.g. enneper:n=16,size=200 (default when no INPUT)")
+    parser.add_argument("--type", default="B", choices=["B", "CB"], type=str.upper, help="kirigami type (default B)")
+    parser.add_argument("--sf", type=float, default=0.5, help="top-size factor s_f of the boxes, 0..1 (default 0.5)")
+    parser.add_argument("--height", type=float, default=0.3, help="box height / mean edge length (default 0.3)")
+    parser.add_argument("--minimal-height", action="store_true", help="boxes as low as the surface allows (Fig. 15)")
+    parser.add_argument("--wfair", type=float, default=1e-4, help="fairness weight w_fair (default 1e-4)")
+    parser.add_argument("--iterations", type=int, default=30, help="maximum LM iterations (default 30)")
+    parser.add_argument("--backend", default="auto", choices=["auto", "cholmod", "superlu"],
+                        help="sparse linear solver (default: CHOLMOD if installed)")
+    parser.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("solve", help="compute M and its unfolding M-bar, verify them, write OBJ/report/preview",
+                              description="Compute a box kirigami from a quad mesh or a built-in surface.")
+    p.add_argument("input", nargs="?", metavar="INPUT", help="base mesh (quad OBJ, mm)")
+    add_design_arguments(p)
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--no-preview", action="store_true", help="skip preview.png")
+    p.set_defaults(run=run)
+
+
+class Progress:
+    """One status line on stderr, rewritten in place when stderr is a terminal."""
+
+    def __init__(self, quiet: bool):
+        self.quiet = quiet
+        self.tty = sys.stderr.isatty()
+        self.stage = None
+
+    def __call__(self, stage: str, iteration: int, cost: float) -> None:
+        if self.quiet:
+            return
+        if self.tty:
+            sys.stderr.write(f"\r{stage}: iteration {iteration:3d}  cost {cost:.3e}   ")
+            if stage != self.stage and self.stage is not None:
+                pass
+        elif stage != self.stage or iteration % 5 == 0:
+            sys.stderr.write(f"{stage}: iteration {iteration} cost {cost:.3e}\n")
+        self.stage = stage
+        sys.stderr.flush()
+
+    def done(self) -> None:
+        if not self.quiet and self.tty:
+            sys.stderr.write("\n")
+
+
+def load_design(args):
+    """The design named by INPUT or --surface (the default surface when neither)."""
+    from ..errors import DesignError
+    from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
+
+    if args.input and args.surface:
+        raise DesignError("give either INPUT or --surface, not both")
+    if args.input:
+        try:
+            from ..mesh.load import load_design as load_any
+        except ImportError:
+            from ..io.obj import read_quad_obj as load_any
+        return load_any(args.input)
+    return parse_surface(args.surface or DEFAULT_SURFACE)
+
+
+def solve_from_args(args):
+    from ..solver.solve import solve
+
+    design = load_design(args)
+    progress = Progress(args.quiet)
+    result = solve(design, args.type, sf=args.sf, height=args.height, minimal_height=args.minimal_height,
+                   w_fair=args.wfair, iterations=args.iterations, backend=args.backend, progress=progress)
+    progress.done()
+    return result
+
+
+def run(args) -> int:
+    from ..io.solved import write_solved
+
+    result = solve_from_args(args)
+    write_solved(result, args.out, preview=not args.no_preview)
+    print(result.summary())
+    if not result.converged:
+        print(f"kirigami-fab: the result did not converge ({'; '.join(result.failed)}); outputs written to {args.out}"
+              " for inspection", file=sys.stderr)
+        return 1
+    return 0
