@@ -27,6 +27,14 @@ def render_dxf(sheet, *, reproducible: bool = False, version: str = "R2010") -> 
     import ezdxf
     from ezdxf import units
 
+    with _fixed_metadata(reproducible):   # also read when the document is created (its meta data)
+        return _render(sheet, version)
+
+
+def _render(sheet, version: str) -> bytes:
+    import ezdxf
+    from ezdxf import units
+
     doc = ezdxf.new(version, setup=False)
     doc.units = units.MM
     doc.header["$MEASUREMENT"] = 1
@@ -47,6 +55,5 @@ def render_dxf(sheet, *, reproducible: bool = False, version: str = "R2010") -> 
         else:
             msp.add_lwpolyline(points, format="xy", close=item.closed, dxfattribs=attribs)
     stream = io.StringIO()
-    with _fixed_metadata(reproducible):
-        doc.write(stream)
+    doc.write(stream)
     return stream.getvalue().encode("utf-8")

@@ -47,5 +47,5 @@ def render_gcode(sheet, *, reproducible: bool = False) -> bytes:
                     else:
                         lines.append(f"G1 X{_num(x)} Y{_num(y)}")
         lines.append("M5 S0")
-    lines += ["G0 X0 Y0", "M5", "M2"]
+    lines += ["G0 X0 Y0 S0", "M5", "M2"]
     return ("\n".join(lines) + "\n").encode("ascii")
