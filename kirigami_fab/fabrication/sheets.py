@@ -261,7 +261,12 @@ def _part_labels(result, material, faces, mask, plan, joint_id, texts, hole_text
     u = e[np.arange(len(faces)), longest]
     u = u / np.linalg.norm(u, axis=1, keepdims=True)
     cl = base_cl + extra
-    candidates = [quads.mean(axis=1), np.asarray(shapely.get_coordinates(shapely.centroid(shapely.polygons(quads))))]
+    mean = quads.mean(axis=1)
+    v = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    across = np.einsum("mkj,mj->mk", quads - mean[:, None], v)      # extent of the face across the text
+    candidates = [mean, np.asarray(shapely.get_coordinates(shapely.centroid(shapely.polygons(quads))))]
+    for t in (-0.3, -0.15, 0.15, 0.3):   # slide across the text toward the wider side of a trapezoid
+        candidates.append(mean + v * (t * (across.max(axis=1) - across.min(axis=1)))[:, None])
     scores = np.stack([fit_heights(quads, cl, c, u, w, h) for c in candidates])
     best = np.argmax(scores, axis=0)
     s = scores[best, np.arange(len(faces))]

@@ -53,6 +53,12 @@ def read_polygons(path):
 
     from trimesh.exchange import ply, stl
 
+    if suffix == ".stl" and not _is_binary_stl(data):
+        try:
+            data.decode("ascii")
+        except UnicodeDecodeError:
+            raise DesignError(f"{path}: not an STL file (neither binary -- the size does not match its triangle "
+                              "count -- nor ASCII text)") from None
     try:
         if suffix == ".stl":
             raw = stl.load_stl(io.BytesIO(data))
@@ -66,6 +72,13 @@ def read_polygons(path):
     except _PARSE_ERRORS as exc:
         raise DesignError(f"{path}: cannot parse {suffix[1:].upper()} ({type(exc).__name__}: {str(exc)[:80]})") from None
     return vertices, polys, (lambda i: "")
+
+
+def _is_binary_stl(data: bytes) -> bool:
+    if len(data) < 84:
+        return False
+    count = struct.unpack("<I", data[80:84])[0]
+    return len(data) == 84 + 50 * count
 
 
 def _ply_polygons(raw) -> list:

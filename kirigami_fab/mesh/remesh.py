@@ -39,7 +39,7 @@ class BaseMeshOptions:
     target: str | None = None           # orthogonal | principal; default by field (see TARGET_OF_FIELD)
     iterations: int = 30                # optimisation iterations (0: no optimisation)
     denoise: float | str = "auto"       # diffusion length in mm for the reference, "auto", or 0
-    field_smoothing: float = 1.0        # direction estimation scale, in target edge lengths
+    field_smoothing: float | str = "auto"  # direction estimation scale in target edge lengths; auto: 1 (2 if noisy)
     field_weights: str = "cotan"        # smoothing used for the directions: cotan | uniform
     alignment: float = 0.1              # field alignment vs smoothness
     max_distortion: float | None = None  # extra cuts while the ARAP expansion exceeds this
@@ -105,9 +105,10 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
         notes.append(f"the input triangles (mean edge {surface.mean_edge_length:.3g}) are coarse for "
                      f"{opt.faces} quads (edge {h:.3g}); the result follows the flat triangles")
     # reference: denoised when the input is rough (a scan)
+    rough = roughness(surface)
+    noisy = rough > 0.04
     if opt.denoise == "auto":
-        rough = roughness(surface)
-        denoise = 0.5 * h if rough > 0.04 else 0.0
+        denoise = 1.0 * h if noisy else 0.0
         if denoise:
             notes.append(f"input roughness {rough:.3f} (noise); the reference is smoothed over {denoise:.3g} mm")
     else:
@@ -115,7 +116,8 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
         if not denoise >= 0:
             raise DesignError(f"denoise must be a length >= 0 (mm) or 'auto', got {opt.denoise!r}")
     ref_surface = smooth_surface(surface, denoise) if denoise > 0 else surface
-    dir_surface = smooth_surface(surface, opt.field_smoothing * h, opt.field_weights) if opt.field_smoothing > 0 else surface
+    field_smoothing = (2.0 if noisy else 1.0) if opt.field_smoothing == "auto" else float(opt.field_smoothing)
+    dir_surface = smooth_surface(surface, field_smoothing * h, opt.field_weights) if field_smoothing > 0 else surface
     timings["prepare"] = time.perf_counter() - t0
 
     # 1. field (on a disk for ARAP: cut closed surfaces first)

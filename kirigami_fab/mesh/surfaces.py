@@ -75,7 +75,7 @@ class SurfaceSpec:
 
 
 SURFACES: dict[str, SurfaceSpec] = {
-    "enneper": SurfaceSpec(_enneper, (-0.75, 0.75, -0.75, 0.75), {}, True, _enneper_K,
+    "enneper": SurfaceSpec(_enneper, (-0.6, 0.6, -0.6, 0.6), {}, True, _enneper_K,
                            "Enneper's minimal surface in its isothermic curvature-line parameters"),
     "revolution": SurfaceSpec(_revolution, (-0.5 * np.pi, 0.5 * np.pi, -1.0, 1.0), {"bulge": 0.3}, True, _revolution_K,
                               "a surface of revolution (meridians and parallels)"),

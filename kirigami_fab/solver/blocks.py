@@ -31,6 +31,7 @@ class LinearBlock:
     name: str
     A: sp.csr_matrix
     b: np.ndarray
+    decays: bool = True   # scaled down by the LM's penalty continuation (regularisers); False: kept
 
     @property
     def n_rows(self) -> int:
@@ -40,7 +41,7 @@ class LinearBlock:
         return self.A @ x - self.b
 
 
-def linear_block(name: str, rows, cols, vals, b, n_rows: int, n_cols: int) -> LinearBlock:
+def linear_block(name: str, rows, cols, vals, b, n_rows: int, n_cols: int, decays: bool = True) -> LinearBlock:
     A = sp.csr_matrix((np.asarray(vals, float).ravel(), (np.asarray(rows).ravel(), np.asarray(cols).ravel())),
                       shape=(n_rows, n_cols))
-    return LinearBlock(name, A, np.asarray(b, float).ravel())
+    return LinearBlock(name, A, np.asarray(b, float).ravel(), decays)

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mesh.quadmesh import QuadMesh
-from .arap import arap
-from .energies.expansion import eta_target_block, expansion_block
+from .arap import arap, singular_values
+from .energies.expansion import eta_floor_block, eta_target_block, expansion_block
 from .initialization import expansion_for_height
 from .energies.orthogonality import orthogonality_block
 from .lm import LeastSquaresProblem, levenberg_marquardt
@@ -33,7 +33,7 @@ def signed_quad_areas(points2: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 
 def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *, height: float = 0.3,
-                        target_weight: float = 1e-2, minimal_height: bool = False, iterations: int = 15,
+                        target_weight: float = 1e-2, minimal_height: bool = False, iterations: int = 30,
                         backend: str = "auto", progress=None) -> Correspondence:
     """Compute B-bar and eta^2 for a base mesh whose faces ``box_faces`` carry boxes.
 
@@ -44,14 +44,19 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     V = np.asarray(base.vertices)
     faces = base.faces
     scale = base.mean_edge_length
-    flat_map = arap(V, base.triangles())
+    # both diagonal splits of every quad: the flattening does not prefer one diagonal
+    triangles = np.concatenate([base.triangles(), faces[:, [0, 1, 3]], faces[:, [1, 2, 3]]])
+    flat_map = arap(V, triangles)
     if signed_quad_areas(flat_map, faces).sum() < 0:
         flat_map[:, 0] *= -1                       # M-bar faces must run counter-clockwise
     has_box = np.zeros(base.n_faces, dtype=bool)
     has_box[box_faces] = True
     share = 2.0 if has_box.all() else 1.0           # B edges grow by eta_j^2 + eta_l^2
     target_eta2 = expansion_for_height(scale, height * scale, sf[box_faces])
-    expansion = 1.0 + share * float(target_eta2.mean()) / scale
+    # where ARAP compresses (stretch < 1) the boxes must make up for it: expand the whole map so
+    # that 95 % of the triangles grow at least by the target expansion
+    stretch_low = float(np.clip(np.percentile(singular_values(V, triangles, flat_map)[:, 1], 5), 0.33, 1.0))
+    expansion = (1.0 + share * float(target_eta2.mean()) / scale) / stretch_low
     centre = flat_map.mean(axis=0)
     Bbar0 = centre + expansion * (flat_map - centre)
     Cbar0 = Bbar0[faces].mean(axis=1)
@@ -60,22 +65,22 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     face_eta[box_faces] = np.arange(len(box_faces))
     growth = (np.linalg.norm(Bbar0[np.roll(faces, -1, 1)] - Bbar0[faces], axis=2)
               - np.linalg.norm(V[np.roll(faces, -1, 1)] - V[faces], axis=2)).mean(axis=1) / share
-    eta0 = np.sqrt(np.maximum(growth[box_faces], 1e-3 * scale))
+    eta2_0 = np.maximum(growth[box_faces], 0.05 * target_eta2)
 
-    unknowns = Unknowns((("Bbar", base.n_vertices, 2), ("Cbar", base.n_faces, 2), ("eta", len(box_faces), 1)))
+    unknowns = Unknowns((("Bbar", base.n_vertices, 2), ("Cbar", base.n_faces, 2), ("eta2", len(box_faces), 1)))
     blocks = [expansion_block(unknowns, V, np.asarray(base.face_centroids), base.edges, base.edge_faces,
                               face_eta, scale),
               orthogonality_block(unknowns, base.edges, base.edge_faces, scale)]
-    blocks.append(eta_target_block(unknowns, 0.0 * target_eta2 if minimal_height else target_eta2, scale,
-                                   target_weight))
-    problem = LeastSquaresProblem(unknowns.size, blocks, [])
-    x0 = unknowns.pack(Bbar=Bbar0, Cbar=Cbar0, eta=eta0)
+    # boxes keep at least a tenth of the wished expansion (a box of zero height is no box)
+    blocks.append(eta_floor_block(unknowns, (0.02 if minimal_height else 0.1) * target_eta2, scale))
+    linear = [eta_target_block(unknowns, 0.0 * target_eta2 if minimal_height else target_eta2, scale, target_weight)]
+    problem = LeastSquaresProblem(unknowns.size, blocks, linear)
+    x0 = unknowns.pack(Bbar=Bbar0, Cbar=Cbar0, eta2=eta2_0)
     result = levenberg_marquardt(problem, x0, max_iterations=iterations, backend=backend, progress=progress,
                                  cost_tol=0.5 * (1e-10) ** 2 * problem.n_nonlinear_rows)
     Bbar = unknowns.view(result.x, "Bbar").copy()
-    eta = unknowns.view(result.x, "eta")[:, 0]
     eta2 = np.zeros(base.n_faces)
-    eta2[box_faces] = eta**2
+    eta2[box_faces] = np.maximum(unknowns.view(result.x, "eta2")[:, 0], 0.0)
     r = blocks[0].evaluate(result.x).r
     return Correspondence(Bbar=Bbar, Cbar=unknowns.view(result.x, "Cbar").copy(), eta2=eta2,
                           iterations=result.iterations, residual=float(np.abs(r).max()),

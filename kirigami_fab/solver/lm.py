@@ -43,19 +43,32 @@ class LeastSquaresProblem:
         if self.linear:
             self.A = sp.vstack([b.A for b in self.linear]).tocsr()
             self.b = np.concatenate([b.b for b in self.linear])
+            self._decays = np.concatenate([np.full(b.n_rows, b.decays) for b in self.linear])
         else:
             self.A = sp.csr_matrix((0, n_unknowns))
             self.b = np.zeros(0)
+            self._decays = np.zeros(0, dtype=bool)
+        self._A_fixed = sp.diags((~self._decays).astype(float)) @ self.A
+        self._A_decay = sp.diags(self._decays.astype(float)) @ self.A
         self.AtA = (self.A.T @ self.A).tocsc()
-        self.linear_factor = 1.0   # scales every linear block (penalty continuation)
+        self._AtA_fixed = (self._A_fixed.T @ self._A_fixed).tocsc()
+        self._AtA_decay = (self._A_decay.T @ self._A_decay).tocsc()
+        self.linear_factor = 1.0   # scales the decaying linear blocks (penalty continuation)
+
+    @property
+    def _row_factor(self):
+        return np.where(self._decays, self.linear_factor, 1.0)
 
     @property
     def A_eff(self):
-        return self.A * self.linear_factor
+        return self._A_fixed + self._A_decay * self.linear_factor
 
     @property
     def AtA_eff(self):
-        return self.AtA * self.linear_factor**2
+        return self._AtA_fixed + self._AtA_decay * self.linear_factor**2
+
+    def linear_residual(self, x):
+        return self._row_factor * (self.A @ x - self.b)
 
     def evaluate(self, x: np.ndarray):
         """Residuals (nonlinear, linear) and the nonlinear Jacobian (csr)."""
@@ -74,7 +87,7 @@ class LeastSquaresProblem:
             r = np.concatenate(rs)
         else:
             J, r = sp.csr_matrix((0, self.n)), np.zeros(0)
-        return r, self.linear_factor * (self.A @ x - self.b), J
+        return r, self.linear_residual(x), J
 
     def cost(self, x: np.ndarray) -> float:
         r_nl, r_lin, _ = self.evaluate(x)
@@ -86,7 +99,7 @@ class LeastSquaresProblem:
             r = block.evaluate(x).r
             out[block.name] = float(np.sqrt(r @ r))
         for block in self.linear:
-            r = self.linear_factor * block.residual(x)
+            r = (self.linear_factor if block.decays else 1.0) * block.residual(x)
             out[block.name] = float(np.sqrt(r @ r))
         return out
 
@@ -172,7 +185,7 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
             x, cost, r_nl, r_lin, J = x_new, cost_new, r_nl_new, r_lin_new, J_new
             if penalty_decay < 1.0 and problem.linear_factor > penalty_floor:
                 problem.linear_factor = max(problem.linear_factor * penalty_decay, penalty_floor)
-                r_lin = problem.linear_factor * (problem.A @ x - problem.b)
+                r_lin = problem.linear_residual(x)
                 cost = 0.5 * (r_nl @ r_nl + r_lin @ r_lin)
             N = normal_matrix(J)
             g = gradient(r_nl, r_lin, J)

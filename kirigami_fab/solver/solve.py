@@ -52,7 +52,7 @@ def _per_face(value, n_faces: int, name: str) -> np.ndarray:
 
 def solve(design, kind: str = "B", *, sf=0.5, w_fair: float = 1e-4, w_prox: float = 1e-2,
           iterations: int = 30, height: float = 0.3, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
-          penalty_decay: float = 0.5, penalty_floor: float = 1e-3,
+          penalty_decay: float = 0.3, penalty_floor: float = 1e-6,
           backend: str = "auto", tolerances: Tolerances = DEFAULT_TOLERANCES,
           progress: ProgressCallback | None = None) -> KirigamiResult:
     """Compute a box kirigami M and its unfolding M-bar from a quad base mesh or a built-in surface.
@@ -112,7 +112,7 @@ def solve(design, kind: str = "B", *, sf=0.5, w_fair: float = 1e-4, w_prox: floa
         M, Mbar = positions(x)
         if edge_length_error(M, Mbar, edges) > 0.1 * tolerances.l_err:
             return False
-        return float(face_planarity(M, topology.faces, scale).max()) <= 0.1 * tolerances.planarity_max
+        return float(face_planarity(M, topology.faces, scale).max()) <= 0.5 * tolerances.planarity_max
 
     lm = levenberg_marquardt(problem, x0, max_iterations=iterations, backend=backend,
                              progress=report("optimisation"), stop=satisfied,

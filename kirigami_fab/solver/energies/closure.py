@@ -19,4 +19,5 @@ def closure_block(unknowns: Unknowns, pairs: np.ndarray, vertex_class: np.ndarra
     rows = np.repeat(np.arange(3 * n).reshape(n, 3), 2, axis=1)
     cols = np.stack([unknowns.columns("M", ci), unknowns.columns("M", cj)], axis=2)   # (n, 3, 2)
     vals = np.broadcast_to(np.array([1.0, -1.0]) * weight / scale, (n, 3, 2))
-    return linear_block("closure", rows.reshape(n, 3, 2), cols, vals, np.zeros(3 * n), 3 * n, unknowns.size)
+    return linear_block("closure", rows.reshape(n, 3, 2), cols, vals, np.zeros(3 * n), 3 * n, unknowns.size,
+                        decays=False)

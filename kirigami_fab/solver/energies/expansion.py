@@ -8,13 +8,15 @@ expand by eta_j^2 + eta_l^2:
 A boundary edge of a box grows by 2 eta_j^2 in B (the missing neighbour is a box like it) and by
 eta_j^2 in CB (the missing neighbour would be flat); a flat face's boundary edge gives no row.
 Flat faces have eta = 0.
-Unknowns: ``Bbar`` (n, 2), ``Cbar`` (m, 2), ``eta`` (boxes, 1).
+Unknowns: ``Bbar`` (n, 2), ``Cbar`` (m, 2), ``eta2`` (boxes, 1): the expansion eta^2 itself, so
+the equations are linear in it and a face whose expansion reaches 0 can grow again (with eta as
+the unknown, d(eta^2)/d(eta) = 0 there traps it); :func:`eta_floor_block` keeps it positive.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from ..blocks import Jacobian, NonlinearBlock
+from ..blocks import Jacobian, LinearBlock, NonlinearBlock, linear_block
 from ..unknowns import Unknowns
 
 
@@ -37,8 +39,8 @@ def expansion_block(unknowns: Unknowns, B: np.ndarray, centroids: np.ndarray, ed
     mult_l = np.where(eta_l >= 0, 1.0, 0.0)
     row_weight = np.where(~inner & (eta_j < 0), 0.0, 1.0)  # flat face on the boundary: unconstrained
     row_weight = np.concatenate([row_weight, np.ones(int(inner.sum()))])
-    eta_cols_j = unknowns.columns("eta", np.maximum(eta_j, 0))[:, 0]
-    eta_cols_l = unknowns.columns("eta", np.maximum(eta_l, 0))[:, 0]
+    eta_cols_j = unknowns.columns("eta2", np.maximum(eta_j, 0))[:, 0]
+    eta_cols_l = unknowns.columns("eta2", np.maximum(eta_l, 0))[:, 0]
 
     rest_edge = np.linalg.norm(B[edges[:, 1]] - B[edges[:, 0]], axis=1)
     ji, li = j[inner], l[inner]
@@ -57,14 +59,14 @@ def expansion_block(unknowns: Unknowns, B: np.ndarray, centroids: np.ndarray, ed
     def evaluate(x: np.ndarray) -> Jacobian:
         Bbar = unknowns.view(x, "Bbar")
         Cbar = unknowns.view(x, "Cbar")
-        eta = unknowns.view(x, "eta")[:, 0]
-        ej = np.where(eta_j >= 0, eta[np.maximum(eta_j, 0)], 0.0)
-        el = np.where(eta_l >= 0, eta[np.maximum(eta_l, 0)], 0.0)
-        grow = mult_j * ej**2 + mult_l * el**2
+        eta2 = unknowns.view(x, "eta2")[:, 0]
+        ej = np.where(eta_j >= 0, eta2[np.maximum(eta_j, 0)], 0.0)
+        el = np.where(eta_l >= 0, eta2[np.maximum(eta_l, 0)], 0.0)
+        grow = mult_j * ej + mult_l * el
         u_e, len_e = _unit_and_length(Bbar[edges[:, 1]] - Bbar[edges[:, 0]])
         u_c, len_c = _unit_and_length(Cbar[li] - Cbar[ji])
         r = np.concatenate([rest_edge + grow - len_e, rest_centre + grow[inner] - len_c]) * row_weight / scale
-        d_eta = np.column_stack([2 * mult_j * ej, 2 * mult_l * el])
+        d_eta = np.column_stack([mult_j, mult_l])
         vals_e = np.concatenate([u_e, -u_e, d_eta], axis=1)             # d/dw_i = +u (length grows with -w_i)
         vals_c = np.concatenate([u_c, -u_c, d_eta[inner]], axis=1)
         vals = np.concatenate([vals_e, vals_c]) * (row_weight / scale)[:, None]
@@ -73,7 +75,7 @@ def expansion_block(unknowns: Unknowns, B: np.ndarray, centroids: np.ndarray, ed
     return NonlinearBlock("expansion", n_e + n_c, evaluate)
 
 
-def eta_target_block(unknowns: Unknowns, target_eta2: np.ndarray, scale: float, weight: float) -> NonlinearBlock:
+def eta_target_block(unknowns: Unknowns, target_eta2: np.ndarray, scale: float, weight: float) -> LinearBlock:
     """Low-weight pull of every eta^2 towards a target, r = sqrt(w) (eta^2 - target) / s.
 
     Constraints (4)-(5) leave the overall expansion free (any larger B-bar fits too); this term
@@ -82,11 +84,21 @@ def eta_target_block(unknowns: Unknowns, target_eta2: np.ndarray, scale: float, 
     """
     w = np.sqrt(weight) / scale
     n_eta = len(target_eta2)
-    cols = unknowns.columns("eta", np.arange(n_eta))[:, 0]
+    cols = unknowns.columns("eta2", np.arange(n_eta))[:, 0]
+    return linear_block("eta_target", np.arange(n_eta), cols, np.full(n_eta, w), w * np.asarray(target_eta2),
+                        n_eta, unknowns.size, decays=False)
+
+
+def eta_floor_block(unknowns: Unknowns, floor: np.ndarray, scale: float, weight: float = 1.0) -> NonlinearBlock:
+    """One-sided r = sqrt(w) min(0, eta^2 - floor) / s: boxes keep a positive expansion."""
+    w = np.sqrt(weight) / scale
+    n_eta = len(floor)
+    cols = unknowns.columns("eta2", np.arange(n_eta))[:, 0]
     rows = np.arange(n_eta)
 
     def evaluate(x: np.ndarray) -> Jacobian:
-        eta = unknowns.view(x, "eta")[:, 0]
-        return Jacobian(w * (eta**2 - target_eta2), rows, cols, 2 * w * eta)
+        e = unknowns.view(x, "eta2")[:, 0] - floor
+        active = e < 0
+        return Jacobian(w * np.where(active, e, 0.0), rows, cols, w * active.astype(float))
 
-    return NonlinearBlock("eta_target", n_eta, evaluate)
+    return NonlinearBlock("eta_floor", n_eta, evaluate)

@@ -15,4 +15,4 @@ def proximity_block(unknowns: Unknowns, base_vertex_class: np.ndarray, foot_poin
     cols = unknowns.columns("M", base_vertex_class)               # (n, 3)
     rows = np.repeat(np.arange(n)[:, None], 3, axis=1)
     b = w * np.einsum("ij,ij->i", normals, foot_points)
-    return linear_block("proximity", rows, cols, w * normals, b, n, unknowns.size)
+    return linear_block("proximity", rows, cols, w * normals, b, n, unknowns.size, decays=False)
