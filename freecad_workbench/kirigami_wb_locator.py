@@ -67,13 +67,42 @@ def library_paths() -> tuple[list[str], list[str]]:
 
 
 def setup_library_path() -> list[str]:
-    """Put :func:`library_paths` at the front of sys.path (idempotent); return the notes."""
+    """Put :func:`library_paths` at the front of sys.path (idempotent); return the notes.
+
+    Also pins the venv's namespace packages (folders without ``__init__.py``, such as
+    matplotlib's ``mpl_toolkits``) that a later folder on sys.path has as a regular package:
+    Python's import rule would otherwise pick Debian's older copy (a regular package beats a
+    namespace portion wherever it is on the path), and mix versions.
+    """
     paths, notes = library_paths()
     for path in reversed(paths):
         while path in sys.path:
             sys.path.remove(path)
         sys.path.insert(0, path)
+    for path in paths:
+        _pin_namespace_packages(path)
     return notes
+
+
+def _pin_namespace_packages(site: str) -> None:
+    import importlib.machinery
+    import importlib.util
+
+    try:
+        names = sorted(os.listdir(site))
+    except OSError:
+        return
+    for name in names:
+        portion = os.path.join(site, name)
+        if (not name.isidentifier() or name in sys.modules or not os.path.isdir(portion)
+                or os.path.isfile(os.path.join(portion, "__init__.py"))):
+            continue
+        later = sys.path[sys.path.index(site) + 1:] if site in sys.path else sys.path
+        if not any(os.path.isfile(os.path.join(p, name, "__init__.py")) for p in later if isinstance(p, str)):
+            continue
+        spec = importlib.machinery.ModuleSpec(name, None, is_package=True)
+        spec.submodule_search_locations = [portion]
+        sys.modules[name] = importlib.util.module_from_spec(spec)
 
 
 def check_library() -> str | None:

@@ -36,6 +36,15 @@ class ConsoleRecorder:
         return False
 
 
+def without_dxf_classes(data: bytes) -> bytes:
+    """DXF bytes without the CLASSES section (its order depends on the process's import history)."""
+    start = data.find(b"\n  2\nCLASSES\n")
+    if start < 0:
+        return data
+    end = data.find(b"\nENDSEC\n", start)
+    return data[:start] + data[end:]
+
+
 def main():
     import FreeCAD
     import numpy as np
@@ -158,9 +167,11 @@ def main():
                 self.doc.recompute()
                 areas.append(obj.Shape.Area)
             self.assertEqual(obj.Proxy.solve_count, 1)
-            # faces move rigidly: the total area stays that of the sheet
-            self.assertAlmostEqual(areas[0], areas[1], delta=1e-3 * areas[0])
-            self.assertAlmostEqual(areas[0], areas[2], delta=1e-3 * areas[0])
+            # faces move (nearly) rigidly: the area stays that of the sheet (up to M's L-Err and the
+            # slight bending of the connected sheet between the end states)
+            self.assertAlmostEqual(areas[0], areas[1], delta=1e-2 * areas[0])
+            self.assertAlmostEqual(areas[0], areas[2], delta=1e-2 * areas[0])
+            self.assertNotAlmostEqual(obj.Shape.BoundBox.ZLength, flat.ZLength, places=1)
 
         def test_unfolding_child_lies_flat_and_follows_its_kirigami(self):
             import kirigami_wb_feature
@@ -229,11 +240,13 @@ def main():
             result = obj.Proxy.result(obj)
             np.testing.assert_allclose(result.base.vertices, base.vertices, atol=1e-4)
             # editing the mesh re-solves
-            moved = feature.Mesh.copy()
-            moved.translate(0, 0, 5)
-            feature.Mesh = moved
+            path2 = os.path.join(OUT, "design-raised.obj")
+            write_obj(path2, np.asarray(base.vertices) + [0, 0, 5], base.faces)
+            feature.Mesh = Mesh.Mesh(path2)
+            feature.touch()          # FreeCAD 0.20 does not mark a Mesh::Feature touched on assignment
             self.doc.recompute()
             self.assertEqual(obj.Proxy.solve_count, 2)
+            self.assertAlmostEqual(obj.Proxy.result(obj).base.vertices[:, 2].min(), base.vertices[:, 2].min() + 5, places=4)
 
         def test_part_face_is_sampled_on_its_parameter_grid(self):
             import kirigami_wb_feature
@@ -289,7 +302,8 @@ def main():
             self.assertTrue(kirigami_wb_feature.is_kirigami(obj))
             self.assertTrue(kirigami_wb_feature.is_unfolding(unfolding))
             self.assertIs(unfolding.Kirigami, obj)
-            self.assertEqual((obj.KirigamiType, obj.TopSize, obj.LErr), ("CB", 0.4, lerr))
+            self.assertEqual((obj.KirigamiType, obj.TopSize), ("CB", 0.4))
+            self.assertAlmostEqual(obj.LErr / lerr, 1.0, places=9)     # FreeCAD keeps 12 digits
             self.assertEqual(len(obj.Shape.Faces), faces)
             self.assertAlmostEqual(unfolding.Shape.Area, area)
             self.assertIn("ReadOnly", obj.getEditorMode("LErr"))
@@ -298,7 +312,7 @@ def main():
             self.doc.recompute()
             self.assertTrue(obj.isValid())
             self.assertEqual(obj.Proxy.solve_count, 0)
-            np.testing.assert_allclose(obj.Proxy.result(obj).M, M, atol=1e-9)
+            np.testing.assert_allclose(obj.Proxy.result(obj).M, M, rtol=1e-8, atol=1e-6)   # OBJ keeps 10 digits
             obj.TopSize = 0.45                               # a real change solves again
             self.doc.recompute()
             self.assertEqual(obj.Proxy.solve_count, 1)
@@ -312,36 +326,49 @@ def main():
 
             obj = self.kirigami(Material="plywood1.5")
             out = os.path.join(OUT, "sheets-wb")
-            written = kirigami_wb_export.export_sheets(obj, out, ["dxf", "svg"], reproducible=True)
+            # force: this tests the export path; whether enneper:n=4 converges is the solver's business
+            written = kirigami_wb_export.export_sheets(obj, out, ["dxf", "svg"], reproducible=True, force=True)
             names = sorted(os.path.basename(p) for p in written)
             self.assertIn("manifest.json", names)
             self.assertTrue(any(n.endswith(".dxf") for n in names) and any(n.endswith(".svg") for n in names))
             cli = os.path.join(OUT, "sheets-cli")
             exe = os.path.join(kirigami_wb_locator.REPO_DIR, ".venv", "bin", "kirigami-fab")
             run = subprocess.run([exe, "export", "--surface", DESIGN, "--material", "plywood1.5", "--out", cli,
-                                  "--formats", "dxf,svg", "--reproducible", "--quiet"],
+                                  "--formats", "dxf,svg", "--reproducible", "--quiet", "--force"],
                                  capture_output=True, text=True, timeout=600)
             self.assertEqual(run.returncode, 0, run.stderr)
             self.assertEqual(sorted(os.listdir(cli)), names)
             for name in names:                  # the same solve, the same files, byte for byte
+                with open(os.path.join(out, name), "rb") as a, open(os.path.join(cli, name), "rb") as b:
+                    mine, theirs = a.read(), b.read()
+                if name.endswith(".dxf"):       # ezdxf orders its CLASSES section by import history
+                    mine, theirs = without_dxf_classes(mine), without_dxf_classes(theirs)
                 if name.endswith((".svg", ".dxf", ".json")):
-                    with open(os.path.join(out, name), "rb") as a, open(os.path.join(cli, name), "rb") as b:
-                        self.assertEqual(a.read(), b.read(), name)
+                    self.assertEqual(mine, theirs, name)
 
         def test_export_step_writes_one_solid_per_face(self):
             import kirigami_wb_export
 
-            obj = self.kirigami(KirigamiType="CB", Material="plywood3")
+            obj = self.kirigami(Material="cardboard1")
             out = os.path.join(OUT, "step")
-            written = kirigami_wb_export.export_step(obj, out)
+            written = kirigami_wb_export.export_step(obj, out, force=True)
             names = {os.path.basename(p) for p in written}
             self.assertTrue({"folded.step", "flat.step"} <= names, names)
             for name in ("folded.step", "flat.step"):
                 shape = Part.read(os.path.join(out, name))
                 self.assertEqual(len(shape.Solids), obj.FaceCount, name)
                 self.assertTrue(all(s.isValid() and s.Volume > 0 for s in shape.Solids))
+            from kirigami_fab.fabrication import load_material
+
+            thickness = load_material("cardboard1").thickness
             flat = Part.read(os.path.join(out, "flat.step"))
-            self.assertAlmostEqual(flat.BoundBox.ZLength, 3.0, delta=0.05)   # plywood3 is 3 mm thick
+            self.assertAlmostEqual(flat.BoundBox.ZLength, thickness, delta=1e-3)   # one sheet thick
+            result = obj.Proxy.result(obj)
+            p = result.Mbar[result.faces]
+            area = 0.5 * np.abs(np.sum(p[:, :, 0] * np.roll(p[:, :, 1], -1, 1) - np.roll(p[:, :, 0], -1, 1) * p[:, :, 1], axis=1)).sum()
+            # the sheet as cut: its area times the thickness, less the fold gaps the material needs
+            self.assertLessEqual(flat.Volume, area * thickness * (1 + 1e-6))
+            self.assertGreater(flat.Volume, 0.9 * area * thickness)
 
         def test_export_to_an_unwritable_place_fails_cleanly(self):
             import kirigami_wb_export
@@ -352,7 +379,11 @@ def main():
             with open(blocker, "w") as f:
                 f.write("x")
             with self.assertRaises(ExportError):
-                kirigami_wb_export.export_sheets(obj, os.path.join(blocker, "sub"), ["svg"])
+                kirigami_wb_export.export_sheets(obj, os.path.join(blocker, "sub"), ["svg"], force=True)
+            if not obj.Converged:             # and a kirigami that did not converge needs force
+                with self.assertRaisesRegex(ExportError, "did not converge"):
+                    kirigami_wb_export.export_sheets(obj, os.path.join(OUT, "never"), ["svg"])
+                self.assertFalse(os.path.exists(os.path.join(OUT, "never")))
 
     loader = unittest.TestLoader()
     suite = unittest.TestSuite()

@@ -75,3 +75,24 @@ def test_icons_are_svg_files(locator):
 
 def test_check_library_passes_in_the_project_venv(locator):
     assert locator.check_library() is None
+
+
+def test_a_namespace_package_of_the_venv_beats_a_regular_one_further_down(locator, monkeypatch, tmp_path):
+    # like Debian's mpl_toolkits/__init__.py shadowing the venv matplotlib's namespace portion
+    site = fake_venv(tmp_path / "venv", version())
+    (site / "kfab_nspkg" / "sub").mkdir(parents=True)
+    (site / "kfab_nspkg" / "sub" / "__init__.py").write_text("ORIGIN = 'venv'\n")
+    system = tmp_path / "dist-packages"
+    (system / "kfab_nspkg" / "sub").mkdir(parents=True)
+    (system / "kfab_nspkg" / "__init__.py").write_text("")
+    (system / "kfab_nspkg" / "sub" / "__init__.py").write_text("ORIGIN = 'system'\n")
+    monkeypatch.setenv(locator.VENV_VARIABLE, str(tmp_path / "venv"))
+    monkeypatch.setattr(sys, "path", [str(system)] + sys.path)
+    for name in ("kfab_nspkg", "kfab_nspkg.sub"):
+        monkeypatch.delitem(sys.modules, name, raising=False)
+    locator.setup_library_path()
+    import kfab_nspkg.sub
+
+    assert kfab_nspkg.sub.ORIGIN == "venv"
+    for name in ("kfab_nspkg", "kfab_nspkg.sub"):
+        sys.modules.pop(name, None)
