@@ -93,6 +93,7 @@ class Plates:
     face      (P,) index of the face of M each plate belongs to
     labels    (P,) names ("F<face>" unless given)
     collapsed (P, 4) bool: edge k has zero length (vertices k, k+1 and 4+k, 5+k coincide)
+    unfit     faces whose plate turns inside out (too thick for the face); :func:`thicken` skips them
     """
 
     vertices: np.ndarray
@@ -103,9 +104,10 @@ class Plates:
     collapsed: np.ndarray
     thickness: float
     sign: int
+    unfit: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
     def __post_init__(self):
-        for name in ("vertices", "normals", "offsets", "face", "collapsed"):
+        for name in ("vertices", "normals", "offsets", "face", "collapsed", "unfit"):
             object.__setattr__(self, name, frozen_array(getattr(self, name)))
 
     def __len__(self) -> int:
@@ -166,7 +168,7 @@ class ThickModel:
 # public entry points
 # ------------------------------------------------------------------------------------------------
 def thicken(result, thickness: float, *, side: str = "outside", joint: str = "mitre", seams: str = "square",
-            gaps=None, labels=None, min_size: float = 1e-6) -> ThickModel:
+            gaps=None, labels=None, relief: bool | None = None, min_size: float = 1e-6) -> ThickModel:
     """Plates of ``thickness`` for every face of ``result`` (a KirigamiResult), folded and flat.
 
     gaps      None, a number, or (E,) per edge of ``result.topology.edges``: hinge gap (mm) of each
@@ -174,15 +176,38 @@ def thicken(result, thickness: float, *, side: str = "outside", joint: str = "mi
     seams     "square" (cuts end square, also where two cut edges close up in M) or "mitre": the
               cut edges that meet in M (the box corners, closing pairs) are mitred like folds.
     labels    None (``"F<face>"``) or one name per face of M.
+    relief    bevel cut ends where plates sharing only a corner overlap (:func:`relieve_corners`);
+              default: on for ``joint="mitre"`` (a bevel is not a laser cut, so off for "square")
     min_size  faces smaller than this (relative to the mean edge length, in length and area)
               count as degenerate and are skipped.
     """
     topology = result.topology
     recipe = plate_recipe(result.M, result.Mbar3, topology, thickness, side=side, joint=joint, seams=seams,
                           gaps=gaps, min_size=min_size)
+    if relief is None:
+        relief = joint == "mitre"
+    recipe = _drop_unfit(result, recipe)
+    if relief:
+        recipe, _ = relieve_corners(result.M, topology, recipe)
+        recipe = _drop_unfit(result, recipe)
     folded = folded_plates(result.M, topology, recipe, labels=labels)
     flat = place_plates(result.Mbar3, topology, recipe, labels=labels)
     return ThickModel(recipe=recipe, folded=folded, flat=flat)
+
+
+def _drop_unfit(result, recipe: PlateRecipe) -> PlateRecipe:
+    """The recipe without the faces whose plate does not fit in the folded or the flat state."""
+    unfit = np.union1d(folded_plates(result.M, result.topology, recipe).unfit,
+                       place_plates(result.Mbar3, result.topology, recipe).unfit)
+    if not len(unfit):
+        return recipe
+    keep = np.array(recipe.keep)
+    keep[unfit] = False
+    skipped = dict(recipe.skipped)
+    for f in unfit:
+        skipped[int(f)] = f"a plate {recipe.thickness:g} mm thick does not fit (its far side turns inside out)"
+    return PlateRecipe(thickness=recipe.thickness, sign=recipe.sign, joint=recipe.joint, edge_kind=recipe.edge_kind,
+                       tilt=recipe.tilt, setback=recipe.setback, keep=keep, skipped=dict(sorted(skipped.items())))
 
 
 def plate_recipe(M: np.ndarray, Mbar3: np.ndarray, topology: KirigamiTopology, thickness: float, *,
@@ -293,23 +318,127 @@ def interference(plates: Plates, *, worst: int = 10, chunk: int = 20000) -> Inte
     n = len(plates)
     if n < 2:
         return Interference(0.0, plates.volume, 0, ())
-    v = plates.vertices
-    lo, hi = v.min(axis=1), v.max(axis=1)
-    scale = float(np.median(np.linalg.norm(hi - lo, axis=1)))
-    tol = 1e-9 * max(scale, 1e-300)
-    pairs = _box_pairs(lo, hi, tol)
-    checked = len(pairs)
-    hits = []
-    for start in range(0, len(pairs), chunk):
-        p = pairs[start:start + chunk]
-        depth = _sat_depth(plates, p[:, 0], p[:, 1])
-        hits.append(p[depth > 1e-7 * scale])
-    hits = np.concatenate(hits) if hits else np.zeros((0, 2), dtype=np.int64)
+    hits, checked, tol = _overlapping_pairs(plates, chunk)
     volumes = np.array([_intersection_volume(plates, int(a), int(b), tol) for a, b in hits])
     order = np.argsort(-volumes, kind="stable") if len(volumes) else np.zeros(0, dtype=np.int64)
     keep = [k for k in order[:worst] if volumes[k] > 0]
     top = tuple((plates.labels[hits[k, 0]], plates.labels[hits[k, 1]], float(volumes[k])) for k in keep)
     return Interference(float(volumes.sum()) if len(volumes) else 0.0, plates.volume, checked, top)
+
+
+def _overlapping_pairs(plates: Plates, chunk: int = 20000):
+    """(K, 2) plate pairs that overlap by more than touching, the number of candidates, the tolerance."""
+    v = plates.vertices
+    lo, hi = v.min(axis=1), v.max(axis=1)
+    scale = float(np.median(np.linalg.norm(hi - lo, axis=1)))
+    tol = 1e-9 * max(scale, 1e-300)
+    pairs = _box_pairs(lo, hi, tol)
+    hits = [np.zeros((0, 2), dtype=np.int64)]
+    for start in range(0, len(pairs), chunk):
+        p = pairs[start:start + chunk]
+        depth = _sat_depth(plates, p[:, 0], p[:, 1])
+        hits.append(p[depth > 1e-7 * scale])
+    return np.concatenate(hits), len(pairs), tol
+
+
+# ------------------------------------------------------------------------------------------------
+# corner relief
+# ------------------------------------------------------------------------------------------------
+def relieve_corners(M: np.ndarray, topology: KirigamiTopology, recipe: PlateRecipe, *, rounds: int = 4,
+                    max_tilt: float = np.radians(75)):
+    """Bevel square cut ends where two plates that share only a corner in M overlap there.
+
+    Such plates (e.g. the sides of two boxes meeting at a flat face's corner in CB) cannot both
+    be mitred against each other; the cut edge at the shared corner of each is tilted about its
+    own line (the face itself is unchanged) until the plate's far corner reaches the bisector
+    plane of the two faces. Returns (new recipe, number of edges bevelled).
+    """
+    M = np.asarray(M, dtype=np.float64)
+    faces = topology.faces
+    geo = _FaceGeometry(M, faces)
+    tilt = np.array(recipe.tilt)
+    bevelled = set()
+    for _ in range(rounds):
+        current = _replace_tilt(recipe, tilt)
+        plates = folded_plates(M, topology, current)
+        hits, _, tol = _overlapping_pairs(plates)
+        changed = False
+        for a, b in hits:
+            fa, fb = int(plates.face[a]), int(plates.face[b])
+            gap = np.linalg.norm(M[faces[fa]][:, None] - M[faces[fb]][None], axis=2)
+            close = np.argwhere(gap < 1e-7 * max(float(gap.max()), 1e-300))
+            if not len(close):
+                continue                                   # not a corner contact
+            plane = _separating_bisector(geo, M, faces, fa, fb)
+            if plane is None:
+                continue
+            for plate, face, corner, sgn in ((a, fa, close[0, 0], 1.0), (b, fb, close[0, 1], -1.0)):
+                k, value = _corner_tilt(geo, current, plates, plate, face, corner, sgn * plane[0], sgn * plane[1],
+                                        tol, max_tilt)
+                if k is not None:
+                    tilt[face, k] = value
+                    bevelled.add((face, k))
+                    changed = True
+        if not changed:
+            break
+    return _replace_tilt(recipe, tilt), len(bevelled)
+
+
+def _replace_tilt(recipe: PlateRecipe, tilt: np.ndarray) -> PlateRecipe:
+    return PlateRecipe(thickness=recipe.thickness, sign=recipe.sign, joint=recipe.joint, edge_kind=recipe.edge_kind,
+                       tilt=tilt, setback=recipe.setback, keep=recipe.keep, skipped=recipe.skipped)
+
+
+def _separating_bisector(geo, M, faces, fa, fb):
+    """(normal, offset) of a bisector plane of the planes of fa, fb with fa on its negative side."""
+    na, nb = geo.normal[fa], geo.normal[fb]
+    da, db = geo.offset[fa], geo.offset[fb]
+    pa, pb = M[faces[fa]], M[faces[fb]]
+    scale = float(np.linalg.norm(pa.max(axis=0) - pa.min(axis=0)))
+    for m, off in ((na - nb, da - db), (na + nb, da + db)):
+        length = float(np.linalg.norm(m))
+        if length < 1e-9:
+            continue
+        m, off = m / length, off / length
+        sa, sb = pa @ m - off, pb @ m - off
+        tol = 1e-9 * scale
+        if (sa <= tol).all() and (sb >= -tol).all():
+            return m, off
+        if (sa >= -tol).all() and (sb <= tol).all():
+            return -m, -off
+    return None
+
+
+def _corner_tilt(geo, recipe, plates, plate, face, corner, bn, bd, tol, max_tilt):
+    """(edge, tilt) bevelling a cut edge at ``corner`` so the far corner meets bn . x = bd; (None, 0) if none."""
+    far = plates.vertices[plate, 4 + corner]
+    if far @ bn <= bd + tol:
+        return None, 0.0
+    kinds = recipe.edge_kind[face]
+    incoming, outgoing = (corner - 1) % 4, corner
+    free = [k for k in (incoming, outgoing) if kinds[k] == CUT]
+    if not free:
+        return None, 0.0
+    best = None
+    for k in free:
+        fixed = outgoing if k == incoming else incoming
+        n_far, d_far = plates.normals[plate, 1], plates.offsets[plate, 1]
+        m_fix, d_fix = plates.normals[plate, 2 + fixed], plates.offsets[plate, 2 + fixed]
+        w = np.cross(n_far, m_fix)
+        if np.linalg.norm(w) < 1e-12 or abs(w @ bn) < 1e-12:
+            continue
+        A = np.stack([n_far, m_fix, w])
+        x0 = np.linalg.solve(A, np.array([d_far, d_fix, w @ far]))
+        x = x0 + ((bd - bn @ x0) / (bn @ w)) * w            # far corner moved onto the bisector
+        r = x - geo.mid[face, k]
+        value = float(np.arctan2(-(geo.out[face, k] @ r), geo.normal[face] @ r))
+        if value > np.pi / 2:
+            value -= np.pi
+        elif value < -np.pi / 2:
+            value += np.pi
+        if abs(value) <= max_tilt and (best is None or abs(value) < abs(best[1])):
+            best = (k, value)
+    return best if best is not None else (None, 0.0)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -477,7 +606,7 @@ def _build(geo: _FaceGeometry, topology: KirigamiTopology, recipe: PlateRecipe, 
     rhs[..., 0] += t
     top = np.linalg.solve(A, rhs[..., None])[..., 0]
     vertices = np.concatenate([bottom, top], axis=1)
-    _check_fit(vertices, geo.direction[keep], n, collapsed, keep, recipe.thickness)
+    unfit = keep[_unfit(vertices, geo.direction[keep], n, collapsed)]
     if labels is None:
         names = tuple(f"F{int(f)}" for f in keep)
     else:
@@ -490,12 +619,12 @@ def _build(geo: _FaceGeometry, topology: KirigamiTopology, recipe: PlateRecipe, 
     caps_d = np.stack([-s * d, s * (d + t)], axis=1)
     return Plates(vertices=vertices, normals=np.concatenate([caps_n, side_n], axis=1),
                   offsets=np.concatenate([caps_d, side_d], axis=1), face=keep, labels=names,
-                  collapsed=collapsed, thickness=recipe.thickness, sign=recipe.sign)
+                  collapsed=collapsed, thickness=recipe.thickness, sign=recipe.sign, unfit=unfit)
 
 
-def _check_fit(vertices, direction, normal, collapsed, keep, thickness):
-    """Refuse plates whose caps invert (the thickness is too large for the face)."""
-    bad = np.zeros(len(keep), dtype=bool)
+def _unfit(vertices, direction, normal, collapsed):
+    """(P,) bool: plates whose caps turn inside out (the thickness is too large for the face)."""
+    bad = np.zeros(len(vertices), dtype=bool)
     for cap in (vertices[:, :4], vertices[:, 4:]):
         e = np.roll(cap, -1, axis=1) - cap
         along = np.einsum("fkj,fkj->fk", e, direction)
@@ -504,10 +633,7 @@ def _check_fit(vertices, direction, normal, collapsed, keep, thickness):
         both = ~collapsed & ~np.roll(collapsed, -1, axis=1)
         ref = np.linalg.norm(e, axis=2)
         bad |= ((turn < -1e-9 * ref * np.roll(ref, -1, axis=1)) & both).any(axis=1)
-    if bad.any():
-        f = int(keep[np.flatnonzero(bad)[0]])
-        raise DesignError(f"face {f}: a plate {thickness:g} mm thick does not fit on it (its far side turns "
-                          f"inside out; {int(bad.sum())} faces); use a thinner material or a larger design")
+    return bad
 
 
 def _hexahedron_volumes(v: np.ndarray) -> np.ndarray:

@@ -1,0 +1,219 @@
+"""Thick plates (kirigami_fab.fabrication.thicken): geometry, mitres, hinge gaps, interference."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kirigami_fab.errors import DesignError
+from kirigami_fab.fabrication import thicken as th
+from kirigami_fab.fabrication.hinges import hinge_gap
+from kirigami_fab.testing import flat_box_kirigami
+
+T = 1.5
+
+
+@pytest.fixture(scope="module")
+def designs():
+    return {"B": flat_box_kirigami(4, 4, kind="B"), "CB": flat_box_kirigami(4, 4, kind="CB")}
+
+
+def _areas(points, faces):
+    p = points[faces]
+    return 0.5 * np.linalg.norm(np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1]), axis=1)
+
+
+@pytest.mark.parametrize("kind", ["B", "CB"])
+@pytest.mark.parametrize("side", th.SIDES)
+@pytest.mark.parametrize("joint", th.JOINTS)
+def test_membrane_side_of_every_plate_is_its_face(designs, kind, side, joint):
+    r = designs[kind]
+    model = th.thicken(r, T, side=side, joint=joint)
+    assert len(model.folded) == len(model.flat) == r.topology.n_faces
+    faces = r.faces[model.folded.face]
+    np.testing.assert_allclose(model.folded.vertices[:, :4], r.M[faces], atol=1e-9)
+    np.testing.assert_allclose(model.flat.vertices[:, :4], r.Mbar3[faces], atol=1e-9)
+    # the far side is at the thickness, on the chosen side of the face
+    sign = 1 if side == "outside" else -1
+    n = model.folded.normals[:, 1]            # far cap's outward normal
+    depth = np.einsum("pkj,pj->pk", model.folded.vertices[:, 4:] - model.folded.vertices[:, :4], n)
+    np.testing.assert_allclose(depth, T, rtol=1e-12)
+    np.testing.assert_allclose(model.flat.normals[:, 1, 2], sign, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["B", "CB"])
+def test_square_plates_have_volume_area_times_thickness(designs, kind):
+    r = designs[kind]
+    model = th.thicken(r, T, joint="square")
+    np.testing.assert_allclose(model.flat.volumes, _areas(r.Mbar3, r.faces) * T, rtol=1e-12)
+    np.testing.assert_allclose(model.folded.volumes, _areas(r.M, r.faces) * T, rtol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["B", "CB"])
+@pytest.mark.parametrize("side", th.SIDES)
+def test_flat_and_folded_plates_are_the_same_solids(designs, kind, side):
+    model = th.thicken(designs[kind], T, side=side)          # mitres and corner bevels included
+    def distances(v):
+        return np.linalg.norm(v[:, :, None] - v[:, None, :], axis=3)
+    np.testing.assert_allclose(distances(model.flat.vertices), distances(model.folded.vertices), atol=1e-9)
+    np.testing.assert_allclose(model.flat.volumes, model.folded.volumes, rtol=1e-9)
+
+
+@pytest.mark.parametrize("kind, side", [("B", "outside"), ("B", "inside"), ("CB", "outside")])
+def test_mitred_plates_do_not_overlap(designs, kind, side):
+    model = th.thicken(designs[kind], T, side=side)
+    check = th.interference(model.folded)
+    assert check.pairs_checked > len(model.folded)           # neighbours were really examined
+    assert check.relative < 1e-6, check.worst
+
+
+def test_neighbours_share_the_mitre_plane_exactly(designs):
+    r = designs["B"]
+    model = th.thicken(r, T)
+    topo = r.topology
+    he_edge, other = th._halfedge_edges(topo)
+    plates = model.folded
+    row = {int(f): i for i, f in enumerate(plates.face)}
+    fold = model.recipe.edge_kind == th.FOLD
+    checked = 0
+    for f, k in zip(*np.nonzero(fold)):
+        g = int(other[f, k])
+        kg = int(np.flatnonzero(he_edge[g] == he_edge[f, k])[0])
+        a, b = row[int(f)], row[g]
+        np.testing.assert_array_equal(plates.normals[a, 2 + k], -plates.normals[b, 2 + kg])
+        np.testing.assert_array_equal(plates.offsets[a, 2 + k], -plates.offsets[b, 2 + kg])
+        checked += 1
+    assert checked == 2 * int(topo.fold_edges.sum())
+
+
+def test_wrong_mitre_overlaps(designs):
+    r = designs["B"]
+    model = th.thicken(r, T)
+    fold = model.recipe.edge_kind == th.FOLD
+    wrong = th._replace_tilt(model.recipe, np.where(fold, 0.5 * model.recipe.tilt, model.recipe.tilt))
+    check = th.interference(th.place_plates(r.M, r.topology, wrong))
+    assert check.relative > 1e-3
+    assert check.worst and check.worst[0][2] > 0
+    # square ends without hinge gaps collide at the folds that close toward the plates
+    assert th.interference(th.thicken(r, T, joint="square").folded).relative > 1e-3
+
+
+def test_cb_inside_reports_the_flat_faces_corner_contacts(designs):
+    """Flat faces of CB meet at a corner with folds on both sides: no bevel exists, so it is reported."""
+    model = th.thicken(designs["CB"], T, side="inside")
+    check = th.interference(model.folded)
+    assert check.relative > 1e-5
+    faces = {int(name[1:]) for a, b, _ in check.worst for name in (a, b)}
+    assert all(designs["CB"].topology.face_kind_names[f] == "flat" for f in faces)
+
+
+@pytest.mark.parametrize("model_name", ["pivot", "arc"])
+def test_square_plates_with_hinge_gaps(designs, model_name):
+    """Laser-cut (square) plates set back by the hinge gap: pivot gaps never collide, half of them do."""
+    r = designs["B"]
+    rho = np.abs(r.fold_angles)
+    toward_plates = r.fold_angles < 0            # valleys close toward +z, where "outside" plates are
+    gaps = np.where(r.topology.fold_edges, hinge_gap(rho, T, 0.0, ~toward_plates, model_name), 0.0)
+    check = th.interference(th.thicken(r, T, joint="square", gaps=gaps).folded)
+    half = th.interference(th.thicken(r, T, joint="square", gaps=0.5 * gaps).folded)
+    if model_name == "pivot":
+        assert check.relative < 1e-6, check.worst
+    else:
+        assert check.relative > 0                # the arc hinge also slides the panels; a rigid pivot needs more
+    assert half.relative > check.relative + 1e-4
+
+
+def test_flat_mitres_are_v_grooves_of_the_pivot_gap(designs):
+    """Unfolded, a mitre toward the plates opens 2 t tan(rho/2) on the far side (the pivot hinge gap)."""
+    r = designs["B"]
+    model = th.thicken(r, T, relief=False)
+    topo = r.topology
+    he_edge, _ = th._halfedge_edges(topo)
+    plates = model.flat
+    rho = np.abs(r.fold_angles)
+    fold = model.recipe.edge_kind == th.FOLD
+    for f, k in zip(*np.nonzero(fold)):
+        e = he_edge[f, k]
+        a, b = r.Mbar3[r.faces[f, k]], r.Mbar3[r.faces[f, (k + 1) % 4]]
+        u = np.cross(b - a, [0, 0, 1.0])
+        u /= np.linalg.norm(u)
+        far = plates.vertices[f, 4 + k]
+        setback = -(far - a) @ u                  # how far the far edge sits inside the face
+        expected = T * np.tan(rho[e] / 2) * (1 if r.fold_angles[e] < 0 else -1)
+        assert setback == pytest.approx(expected, abs=1e-9)
+
+
+def test_gaps_set_plates_back_on_the_sheet(designs):
+    r = designs["CB"]
+    g = 0.8
+    model = th.thicken(r, T, joint="square", gaps=g)
+    fold_len = np.linalg.norm(np.diff(r.Mbar[r.topology.edges], axis=1)[:, 0], axis=1)[r.topology.fold_edges].sum()
+    # each fold removes a strip of width g (half from each side); corners overlap by (g/2)^2 terms
+    removed = (_areas(r.Mbar3, r.faces).sum() * T - model.flat.volume) / T
+    assert removed == pytest.approx(g * fold_len, rel=0.05)
+    assert removed < g * fold_len
+
+
+def test_pyramid_tops_are_skipped_and_sides_become_triangular_prisms():
+    r = flat_box_kirigami(3, 3, kind="B", sf=0.0)
+    model = th.thicken(r, T)
+    tops = np.flatnonzero(r.topology.face_kind == 0)
+    assert set(tops) <= set(model.skipped)
+    assert all("zero area" in model.skipped[int(f)] for f in tops)
+    assert len(model.folded) == r.topology.n_faces - len(model.skipped)
+    assert model.folded.collapsed.any(axis=1).all()          # every kept side face has its apex edge collapsed
+    assert (model.folded.volumes > 0).all()
+    np.testing.assert_allclose(model.flat.volumes, model.folded.volumes, rtol=1e-9)
+    _, loops = model.folded.polygons(0)
+    assert sorted(len(loop) for loop in loops) == [3, 3, 4, 4, 4]
+
+
+def test_plates_too_thick_for_their_face_are_skipped_not_inverted():
+    r = flat_box_kirigami(3, 3, kind="B", sf=0.2)
+    model = th.thicken(r, 6.0, side="inside")
+    assert model.skipped and all("does not fit" in why for why in model.skipped.values())
+    assert (model.folded.volumes > 0).all() and not len(model.folded.unfit)
+
+
+def test_intersection_volume_is_exact():
+    r = flat_box_kirigami(2, 2, kind="CB")
+    plates = th.thicken(r, T, joint="square").flat
+    flat = np.flatnonzero(r.topology.face_kind[plates.face] == 2)[0]
+    pick = np.array([flat, flat])
+    shift = np.zeros((2, 8, 3))
+    shift[1, :, 2] = T / 3                                   # the copy slides up by a third of the thickness
+    sh = shift[:, 0]
+    twins = th.Plates(vertices=plates.vertices[pick] + shift, normals=plates.normals[pick],
+                      offsets=plates.offsets[pick] + np.einsum("pkj,pj->pk", plates.normals[pick], sh),
+                      face=plates.face[pick], labels=("a", "b"), collapsed=plates.collapsed[pick],
+                      thickness=T, sign=1)
+    check = th.interference(twins)
+    assert check.total_volume == pytest.approx(plates.volumes[flat] * 2 / 3, rel=1e-9)
+    assert check.worst[0][:2] == ("a", "b")
+
+
+@pytest.mark.parametrize("thickness", [0, -1, float("nan"), float("inf"), "thick"])
+def test_bad_thickness(designs, thickness):
+    with pytest.raises(DesignError, match="thickness"):
+        th.thicken(designs["B"], thickness)
+
+
+def test_bad_options(designs):
+    r = designs["B"]
+    with pytest.raises(DesignError, match="side"):
+        th.thicken(r, T, side="left")
+    with pytest.raises(DesignError, match="joint"):
+        th.thicken(r, T, joint="dovetail")
+    with pytest.raises(DesignError, match="one value per edge"):
+        th.thicken(r, T, gaps=np.zeros(3))
+    with pytest.raises(DesignError, match="edge 0"):
+        th.thicken(r, T, gaps=np.full(len(r.topology.edges), -1.0))
+    with pytest.raises(DesignError, match="labels"):
+        th.thicken(r, T, labels=["x"])
+
+
+def test_labels_follow_faces(designs):
+    r = designs["B"]
+    names = [f"face-{i}" for i in range(r.topology.n_faces)]
+    model = th.thicken(r, T, labels=names)
+    assert model.folded.labels == tuple(names[f] for f in model.folded.face)
+    assert th.thicken(r, T).flat.labels[:2] == ("F0", "F1")
