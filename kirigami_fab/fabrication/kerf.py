@@ -34,9 +34,9 @@ def swallowed_edges(segments: np.ndarray, dilated, kerf: float) -> np.ndarray:
     if kerf <= 0 or len(segments) == 0:
         return np.zeros(len(segments), dtype=bool)
     mid = shapely.points(segments.mean(axis=1))
-    depth = shapely.distance(mid, shapely.boundary(dilated))
+    depth = shapely.distance(mid, shapely.boundary(dilated))   # kerf/2 for an edge whose cut survived
     inside = shapely.contains(dilated, mid)
-    return inside & (depth > 0.25 * kerf)
+    return inside & (depth > 0.75 * kerf)
 
 
 def shorten(segments: np.ndarray, amount: float) -> tuple[np.ndarray, np.ndarray]:

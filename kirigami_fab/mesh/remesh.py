@@ -38,7 +38,7 @@ class BaseMeshOptions:
     guide: tuple | None = None          # guide vector (field="guide"); default: the PCA axis
     target: str | None = None           # orthogonal | principal; default by field (see TARGET_OF_FIELD)
     iterations: int = 30                # optimisation iterations (0: no optimisation)
-    denoise: float | str = "auto"       # diffusion length in mm for the reference, "auto", or 0
+    denoise: float | str = "auto"       # smoothing length (mm) of the reference; auto: 2 quad edges if noisy, else 0
     field_smoothing: float | str = "auto"  # direction estimation scale in target edge lengths; auto: 1 (2 if noisy)
     field_weights: str = "cotan"        # smoothing used for the directions: cotan | uniform
     alignment: float = 0.1              # field alignment vs smoothness
@@ -108,14 +108,14 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
     rough = roughness(surface)
     noisy = rough > 0.04
     if opt.denoise == "auto":
-        denoise = 1.0 * h if noisy else 0.0
+        denoise = 2.0 * h if noisy else 0.0
         if denoise:
             notes.append(f"input roughness {rough:.3f} (noise); the reference is smoothed over {denoise:.3g} mm")
     else:
         denoise = float(opt.denoise)
         if not denoise >= 0:
             raise DesignError(f"denoise must be a length >= 0 (mm) or 'auto', got {opt.denoise!r}")
-    ref_surface = smooth_surface(surface, denoise) if denoise > 0 else surface
+    ref_surface = smooth_surface(surface, denoise, keep_shape=True) if denoise > 0 else surface
     field_smoothing = (2.0 if noisy else 1.0) if opt.field_smoothing == "auto" else float(opt.field_smoothing)
     dir_surface = smooth_surface(surface, field_smoothing * h, opt.field_weights) if field_smoothing > 0 else surface
     timings["prepare"] = time.perf_counter() - t0
@@ -161,10 +161,12 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
     uv = param.aligned_parametrization(flat, X, Y)
     scale = 1.0 / h
     quads = None
-    for _ in range(4):
-        quads = extract.extract_quads(uv * scale, disk.faces, points, spacing3d=h, offset=(0.5, 0.5),
+    for _ in range(6):    # the count is a step function of the scale: keep the closest
+        trial = extract.extract_quads(uv * scale, disk.faces, points, spacing3d=1.0 / scale, offset=(0.5, 0.5),
                                       name=surface.name, source=f"base mesh of {surface.source}")
-        ratio = opt.faces / quads.n_faces
+        if quads is None or abs(trial.n_faces - opt.faces) < abs(quads.n_faces - opt.faces):
+            quads = trial
+        ratio = opt.faces / trial.n_faces
         if abs(ratio - 1) < 0.03:
             break
         scale *= np.sqrt(ratio)

@@ -72,6 +72,7 @@ class SurfaceSpec:
     principal: bool
     gauss_curvature: Callable | None
     description: str
+    valid: tuple[float, float, float, float] = (-np.inf, np.inf, -np.inf, np.inf)  # where the formula holds
 
 
 SURFACES: dict[str, SurfaceSpec] = {
@@ -82,7 +83,8 @@ SURFACES: dict[str, SurfaceSpec] = {
     "torus": SurfaceSpec(_torus, (0.0, 0.5 * np.pi, -0.5 * np.pi, 0.5 * np.pi), {"R": 2.0, "r": 1.0}, True, _torus_K,
                          "a torus patch, outer (K > 0) and inner (K < 0) parts"),
     "ellipsoid": SurfaceSpec(_ellipsoid, (1.08, 1.85, 2.2, 3.85), {"a": 4.0, "b": 2.0, "c": 1.0}, True, _ellipsoid_K,
-                             "an ellipsoid patch in confocal (curvature-line) coordinates"),
+                             "an ellipsoid patch in confocal (curvature-line) coordinates",
+                             (1.0, 2.0, 2.0, 4.0)),
     "heightfield": SurfaceSpec(_heightfield, (-1.0, 1.0, -1.0, 1.0), {"amplitude": 0.25}, False, None,
                                "a plain height-field grid (orthogonal-ish, not principal)"),
 }
@@ -139,10 +141,25 @@ class DesignSurface:
         """The base mesh B: the parameter grid, faces oriented with normal f_u x f_v."""
         return self.grid_mesh(self.nu, self.nv)
 
-    def reference_triangles(self, refine: int = 6):
-        """(vertices, triangles) of a fine triangulation used as the reference surface."""
-        mesh = self.grid_mesh(self.nu * refine, self.nv * refine)
-        return np.asarray(mesh.vertices), mesh.triangles()
+    def reference_triangles(self, refine: int = 6, margin: float = 0.1):
+        """(vertices, triangles) of a fine triangulation of the smooth surface, used as reference.
+
+        The parameter domain is extended by ``margin`` on every side (clipped where the formula
+        stops being defined), so vertices near the boundary are measured against the surface
+        itself, not against the edge of the sampled patch.
+        """
+        u0, u1, v0, v1 = self.spec.domain
+        du, dv = margin * (u1 - u0), margin * (v1 - v0)
+        lo_u, hi_u, lo_v, hi_v = self.spec.valid
+        uu = np.linspace(max(u0 - du, lo_u), min(u1 + du, hi_u), int(self.nu * refine * (1 + 2 * margin)) + 1)
+        vv = np.linspace(max(v0 - dv, lo_v), min(v1 + dv, hi_v), int(self.nv * refine * (1 + 2 * margin)) + 1)
+        u, v = np.meshgrid(uu, vv, indexing="xy")
+        vertices = self.points(u, v).reshape(-1, 3)
+        nu, nv = len(uu) - 1, len(vv) - 1
+        i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="xy")
+        k = (j * (nu + 1) + i).ravel()
+        quads = np.column_stack([k, k + 1, k + nu + 2, k + nu + 1])
+        return vertices, np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
 
     def parameters(self) -> tuple[np.ndarray, np.ndarray]:
         """(u, v) of the base mesh vertices, each (n,)."""

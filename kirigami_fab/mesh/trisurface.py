@@ -323,7 +323,7 @@ def _nonmanifold_vertex(surface: TriSurface) -> int:
     return int(bad[0]) if len(bad) else -1
 
 
-def smooth_surface(surface: TriSurface, length: float, weights: str = "cotan") -> TriSurface:
+def smooth_surface(surface: TriSurface, length: float, weights: str = "cotan", keep_shape: bool = False) -> TriSurface:
     """A denoised copy (same faces): one implicit smoothing step (M + t L) x' = M x, t = length^2/2,
     so features much smaller than ``length`` are removed.
 
@@ -331,10 +331,10 @@ def smooth_surface(surface: TriSurface, length: float, weights: str = "cotan") -
     vertices move mostly along the normal; used for the reference of a noisy scan).
     ``weights="uniform"``: L the graph Laplacian over the squared mean edge length, M = I (robust
     on very noisy triangles, but drifts tangentially; used only to estimate directions).
+    ``keep_shape``: return 2 S(x) - S(S(x)) instead of S(x): the same noise removal with the
+    shrinkage cancelled to first order (filter response 1 - O((t lambda)^2) at low frequencies).
     """
     from scipy.sparse import coo_matrix, diags
-
-    from ._linalg import spd_solve
 
     if length <= 0:
         return surface
@@ -351,6 +351,11 @@ def smooth_surface(surface: TriSurface, length: float, weights: str = "cotan") -
         mass = np.ones(n)
     else:
         raise ValueError(f"weights must be 'cotan' or 'uniform', got {weights!r}")
-    A = (diags(mass) + 0.5 * length**2 * L).tocsc()
-    V = np.column_stack([spd_solve(A, mass * surface.vertices[:, c]) for c in range(3)])
+    from ._linalg import spd_factor
+
+    solve = spd_factor((diags(mass) + 0.5 * length**2 * L).tocsc())
+    V = np.column_stack([solve(mass * surface.vertices[:, c]) for c in range(3)])
+    if keep_shape:
+        VV = np.column_stack([solve(mass * V[:, c]) for c in range(3)])
+        V = 2 * V - VV
     return TriSurface(V, surface.faces, name=surface.name, source=surface.source)

@@ -38,8 +38,16 @@ class LeastSquaresProblem:
     def __init__(self, n_unknowns: int, nonlinear: Sequence[NonlinearBlock], linear: Sequence[LinearBlock]):
         self.n = n_unknowns
         self.nonlinear = list(nonlinear)
-        self.linear = [b for b in linear if b.n_rows]
         self.n_nonlinear_rows = sum(b.n_rows for b in self.nonlinear)
+        self.linear_factor = 1.0   # scales the decaying linear blocks (penalty continuation)
+        self.set_linear(linear)
+
+    def replace_linear(self, block: LinearBlock) -> None:
+        """Swap the linear block of the same name (e.g. re-projected foot points)."""
+        self.set_linear([block if b.name == block.name else b for b in self.linear])
+
+    def set_linear(self, linear: Sequence[LinearBlock]) -> None:
+        self.linear = [b for b in linear if b.n_rows]
         if self.linear:
             self.A = sp.vstack([b.A for b in self.linear]).tocsr()
             self.b = np.concatenate([b.b for b in self.linear])
@@ -53,7 +61,6 @@ class LeastSquaresProblem:
         self.AtA = (self.A.T @ self.A).tocsc()
         self._AtA_fixed = (self._A_fixed.T @ self._A_fixed).tocsc()
         self._AtA_decay = (self._A_decay.T @ self._A_decay).tocsc()
-        self.linear_factor = 1.0   # scales the decaying linear blocks (penalty continuation)
 
     @property
     def _row_factor(self):
@@ -109,7 +116,8 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
                         cost_tol: float = 0.0, backend: str = "auto",
                         progress: Callable[[int, float, float], None] | None = None,
                         stop: Callable[[np.ndarray], bool] | None = None,
-                        penalty_decay: float = 1.0, penalty_floor: float = 1.0) -> LMResult:
+                        penalty_decay: float = 1.0, penalty_floor: float = 1.0, mu_floor: float = 1e-15,
+                        marquardt: bool = False) -> LMResult:
     """Minimise 1/2 |r(x)|^2. ``stop(x)`` ends the iteration early when the caller is satisfied.
 
     With ``penalty_decay`` < 1 the linear blocks (soft regularisers) are scaled down by that factor
@@ -146,7 +154,7 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
     N = normal_matrix(J)
     g = gradient(r_nl, r_lin, J)
     mu = tau * float(N.data[diagonal_index].max())
-    mu_floor = 1e-15 * float(N.data[diagonal_index].max())
+    mu_floor = mu_floor * float(N.data[diagonal_index].max())
     nu = 2.0
     history = [cost]
     message = "maximum number of iterations reached"
@@ -160,7 +168,11 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
             converged, message = True, "gradient below tolerance"
             break
         data = N.data.copy()
-        data[diagonal_index] += mu
+        if marquardt:
+            dmax = float(N.data[diagonal_index].max())
+            data[diagonal_index] += mu * np.maximum(N.data[diagonal_index], 1e-6 * dmax) / dmax
+        else:
+            data[diagonal_index] += mu
         t = time.perf_counter()
         try:
             solver.factor(data)

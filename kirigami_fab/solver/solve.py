@@ -22,7 +22,7 @@ from .energies.proximity import proximity_block
 from .initialization import initial_kirigami
 from .lm import LeastSquaresProblem, levenberg_marquardt
 from .unknowns import Unknowns
-from .verify import edge_length_error, face_planarity, verify
+from .verify import closest_points, edge_length_error, face_planarity, verify
 
 ProgressCallback = Callable[[str, int, float], None]
 
@@ -52,7 +52,7 @@ def _per_face(value, n_faces: int, name: str) -> np.ndarray:
 
 def solve(design, kind: str = "B", *, sf=0.5, w_fair: float = 1e-4, w_prox: float = 1e-2,
           iterations: int = 30, height: float = 0.3, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
-          penalty_decay: float = 0.3, penalty_floor: float = 1e-6,
+          penalty_decay: float = 0.3, penalty_floor: float = 1e-6, reprojection_rounds: int = 1,
           backend: str = "auto", tolerances: Tolerances = DEFAULT_TOLERANCES,
           progress: ProgressCallback | None = None) -> KirigamiResult:
     """Compute a box kirigami M and its unfolding M-bar from a quad base mesh or a built-in surface.
@@ -114,9 +114,23 @@ def solve(design, kind: str = "B", *, sf=0.5, w_fair: float = 1e-4, w_prox: floa
             return False
         return float(face_planarity(M, topology.faces, scale).max()) <= 0.5 * tolerances.planarity_max
 
-    lm = levenberg_marquardt(problem, x0, max_iterations=iterations, backend=backend,
-                             progress=report("optimisation"), stop=satisfied,
-                             penalty_decay=penalty_decay, penalty_floor=penalty_floor)
+    # rounds: between them the proximity foot points are re-projected onto the reference surface,
+    # so base vertices slide along the surface rather than along fixed tangent planes
+    x, total, history, lm = x0, 0, [], None
+    rounds = max(1, min(reprojection_rounds, iterations))
+    for round_index in range(rounds):
+        budget = (iterations - total) // (rounds - round_index)
+        if round_index:
+            feet, normals = closest_points(unknowns.view(x, "M")[classes[rep]], reference)
+            problem.replace_linear(proximity_block(unknowns, classes[rep], feet, normals, scale, w_prox))
+        lm = levenberg_marquardt(problem, x, max_iterations=budget, backend=backend,
+                                 progress=report("optimisation"), stop=satisfied,
+                                 penalty_decay=penalty_decay, penalty_floor=penalty_floor)
+        x, total = lm.x, total + lm.iterations
+        history.extend(lm.history if not history else lm.history[1:])
+        if lm.converged and lm.message == "tolerances met" and round_index:
+            break
+    lm.iterations, lm.history = total, history
     M, Mbar = positions(lm.x)
     M, Mbar = np.array(M), np.array(Mbar)
     metrics, failed, planarity = verify(M, Mbar, topology, base.faces, reference, tolerances)

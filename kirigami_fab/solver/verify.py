@@ -84,6 +84,16 @@ def box_heights(M: np.ndarray, topology: KirigamiTopology, base_faces: np.ndarra
     return np.einsum("ij,ij->i", M[tops].mean(axis=1) - base.mean(axis=1), n)
 
 
+def closest_points(points: np.ndarray, reference) -> tuple[np.ndarray, np.ndarray]:
+    """Closest points on the reference triangle mesh and the unit normals there (oriented as given)."""
+    import trimesh
+
+    vertices, triangles = reference
+    mesh = trimesh.Trimesh(vertices, triangles, process=False)
+    feet, _, triangle = trimesh.proximity.closest_point(mesh, points)
+    return np.asarray(feet), np.asarray(mesh.face_normals[triangle])
+
+
 def surface_distances(points: np.ndarray, reference) -> np.ndarray:
     """Distance of points to the reference triangle mesh ``(vertices, triangles)``."""
     import trimesh
