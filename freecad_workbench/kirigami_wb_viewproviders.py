@@ -7,12 +7,28 @@ import FreeCADGui
 import kirigami_wb_locator
 
 
-def _apply_face_colors(vobj, kinds):
+def _apply_face_colors(doc_name: str, name: str, kinds):
     import kirigami_wb_shapes
 
-    shape = vobj.Object.Shape
+    try:
+        obj = FreeCAD.getDocument(doc_name).getObject(name)
+    except NameError:                 # the document was closed meanwhile
+        return
+    if obj is None or getattr(obj, "ViewObject", None) is None:
+        return
+    shape = obj.Shape
     if kinds and not shape.isNull() and len(shape.Faces) == len(kinds):
-        vobj.DiffuseColor = kirigami_wb_shapes.face_colors(kinds)
+        obj.ViewObject.DiffuseColor = kirigami_wb_shapes.face_colors(kinds)
+
+
+def _color_faces(obj, kinds):
+    """Colour the faces by kind now and once more after FreeCAD has rebuilt the shape's scene
+    graph (0.20 resets the rendered colours after updateData while keeping DiffuseColor)."""
+    from PySide import QtCore
+
+    doc_name, name, kinds = obj.Document.Name, obj.Name, list(kinds)
+    _apply_face_colors(doc_name, name, kinds)
+    QtCore.QTimer.singleShot(0, lambda: _apply_face_colors(doc_name, name, kinds))
 
 
 class _ViewProviderBase:
@@ -30,7 +46,7 @@ class _ViewProviderBase:
 
     def updateData(self, obj, prop):
         if prop in ("Shape", "FaceKinds") and getattr(obj, "ViewObject", None) is not None:
-            _apply_face_colors(obj.ViewObject, self.face_kinds(obj))
+            _color_faces(obj, self.face_kinds(obj))
 
     def face_kinds(self, obj):
         return []

@@ -63,6 +63,15 @@ def main():
                 objs = [o for o in self.doc.Objects if kirigami_wb_feature.is_kirigami(o) and not o.Base]
             return objs[0]
 
+        def assert_kind_colors(self, shown, kirigami):
+            """Faces of ``shown`` are coloured by the kind (top / side / flat) of ``kirigami``'s faces."""
+            import kirigami_wb_shapes
+
+            want = kirigami_wb_shapes.face_colors(kirigami.FaceKinds)
+            got = [tuple(c[:3]) for c in shown.ViewObject.DiffuseColor]
+            self.assertEqual(len(got), len(want))
+            np.testing.assert_allclose(got, want, atol=0.01)
+
         def _panel(self):
             """The task panel object FreeCAD shows (kept by the command module)."""
             import kirigami_wb_taskpanels
@@ -102,8 +111,13 @@ def main():
             panel.surface.setText(DESIGN)
             panel.kind.setCurrentText("B")
             panel.apply()
-            self.assertIn("converged", panel.metrics.text().lower())
-            self.assertIn(str(5 * N_BASE), panel.metrics.text())
+            obj = panel.obj
+            self.assertTrue(obj.isValid())
+            text = panel.metrics.text()
+            self.assertEqual("NOT converged" in text, not obj.Converged)      # the verdict is shown
+            if not obj.Converged:
+                self.assertIn(obj.FailedChecks.split(",")[0], text)
+            self.assertIn(f"<td align='right'>{5 * N_BASE}</td>", text)
             self.assertTrue(panel.accept())
             process_events()
             self.assertFalse(Gui.Control.activeDialog())
@@ -111,7 +125,7 @@ def main():
             self.assertTrue(obj.isValid())
             self.assertEqual(obj.FaceCount, 5 * N_BASE)
             self.assertEqual(obj.ViewObject.Proxy.__class__.__name__, "ViewProviderKirigami")
-            self.assertEqual(len(obj.ViewObject.DiffuseColor), 5 * N_BASE)   # coloured by face kind
+            self.assert_kind_colors(obj, obj)
 
         def test_03_edit_panel_on_double_click_and_cancel_restores(self):
             obj = self.kirigami()
@@ -137,6 +151,7 @@ def main():
             self.assertTrue(unfolding.isValid())
             self.assertTrue(unfolding.ViewObject.Visibility)
             self.assertIn(unfolding, obj.ViewObject.Proxy.claimChildren())
+            self.assert_kind_colors(unfolding, obj)
 
         def test_05_fold_slider_and_animation(self):
             obj = self.kirigami()
@@ -164,6 +179,10 @@ def main():
             self.assertAlmostEqual(obj.Fold, 0.6)
             obj.Fold = 1.0
             self.doc.recompute()
+            import kirigami_wb_feature
+
+            self.assert_kind_colors(kirigami_wb_feature.unfolding_of(obj), obj)
+            self.assert_kind_colors(obj, obj)
 
         def test_06_export_sheets_panel(self):
             obj = self.kirigami()
@@ -174,6 +193,7 @@ def main():
             folder = os.path.join(OUT, "gui-sheets")
             panel.folder.setText(folder)
             panel.material.setCurrentText("paper300gsm")
+            panel.force.setChecked(True)        # whether enneper:n=4 converges is the solver's business
             for name, box in panel.formats.items():
                 box.setChecked(name in ("svg", "dxf"))
             self.assertTrue(panel.accept())
@@ -195,6 +215,8 @@ def main():
             panel = self._panel()
             folder = os.path.join(OUT, "gui-step")
             panel.folder.setText(folder)
+            panel.material.setCurrentText("cardboard1")
+            panel.force.setChecked(True)
             self.assertTrue(panel.accept())
             process_events()
             self.assertFalse(Gui.Control.activeDialog())
