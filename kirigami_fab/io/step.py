@@ -205,6 +205,7 @@ def write_step_file(path, solids, names=None, *, product: str = "kirigami", repr
             item = occ.STEPConstruct.STEPConstruct.FindEntity_s(finder, solid)
             if item is not None:
                 item.SetName(occ.TCollection.TCollection_HAsciiString(str(name)))
+    _name_product(writer.Model(), product)
     header = occ.APIHeaderSection.APIHeaderSection_MakeHeader(writer.Model())
     text = occ.TCollection.TCollection_HAsciiString
     header.SetName(text(path.name))
@@ -217,6 +218,19 @@ def write_step_file(path, solids, names=None, *, product: str = "kirigami", repr
         if writer.Write(str(tmp)) != occ.IFSelect.IFSelect_RetDone:
             raise ExportError(f"{path}: cannot write the STEP file")
     return path
+
+
+def _name_product(model, product: str) -> None:
+    """Give the file's PRODUCT exactly ``product`` (OpenCascade appends a per-process counter)."""
+    from OCP.StepBasic import StepBasic_Product
+    from OCP.TCollection import TCollection_HAsciiString
+
+    for i in range(1, min(model.NbEntities(), 64) + 1):
+        entity = model.Value(i)
+        if isinstance(entity, StepBasic_Product):
+            entity.SetName(TCollection_HAsciiString(product))
+            entity.SetId(TCollection_HAsciiString(product))
+            return
 
 
 def read_step(path) -> list:
