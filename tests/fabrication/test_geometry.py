@@ -94,6 +94,21 @@ def test_kerf_offset_is_half_the_kerf(box3, material):
     assert m_k.area - m_0.area == pytest.approx(k / 2 * m_0.boundary.length, rel=0.05)
 
 
+@pytest.mark.parametrize("which", ["box3", "cb3"])
+def test_no_extra_single_line_cuts_without_membrane(request, which, paper):
+    # every cut of a perforated sheet is on a closed loop (slits narrower than the kerf: none here)
+    part = build_layout(request.getfixturevalue(which), paper).parts[0]
+    assert not part_paths(part, Operation.HINGE_SLOT)
+
+
+def test_slit_narrower_than_kerf_is_cut_as_a_line():
+    from kirigami_fab.fabrication.kerf import dilate, swallowed_edges
+    a = shapely.box(0, 0, 10, 10)
+    b = shapely.box(10.05, 0, 20, 10)          # 0.05 mm slit, kerf 0.15: the dilation closes it
+    seg = np.array([[[10, 0], [10, 10]], [[0, 0], [10, 0]]], dtype=float)
+    assert swallowed_edges(seg, dilate(shapely.union(a, b), 0.15), 0.15).tolist() == [True, False]
+
+
 def test_fit_pattern_fills_edges_exactly():
     L = np.array([3.0, 7.3, 10.0, 20.0, 55.5])
     n, F = fit_pattern(L, 1.5, 1.0, 1.0, 0.4)

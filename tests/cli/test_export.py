@@ -1,0 +1,145 @@
+"""``kirigami-fab export`` end to end: files, manifest, errors, all-or-nothing output."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+import kirigami_fab
+from kirigami_fab.cli.main import main
+from kirigami_fab.errors import ExportError
+from kirigami_fab.fabrication import export_sheets
+from kirigami_fab.testing import flat_box_kirigami
+
+
+@pytest.fixture
+def fake_solve(monkeypatch):
+    """Replace the solver by the exact flat-grid kirigami (the CLI path, not the solver, is tested here)."""
+    calls = []
+
+    def solve(design, kind="B", **kwargs):
+        calls.append((design, kind, kwargs))
+        return flat_box_kirigami(3, 2, kind=kind)
+    monkeypatch.setattr(kirigami_fab, "solve", solve, raising=False)
+    return calls
+
+
+def test_export_default_design_writes_every_file(tmp_path, fake_solve, capsys):
+    out = tmp_path / "out"
+    assert main(["export", "--material", "paper300gsm", "--out", str(out), "--reproducible"]) == 0
+    from kirigami_fab.mesh.surfaces import DEFAULT_SURFACE
+    assert fake_solve and fake_solve[0][0].name.startswith(DEFAULT_SURFACE.split(":")[0])
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["manifest.json", "sheet-01.dxf", "sheet-01.gcode", "sheet-01.lbrn2", "sheet-01.svg", "sheets.png"]
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["material"]["name"] == "paper300gsm" and m["files"] == names
+    assert m["total_cut_length_mm"] > m["through_cut_length_mm"] > 0 and m["estimated_job_seconds"] > 0
+    assert len(m["sheets"]) == 1 and m["sheets"][0]["parts"] == ["P01"]
+    faces = {v["face"] for v in m["labels"].values() if v["kind"] in ("top", "side", "flat")}
+    assert len(faces) >= 0.9 * m["design"]["faces"]
+    assert "1 sheet(s)" in capsys.readouterr().out
+
+
+def test_export_reproducible_is_byte_identical(tmp_path, fake_solve):
+    for name in ("a", "b"):
+        assert main(["export", "--surface", "enneper", "--material", "plywood1.5", "--out", str(tmp_path / name),
+                     "--reproducible", "--formats", "dxf,svg,lbrn2,gcode,dxf-r12"]) == 0
+    for p in (tmp_path / "a").iterdir():
+        if p.suffix != ".png":
+            assert p.read_bytes() == (tmp_path / "b" / p.name).read_bytes(), p.name
+
+
+def test_split_across_sheets_and_stale_files_removed(tmp_path, fake_solve):
+    out = tmp_path / "out"
+    assert main(["export", "--material", "paper300gsm", "--out", str(out), "--bed", "75x60", "--formats", "svg"]) == 0
+    m = json.loads((out / "manifest.json").read_text())
+    assert len(m["sheets"]) >= 2 and len(m["parts"]) >= 2
+    assert any(v["kind"] == "joint" for v in m["labels"].values())
+    assert main(["export", "--material", "paper300gsm", "--out", str(out), "--formats", "svg"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "sheet-01.svg", "sheets.png"]
+
+
+def test_solved_folder_source(tmp_path):
+    from kirigami_fab.io.solved import write_solved
+    write_solved(flat_box_kirigami(2, 2, kind="CB"), tmp_path / "solved", preview=False)
+    assert main(["export", str(tmp_path / "solved"), "--material", "cardboard1", "--out", str(tmp_path / "o"),
+                 "--formats", "dxf", "--no-preview"]) == 0
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["manifest.json", "sheet-01.dxf"]
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--material", "balsa"], "unknown material 'balsa'"),
+    (["--formats", "dxf,pdf"], "unknown format 'pdf'"),
+    (["--bed", "big"], "--bed"),
+    (["--out", "{tmp}/file.txt/out"], "does not exist"),
+    (["--out", "{tmp}/file.txt"], "not a folder"),
+    (["{tmp}/missing.obj"], "no such file"),
+])
+def test_errors_are_one_line_and_write_nothing(tmp_path, fake_solve, capsys, args, needle):
+    (tmp_path / "file.txt").write_text("x")
+    before = sorted(p.name for p in tmp_path.iterdir())
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    if "--out" not in args:
+        args += ["--out", str(tmp_path / "out")]
+    assert main(["export", *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and len(err.splitlines()) == 1 and err.startswith("kirigami-fab: error:")
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_bad_preset_file_names_the_key(tmp_path, fake_solve, capsys):
+    from kirigami_fab.fabrication import load_material
+    text = Path(load_material("plywood1.5").source).read_text().replace("kerf = 0.15", "kerf = -1")
+    (tmp_path / "mine.toml").write_text(text)
+    assert main(["export", "--material", str(tmp_path / "mine.toml"), "--out", str(tmp_path / "out")]) == 2
+    assert "material.kerf" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_failure_mid_export_leaves_nothing(tmp_path, monkeypatch):
+    from kirigami_fab.io import registry
+
+    def broken(sheet, *, reproducible=False):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setitem(registry.WRITERS, "gcode", registry.Writer("gcode", "gcode", broken))
+    r = flat_box_kirigami(2, 2)
+    with pytest.raises(ExportError, match="No space left"):
+        export_sheets(r, "paper300gsm", tmp_path / "new")
+    assert list(tmp_path.iterdir()) == []                       # no output folder, no staging left
+    (tmp_path / "old").mkdir()
+    (tmp_path / "old" / "keep.txt").write_text("mine")
+    with pytest.raises(ExportError):
+        export_sheets(r, "paper300gsm", tmp_path / "old")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["old"]
+    assert sorted(p.name for p in (tmp_path / "old").iterdir()) == ["keep.txt"]
+
+
+def test_step_is_requested_lazily(tmp_path, monkeypatch):
+    import sys
+    import types
+    calls = []
+    fake = types.ModuleType("kirigami_fab.io.step")
+
+    def write_step(result, material, out_dir, **kw):
+        calls.append(out_dir)
+        p = Path(out_dir) / "kirigami.step"
+        p.write_text("ISO-10303-21;")
+        return [p]
+    fake.write_step = write_step
+    monkeypatch.setitem(sys.modules, "kirigami_fab.io.step", fake)
+    m = export_sheets(flat_box_kirigami(2, 2), "plywood1.5", tmp_path / "o", formats="svg,step", preview=False)
+    assert calls and "kirigami.step" in m["files"] and (tmp_path / "o" / "kirigami.step").is_file()
+
+
+def test_real_solver_default_export(tmp_path):
+    """The README's first command: the built-in design, solved with defaults, exported for plywood."""
+    pytest.importorskip("kirigami_fab.solver.solve")
+    out = tmp_path / "out"
+    assert main(["export", "--material", "plywood1.5", "--out", str(out), "--quiet"]) == 0
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["design"]["converged"] and m["sheets"]
+    import ezdxf
+    for s in m["sheets"]:
+        doc = ezdxf.readfile(out / s["files"][0])
+        assert len(doc.audit().errors) == 0
