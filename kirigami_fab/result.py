@@ -25,6 +25,8 @@ class Metrics:
     overlapping_pairs: int   # pairs of M-bar faces whose interiors overlap
     box_height_min: float    # smallest box height / mean edge length
     box_height_max: float
+    colliding_pairs: int = 0         # pairs of faces of the folded M that intersect (not neighbours)
+    collision_depth_max: float = 0.0  # deepest penetration of such a pair / mean edge length
 
     def as_dict(self) -> dict:
         return {k: (float(v) if isinstance(v, float) else int(v)) for k, v in self.__dict__.items()}
