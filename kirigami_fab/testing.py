@@ -37,3 +37,23 @@ def flat_box_kirigami(nu: int = 3, nv: int = 3, kind: str = "B", sf: float = 0.5
     return KirigamiResult(topology=topology, base=base, M=M, Mbar=Mbar, B=base.vertices, Bbar=Bbar, metrics=metrics,
                           converged=True, failed=(), iterations=0, seconds=0.0,
                           parameters={"type": kind.upper(), "sf": sf, "edge": edge, "height": h})
+
+
+def fan_mesh(n: int, radius: float = 30.0, bend: float = 0.002) -> QuadMesh:
+    """n quads around a centre vertex of valence n (an extraordinary vertex), gently curved."""
+    angles = np.arange(n) * 2 * np.pi / n
+    mids = np.column_stack([radius * np.cos(angles), radius * np.sin(angles)])
+    corners = 1.5 * radius * np.column_stack([np.cos(angles + np.pi / n), np.sin(angles + np.pi / n)])
+    xy = np.concatenate([[[0.0, 0.0]], mids, corners])
+    z = bend * (xy[:, 0] ** 2 - 0.5 * xy[:, 1] ** 2)
+    k = np.arange(n)
+    faces = np.column_stack([np.zeros(n, int), 1 + k, 1 + n + k, 1 + (k + 1) % n])
+    return QuadMesh(np.column_stack([xy, z]), faces, name=f"fan{n}", source=f"fan{n}")
+
+
+def random_rigid_motion(rng) -> tuple[np.ndarray, np.ndarray]:
+    """(R, t): a random rotation (det +1) and a translation of tens of millimetres."""
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    if np.linalg.det(q) < 0:
+        q[:, 0] *= -1
+    return q, rng.normal(scale=50.0, size=3)

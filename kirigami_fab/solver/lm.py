@@ -117,7 +117,7 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
                         progress: Callable[[int, float, float], None] | None = None,
                         stop: Callable[[np.ndarray], bool] | None = None,
                         penalty_decay: float = 1.0, penalty_floor: float = 1.0, mu_floor: float = 1e-15,
-                        marquardt: bool = False) -> LMResult:
+                        marquardt: bool = False, stop_at_start: bool = True) -> LMResult:
     """Minimise 1/2 |r(x)|^2. ``stop(x)`` ends the iteration early when the caller is satisfied.
 
     With ``penalty_decay`` < 1 the linear blocks (soft regularisers) are scaled down by that factor
@@ -160,7 +160,7 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
     message = "maximum number of iterations reached"
     converged = False
     iterations = 0
-    if stop is not None and stop(x):
+    if stop_at_start and stop is not None and stop(x):
         converged, message = True, "initial guess satisfies the tolerances"
         max_iterations = 0
     while iterations < max_iterations:

@@ -22,7 +22,8 @@ from .energies.proximity import proximity_block
 from .initialization import initial_kirigami
 from .lm import LeastSquaresProblem, levenberg_marquardt
 from .unknowns import Unknowns
-from .verify import closest_points, edge_length_error, face_planarity, verify
+from . import kinds as _kinds
+from .verify import closest_points, edge_length_error, face_planarity, surface_distances, verify
 
 ProgressCallback = Callable[[str, int, float], None]
 
@@ -52,9 +53,10 @@ def _per_face(value, n_faces: int, name: str) -> np.ndarray:
 
 def solve(design, kind: str = "B", *, sf=0.5, w_fair: float = 1e-4, w_prox: float = 1e-2,
           iterations: int = 30, height: float = 0.3, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
-          penalty_decay: float = 0.3, penalty_floor: float = 1e-6, reprojection_rounds: int = 1,
+          penalty_decay: float = 0.3, penalty_floor: float = 1e-6, reprojection_rounds: int = 3,
           backend: str = "auto", tolerances: Tolerances = DEFAULT_TOLERANCES,
-          progress: ProgressCallback | None = None) -> KirigamiResult:
+          progress: ProgressCallback | None = None, pyramid: bool = False, hexagons: bool = False, cuts=None,
+          proximity: str = "plane", collisions: bool = True) -> KirigamiResult:
     """Compute a box kirigami M and its unfolding M-bar from a quad base mesh or a built-in surface.
 
     kind "B" or "CB"; ``sf`` top-size factor (number or one per base face); ``w_fair`` fairness
@@ -62,6 +64,13 @@ def solve(design, kind: str = "B", *, sf=0.5, w_fair: float = 1e-4, w_prox: floa
     the base vertices' distance to the reference tangent planes; ``height`` the wished box height
     as a fraction of the mean edge length (``minimal_height``: as low as the surface allows). The result is verified a posteriori;
     ``result.converged`` is true only when every tolerance holds (``result.failed`` says which not).
+
+    Further kinds (kirigami_fab.topology.kinds): "C", "support", "gsupport", "double", "pyramid";
+    ``pyramid`` pyramid boxes for B/CB/double; ``hexagons`` planar hexagons of double-sided boxes;
+    ``cuts`` base-vertex polylines to cut open (invisible in M, visible in M-bar); ``sf`` may also
+    be a callable of the face centroids or a file; ``proximity`` "plane" (tangent planes) or
+    "surface" (closest points on the original surface, re-projected at every evaluation);
+    ``collisions`` checks that faces of the folded M do not intersect.
     """
     start = time.perf_counter()
     for name, value, low in (("w_fair", w_fair, 0.0), ("w_prox", w_prox, 0.0)):
@@ -72,8 +81,14 @@ def solve(design, kind: str = "B", *, sf=0.5, w_fair: float = 1e-4, w_prox: floa
     if not (isinstance(iterations, (int, np.integer)) and iterations >= 0):
         raise DesignError(f"iterations must be a non-negative whole number, got {iterations}")
     base, reference = _as_base(design)
-    sf = _per_face(sf, base.n_faces, "sf")
-    topology = build_topology(base, kind, cb_parity=cb_parity)
+    if proximity not in ("plane", "surface"):
+        raise DesignError(f"proximity must be 'plane' or 'surface', got {proximity!r}")
+    original_base = base
+    base, reference, origin = _kinds.cut_design(base, reference, cuts)
+    pyramid = bool(pyramid) or kind.lower() == "pyramid"
+    sf = _per_face(0.0 if pyramid else _kinds.resolve_sf(sf, base), base.n_faces, "sf")
+    topology = build_topology(base, kind, cb_parity=cb_parity, pyramid=pyramid, hexagons=hexagons, cut_origin=origin)
+    principal = _kinds.check_principal(base, topology.kind)
 
     def report(stage):
         return None if progress is None else (lambda k, cost, mu: progress(stage, k, cost))
@@ -83,6 +98,7 @@ def solve(design, kind: str = "B", *, sf=0.5, w_fair: float = 1e-4, w_prox: floa
                                progress=report("correspondence"))
     B = np.asarray(base.vertices)
     M0, Mbar0 = initial_kirigami(topology, base.faces, B, corr.Bbar, corr.eta2, sf)
+    M0 = _kinds.adjust_initial(topology, base.faces, B, M0)
 
     classes = topology.closing_classes if merge_closing else np.arange(topology.n_vertices)
     n_classes = int(classes.max()) + 1
@@ -101,7 +117,17 @@ def solve(design, kind: str = "B", *, sf=0.5, w_fair: float = 1e-4, w_prox: floa
                        scale, w_fair),
         proximity_block(unknowns, classes[rep], B, np.asarray(base.vertex_normals), scale, w_prox),
     ]
+    reference_object = None
+    if proximity == "surface":
+        from ..geometry.reference import reference_for
+
+        reference_object, reprojection_rounds = reference_for(design, base, origin), 1
+    nonlinear, linear = _kinds.customise_blocks(topology, unknowns, classes, base, scale, nonlinear, linear,
+                                                w_fair=w_fair, w_prox=w_prox, reference_object=reference_object,
+                                                original_base=original_base)
     problem = LeastSquaresProblem(unknowns.size, nonlinear, linear)
+    ref_vertices = np.asarray(reference[0])
+    reference_diagonal = float(np.linalg.norm(ref_vertices.max(axis=0) - ref_vertices.min(axis=0)))
     x0 = unknowns.pack(M=M_class0, Mbar=Mbar0)
     edges = topology.edges
 
@@ -114,26 +140,29 @@ def solve(design, kind: str = "B", *, sf=0.5, w_fair: float = 1e-4, w_prox: floa
             return False
         return float(face_planarity(M, topology.faces, scale).max()) <= 0.5 * tolerances.planarity_max
 
-    # rounds: between them the proximity foot points are re-projected onto the reference surface,
-    # so base vertices slide along the surface rather than along fixed tangent planes
+    # rounds: when base vertices have slid off the reference along the fixed tangent planes, the
+    # proximity foot points are re-projected onto the reference and the optimisation goes on
     x, total, history, lm = x0, 0, [], None
-    rounds = max(1, min(reprojection_rounds, iterations))
-    for round_index in range(rounds):
-        budget = (iterations - total) // (rounds - round_index)
+    for round_index in range(max(1, reprojection_rounds)):
         if round_index:
             feet, normals = closest_points(unknowns.view(x, "M")[classes[rep]], reference)
             problem.replace_linear(proximity_block(unknowns, classes[rep], feet, normals, scale, w_prox))
+        budget = iterations if round_index == 0 else max(1, iterations // 2)   # extra rounds: half budget
         lm = levenberg_marquardt(problem, x, max_iterations=budget, backend=backend,
                                  progress=report("optimisation"), stop=satisfied,
-                                 penalty_decay=penalty_decay, penalty_floor=penalty_floor)
+                                 penalty_decay=penalty_decay, penalty_floor=penalty_floor,
+                                 stop_at_start=round_index == 0)
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history if not history else lm.history[1:])
-        if lm.converged and lm.message == "tolerances met" and round_index:
+        off = float(surface_distances(unknowns.view(x, "M")[classes[rep]], reference).max()) / reference_diagonal
+        if off <= 0.5 * tolerances.surface_err_max:
             break
     lm.iterations, lm.history = total, history
     M, Mbar = positions(lm.x)
     M, Mbar = np.array(M), np.array(Mbar)
     metrics, failed, planarity = verify(M, Mbar, topology, base.faces, reference, tolerances)
+    metrics, failed, kind_report = _kinds.post_verify(M, topology, base.faces, metrics, failed, tolerances,
+                                                      collisions=collisions)
     Bbar = hole_centre_operator(topology.base_vertex, base.n_vertices) @ Mbar
     seconds = time.perf_counter() - start
     parameters = {"type": topology.kind, "sf": float(sf.mean()) if np.ptp(sf) == 0 else sf.tolist(),
@@ -142,6 +171,12 @@ def solve(design, kind: str = "B", *, sf=0.5, w_fair: float = 1e-4, w_prox: floa
                   "correspondence_iterations": corr.iterations, "correspondence_residual": corr.residual,
                   "timings": {k: round(v, 4) for k, v in lm.seconds.items()},
                   "residual_by_block": lm.residual_by_block}
+    parameters.update(pyramid=pyramid, hexagons=bool(hexagons), proximity=proximity, **kind_report)
+    if principal is not None:
+        parameters["principal_net"] = principal
+    if origin is not None:
+        parameters["cuts"] = [np.asarray(c).tolist() for c in cuts]
+        parameters["cut_origin"] = origin.tolist()
     return KirigamiResult(topology=topology, base=base, M=M, Mbar=Mbar, B=M[rep], Bbar=Bbar, metrics=metrics,
                           converged=not failed, failed=failed, iterations=lm.iterations, seconds=seconds,
                           parameters=parameters, history=tuple(lm.history), face_planarity=planarity)

@@ -1,0 +1,103 @@
+"""Finite-difference checks of every energy's Jacobian (central differences)."""
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from kirigami_fab.mesh.combinatorics import polyline_triples
+from kirigami_fab.mesh.surfaces import parse_surface
+from kirigami_fab.solver.energies.closure import closure_block
+from kirigami_fab.solver.energies.expansion import eta_floor_block, eta_target_block, expansion_block
+from kirigami_fab.solver.energies.fairness import fairness_block
+from kirigami_fab.solver.energies.isometry import isometry_block
+from kirigami_fab.solver.energies.orthogonality import orthogonality_block
+from kirigami_fab.solver.energies.proximity import proximity_block
+from kirigami_fab.solver.unknowns import Unknowns
+from kirigami_fab.topology import build_topology
+
+
+def dense_jacobian(block, x, n):
+    jac = block.evaluate(x)
+    return sp.coo_matrix((jac.vals, (jac.rows, jac.cols)), shape=(block.n_rows, n)).toarray(), jac.r
+
+
+def fd_jacobian(residual, x, h=1e-6):
+    cols = []
+    for k in range(len(x)):
+        e = np.zeros_like(x)
+        e[k] = h
+        cols.append((residual(x + e) - residual(x - e)) / (2 * h))
+    return np.column_stack(cols)
+
+
+@pytest.fixture
+def base():
+    return parse_surface("heightfield:n=3,size=60").base_mesh()
+
+
+def check(block, x, n, rtol=1e-6):
+    J, r = dense_jacobian(block, x, n)
+    J_fd = fd_jacobian(lambda y: block.evaluate(y).r, x)
+    scale = np.abs(J_fd).max()
+    assert scale > 0
+    np.testing.assert_allclose(J, J_fd, atol=rtol * scale)
+    assert r.shape == (block.n_rows,)
+
+
+@pytest.mark.parametrize("kind", ["B", "CB"])
+def test_isometry(base, kind, rng):
+    topology = build_topology(base, kind)
+    classes = topology.closing_classes
+    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    x = rng.normal(scale=10.0, size=unknowns.size)
+    check(isometry_block(unknowns, topology.faces, classes, base.mean_edge_length), x, unknowns.size)
+
+
+@pytest.mark.parametrize("kind", ["B", "CB"])
+def test_expansion_and_orthogonality(base, kind, rng):
+    topology = build_topology(base, kind)
+    face_eta = np.full(base.n_faces, -1)
+    face_eta[topology.box_faces] = np.arange(len(topology.box_faces))
+    unknowns = Unknowns((("Bbar", base.n_vertices, 2), ("Cbar", base.n_faces, 2),
+                         ("eta2", len(topology.box_faces), 1)))
+    x = rng.normal(scale=20.0, size=unknowns.size)
+    s = base.mean_edge_length
+    check(expansion_block(unknowns, np.asarray(base.vertices), np.asarray(base.face_centroids), base.edges,
+                          base.edge_faces, face_eta, s), x, unknowns.size)
+    check(orthogonality_block(unknowns, base.edges, base.edge_faces, s), x, unknowns.size)
+    floor = np.full(len(topology.box_faces), 5.0)
+    y = x.copy()
+    unknowns.view(y, "eta2")[:, 0] = rng.uniform(-10, 20, len(topology.box_faces))  # both sides of the hinge
+    check(eta_floor_block(unknowns, floor, s), y, unknowns.size)
+
+
+def linear_fd(block, x):
+    J_fd = fd_jacobian(block.residual, x)
+    np.testing.assert_allclose(block.A.toarray(), J_fd, atol=1e-7 * max(np.abs(J_fd).max(), 1e-12))
+
+
+def test_linear_blocks(base, rng):
+    topology = build_topology(base, "B")
+    classes = topology.closing_classes
+    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    x = rng.normal(scale=10.0, size=unknowns.size)
+    s = base.mean_edge_length
+    rep = topology.base_vertex_class
+    fair = fairness_block(unknowns, polyline_triples(base), classes[rep], topology.base_vertex, base.n_vertices, s, 1e-2)
+    prox = proximity_block(unknowns, classes[rep], np.asarray(base.vertices), np.asarray(base.vertex_normals), s, 1e-2)
+    close = closure_block(unknowns, topology.closing_pairs, np.arange(topology.n_vertices) % len(classes), s)
+    for block in (fair, prox, close):
+        assert block.n_rows > 0
+        linear_fd(block, x)
+    # fairness vanishes on an affine image of a regular grid, proximity on the reference itself
+    unknowns2 = Unknowns((("eta2", 3, 1),))
+    target = eta_target_block(unknowns2, np.array([1.0, 2.0, 3.0]), s, 1.0)
+    np.testing.assert_allclose(target.residual(np.array([1.0, 2.0, 3.0])), 0.0)
+
+
+def test_second_difference_of_a_straight_polyline_is_zero():
+    from kirigami_fab.solver.energies.fairness import second_difference_operator
+
+    D = second_difference_operator(np.array([[0, 1, 2], [1, 2, 3]]), 4)
+    line = np.array([0.0, 1.0, 2.0, 3.0])
+    np.testing.assert_allclose(D @ line, 0.0)
+    np.testing.assert_allclose(D @ line**2, 2.0)

@@ -1,0 +1,130 @@
+"""End-to-end properties of solve(): exactness, convergence on the built-in surfaces, kites,
+invariance under rigid motions, and a verification that can fail."""
+import numpy as np
+import pytest
+
+from kirigami_fab import DesignError, QuadMesh, Tolerances, parse_surface, solve
+from kirigami_fab import DEFAULT_TOLERANCES
+from kirigami_fab.solver.verify import flipped_faces, overlapping_pairs, verify
+from kirigami_fab.testing import flat_box_kirigami, flat_grid
+from kirigami_fab.topology.model import TOP
+
+from kirigami_fab.testing import random_rigid_motion
+
+
+def assert_meets_issue_bounds(result):
+    m = result.metrics
+    assert result.converged, result.failed
+    assert m.l_err <= 1e-5
+    assert m.planarity_max <= 1e-3
+    assert m.closure_max <= 1e-6
+    assert m.surface_err_max <= 5e-3
+    assert m.flipped_faces == 0 and m.overlapping_pairs == 0
+    assert m.box_height_min > 0.01
+
+
+@pytest.mark.parametrize("kind", ["B", "CB"])
+def test_flat_grid_is_solved_exactly(kind):
+    result = solve(flat_grid(5, 4), kind)
+    assert_meets_issue_bounds(result)
+    assert result.metrics.l_err < 1e-12
+    # M-bar lies in the plane and keeps M's faces congruent: every face pair of lengths agrees
+    f = result.faces
+    for a, b in [(0, 1), (1, 2), (0, 2), (1, 3)]:
+        np.testing.assert_allclose(np.linalg.norm(result.M[f[:, a]] - result.M[f[:, b]], axis=1),
+                                   np.linalg.norm(result.Mbar[f[:, a]] - result.Mbar[f[:, b]], axis=1), atol=1e-9)
+
+
+@pytest.mark.parametrize("surface", ["heightfield", "enneper", "ellipsoid", "revolution", "torus"])
+def test_b_converges_on_builtin_surfaces_16x16(surface):
+    result = solve(parse_surface(f"{surface}:n=16"), "B")
+    assert_meets_issue_bounds(result)
+    assert result.topology.n_faces == 5 * 256
+
+
+@pytest.mark.parametrize("surface", ["ellipsoid"])
+def test_cb_converges_16x16_and_holes_are_kites(surface):
+    result = solve(parse_surface(f"{surface}:n=16"), "CB", iterations=100)
+    assert_meets_issue_bounds(result)
+    t = result.topology
+    assert t.n_faces == 3 * 256
+    edge = np.linalg.norm(result.Mbar[t.edges[:, 1]] - result.Mbar[t.edges[:, 0]], axis=1).mean()
+    for hole in t.holes:
+        assert len(hole) == 4
+        p = result.Mbar[hole]
+        tops = np.flatnonzero(t.base_vertex[hole] < 0)
+        assert len(tops) == 2
+        for k in tops:  # eq. (1): the two hole edges at a box-top corner are equally long
+            a = np.linalg.norm(p[k] - p[(k - 1) % 4])
+            b = np.linalg.norm(p[k] - p[(k + 1) % 4])
+            assert abs(a - b) <= 1e-3 * edge
+
+
+def test_verification_is_invariant_under_rigid_motion(rng):
+    result = solve(parse_surface("heightfield:n=6"), "B")
+    R, t = random_rigid_motion(rng)
+    angle = rng.uniform(0, 2 * np.pi)
+    R2 = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    ref_v, ref_t = parse_surface("heightfield:n=6").reference_triangles()
+    a, _, _ = verify(np.asarray(result.M), np.asarray(result.Mbar), result.topology, result.base.faces,
+                     (ref_v, ref_t), DEFAULT_TOLERANCES)
+    b, _, _ = verify(result.M @ R.T + t, result.Mbar @ R2.T + 7.0, result.topology, result.base.faces,
+                     (ref_v @ R.T + t, ref_t), DEFAULT_TOLERANCES)
+    for name, value in a.as_dict().items():
+        # closest points on the reference come from trimesh's search: equal to 1e-5 of the diagonal
+        tol = 1e-5 if name.startswith("surface") else 1e-12
+        assert getattr(b, name) == pytest.approx(value, rel=1e-6, abs=tol), name
+
+
+def test_solver_converges_on_a_moved_input(rng):
+    """The input in another placement converges as well; the folded shape agrees closely."""
+    base = parse_surface("heightfield:n=6").base_mesh()
+    R, t = random_rigid_motion(rng)
+    moved = QuadMesh(base.vertices @ R.T + t, base.faces)
+    a = solve(base, "B")
+    b = solve(moved, "B")
+    assert_meets_issue_bounds(a)
+    assert_meets_issue_bounds(b)
+    for name in ("box_height_min", "box_height_max"):
+        assert getattr(b.metrics, name) == pytest.approx(getattr(a.metrics, name), rel=0.02), name
+    # the solver is equivariant only up to the path LM takes: found to agree to 0.3 % of the size
+    np.testing.assert_allclose(a.M @ R.T + t, b.M, atol=5e-3 * base.bbox_diagonal)
+
+
+def test_boxes_stand_on_the_normal_side():
+    result = solve(parse_surface("heightfield:n=6"), "B")
+    tops = result.topology.face_kind == TOP
+    assert result.metrics.box_height_min > 0
+    assert np.count_nonzero(tops) == 36
+
+
+def test_verification_catches_a_flipped_and_overlapping_unfolding():
+    exact = flat_box_kirigami(2, 2, "B")
+    Mbar = np.array(exact.Mbar)
+    faces = exact.faces
+    assert not flipped_faces(Mbar, faces, 1e-9).any()
+    assert len(overlapping_pairs(Mbar, faces)) == 0
+    top = np.flatnonzero(exact.topology.face_kind == TOP)[0]
+    corner = faces[top, 0]
+    Mbar[corner] = Mbar[faces[top, 2]] + (Mbar[faces[top, 2]] - Mbar[corner])  # fold the corner over
+    assert flipped_faces(Mbar, faces, 1e-9).any()
+    assert len(overlapping_pairs(Mbar, faces)) > 0
+
+
+def test_non_convergence_is_reported():
+    result = solve(parse_surface("enneper:n=8"), "B", iterations=1)
+    assert not result.converged
+    assert result.failed and all(isinstance(reason, str) for reason in result.failed)
+    assert "NOT converged" in result.summary()
+
+
+@pytest.mark.parametrize("kwargs, fragment", [
+    ({"sf": 1.5}, "sf of face 0 is 1.5"),
+    ({"sf": np.ones(3)}, "one value per base face"),
+    ({"w_fair": -1.0}, "w_fair must be a non-negative number"),
+    ({"height": 0.0}, "height must be a positive fraction"),
+    ({"iterations": -2}, "iterations must be a non-negative whole number"),
+])
+def test_bad_parameters(kwargs, fragment):
+    with pytest.raises(DesignError, match=fragment):
+        solve(flat_grid(2, 2), "B", **kwargs)
