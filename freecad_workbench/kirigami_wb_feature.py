@@ -171,7 +171,10 @@ class KirigamiFeature:
     def _solve(self, obj, design, key):
         from kirigami_fab import solve
 
-        result = solve(design, obj.KirigamiType, **self.solve_options(obj))
+        options = self.solve_options(obj)
+        if FreeCAD.GuiUp:
+            options["progress"] = _status_bar_progress(obj.Label)
+        result = solve(design, obj.KirigamiType, **options)
         self.solve_count += 1
         self._result, self._key, self._path = result, key, None
         self._store(obj, result, key)
@@ -325,6 +328,20 @@ class UnfoldingFeature:
 
     __getstate__ = dumps
     __setstate__ = loads
+
+
+def _status_bar_progress(label: str):
+    """A solver progress callback showing the stage, iteration and cost in the status bar."""
+    import FreeCADGui
+    from PySide import QtCore, QtGui
+
+    bar = FreeCADGui.getMainWindow().statusBar()
+
+    def progress(stage, iteration, cost):
+        bar.showMessage(f"{label}: solving ({stage}), iteration {iteration}, cost {cost:.3g}")
+        QtGui.QApplication.processEvents(QtCore.QEventLoop.ExcludeUserInputEvents)
+
+    return progress
 
 
 # ---- creation (used by the commands and by scripts) --------------------------------------------

@@ -64,6 +64,8 @@ class KirigamiTaskPanel:
         self.saved = {name: getattr(obj, name) for name in
                       ("Surface", "KirigamiType", "TopSize", "FairnessWeight", "Iterations", "Material",
                        "SamplesU", "SamplesV")}
+        if not created:                 # the edit is one undo step (Create opens its own)
+            self.doc.openTransaction("Edit kirigami")
         self.form = QtGui.QWidget()
         self.form.setWindowTitle("Kirigami")
         self.form.setWindowIcon(QtGui.QIcon(kirigami_wb_locator.icon("Kirigami")))
@@ -158,14 +160,13 @@ class KirigamiTaskPanel:
         return True
 
     def reject(self):
-        if self.created:
-            self.doc.abortTransaction()
-        else:
+        self.doc.abortTransaction()     # Create: removes the object; edit: restores the properties
+        if not self.created:
             for name, value in self.saved.items():
                 if getattr(self.obj, name) != value:
                     setattr(self.obj, name, value)
-            self.doc.commitTransaction()
-            self.doc.recompute()
+            if "Touched" in self.obj.State or not self.obj.isValid():
+                self.doc.recompute()
         FreeCADGui.ActiveDocument.resetEdit()
         _close()
         return True

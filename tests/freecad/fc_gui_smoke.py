@@ -133,10 +133,26 @@ def main():
             process_events()
             self.assertTrue(Gui.Control.activeDialog())
             panel = self._panel()
+            shape = obj.Shape.copy()
             panel.top_size.setValue(0.3)
-            panel.reject()
+            panel.apply()                                   # solved with s_f = 0.3 ...
+            self.assertAlmostEqual(obj.TopSize, 0.3)
+            self.assertFalse(obj.Shape.isEqual(shape))
+            panel.reject()                                  # ... and cancelled
             process_events()
             self.assertFalse(Gui.Control.activeDialog())
+            self.assertAlmostEqual(obj.TopSize, 0.5)
+            self.assertTrue(obj.isValid())
+            self.assertAlmostEqual(obj.Shape.Area, shape.Area, delta=1e-6 * shape.Area)
+            Gui.ActiveDocument.setEdit(obj.Name, 0)          # OK keeps the change, one undo step
+            process_events()
+            panel = self._panel()
+            panel.top_size.setValue(0.4)
+            self.assertTrue(panel.accept())
+            self.assertAlmostEqual(obj.TopSize, 0.4)
+            self.assertIn("Edit kirigami", self.doc.UndoNames)
+            self.doc.undo()
+            self.doc.recompute()
             self.assertAlmostEqual(obj.TopSize, 0.5)
 
         def test_04_show_unfolding(self):
