@@ -13,16 +13,23 @@ from ..mesh.combinatorics import face_two_colouring, halfedge_lookup
 from ..mesh.quadmesh import QuadMesh
 from .model import FLAT, SIDE, TOP, KirigamiTopology
 
-KINDS = ("B", "CB")
+KINDS = ("B", "CB", "C", "support", "gsupport", "double", "pyramid")
 
 
-def build_topology(base: QuadMesh, kind: str = "B", *, cb_parity: int = 0) -> KirigamiTopology:
+def build_topology(base: QuadMesh, kind: str = "B", *, cb_parity: int = 0, _kind_dispatch: bool = True,
+                   **options) -> KirigamiTopology:
     """Topology of a box kirigami of ``kind`` over ``base``.
 
     B: a box (top + 4 sides) on every face; a valence-n interior vertex opens to a 2n-gon hole.
     CB: boxes on the faces of colour ``cb_parity`` of a checkerboard colouring, other faces flat;
     needs a 2-colourable mesh with even interior valences (each hole is a kite).
+    The other kinds and ``options`` (pyramid, hexagons, cut_origin): see :mod:`.kinds`.
     """
+    if _kind_dispatch and (kind.upper() not in ("B", "CB") or any(v is not None and v is not False
+                                                                  for v in options.values())):
+        from .kinds import build_kind
+
+        return build_kind(base, kind, cb_parity=cb_parity, **options)
     kind = kind.upper()
     if kind not in KINDS:
         raise DesignError(f"unknown kirigami type {kind!r}; expected one of {', '.join(KINDS)}")

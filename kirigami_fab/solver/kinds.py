@@ -1,0 +1,185 @@
+"""Solver hooks of the further kirigami kinds (topology.kinds): per-face box shapes, cuts, the
+double-sided initial guess and hexagon energy, the re-projected reference proximity, the
+principal-net check of C kirigami, and the checks after verification (signed heights of
+double-sided boxes, collisions of the folded M)."""
+from __future__ import annotations
+
+import warnings
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DesignError
+from ..mesh.quadmesh import QuadMesh
+from ..topology.model import TOP, KirigamiTopology
+
+#: a C kirigami needs a principal net; beyond these the base mesh is reported as far from one
+PRINCIPAL_ANGLE_DEG = 5.0       # orthogonality: deviation of the midline angle from 90 degrees
+PRINCIPAL_PLANARITY = 2e-2      # conjugacy: diagonal distance / mean edge length
+
+
+class KindWarning(UserWarning):
+    """A design is poorly suited to the kirigami kind asked for (the solve still runs)."""
+
+
+# ---- box shapes ------------------------------------------------------------------------------------
+def read_sf_file(path) -> np.ndarray:
+    """One s_f per base face from a text file (numbers separated by white space, commas or lines;
+    ``#`` starts a comment) or a ``.npy`` array."""
+    path = Path(path)
+    try:
+        if path.suffix == ".npy":
+            return np.asarray(np.load(path, allow_pickle=False), dtype=np.float64).ravel()
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise DesignError(f"{path}: s_f map not found") from None
+    except (OSError, ValueError) as exc:
+        raise DesignError(f"{path}: cannot read the s_f map ({exc})") from None
+    values = []
+    for number, line in enumerate(text.splitlines(), 1):
+        line = line.split("#", 1)[0].replace(",", " ")
+        for item in line.split():
+            try:
+                values.append(float(item))
+            except ValueError:
+                raise DesignError(f"{path}: line {number}: {item!r} is not a number") from None
+    return np.array(values)
+
+
+def resolve_sf(sf, base: QuadMesh):
+    """A number, one value per face, a callable ``f(centroids (m, 3)) -> (m,)`` or a file path."""
+    if callable(sf):
+        try:
+            values = sf(np.asarray(base.face_centroids))
+        except Exception as exc:   # the user's function: report what went wrong, where
+            raise DesignError(f"the s_f function failed on the face centroids: {type(exc).__name__}: {exc}") from None
+        return np.asarray(values, dtype=np.float64)
+    if isinstance(sf, (str, Path)):
+        return read_sf_file(sf)
+    return sf
+
+
+# ---- design ------------------------------------------------------------------------------------------
+def cut_design(base: QuadMesh, reference, cuts):
+    """Cut the base mesh open along ``cuts`` (vertex polylines): (cut mesh, reference, origin)."""
+    from ..topology.kinds import cut_base_mesh
+
+    if not cuts:
+        return base, reference, None
+    cut, origin = cut_base_mesh(base, cuts)
+    return cut, reference, origin
+
+
+def principal_net_measure(base: QuadMesh) -> dict:
+    """How far the base mesh is from a principal net: orthogonality (deg) and conjugacy (planarity)."""
+    from ..mesh.quality import angle_deviation, planarity
+
+    V, F = np.asarray(base.vertices), np.asarray(base.faces)
+    angle = angle_deviation(V, F)
+    plan = planarity(V, F) / base.mean_edge_length
+    return {"angle_dev_max_deg": float(angle.max()), "angle_dev_mean_deg": float(angle.mean()),
+            "planarity_max": float(plan.max()), "planarity_avg": float(plan.mean()),
+            "principal": bool(angle.max() <= PRINCIPAL_ANGLE_DEG and plan.max() <= PRINCIPAL_PLANARITY)}
+
+
+def check_principal(base: QuadMesh, kind: str) -> dict | None:
+    if kind not in ("C", "support", "gsupport"):
+        return None
+    measure = principal_net_measure(base)
+    if not measure["principal"]:
+        warnings.warn(f"{base.source}: {kind} kirigami needs a principal curvature net, and this base mesh is far "
+                      f"from one (orthogonality off by up to {measure['angle_dev_max_deg']:.1f} deg, planarity up to "
+                      f"{measure['planarity_max']:.1e} of the edge length); expect a poor or no convergence",
+                      KindWarning, stacklevel=3)
+    return measure
+
+
+# ---- initial guess ---------------------------------------------------------------------------------
+def adjust_initial(topology: KirigamiTopology, base_faces: np.ndarray, B: np.ndarray, M0: np.ndarray) -> np.ndarray:
+    """Double-sided boxes: reflect the tops of the boxes on side -1 through their base face's plane."""
+    side = topology.options.get("box_side")
+    if side is None:
+        return M0
+    M0 = np.array(M0)
+    tops = np.flatnonzero(topology.top_face >= 0)
+    box_index = np.searchsorted(topology.box_faces, topology.top_face[tops])
+    down = side[box_index] < 0
+    tops = tops[down]
+    fb = topology.top_face[tops]
+    p = B[base_faces[fb]]
+    centre = p.mean(axis=1)
+    normal = np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+    height = np.einsum("ij,ij->i", M0[tops] - centre, normal)
+    M0[tops] -= 2 * height[:, None] * normal
+    return M0
+
+
+# ---- energies --------------------------------------------------------------------------------------
+def customise_blocks(topology: KirigamiTopology, unknowns, classes, base: QuadMesh, scale: float, nonlinear: list,
+                     linear: list, *, w_fair: float, w_prox: float, reference_object=None, original_base=None,
+                     w_hexagon: float = 1.0):
+    """Replace / add blocks for the kind: hexagons, cuts' fairness, re-projected proximity."""
+    from ..mesh.combinatorics import polyline_triples
+    from .energies.cut_fairness import bbar_fairness_block
+    from .energies.fairness import fairness_block
+    from .energies.hexagon import hexagon_block, hexagon_quads
+    from .energies.surface_proximity import surface_proximity_block
+
+    nonlinear, linear = list(nonlinear), list(linear)
+    rep = topology.base_vertex_class
+    if topology.options.get("hexagons"):
+        nonlinear.append(hexagon_block(unknowns, hexagon_quads(topology), classes, scale, w_hexagon))
+    origin = topology.options.get("cut_origin")
+    if origin is not None and original_base is not None:
+        # fairness of B (in M) runs across the cuts: polylines of the uncut mesh, any copy of a vertex
+        first_copy = np.full(original_base.n_vertices, -1, dtype=np.int64)
+        first_copy[origin[::-1]] = np.arange(len(origin))[::-1]
+        triples = first_copy[polyline_triples(original_base)]
+        linear = [b for b in linear if b.name != "fairness"]
+        linear.append(fairness_block(unknowns, triples, classes[rep], topology.base_vertex, base.n_vertices, scale,
+                                     w_fair, include_bbar=False))
+        linear.append(bbar_fairness_block(unknowns, polyline_triples(base), topology.base_vertex, base.n_vertices,
+                                          scale, w_fair))
+    if reference_object is not None:
+        linear = [b for b in linear if b.name != "proximity"]
+        nonlinear.append(surface_proximity_block(unknowns, classes[rep], reference_object, scale, w_prox))
+    return nonlinear, linear
+
+
+# ---- after verification ----------------------------------------------------------------------------
+def post_verify(M: np.ndarray, topology: KirigamiTopology, base_faces: np.ndarray, metrics, failed, tolerances,
+                *, collisions: bool = True):
+    """Signed heights of double-sided boxes and the collision check of M: (metrics, failed, extra)."""
+    from .collision import find_collisions
+    from .verify import box_heights
+
+    failed = list(failed)
+    extra: dict = {}
+    side = topology.options.get("box_side")
+    if side is not None and len(topology.box_faces):
+        heights = box_heights(M, topology, base_faces) * side
+        edges = topology.edges
+        L = np.linalg.norm(M[edges[:, 1]] - M[edges[:, 0]], axis=1)
+        heights = heights / float(L[L > 0].mean())
+        metrics = replace(metrics, box_height_min=float(heights.min()), box_height_max=float(heights.max()))
+        failed = [f for f in failed if not f.startswith("box height")]
+        if not metrics.box_height_min > tolerances.min_box_height:
+            failed.append(f"box height {metrics.box_height_min:.2e} <= {tolerances.min_box_height:.0e} of the edge "
+                          "length (on its own side)")
+    if collisions:
+        found = find_collisions(M, topology)
+        metrics = replace(metrics, colliding_pairs=found.count, collision_depth_max=found.depth_max)
+        if found.count:
+            failed.append(f"{found.count} intersecting face pairs in the folded kirigami (boxes of "
+                          f"{len(found.box_pairs)} base-face pairs collide, depth up to {found.depth_max:.1e} of the "
+                          "edge length)")
+        extra["colliding_base_faces"] = found.box_pairs.tolist()[:50]
+    return metrics, tuple(failed), extra
+
+
+def top_heights_sign(topology: KirigamiTopology) -> np.ndarray:
+    """(boxes,) the side each box stands on (+1 everywhere but for double-sided boxes)."""
+    side = topology.options.get("box_side")
+    return np.ones(int((topology.face_kind == TOP).sum()), dtype=np.int64) if side is None else np.asarray(side)
