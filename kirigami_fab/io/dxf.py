@@ -54,13 +54,13 @@ def _render(sheet, version: str) -> bytes:
             msp.add_polyline2d(points, close=item.closed, dxfattribs=attribs)
         else:
             msp.add_lwpolyline(points, format="xy", close=item.closed, dxfattribs=attribs)
+    if ezdxf.options.write_fixed_meta_data_for_testing and not r12:
+        # ezdxf adds CLASS entries for the entity types in use in set order (varies with the hash
+        # seed): add them now, sort them, and the write below adds nothing new
+        from collections import OrderedDict
+        doc.classes.add_required_classes(doc.dxfversion)
+        doc.update_all()
+        doc.classes.classes = OrderedDict(sorted(doc.classes.classes.items()))
     stream = io.StringIO()
     doc.write(stream)
-    if ezdxf.options.write_fixed_meta_data_for_testing and not r12:
-        # ezdxf adds CLASS entries for the entity types in use in set order (varies with the
-        # hash seed); with every class now present, sort them and write again
-        from collections import OrderedDict
-        doc.classes.classes = OrderedDict(sorted(doc.classes.classes.items()))
-        stream = io.StringIO()
-        doc.write(stream)
     return stream.getvalue().encode("utf-8")
