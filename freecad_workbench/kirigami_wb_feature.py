@@ -44,6 +44,8 @@ METRIC_PROPERTIES = (
     ("ClosureMax", "App::PropertyFloat", "closure_max", "max closing-pair distance / mean edge length"),
     ("FlippedFaces", "App::PropertyInteger", "flipped_faces", "faces of the unfolding with flipped orientation"),
     ("OverlappingPairs", "App::PropertyInteger", "overlapping_pairs", "overlapping face pairs in the unfolding"),
+    ("CollidingPairs", "App::PropertyInteger", "colliding_pairs", "pairs of faces of the folded M that intersect"),
+    ("CollisionDepthMax", "App::PropertyFloat", "collision_depth_max", "deepest penetration of such a pair / mean edge"),
     ("BoxHeightMin", "App::PropertyFloat", "box_height_min", "smallest box height / mean edge length"),
     ("BoxHeightMax", "App::PropertyFloat", "box_height_max", "largest box height / mean edge length"),
     ("FaceCount", "App::PropertyInteger", "n_faces", "faces of M (and of M-bar)"),
