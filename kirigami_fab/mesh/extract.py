@@ -47,10 +47,12 @@ def locate_lattice(uv: np.ndarray, triangles: np.ndarray, points3d: np.ndarray, 
 
 def extract_quads(uv: np.ndarray, triangles: np.ndarray, points3d: np.ndarray, *, spacing3d: float,
                   offset=(0.0, 0.0), name: str = "base", source: str = "<generated>",
-                  min_cells: int = 1) -> QuadMesh:
+                  min_cells: int = 1, boundary: str = "lattice") -> QuadMesh:
     """The quad mesh of the unit lattice of ``uv`` (see the module docstring).
 
     ``spacing3d`` is the expected 3D edge length; cells with an edge over 3x it are dropped.
+    ``boundary``: "lattice" keeps every full cell (a staircase boundary along the surface's
+    edge); "rectangle" keeps the largest rectangle of cells (a structured grid, 4 corners).
     """
     from scipy import ndimage
 
@@ -79,6 +81,10 @@ def extract_quads(uv: np.ndarray, triangles: np.ndarray, points3d: np.ndarray, *
         d = np.linalg.norm(P[np.maximum(a, 0)] - P[np.maximum(b, 0)], axis=-1)
         cells &= d < 3.0 * spacing3d
     cells = _clean_cells(cells)
+    if boundary == "rectangle":
+        cells = largest_rectangle(cells)
+    elif boundary != "lattice":
+        raise DesignError(f"boundary must be 'lattice' or 'rectangle', got {boundary!r}")
     if cells.sum() < min_cells:
         raise DesignError(f"{source}: only {int(cells.sum())} quads could be extracted; ask for more faces")
     jj, ii = np.nonzero(cells)
@@ -110,3 +116,29 @@ def _clean_cells(cells: np.ndarray) -> np.ndarray:
         sizes = np.bincount(labels.ravel())[1:]
         cells = labels == 1 + int(np.argmax(sizes))
     return cells
+
+
+def largest_rectangle(cells: np.ndarray) -> np.ndarray:
+    """The largest axis-aligned rectangle of True cells (histogram method, one pass per row)."""
+    rows, cols = cells.shape
+    height = np.zeros(cols, dtype=np.int64)
+    best = (0, 0, 0, 0, 0)     # area, row_end, col0, col1, h
+    for r in range(rows):      # rows of the lattice, not faces
+        height = np.where(cells[r], height + 1, 0)
+        stack: list[int] = []
+        for c in range(cols + 1):
+            h = height[c] if c < cols else 0
+            start = c
+            while stack and height[stack[-1]] >= h:
+                top = stack.pop()
+                left = stack[-1] + 1 if stack else 0
+                area = height[top] * (c - left)
+                if area > best[0]:
+                    best = (int(area), r, left, c, int(height[top]))
+                start = left
+            stack.append(c)
+    out = np.zeros_like(cells)
+    area, r, c0, c1, h = best
+    if area:
+        out[r - h + 1:r + 1, c0:c1] = True
+    return out

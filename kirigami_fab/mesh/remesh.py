@@ -43,6 +43,7 @@ class BaseMeshOptions:
     field_weights: str = "cotan"        # smoothing used for the directions: cotan | uniform
     alignment: float = 0.1              # field alignment vs smoothness
     max_distortion: float | None = None  # extra cuts while the ARAP expansion exceeds this
+    boundary: str = "lattice"           # lattice (staircase along the surface edge) | rectangle
     weights: NetWeights = NetWeights()
 
 
@@ -161,15 +162,17 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
     uv = param.aligned_parametrization(flat, X, Y)
     scale = 1.0 / h
     quads = None
-    for _ in range(6):    # the count is a step function of the scale: keep the closest
-        trial = extract.extract_quads(uv * scale, disk.faces, points, spacing3d=1.0 / scale, offset=(0.5, 0.5),
-                                      name=surface.name, source=f"base mesh of {surface.source}")
+    # the count is a step function of scale and lattice offset: search both, keep the closest
+    offsets = ((0.5, 0.5), (0.0, 0.0), (0.5, 0.0), (0.0, 0.5), (0.25, 0.25), (0.75, 0.75))
+    for attempt in range(5 + len(offsets)):
+        offset = offsets[max(0, attempt - 5)] if attempt >= 5 else (0.5, 0.5)
+        trial = extract.extract_quads(uv * scale, disk.faces, points, spacing3d=1.0 / scale, offset=offset,
+                                      boundary=opt.boundary, name=surface.name, source=f"base mesh of {surface.source}")
         if quads is None or abs(trial.n_faces - opt.faces) < abs(quads.n_faces - opt.faces):
-            quads = trial
-        ratio = opt.faces / trial.n_faces
-        if abs(ratio - 1) < 0.03:
+            quads, best_scale = trial, scale
+        if abs(quads.n_faces - opt.faces) <= 0.03 * opt.faces:
             break
-        scale *= np.sqrt(ratio)
+        scale = scale * np.sqrt(opt.faces / trial.n_faces) if attempt < 5 else best_scale
     timings["parametrise"] = time.perf_counter() - t
 
     # 4. optimisation

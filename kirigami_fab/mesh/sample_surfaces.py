@@ -32,7 +32,7 @@ def _param_grid(nu, nv, rng, jitter):
 def sphere_cap(radius: float = 100.0, opening_deg: float = 60.0, n: int = 40, seed: int = 0) -> TriSurface:
     """A spherical cap (half-angle ``opening_deg``): a square grid mapped to the disk (no pole)."""
     rng = np.random.default_rng(seed)
-    s, t = _param_grid(n, n, rng, 0.6)
+    s, t = _param_grid(n, n, rng, 0.35)
     # square domain mapped to the disk, then lifted to the sphere
     x, y = 2 * s - 1, 2 * t - 1
     dx, dy = x * np.sqrt(np.maximum(1 - y**2 / 2, 0)), y * np.sqrt(np.maximum(1 - x**2 / 2, 0))
@@ -47,7 +47,7 @@ def torus_patch(R: float = 80.0, r: float = 35.0, n: int = 40, seed: int = 0,
                 u_range=(0.0, 0.5 * np.pi), v_range=(-0.6 * np.pi, 0.6 * np.pi)) -> TriSurface:
     """A torus patch over both the outer (K > 0) and inner (K < 0) parts."""
     rng = np.random.default_rng(seed)
-    s, t = _param_grid(n, n, rng, 0.6)
+    s, t = _param_grid(n, n, rng, 0.35)
     u = u_range[0] + (u_range[1] - u_range[0]) * s
     v = v_range[0] + (v_range[1] - v_range[0]) * t
     P = np.column_stack([(R + r * np.cos(v)) * np.cos(u), (R + r * np.cos(v)) * np.sin(u), r * np.sin(v)])
@@ -58,7 +58,7 @@ def noisy_scan(size: float = 200.0, n: int = 50, noise: float = 0.003, seed: int
     """A scanned-like height field: a smooth saddle-and-bump shape plus normal noise of
     ``noise`` x size (default 0.3 % of the size, i.e. 0.6 mm on 200 mm)."""
     rng = np.random.default_rng(seed)
-    s, t = _param_grid(n, n, rng, 0.8)
+    s, t = _param_grid(n, n, rng, 0.35)
     x, y = size * (s - 0.5), size * (t - 0.5)
     z = 0.12 * size * ((x / size) ** 2 * 2.0 - (y / size) ** 2 * 1.2) + 0.06 * size * np.sin(2.2 * x / size) * np.cos(1.7 * y / size)
     z = z + noise * size * rng.standard_normal(len(z))

@@ -1,0 +1,100 @@
+"""Base meshes from triangle surfaces: quality and time per field, surface and size.
+
+    .venv/bin/python benchmarks/base_mesh_bench.py [--faces 256 1024] [--solve]
+
+Prints, for the sample surfaces of the tests (sphere cap, torus patch, noisy scan) and every
+field, the orthogonality (midline angle deviation), planarity, conjugacy (angle to the
+principal directions; for the noisy scan measured against the noise-free surface; for the
+torus also against the analytic directions), distance to the input and the time per stage.
+With --solve (needs kirigami_fab.solve) it also solves B and CB kirigami on the base meshes
+and prints the total hole area of M-bar (ARAP field vs a plain guide field, Fig. 14).
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from kirigami_fab.mesh import sample_surfaces
+from kirigami_fab.mesh.quality import Reference, midlines, net_quality
+from kirigami_fab.mesh.remesh import generate_base_mesh
+
+
+def torus_analytic_misalignment(mesh) -> np.ndarray:
+    """(m,) degrees between the face midlines and the torus's parallels/meridians."""
+    V, F = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    mu, mv = midlines(V, F)
+    c = V[F].mean(axis=1)
+    par = np.column_stack([-c[:, 1], c[:, 0], np.zeros(len(c))])
+    par /= np.linalg.norm(par, axis=1, keepdims=True)
+
+    def angle(m):
+        m = m / np.linalg.norm(m, axis=1, keepdims=True)
+        a = np.degrees(np.arccos(np.clip(np.abs((m * par).sum(1)), 0, 1)))
+        return np.minimum(a, 90 - a)
+
+    return np.maximum(angle(mu), angle(mv))
+
+
+def hole_area(result) -> float:
+    """Total area of the holes of M-bar (shoelace over every hole loop)."""
+    total = 0.0
+    for loop in result.topology.holes:
+        p = np.asarray(result.Mbar)[loop]
+        x, y = p[:, 0], p[:, 1]
+        total += 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+    return total
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--faces", type=int, nargs="+", default=[256, 1024])
+    parser.add_argument("--solve", action="store_true")
+    args = parser.parse_args(argv)
+    surfaces = {"sphere_cap": sample_surfaces.sphere_cap(), "torus_patch": sample_surfaces.torus_patch(),
+                "noisy_scan": sample_surfaces.noisy_scan()}
+    clean = Reference(sample_surfaces.noisy_scan(noise=0.0, n=100))
+    print(f"{'surface':12s} {'field':9s} {'N':>5s} {'quads':>5s} {'orth max/mean deg':>18s} {'planarity max':>13s} "
+          f"{'conj avg/p95 deg':>16s} {'torus-exact avg/max':>19s} {'Pr-Err':>8s} {'sing':>4s} {'cut':>4s} "
+          f"{'field s':>7s} {'param s':>7s} {'opt s':>6s} {'total s':>7s}")
+    meshes = {}
+    for n in args.faces:
+        for name, surface in surfaces.items():
+            for field in ("principal", "arap", "guide"):
+                r = generate_base_mesh(surface, field=field, faces=n)
+                meshes[(name, field, n)] = r
+                q = r.quality
+                conj = net_quality(r.mesh, clean) if name == "noisy_scan" else q
+                conj_text = "n/a (umbilic)" if conj.conjugacy_coverage < 0.05 else \
+                    f"{conj.conjugacy_avg:.2f}/{conj.conjugacy_p95:.2f}"
+                exact = ""
+                if name == "torus_patch":
+                    a = torus_analytic_misalignment(r.mesh)
+                    exact = f"{a.mean():.2f}/{a.max():.2f}"
+                s = r.seconds
+                print(f"{name:12s} {field:9s} {n:5d} {q.n_faces:5d} {q.angle_dev_max:8.3f}/{q.angle_dev_mean:<9.3f} "
+                      f"{q.planarity_max:13.2e} {conj_text:>16s} {exact:>19s} {q.surface_err_max:8.1e} "
+                      f"{r.singularities:4d} {r.cut_edges:4d} {s['field']:7.2f} {s['parametrise']:7.2f} "
+                      f"{s['optimise']:6.2f} {s['total']:7.2f}")
+    if args.solve:
+        import kirigami_fab
+
+        solve = getattr(kirigami_fab, "solve", None)
+        if solve is None:
+            print("kirigami_fab.solve is not available: skipping the solves")
+            return 0
+        print("\nsolves (hole area = total area of the M-bar holes, mm^2)")
+        for (name, field, n), r in meshes.items():
+            for kind in ("B", "CB"):
+                t = time.perf_counter()
+                res = solve(r.mesh, kind=kind)
+                m = res.metrics
+                print(f"{name:12s} {field:9s} {n:5d} {kind:2s} converged={res.converged!s:5s} "
+                      f"L-Err {m.l_err:.1e} Pl {m.planarity_max:.1e} Pr {m.surface_err_max:.1e} "
+                      f"hole area {hole_area(res):10.1f}  {time.perf_counter() - t:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,91 @@
+"""``kirigami-fab base``: triangle meshes in, a quad OBJ out; quad meshes improved; bad input refused."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import trimesh
+
+from kirigami_fab.cli.main import main
+from kirigami_fab.io.obj import read_quad_obj, write_obj
+from kirigami_fab.mesh import sample_surfaces
+from kirigami_fab.mesh.load import load_design
+
+
+@pytest.fixture(scope="module")
+def torus_stl(tmp_path_factory):
+    s = sample_surfaces.torus_patch(n=30)
+    path = tmp_path_factory.mktemp("in") / "torus.stl"
+    trimesh.Trimesh(np.asarray(s.vertices), np.asarray(s.faces), process=False).export(path)
+    return path
+
+
+def test_base_from_stl(tmp_path, torus_stl, capsys):
+    out = tmp_path / "B.obj"
+    report = tmp_path / "r.json"
+    assert main(["base", str(torus_stl), "--field", "principal", "--faces", "120", "--out", str(out),
+                 "--report", str(report)]) == 0
+    mesh = read_quad_obj(out)
+    assert abs(mesh.n_faces - 120) <= 12
+    data = json.loads(report.read_text())
+    assert data["field"] == "principal" and data["target"] == "principal"
+    assert data["faces"] == mesh.n_faces
+    assert data["quality"]["angle_dev_max"] <= 0.5
+    assert "orthogonality" in out.read_text().splitlines()[1]
+    assert str(out) in capsys.readouterr().out
+
+
+def test_guide_and_arap_fields(tmp_path, torus_stl):
+    for args in (["--field", "guide", "--guide", "0,0,1"], ["--field", "arap", "--iterations", "5"]):
+        out = tmp_path / "B.obj"
+        assert main(["base", str(torus_stl), *args, "--faces", "80", "--out", str(out)]) == 0
+        assert read_quad_obj(out).n_faces > 60
+
+
+def test_quad_input_is_improved(tmp_path, torus_stl):
+    from kirigami_fab.mesh.quality import angle_deviation
+
+    rough = tmp_path / "rough.obj"
+    assert main(["base", str(torus_stl), "--faces", "80", "--iterations", "0", "--out", str(rough)]) == 0
+    before = read_quad_obj(rough)
+    out = tmp_path / "better.obj"
+    assert main(["base", str(rough), "--reference", str(torus_stl), "--target", "orthogonal", "--out", str(out)]) == 0
+    after = read_quad_obj(out)
+    np.testing.assert_array_equal(after.faces, before.faces)
+    assert angle_deviation(after.vertices, after.faces).max() < 0.2 * angle_deviation(before.vertices, before.faces).max()
+
+
+@pytest.mark.parametrize("content,expected", [("", "empty file"), ("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n", "line 2"),
+                                              ("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n",
+                                               "non-manifold")])
+def test_bad_input_exits_2_with_one_line(tmp_path, capsys, content, expected):
+    bad = tmp_path / "bad.obj"
+    bad.write_text(content)
+    out = tmp_path / "B.obj"
+    assert main(["base", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and expected in err and str(bad) in err
+    assert not out.exists()
+
+
+def test_bad_options(tmp_path, torus_stl, capsys):
+    out = tmp_path / "B.obj"
+    assert main(["base", str(torus_stl), "--out", str(tmp_path / "B.stl")]) == 2
+    assert "give a .obj path" in capsys.readouterr().err
+    assert main(["base", str(torus_stl), "--faces", "2", "--out", str(out)]) == 2
+    with pytest.raises(SystemExit):
+        main(["base", str(torus_stl), "--guide", "1,2", "--out", str(out)])
+    assert not out.exists()
+
+
+def test_load_design(tmp_path, torus_stl):
+    # triangle file -> generated base mesh
+    mesh = load_design(torus_stl, faces=100)
+    assert abs(mesh.n_faces - 100) <= 10 and (mesh.valence[~mesh.boundary_vertices] == 4).all()
+    # quad OBJ -> passes through unchanged
+    path = tmp_path / "q.obj"
+    write_obj(path, mesh.vertices, mesh.faces)
+    again = load_design(path)
+    np.testing.assert_array_equal(again.faces, mesh.faces)
+    np.testing.assert_allclose(again.vertices, mesh.vertices, rtol=1e-9, atol=1e-9)

@@ -1,0 +1,198 @@
+"""Base meshes from triangle surfaces: orthogonality, principal-net error, CB-readiness.
+
+Bounds (256 requested quads; measured values in benchmarks/base_mesh_bench.py output):
+  every field:        midline angle deviation max <= 0.5 deg, mean <= 0.1 deg
+                      Pr-Err (distance to the input / bbox diagonal) <= 5e-3 (1e-2 on the scan)
+                      quad count within 10 % of the request; all interior valences 4
+  principal, clean:   planarity max <= 5e-3; torus: angle to the exact principal directions
+                      mean <= 2 deg, max <= 6 deg; conjugacy (II-based) avg <= 2.5 deg
+  principal, scan:    planarity max <= 1e-2; conjugacy against the noise-free shape avg <= 4 deg,
+                      p95 <= 10 deg; distance to the noise-free shape <= 3e-3
+"""
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+import pytest
+
+from kirigami_fab.mesh import sample_surfaces
+from kirigami_fab.mesh.checks import check_quad_mesh
+from kirigami_fab.mesh.quality import Reference, midlines, net_quality
+from kirigami_fab.topology import build_topology
+
+NAMES = ("sphere_cap", "torus_patch", "noisy_scan")
+FIELDS = ("principal", "arap", "guide")
+
+
+def torus_misalignment(mesh) -> np.ndarray:
+    V, F = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    mu, mv = midlines(V, F)
+    c = V[F].mean(axis=1)
+    par = np.column_stack([-c[:, 1], c[:, 0], np.zeros(len(c))])
+    par /= np.linalg.norm(par, axis=1, keepdims=True)
+
+    def angle(m):
+        m = m / np.linalg.norm(m, axis=1, keepdims=True)
+        a = np.degrees(np.arccos(np.clip(np.abs((m * par).sum(1)), 0, 1)))
+        return np.minimum(a, 90 - a)
+
+    return np.maximum(angle(mu), angle(mv))
+
+
+@pytest.mark.parametrize("field", FIELDS)
+@pytest.mark.parametrize("name", NAMES)
+def test_orthogonal_and_on_the_surface(make_base, name, field):
+    r = make_base(name, field)
+    q = r.quality
+    check_quad_mesh(r.mesh)
+    assert abs(q.n_faces - 256) <= 26
+    assert q.angle_dev_max <= 0.5 and q.angle_dev_mean <= 0.1, q.summary()
+    assert q.surface_err_max <= (1e-2 if name == "noisy_scan" else 5e-3), q.summary()
+    # the optimisation did the work: the lattice mesh was clearly less orthogonal
+    assert r.initial_quality.angle_dev_max > 3 * q.angle_dev_max
+    # every interior vertex regular (singularities end in cuts), so B and CB both accept it
+    assert q.irregular_vertices == 0 and q.odd_valence_vertices == 0
+    m = r.mesh.n_faces
+    assert build_topology(r.mesh, "B").n_faces == 5 * m
+    cb = build_topology(r.mesh, "CB")               # a box on half the faces (checkerboard)
+    assert cb.n_faces == m + 4 * len(cb.box_faces) and abs(2 * len(cb.box_faces) - m) <= 0.1 * m
+
+
+def test_principal_sphere_cap(make_base):
+    q = make_base("sphere_cap", "principal").quality
+    # umbilic everywhere: conjugacy is undefined, orthogonal + planar is principal
+    assert q.conjugacy_coverage < 0.05
+    assert q.planarity_max <= 5e-3, q.summary()
+
+
+def test_principal_torus_patch(make_base):
+    r = make_base("torus_patch", "principal")
+    q = r.quality
+    assert q.planarity_max <= 5e-3, q.summary()
+    assert q.conjugacy_coverage > 0.95 and q.conjugacy_avg <= 2.5, q.summary()
+    a = torus_misalignment(r.mesh)
+    assert a.mean() <= 2.0 and a.max() <= 6.0, (a.mean(), a.max())
+    # a guide-field mesh on the same torus is orthogonal but not principal
+    g = torus_misalignment(make_base("torus_patch", "guide").mesh)
+    assert g.mean() > 3 * a.mean()
+
+
+def test_principal_noisy_scan(make_base):
+    r = make_base("noisy_scan", "principal")
+    assert r.denoised > 0 and any("noise" in note for note in r.notes)
+    clean = Reference(sample_surfaces.noisy_scan(noise=0.0, n=100))
+    q = net_quality(r.mesh, clean)
+    assert q.planarity_max <= 1e-2, q.summary()
+    assert q.conjugacy_avg <= 4.0 and q.conjugacy_p95 <= 10.0, q.summary()
+    assert q.surface_err_max <= 3e-3, q.summary()
+
+
+def test_faces_request_is_followed(make_sample):
+    from kirigami_fab.mesh.remesh import generate_base_mesh
+
+    for n in (64, 600):
+        r = generate_base_mesh(make_sample("torus_patch"), field="guide", faces=n, iterations=0)
+        assert abs(r.mesh.n_faces - n) <= 0.1 * n
+
+
+def test_guide_direction_is_followed():
+    from kirigami_fab.mesh.remesh import generate_base_mesh
+
+    s = sample_surfaces.noisy_scan(noise=0.0)
+    for guide in ((1.0, 0.0, 0.0), (1.0, 1.0, 0.0)):
+        r = generate_base_mesh(s, field="guide", guide=guide, faces=150, iterations=0)
+        mu, mv = midlines(np.asarray(r.mesh.vertices), np.asarray(r.mesh.faces))
+        g = np.array(guide) / np.linalg.norm(guide)
+        best = np.maximum(np.abs(mu @ g) / np.linalg.norm(mu, axis=1), np.abs(mv @ g) / np.linalg.norm(mv, axis=1))
+        assert np.degrees(np.arccos(np.median(best))) < 8.0
+
+
+def test_bad_options_refused(make_sample):
+    from kirigami_fab.errors import DesignError
+    from kirigami_fab.mesh.remesh import generate_base_mesh
+
+    s = make_sample("torus_patch")
+    with pytest.raises(DesignError, match="unknown field"):
+        generate_base_mesh(s, field="curl")
+    with pytest.raises(DesignError, match="faces must be"):
+        generate_base_mesh(s, faces=2)
+    with pytest.raises(DesignError, match="guide vector"):
+        generate_base_mesh(s, field="guide", guide=(0, 0, 0))
+
+
+def test_improve_a_users_quad_mesh():
+    """A skewed, off-principal quad mesh on the torus gets orthogonal and principal, on the surface."""
+    from kirigami_fab.mesh.quadmesh import QuadMesh
+    from kirigami_fab.mesh.remesh import improve_quad_mesh
+
+    R, r0 = 80.0, 35.0
+    n = 14
+    s, t = np.meshgrid(np.linspace(0, 1, n + 1), np.linspace(0, 1, n + 1), indexing="xy")
+    u = 0.5 * np.pi * s + 0.25 * t          # sheared parameter lines: not orthogonal, not principal
+    v = -0.6 * np.pi + 1.2 * np.pi * t + 0.15 * s
+    P = np.column_stack([((R + r0 * np.cos(v)) * np.cos(u)).ravel(), ((R + r0 * np.cos(v)) * np.sin(u)).ravel(),
+                         (r0 * np.sin(v)).ravel()])
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="xy")
+    k = (j * (n + 1) + i).ravel()
+    mesh = QuadMesh(P, np.column_stack([k, k + 1, k + n + 2, k + n + 1]), source="user mesh")
+    reference = sample_surfaces.torus_patch(n=80, u_range=(-0.3, 0.5 * np.pi + 0.6), v_range=(-0.8 * np.pi, 0.8 * np.pi))
+    before_angle = torus_misalignment(mesh).mean()
+    out = improve_quad_mesh(mesh, reference, target="principal", iterations=40)
+    assert out.initial_quality.angle_dev_mean > 5.0
+    assert out.quality.angle_dev_max <= 0.5 and out.quality.planarity_max <= 5e-3, out.quality.summary()
+    assert out.quality.surface_err_max <= 1e-3
+    assert torus_misalignment(out.mesh).mean() < 0.5 * before_angle
+    np.testing.assert_array_equal(out.mesh.faces, mesh.faces)
+
+
+def _solve():
+    kf = importlib.import_module("kirigami_fab")
+    solve = getattr(kf, "solve", None)
+    if solve is None:
+        pytest.skip("kirigami_fab.solve does not exist yet (the solver core lands separately)")
+    return solve
+
+
+def hole_area(result) -> float:
+    total = 0.0
+    for loop in result.topology.holes:
+        p = np.asarray(result.Mbar)[loop]
+        total += 0.5 * abs(float(np.dot(p[:, 0], np.roll(p[:, 1], -1)) - np.dot(p[:, 1], np.roll(p[:, 0], -1))))
+    return total
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["B", "CB"])
+def test_solves_from_generated_base_meshes_converge(kind):
+    solve = _solve()
+    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.mesh.surfaces import parse_surface
+
+    # canary: hold our meshes to what the solver reaches on its own built-in principal net
+    if not solve(parse_surface("torus:n=12"), kind=kind).converged:
+        pytest.skip(f"the solver does not converge {kind} on its built-in torus yet (solver core issue)")
+    for s, boundary in ((sample_surfaces.sphere_cap(), "lattice"), (sample_surfaces.torus_patch(), "rectangle")):
+        r = generate_base_mesh(s, field="principal", faces=144, boundary=boundary)
+        res = solve(r.mesh, kind=kind)
+        assert res.converged, (s.name, kind, res.failed)
+
+
+@pytest.mark.slow
+def test_arap_field_gives_smaller_holes_than_a_plain_field():
+    """Fig. 14: remeshing along the ARAP principal distortion directions shrinks the holes.
+
+    Plain = the guide field along the surface's main axis (what a generic remesher gives).
+    Both totals and totals per covered surface area must be smaller (the lattice meshes cover
+    slightly different parts of the patch)."""
+    solve = _solve()
+    from kirigami_fab.mesh.remesh import generate_base_mesh
+
+    s = sample_surfaces.torus_patch()
+    arap_mesh = generate_base_mesh(s, field="arap", faces=144).mesh
+    plain_mesh = generate_base_mesh(s, field="guide", faces=144).mesh
+    arap, plain = solve(arap_mesh, kind="B"), solve(plain_mesh, kind="B")
+    assert arap.converged and plain.converged, (arap.failed, plain.failed)
+    a, p = hole_area(arap), hole_area(plain)
+    assert a < p, (a, p)
+    assert a / arap_mesh.face_areas.sum() < p / plain_mesh.face_areas.sum()
