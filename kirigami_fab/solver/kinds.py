@@ -47,8 +47,16 @@ def read_sf_file(path) -> np.ndarray:
     return np.array(values)
 
 
-def resolve_sf(sf, base: QuadMesh):
-    """A number, one value per face, a callable ``f(centroids (m, 3)) -> (m,)`` or a file path."""
+#: s_f when none is given: box tops as large as their base where neighbouring boxes share edges
+#: (C, support structures: Fig. 4 has s_f = 1), half of it elsewhere
+DEFAULT_SF = {"C": 1.0, "SUPPORT": 1.0, "GSUPPORT": 1.0}
+
+
+def resolve_sf(sf, base: QuadMesh, kind: str = "B"):
+    """A number, one value per face, a callable ``f(centroids (m, 3)) -> (m,)`` or a file path;
+    None: the kind's default (:data:`DEFAULT_SF`, else 0.5)."""
+    if sf is None:
+        return DEFAULT_SF.get(str(kind).upper(), 0.5)
     if callable(sf):
         try:
             values = sf(np.asarray(base.face_centroids))
@@ -145,6 +153,16 @@ def customise_blocks(topology: KirigamiTopology, unknowns, classes, base: QuadMe
     if reference_object is not None:
         linear = [b for b in linear if b.name != "proximity"]
         nonlinear.append(surface_proximity_block(unknowns, classes[rep], reference_object, scale, w_prox))
+    if topology.kind == "gsupport":
+        # the flaps' feet are not closed: every copy of a base vertex stays on the reference
+        from .energies.proximity import proximity_block
+
+        copies = np.flatnonzero(topology.base_vertex >= 0)
+        copies = copies[classes[copies] != classes[rep[topology.base_vertex[copies]]]]
+        bv = topology.base_vertex[copies]
+        linear.append(replace(proximity_block(unknowns, classes[copies], np.asarray(base.vertices)[bv],
+                                              np.asarray(base.vertex_normals)[bv], scale, w_prox),
+                              name="proximity_feet"))
     return nonlinear, linear
 
 
