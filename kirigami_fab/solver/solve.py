@@ -51,7 +51,7 @@ def _per_face(value, n_faces: int, name: str) -> np.ndarray:
     return np.array(array)
 
 
-def solve(design, kind: str = "B", *, sf=0.5, w_fair: float = 1e-4, w_prox: float = 1e-2,
+def solve(design, kind: str = "B", *, sf=None, w_fair: float = 1e-4, w_prox: float = 1e-2,
           iterations: int = 30, height: float = 0.3, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
           penalty_decay: float = 0.3, penalty_floor: float = 1e-6, reprojection_rounds: int = 3,
           backend: str = "auto", tolerances: Tolerances = DEFAULT_TOLERANCES,
@@ -86,7 +86,7 @@ def solve(design, kind: str = "B", *, sf=0.5, w_fair: float = 1e-4, w_prox: floa
     original_base = base
     base, reference, origin = _kinds.cut_design(base, reference, cuts)
     pyramid = bool(pyramid) or kind.lower() == "pyramid"
-    sf = _per_face(0.0 if pyramid else _kinds.resolve_sf(sf, base), base.n_faces, "sf")
+    sf = _per_face(0.0 if pyramid else _kinds.resolve_sf(sf, base, kind), base.n_faces, "sf")
     topology = build_topology(base, kind, cb_parity=cb_parity, pyramid=pyramid, hexagons=hexagons, cut_origin=origin)
     principal = _kinds.check_principal(base, topology.kind)
 
