@@ -132,6 +132,11 @@ class Plates:
 
     def polygons(self, i: int) -> tuple[np.ndarray, list[list[int]]]:
         """Distinct corners (k, 3) of plate ``i`` and its faces as outward (CCW) index lists."""
+        points, loops, _ = self.faces_of(i)
+        return points, loops
+
+    def faces_of(self, i: int) -> tuple[np.ndarray, list[list[int]], list[int]]:
+        """:meth:`polygons` plus, per face, its row in ``normals``/``offsets`` (its exact plane)."""
         collapsed = self.collapsed[i]
         keep = np.ones(8, dtype=bool)
         remap = np.arange(8)
@@ -141,14 +146,15 @@ class Plates:
             remap[j], remap[4 + j] = remap[k], remap[4 + k]
         index = np.cumsum(keep) - 1
         remap = index[remap]
-        faces = [_BOTTOM, _TOP] + [_SIDE_ORDER[k] for k in range(4) if not collapsed[k]]
-        out = []
-        for f in faces:
+        faces = [(_BOTTOM, 0), (_TOP, 1)] + [(_SIDE_ORDER[k], 2 + k) for k in range(4) if not collapsed[k]]
+        loops, rows = [], []
+        for f, row in faces:
             loop = [int(remap[j]) for j in (f if self.sign > 0 else f[::-1])]
             loop = [v for n, v in enumerate(loop) if v != loop[n - 1]]
             if len(loop) >= 3:
-                out.append(loop)
-        return self.vertices[i][keep], out
+                loops.append(loop)
+                rows.append(row)
+        return self.vertices[i][keep], loops, rows
 
 
 @dataclass(frozen=True, eq=False)
@@ -336,6 +342,7 @@ def _overlapping_pairs(plates: Plates, chunk: int = 20000):
     hits = [np.zeros((0, 2), dtype=np.int64)]
     for start in range(0, len(pairs), chunk):
         p = pairs[start:start + chunk]
+        p = p[_sat_depth(plates, p[:, 0], p[:, 1], edges=False) > 1e-7 * scale]   # face normals first (cheap)
         depth = _sat_depth(plates, p[:, 0], p[:, 1])
         hits.append(p[depth > 1e-7 * scale])
     return np.concatenate(hits), len(pairs), tol
@@ -672,11 +679,16 @@ def _edge_dirs(plates: Plates, idx: np.ndarray) -> np.ndarray:
     return np.concatenate([cap, lateral], axis=1)
 
 
-def _sat_depth(plates: Plates, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Smallest overlap of the projections over the separating-axis candidates (<= 0: apart)."""
-    ea, eb = _edge_dirs(plates, a), _edge_dirs(plates, b)
-    cross = np.cross(ea[:, :, None, :], eb[:, None, :, :]).reshape(len(a), -1, 3)
-    axes = np.concatenate([plates.normals[a], plates.normals[b], cross], axis=1)
+def _sat_depth(plates: Plates, a: np.ndarray, b: np.ndarray, edges: bool = True) -> np.ndarray:
+    """Smallest overlap of the projections over the separating-axis candidates (<= 0: apart).
+
+    ``edges=False`` tries the plates' face normals only (an upper bound of the full test).
+    """
+    axes = [plates.normals[a], plates.normals[b]]
+    if edges:
+        ea, eb = _edge_dirs(plates, a), _edge_dirs(plates, b)
+        axes.append(np.cross(ea[:, :, None, :], eb[:, None, :, :]).reshape(len(a), 64, 3))
+    axes = np.concatenate(axes, axis=1)
     length = np.linalg.norm(axes, axis=2, keepdims=True)
     usable = length[..., 0] > 1e-9
     axes = axes / np.where(length > 1e-9, length, 1.0)

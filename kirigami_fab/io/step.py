@@ -1,12 +1,15 @@
 """STEP export of the thick model: one named solid per face, folded (on M) and flat (on M-bar).
 
-This is the only module that touches OpenCascade (through OCP, the kernel cadquery ships:
-``pip install kirigami_fab[step]``), and it imports it inside the functions, so importing this
-module, or anything of the 2D export, stays fast and works without cadquery.
+The plates come from :mod:`kirigami_fab.fabrication.thicken`. Each is an exact B-rep (planar
+faces on the plates' own planes, shared edges, one closed shell) written as a
+``MANIFOLD_SOLID_BREP`` named by its face label, all in one product per file (AP214, mm).
 
-The plates come from :mod:`kirigami_fab.fabrication.thicken`. Each is built as an exact B-rep
-(planar faces on the plates' own planes, shared edges, one closed shell) and written as a
-``MANIFOLD_SOLID_BREP`` named by its face label, all in one product per file.
+Two writers: the native one (:func:`write_plates_step`) emits those entities directly and is
+fast; the OpenCascade one (:func:`plate_solids` + :func:`write_step_file`, through OCP, the
+kernel cadquery ships: ``pip install kirigami_fab[step]``) builds TopoDS solids, which is also
+what the fused solid and the read-back checks (:func:`read_step`, :func:`solid_report`) use.
+This is the only module that touches OpenCascade, and only inside functions, so importing it,
+or anything of the 2D export, stays fast and works without cadquery.
 """
 from __future__ import annotations
 
@@ -220,6 +223,166 @@ def write_step_file(path, solids, names=None, *, product: str = "kirigami", repr
     return path
 
 
+# ------------------------------------------------------------------------------------------------
+# native writer: the plates' B-rep as AP214 text, entity for entity as OpenCascade writes it
+# ------------------------------------------------------------------------------------------------
+def _real(x: float) -> str:
+    """A STEP REAL: shortest round-trip decimal, always with a decimal point."""
+    text = repr(float(x)).upper()
+    if "E" in text:
+        mantissa, exponent = text.split("E")
+        return (mantissa if "." in mantissa else mantissa + ".") + "E" + exponent
+    return text if "." in text else text + "."
+
+
+def _string(text: str) -> str:
+    text = str(text).encode("ascii", "replace").decode("ascii")
+    return "'" + text.replace("'", "''").replace("\\", "\\\\") + "'"
+
+
+def _triple(v) -> str:
+    return f"({_real(v[0])},{_real(v[1])},{_real(v[2])})"
+
+
+def _triples(array: np.ndarray) -> list:
+    """'(x,y,z)' strings for the rows of (..., 3) ``array``, flattened (fast path of :func:`_real`)."""
+    flat = [r if "e" not in r else _real(float(r)) for r in map(repr, np.asarray(array, dtype=float).ravel().tolist())]
+    flat = [r if "." in r or "E" in r else r + "." for r in flat]
+    return [f"({flat[i]},{flat[i + 1]},{flat[i + 2]})" for i in range(0, len(flat), 3)]
+
+
+def _plate_lines(out: list, start: int, points, loops, edge_dir, planes) -> tuple[int, int]:
+    """Append the entities of one plate; return (its MANIFOLD_SOLID_BREP id, next free id).
+
+    points: '(x,y,z)' per corner; edge_dir: {(a, b) a < b: '(dx,dy,dz)'}; planes: per loop
+    ('(normal)', '(reference direction)').
+    """
+    n = start
+    cp, vp = [], []
+    for p in points:
+        cp.append(n)
+        vp.append(n + 1)
+        out.append(f"#{n} = CARTESIAN_POINT('',{p});\n#{n + 1} = VERTEX_POINT('',#{n});\n")
+        n += 2
+    edges = {}
+    face_ids = []
+    for loop, (normal, ref) in zip(loops, planes):
+        oriented = []
+        for a, b in zip(loop, loop[1:] + loop[:1]):
+            key = (a, b) if a < b else (b, a)
+            edge = edges.get(key)
+            if edge is None:
+                out.append(f"#{n} = DIRECTION('',{edge_dir[key]});\n#{n + 1} = VECTOR('',#{n},1.);\n"
+                           f"#{n + 2} = LINE('',#{cp[key[0]]},#{n + 1});\n"
+                           f"#{n + 3} = EDGE_CURVE('',#{vp[key[0]]},#{vp[key[1]]},#{n + 2},.T.);\n")
+                edge = edges[key] = n + 3
+                n += 4
+            out.append(f"#{n} = ORIENTED_EDGE('',*,*,#{edge},{'.T.' if a < b else '.F.'});\n")
+            oriented.append(n)
+            n += 1
+        out.append(f"#{n} = EDGE_LOOP('',({','.join(f'#{k}' for k in oriented)}));\n"
+                   f"#{n + 1} = FACE_BOUND('',#{n},.T.);\n"
+                   f"#{n + 2} = DIRECTION('',{normal});\n#{n + 3} = DIRECTION('',{ref});\n"
+                   f"#{n + 4} = AXIS2_PLACEMENT_3D('',#{cp[loop[0]]},#{n + 2},#{n + 3});\n"
+                   f"#{n + 5} = PLANE('',#{n + 4});\n#{n + 6} = ADVANCED_FACE('',(#{n + 1}),#{n + 5},.T.);\n")
+        face_ids.append(n + 6)
+        n += 7
+    out.append(f"#{n} = CLOSED_SHELL('',({','.join(f'#{k}' for k in face_ids)}));\n")
+    return n + 1, n + 2          # the solid entity is written by the caller (it carries the name)
+
+
+_HEX_KEYS = tuple(sorted({(min(a, b), max(a, b)) for a, b in _EDGES}))
+
+
+def _hex_strings(plates, index: np.ndarray):
+    """Pre-formatted corners, edge directions and planes of the regular (uncollapsed) plates."""
+    v = np.asarray(plates.vertices)[index]
+    keys = np.array(_HEX_KEYS)
+    d = v[:, keys[:, 1]] - v[:, keys[:, 0]]
+    d /= np.linalg.norm(d, axis=2, keepdims=True)
+    loops = [list(loop) if plates.sign > 0 else list(loop[::-1]) for loop in _LOOPS_POS]
+    normal = np.asarray(plates.normals)[index]                   # rows 0..5 match _LOOPS_POS
+    first = np.array([loop[0] for loop in loops])
+    second = np.array([loop[1] for loop in loops])
+    edge = v[:, second] - v[:, first]
+    ref = edge - np.einsum("pfj,pfj->pf", edge, normal)[..., None] * normal
+    ref /= np.linalg.norm(ref, axis=2, keepdims=True)
+    return loops, _triples(v), _triples(d), _triples(normal), _triples(ref)
+
+
+def _generic_strings(plates, i):
+    points, loops, rows = plates.faces_of(i)
+    keys = sorted({(min(a, b), max(a, b)) for loop in loops for a, b in zip(loop, loop[1:] + loop[:1])})
+    k = np.array(keys)
+    d = points[k[:, 1]] - points[k[:, 0]]
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    normal = np.asarray(plates.normals)[i, rows]
+    edge = np.array([points[loop[1]] - points[loop[0]] for loop in loops])
+    ref = edge - np.einsum("fj,fj->f", edge, normal)[:, None] * normal
+    ref /= np.linalg.norm(ref, axis=1, keepdims=True)
+    return (_triples(points), loops, dict(zip(keys, _triples(d))), list(zip(_triples(normal), _triples(ref))))
+
+
+def write_plates_step(path, plates, *, product: str = "kirigami", reproducible: bool = False) -> Path:
+    """Write the plates as a STEP AP214 file directly (no OpenCascade needed), atomically.
+
+    The same entities OpenCascade's writer produces for these solids (one product, a
+    MANIFOLD_SOLID_BREP per plate named by its label, planar ADVANCED_FACEs on the plates' exact
+    planes, one LINE per edge), about ten times faster for large designs.
+    """
+    path = Path(path)
+    stamp = _TIMESTAMP if reproducible else time.strftime("%Y-%m-%dT%H:%M:%S")
+    head = (
+        "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION(('kirigami_fab thick plates'),'2;1');\n"
+        f"FILE_NAME({_string(path.name)},'{stamp}',(''),(''),'kirigami_fab','kirigami_fab','Unknown');\n"
+        "FILE_SCHEMA(('AUTOMOTIVE_DESIGN { 1 0 10303 214 1 1 1 1 }'));\nENDSEC;\nDATA;\n"
+        "#1 = APPLICATION_PROTOCOL_DEFINITION('international standard','automotive_design',2000,#2);\n"
+        "#2 = APPLICATION_CONTEXT('core data for automotive mechanical design processes');\n"
+        "#3 = SHAPE_DEFINITION_REPRESENTATION(#4,#10);\n#4 = PRODUCT_DEFINITION_SHAPE('','',#5);\n"
+        "#5 = PRODUCT_DEFINITION('design','',#6,#9);\n#6 = PRODUCT_DEFINITION_FORMATION('','',#7);\n"
+        f"#7 = PRODUCT({_string(product)},{_string(product)},'',(#8));\n"
+        "#8 = PRODUCT_CONTEXT('',#2,'mechanical');\n#9 = PRODUCT_DEFINITION_CONTEXT('part definition',#2,'design');\n"
+    )
+    body = ["#11 = CARTESIAN_POINT('',(0.,0.,0.));\n#12 = DIRECTION('',(0.,0.,1.));\n"
+            "#13 = DIRECTION('',(1.,0.,0.));\n#14 = AXIS2_PLACEMENT_3D('',#11,#12,#13);\n"]
+    items = [14]
+    n = 15
+    collapsed = np.asarray(plates.collapsed).any(axis=1)
+    regular = np.flatnonzero(~collapsed)
+    slot = np.full(len(plates), -1)
+    slot[regular] = np.arange(len(regular))
+    hex_loops, hex_pts, hex_dirs, hex_normals, hex_refs = _hex_strings(plates, regular)
+    n_keys = len(_HEX_KEYS)
+    for i in range(len(plates)):
+        j = slot[i]
+        if j >= 0:
+            args = (hex_pts[8 * j:8 * j + 8], hex_loops, dict(zip(_HEX_KEYS, hex_dirs[n_keys * j:n_keys * (j + 1)])),
+                    list(zip(hex_normals[6 * j:6 * j + 6], hex_refs[6 * j:6 * j + 6])))
+        else:
+            args = _generic_strings(plates, i)
+        solid, n = _plate_lines(body, n, *args)
+        body.append(f"#{solid} = MANIFOLD_SOLID_BREP({_string(plates.labels[i])},#{solid - 1});\n")
+        items.append(solid)
+    ctx = n
+    body.append(
+        f"#{ctx} = ( GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNCERTAINTY_ASSIGNED_CONTEXT((#{ctx + 4})) "
+        f"GLOBAL_UNIT_ASSIGNED_CONTEXT((#{ctx + 1},#{ctx + 2},#{ctx + 3})) REPRESENTATION_CONTEXT("
+        "'Context #1','3D Context with UNIT and UNCERTAINTY') );\n"
+        f"#{ctx + 1} = ( LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.) );\n"
+        f"#{ctx + 2} = ( NAMED_UNIT(*) PLANE_ANGLE_UNIT() SI_UNIT($,.RADIAN.) );\n"
+        f"#{ctx + 3} = ( NAMED_UNIT(*) SI_UNIT($,.STERADIAN.) SOLID_ANGLE_UNIT() );\n"
+        f"#{ctx + 4} = UNCERTAINTY_MEASURE_WITH_UNIT(LENGTH_MEASURE(1.E-07),#{ctx + 1},"
+        "'distance_accuracy_value','confusion accuracy');\n"
+        f"#{ctx + 5} = PRODUCT_RELATED_PRODUCT_CATEGORY('part',$,(#7));\nENDSEC;\nEND-ISO-10303-21;\n")
+    shape_rep = f"#10 = SHAPE_REPRESENTATION('',({','.join(f'#{k}' for k in items)}),#{ctx});\n"
+    with atomic_path(path) as tmp:
+        with open(tmp, "w", encoding="ascii", newline="\n") as handle:
+            handle.write(head)
+            handle.write(shape_rep)
+            handle.write("".join(body))
+    return path
+
+
 def _name_product(model, product: str) -> None:
     """Give the file's PRODUCT exactly ``product`` (OpenCascade appends a per-process counter)."""
     from OCP.StepBasic import StepBasic_Product
@@ -270,40 +433,6 @@ def solid_report(solids) -> dict:
 # ------------------------------------------------------------------------------------------------
 # the export
 # ------------------------------------------------------------------------------------------------
-def _child_main(plates, path, reproducible, conn):
-    try:
-        write_step_file(path, plate_solids(plates), plates.labels, product="kirigami flat", reproducible=reproducible)
-    except BaseException as exc:          # reported to the parent, which raises it
-        conn.send(f"{type(exc).__name__}: {exc}")
-        conn.close()
-        os._exit(1)
-    conn.send("")
-    conn.close()
-    os._exit(0)
-
-
-def _start_child(plates, path, reproducible):
-    """Write ``plates`` to ``path`` in a forked process (None where fork is unavailable)."""
-    import multiprocessing
-
-    if "fork" not in multiprocessing.get_all_start_methods():
-        return None
-    ctx = multiprocessing.get_context("fork")
-    parent, child = ctx.Pipe(duplex=False)
-    process = ctx.Process(target=_child_main, args=(plates, path, reproducible, child), daemon=True)
-    process.start()
-    child.close()
-    return process, parent
-
-
-def _join_child(child):
-    process, conn = child
-    message = conn.recv() if conn.poll(None) else ""
-    process.join()
-    if process.exitcode != 0:
-        raise ExportError(f"flat STEP: the writer process failed ({message or f'exit code {process.exitcode}'})")
-
-
 def _material(material_or_thickness):
     """(material or None, thickness) from a Material, a preset name/path, or a number."""
     if isinstance(material_or_thickness, (int, float, np.floating, np.integer)) and not isinstance(material_or_thickness, bool):
@@ -339,7 +468,7 @@ def _labels(result):
 
 def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, side: str | None = None,
                joint: str | None = None, seams: str = "square", labels=None, reproducible: bool = False,
-               check: bool = True, worst_pairs: int = 10, workers: int | None = None, progress=None) -> dict:
+               check: bool = True, worst_pairs: int = 10, writer: str = "native", progress=None) -> dict:
     """Write ``folded.step`` and ``flat.step`` (and ``fused.step`` if ``fused``) into ``out_dir``.
 
     material_or_thickness  a Material, a preset name or TOML path, or a thickness in mm
@@ -351,8 +480,8 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
     seams     "square" or "mitre" for the cut edges that close up in M (box corners)
     labels    one name per face of M (default: the sheets' labels, else "F<face>")
     check     run the interference check on the folded plates (for the manifest)
-    workers   2: write flat.step in a forked process while folded.step is written (default when
-              the machine has 2 cores or more and the design is large); 1: sequentially
+    writer    "native": the plates' B-rep written directly (fast, needs no OpenCascade);
+              "occ": built and written with OpenCascade (the fused solid always is)
 
     Returns the manifest entry: files, material, plate counts, skipped faces, volumes, bounds and
     the interference of the folded plates.
@@ -378,49 +507,36 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
         if progress is not None:
             progress(stage)
 
-    if workers is None:
-        workers = 2 if (os.cpu_count() or 1) >= 2 and result.topology.n_faces >= 1000 else 1
+    if writer not in ("native", "occ"):
+        raise DesignError(f"unknown STEP writer {writer!r}; expected native or occ")
     report("plates")
     model = thicken(result, thickness, side=side, joint=joint, seams=seams, gaps=gaps if joint == "square" else None,
                     labels=labels)
     timings = {"plates": time.perf_counter() - start}
     files = {}
     written = []
-    child = None
     try:
-        if workers > 1 and len(model.flat) >= 2:
-            child = _start_child(model.flat, out / FILES["flat"], reproducible)
         for state, plates in (("folded", model.folded), ("flat", model.flat)):
-            if state == "flat" and child is not None:
-                report("flat (waiting)")
-                t0 = time.perf_counter()
-                _join_child(child)
-                child = None
-                written.append(out / FILES["flat"])
-                files["flat"] = FILES["flat"]
-                timings["flat (wait)"] = time.perf_counter() - t0
-                continue
             report(state)
             t0 = time.perf_counter()
-            solids = plate_solids(plates)
-            path = write_step_file(out / FILES[state], solids, plates.labels, product=f"kirigami {state}",
-                                   reproducible=reproducible)
+            path = out / FILES[state]
+            if writer == "native":
+                write_plates_step(path, plates, product=f"kirigami {state}", reproducible=reproducible)
+            else:
+                write_step_file(path, plate_solids(plates), plates.labels, product=f"kirigami {state}",
+                                reproducible=reproducible)
             written.append(path)
             files[state] = path.name
             timings[state] = time.perf_counter() - t0
-            if state == "folded" and fused:
-                report("fused")
-                t0 = time.perf_counter()
-                shape = fuse_solids(solids)
-                written.append(write_step_file(out / FILES["fused"], [shape], ["fused"], product="kirigami fused",
-                                               reproducible=reproducible))
-                files["fused"] = FILES["fused"]
-                timings["fused"] = time.perf_counter() - t0
+        if fused:
+            report("fused")
+            t0 = time.perf_counter()
+            shape = fuse_solids(plate_solids(model.folded))
+            written.append(write_step_file(out / FILES["fused"], [shape], ["fused"], product="kirigami fused",
+                                           reproducible=reproducible))
+            files["fused"] = FILES["fused"]
+            timings["fused"] = time.perf_counter() - t0
     except BaseException:
-        if child is not None:
-            child[0].terminate()
-            child[0].join()
-            written.append(out / FILES["flat"])
         for path in written:                 # all or nothing
             path.unlink(missing_ok=True)
         raise

@@ -27,7 +27,7 @@ def box():
 @pytest.fixture(scope="module")
 def written(box, tmp_path_factory):
     out = tmp_path_factory.mktemp("step")
-    entry = step.write_step(box, T, out, reproducible=True, fused=True, workers=1)
+    entry = step.write_step(box, T, out, reproducible=True, fused=True)
     return out, entry
 
 
@@ -85,7 +85,7 @@ def test_bounding_boxes_match_M_and_Mbar(box, written):
 
 
 def test_flat_square_plates_volume_is_area_times_thickness(box, tmp_path):
-    entry = step.write_step(box, T, tmp_path, joint="square", check=False, workers=1)
+    entry = step.write_step(box, T, tmp_path, joint="square", check=False)
     report = step.solid_report(step.read_step(tmp_path / "flat.step"))
     assert report["valid"].all()
     assert report["volumes"].sum() == pytest.approx(_areas(box.Mbar3, box.faces).sum() * T, rel=1e-9)
@@ -104,15 +104,31 @@ def test_fused_solid(box, written):
 
 def test_reproducible_output_is_byte_identical(box, written, tmp_path):
     out, _ = written
-    step.write_step(box, T, tmp_path, reproducible=True, workers=2)   # the flat file from a forked writer
+    step.write_step(box, T, tmp_path / "a", reproducible=True, check=False)
+    step.write_step(box, T, tmp_path / "b", reproducible=True, check=False, writer="occ")
+    step.write_step(box, T, tmp_path / "c", reproducible=True, check=False, writer="occ")
     for name in ("folded.step", "flat.step"):
-        assert (tmp_path / name).read_bytes() == (out / name).read_bytes()
+        assert (tmp_path / "a" / name).read_bytes() == (out / name).read_bytes()
+        assert (tmp_path / "b" / name).read_bytes() == (tmp_path / "c" / name).read_bytes()
     assert b"2000-01-01T00:00:00" in (out / "folded.step").read_bytes()
+
+
+def test_native_and_opencascade_writers_agree(box, written, tmp_path):
+    """The direct writer and OpenCascade's give the same solids: valid, same volumes, boxes, names."""
+    out, _ = written
+    step.write_step(box, T, tmp_path, writer="occ", check=False)
+    for state in ("folded", "flat"):
+        native = step.solid_report(step.read_step(out / f"{state}.step"))
+        occ = step.solid_report(step.read_step(tmp_path / f"{state}.step"))
+        assert native["valid"].all() and occ["valid"].all()
+        np.testing.assert_allclose(native["volumes"], occ["volumes"], rtol=1e-10)
+        np.testing.assert_allclose(native["bounds"], occ["bounds"], atol=1e-6)
+        assert _names(out / f"{state}.step") == _names(tmp_path / f"{state}.step")
 
 
 def test_cb_with_a_membrane_hinge_material(tmp_path):
     r = flat_box_kirigami(4, 4, kind="CB")
-    entry = step.write_step(r, "plywood1.5", tmp_path, workers=1)
+    entry = step.write_step(r, "plywood1.5", tmp_path)
     assert entry["material"] == "plywood1.5" and entry["thickness"] == 1.5
     assert entry["joint"] == "square" and entry["max_hinge_gap"] > 0      # the sheet as cut, with its slots
     assert entry["side"] == ("inside" if entry["membrane_side"] == "top" else "outside")
@@ -124,14 +140,14 @@ def test_cb_with_a_membrane_hinge_material(tmp_path):
 
 def test_mitred_cb_has_no_interference(tmp_path):
     r = flat_box_kirigami(4, 4, kind="CB")
-    entry = step.write_step(r, T, tmp_path, workers=1)
+    entry = step.write_step(r, T, tmp_path)
     assert entry["interference"]["overlap_relative"] < 1e-6
     assert step.solid_report(step.read_step(tmp_path / "folded.step"))["valid"].all()
 
 
 def test_pyramids_skip_their_degenerate_tops(tmp_path):
     r = flat_box_kirigami(3, 3, kind="B", sf=0.0)
-    entry = step.write_step(r, T, tmp_path, workers=1)
+    entry = step.write_step(r, T, tmp_path)
     tops = {str(f) for f in np.flatnonzero(r.topology.face_kind == 0)}
     assert tops <= set(entry["skipped_faces"])
     solids = step.read_step(tmp_path / "folded.step")
@@ -143,15 +159,17 @@ def test_unwritable_output_leaves_nothing(box, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     with pytest.raises(ExportError, match="cannot create"):
-        step.write_step(box, T, blocker / "out", workers=1)
+        step.write_step(box, T, blocker / "out")
     assert [p.name for p in tmp_path.iterdir()] == ["file"]
 
 
-def test_missing_opencascade_is_a_clear_error(box, tmp_path, monkeypatch):
+def test_without_opencascade_native_works_and_fused_says_what_to_install(box, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "OCP", None)
+    entry = step.write_step(box, T, tmp_path / "native", check=False)
+    assert sorted(entry["files"]) == ["flat", "folded"]
     with pytest.raises(ExportError, match=r"pip install 'kirigami_fab\[step\]'"):
-        step.write_step(box, T, tmp_path, workers=1)
-    assert not list(tmp_path.iterdir())
+        step.write_step(box, T, tmp_path / "fused", fused=True)
+    assert not list((tmp_path / "fused").iterdir())
 
 
 def test_importing_the_step_module_does_not_load_opencascade():
