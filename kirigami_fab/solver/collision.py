@@ -2,9 +2,9 @@
 
 The paper names collisions between boxes as a fail case of sharp concave designs (5.3) and says
 absence of collisions can only be verified a posteriori. Every quad of M is split into two
-triangles (collapsed pyramid corners dropped); a pair of triangles is checked unless it shares a
-vertex of M (the closing classes: faces meeting at a hinge, a closed hole or a shared box edge
-touch by design). Narrow phase: the separating-axis test of two triangles (2 normals, 9 edge
+triangles (collapsed pyramid corners dropped); a pair of triangles is checked unless their faces
+share a vertex of M (the closing classes: faces meeting at a hinge, a closed hole or a shared box
+edge touch by design). Narrow phase: the separating-axis test of two triangles (2 normals, 9 edge
 cross products); the penetration depth is the smallest overlap over all axes, so triangles that
 merely touch (depth 0) are not a collision.
 """
@@ -91,11 +91,11 @@ def find_collisions(M: np.ndarray, topology: KirigamiTopology, *, tolerance: flo
                        frozen_array(np.zeros((0, 2), dtype=np.int64)))
     if len(tri) < 2:
         return empty
-    cls = topology.closing_classes[tri]                           # (t, 3)
+    face_cls = topology.closing_classes[topology.faces]           # (F, 4)
     p = M[tri]
     pairs = _candidate_pairs(p)
     i, j = pairs[:, 0], pairs[:, 1]
-    shares = (cls[i][:, :, None] == cls[j][:, None, :]).any(axis=(1, 2)) | (face[i] == face[j])
+    shares = (face_cls[face[i]][:, :, None] == face_cls[face[j]][:, None, :]).any(axis=(1, 2))
     i, j = i[~shares], j[~shares]
     depth = np.empty(len(i))
     for start in range(0, len(i), chunk):
