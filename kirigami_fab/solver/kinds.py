@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import DesignError
 from ..mesh.quadmesh import QuadMesh
-from ..topology.model import TOP, KirigamiTopology
+from ..topology.model import SIDE, TOP, KirigamiTopology
 
 #: a C kirigami needs a principal net; beyond these the base mesh is reported as far from one
 PRINCIPAL_ANGLE_DEG = 5.0       # orthogonality: deviation of the midline angle from 90 degrees
@@ -104,24 +104,54 @@ def check_principal(base: QuadMesh, kind: str) -> dict | None:
 
 
 # ---- initial guess ---------------------------------------------------------------------------------
-def adjust_initial(topology: KirigamiTopology, base_faces: np.ndarray, B: np.ndarray, M0: np.ndarray) -> np.ndarray:
-    """Double-sided boxes: reflect the tops of the boxes on side -1 through their base face's plane."""
-    side = topology.options.get("box_side")
-    if side is None:
-        return M0
+def adjust_initial(topology: KirigamiTopology, base_faces: np.ndarray, B: np.ndarray, M0: np.ndarray,
+                   Mbar0: np.ndarray | None = None, Bbar: np.ndarray | None = None):
+    """Kind-specific corrections of the initial guess (paper 4.2.1).
+
+    Double-sided boxes: the tops of the boxes on side -1 are reflected through their base face's
+    plane. Pyramids: a flap over a boundary edge is a triangle; it is laid out in M-bar congruent
+    to M, apex at the cell centre and foot edge parallel to the cell's B-bar edge.
+    Returns M0, or (M0, Mbar0) when Mbar0 is given.
+    """
     M0 = np.array(M0)
-    tops = np.flatnonzero(topology.top_face >= 0)
-    box_index = np.searchsorted(topology.box_faces, topology.top_face[tops])
-    down = side[box_index] < 0
-    tops = tops[down]
-    fb = topology.top_face[tops]
-    p = B[base_faces[fb]]
-    centre = p.mean(axis=1)
-    normal = np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
-    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
-    height = np.einsum("ij,ij->i", M0[tops] - centre, normal)
-    M0[tops] -= 2 * height[:, None] * normal
-    return M0
+    side = topology.options.get("box_side")
+    if side is not None:
+        tops = np.flatnonzero(topology.top_face >= 0)
+        box_index = np.searchsorted(topology.box_faces, topology.top_face[tops])
+        tops = tops[side[box_index] < 0]
+        fb = topology.top_face[tops]
+        p = B[base_faces[fb]]
+        centre = p.mean(axis=1)
+        normal = np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
+        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+        height = np.einsum("ij,ij->i", M0[tops] - centre, normal)
+        M0[tops] -= 2 * height[:, None] * normal
+    if Mbar0 is None:
+        return M0
+    Mbar0 = np.array(Mbar0)
+    if topology.options.get("pyramid") and Bbar is not None:
+        from .initialization import _side_index
+
+        sides = np.flatnonzero((topology.face_kind == SIDE)
+                               & topology.base_boundary_edge[np.maximum(topology.face_base_edge, 0)])
+        if len(sides):
+            quad = topology.faces[sides]                       # (s_a, s_b, apex, apex)
+            k = _side_index(topology, sides)
+            fb = topology.face_base[sides]
+            w0, w1 = Bbar[base_faces[fb, k]], Bbar[base_faces[fb, (k + 1) % 4]]
+            u = w1 - w0
+            u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-300)
+            out = np.column_stack([u[:, 1], -u[:, 0]])
+            apex, fa, fbt = M0[quad[:, 2]], M0[quad[:, 0]], M0[quad[:, 1]]
+            e = fbt - fa
+            e /= np.maximum(np.linalg.norm(e, axis=1, keepdims=True), 1e-300)
+            xa = np.einsum("ij,ij->i", fa - apex, e)
+            xb = np.einsum("ij,ij->i", fbt - apex, e)
+            y = np.linalg.norm(fa - apex - xa[:, None] * e, axis=1)
+            A = Mbar0[quad[:, 2]]
+            Mbar0[quad[:, 0]] = A + xa[:, None] * u + y[:, None] * out
+            Mbar0[quad[:, 1]] = A + xb[:, None] * u + y[:, None] * out
+    return M0, Mbar0
 
 
 # ---- energies --------------------------------------------------------------------------------------
