@@ -98,7 +98,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float = 1e-4, w_prox: flo
                                progress=report("correspondence"))
     B = np.asarray(base.vertices)
     M0, Mbar0 = initial_kirigami(topology, base.faces, B, corr.Bbar, corr.eta2, sf)
-    M0 = _kinds.adjust_initial(topology, base.faces, B, M0)
+    M0, Mbar0 = _kinds.adjust_initial(topology, base.faces, B, M0, Mbar0, corr.Bbar)
 
     classes = topology.closing_classes if merge_closing else np.arange(topology.n_vertices)
     n_classes = int(classes.max()) + 1
