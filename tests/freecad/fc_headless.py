@@ -36,15 +36,6 @@ class ConsoleRecorder:
         return False
 
 
-def without_dxf_classes(data: bytes) -> bytes:
-    """DXF bytes without the CLASSES section (its order depends on the process's import history)."""
-    start = data.find(b"\n  2\nCLASSES\n")
-    if start < 0:
-        return data
-    end = data.find(b"\nENDSEC\n", start)
-    return data[:start] + data[end:]
-
-
 def main():
     import FreeCAD
     import numpy as np
@@ -339,12 +330,9 @@ def main():
             self.assertEqual(run.returncode, 0, run.stderr)
             self.assertEqual(sorted(os.listdir(cli)), names)
             for name in names:                  # the same solve, the same files, byte for byte
-                with open(os.path.join(out, name), "rb") as a, open(os.path.join(cli, name), "rb") as b:
-                    mine, theirs = a.read(), b.read()
-                if name.endswith(".dxf"):       # ezdxf orders its CLASSES section by import history
-                    mine, theirs = without_dxf_classes(mine), without_dxf_classes(theirs)
                 if name.endswith((".svg", ".dxf", ".json")):
-                    self.assertEqual(mine, theirs, name)
+                    with open(os.path.join(out, name), "rb") as a, open(os.path.join(cli, name), "rb") as b:
+                        self.assertEqual(a.read(), b.read(), name)
 
         def test_export_step_writes_one_solid_per_face(self):
             import kirigami_wb_export
