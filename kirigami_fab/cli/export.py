@@ -19,7 +19,7 @@ def add_parser(subparsers):
     p.add_argument("source", nargs="?", help="solved folder (from `kirigami-fab solve`) or a quad mesh .obj to solve first")
     p.add_argument("--surface", help="built-in design surface NAME[:params] to solve first (default: the built-in design)")
     p.add_argument("--type", dest="kind", choices=("B", "CB"), default="B", help="kirigami type when solving (default B)")
-    p.add_argument("--sf", type=float, default=0.5, help="box top-size factor when solving (default 0.5)")
+    p.add_argument("--sf", type=float, default=None, help="box top-size factor when solving (default: the solver's)")
     p.add_argument("--material", default="plywood1.5",
                    help="preset name or PATH.toml (default plywood1.5; --list-materials shows the presets)")
     p.add_argument("--out", help="output folder (created; files of an earlier export there are replaced)")
@@ -73,7 +73,7 @@ def load_design(args, progress=None):
         from .. import solve
     except ImportError:
         raise CliError("the solver (kirigami_fab.solve) is not available in this installation") from None
-    kwargs = {"sf": args.sf}
+    kwargs = {} if args.sf is None else {"sf": args.sf}
     if progress is not None:
         kwargs["progress"] = progress
     return solve(design, kind=args.kind, **kwargs)
