@@ -18,7 +18,10 @@ import Part
 KIND_COLORS = ((0.33, 0.60, 0.86), (0.96, 0.72, 0.35), (0.80, 0.80, 0.78))
 
 
-class InputError(Exception):
+from kirigami_fab.errors import DesignError
+
+
+class InputError(DesignError):
     """The Kirigami object's input (Base / Surface) is unusable; the message says why."""
 
 
@@ -75,6 +78,11 @@ def face_design(face, samples: tuple[int, int], where: str):
 
     nu, nv = (int(s) for s in samples)
     u0, u1, v0, v1 = face.ParameterRange
+    full = face.Surface.toShape(u0, u1, v0, v1).Area
+    if full > 0 and face.Area < (1 - 1e-3) * full:
+        FreeCAD.Console.PrintWarning(
+            f"{where}: the face is trimmed ({100 * face.Area / full:.0f} % of its parameter rectangle); "
+            "the kirigami covers the whole rectangle -- select an untrimmed face or a shell of quads\n")
     us, vs = np.linspace(u0, u1, nu + 1), np.linspace(v0, v1, nv + 1)
     grid = np.array([[tuple(face.valueAt(float(u), float(v))) for u in us] for v in vs], dtype=np.float64)
     if face.Orientation == "Reversed":

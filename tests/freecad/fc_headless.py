@@ -258,6 +258,20 @@ def main():
             self.assertTrue(obj.isValid(), obj.State)
             self.assertEqual(obj.FaceCount, 5 * 12)
 
+        def test_a_trimmed_face_is_sampled_with_a_warning(self):
+            import kirigami_wb_feature
+
+            cut = Part.makeCylinder(60, 80, FreeCAD.Vector(), FreeCAD.Vector(0, 0, 1), 90).cut(
+                Part.makeBox(30, 30, 30, FreeCAD.Vector(40, 0, 0)))
+            solid = self.doc.addObject("Part::Feature", "Cut")
+            solid.Shape = cut
+            name = next(f"Face{i + 1}" for i, f in enumerate(cut.Faces) if f.Surface.__class__.__name__ == "Cylinder")
+            obj = kirigami_wb_feature.make_kirigami(self.doc, base=solid, subelements=[name], SamplesU=3, SamplesV=3)
+            with ConsoleRecorder(FreeCAD.Console) as rec:
+                design, _ = obj.Proxy.design(obj)
+            self.assertEqual(design.n_faces, 9)
+            self.assertTrue(any("trimmed" in w and name in w for w in rec.warnings), rec.warnings)
+
         def test_part_shell_of_quads_becomes_the_base_mesh(self):
             import kirigami_wb_feature
             from kirigami_fab.mesh.surfaces import parse_surface
