@@ -18,11 +18,9 @@
       <tag>laser cutting</tag>
       <tag>sheet</tag>
       <tag>fabrication</tag>
-      <depend>numpy</depend>
-      <depend>scipy</depend>
-      <depend>shapely</depend>
-      <depend>ezdxf</depend>
-      <depend>svgwrite</depend>
+      <!-- no <depend>: FreeCAD 0.20's Addon Manager reads it as other addons. The Python
+           dependencies come from the repository's .venv (bash scripts/setup.sh), see
+           freecad_workbench/kirigami_wb_locator.py -->
     </workbench>
   </content>
 </package>

@@ -88,6 +88,8 @@ def main():
             self.assertEqual(os.path.normpath(wb.Subdirectory), "freecad_workbench")
             version = tuple(int(x) for x in wb.FreeCADMin.split("."))
             self.assertLessEqual(version, (0, 20, 2))
+            # 0.20's Addon Manager reads <depend> as other addons (numpy is none): deps come from .venv
+            self.assertEqual(list(md.Depend) + list(wb.Depend), [])
             self.assertTrue(os.path.isfile(os.path.join(kirigami_wb_locator.REPO_DIR, md.Icon)))
 
         def test_library_imports_inside_freecad(self):
