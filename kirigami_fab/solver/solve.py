@@ -18,6 +18,8 @@ from .correspondence import base_correspondence
 from .energies.closure import closure_block
 from .energies.fairness import fairness_block, hole_centre_operator
 from .energies.isometry import isometry_block
+from .energies.orientation import orientation_block, signed_areas
+from .energies.planarity import planarity_block
 from .energies.proximity import proximity_block
 from .initialization import initial_kirigami
 from .lm import LeastSquaresProblem, levenberg_marquardt
@@ -51,7 +53,7 @@ def _per_face(value, n_faces: int, name: str) -> np.ndarray:
     return np.array(array)
 
 
-def solve(design, kind: str = "B", *, sf=None, w_fair: float = 1e-4, w_prox: float = 1e-2,
+def solve(design, kind: str = "B", *, sf=None, w_fair: float = 1e-4, w_prox: float = 1e-2, w_planarity: float = 1e-2,
           iterations: int = 30, height: float = 0.3, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
           penalty_decay: float = 0.3, penalty_floor: float = 1e-6, reprojection_rounds: int = 3,
           backend: str = "auto", tolerances: Tolerances = DEFAULT_TOLERANCES,
@@ -111,6 +113,11 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float = 1e-4, w_prox: flo
     scale = base.mean_edge_length
     rep = topology.base_vertex_class
     nonlinear = [isometry_block(unknowns, topology.faces, classes, scale)]
+    if w_planarity > 0:
+        nonlinear.append(planarity_block(unknowns, topology.faces, classes, scale, w_planarity))
+    # faces of M-bar may not flip: pushed back when they lose most of their initial area
+    nonlinear.append(orientation_block(unknowns, topology.faces, 0.25 * np.maximum(signed_areas(Mbar0, topology.faces), 0.0),
+                                       scale))
     linear = [
         closure_block(unknowns, topology.closing_pairs, classes, scale),
         fairness_block(unknowns, polyline_triples(base), classes[rep], topology.base_vertex, base.n_vertices,
@@ -166,7 +173,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float = 1e-4, w_prox: flo
     Bbar = hole_centre_operator(topology.base_vertex, base.n_vertices) @ Mbar
     seconds = time.perf_counter() - start
     parameters = {"type": topology.kind, "sf": float(sf.mean()) if np.ptp(sf) == 0 else sf.tolist(),
-                  "w_fair": w_fair, "w_prox": w_prox, "height": height, "minimal_height": minimal_height, "cb_parity": cb_parity,
+                  "w_fair": w_fair, "w_prox": w_prox, "w_planarity": w_planarity, "height": height, "minimal_height": minimal_height, "cb_parity": cb_parity,
                   "iterations_max": iterations, "penalty_decay": penalty_decay, "penalty_floor": penalty_floor, "backend": lm.backend, "lm_message": lm.message,
                   "correspondence_iterations": corr.iterations, "correspondence_residual": corr.residual,
                   "timings": {k: round(v, 4) for k, v in lm.seconds.items()},

@@ -101,3 +101,35 @@ def test_second_difference_of_a_straight_polyline_is_zero():
     line = np.array([0.0, 1.0, 2.0, 3.0])
     np.testing.assert_allclose(D @ line, 0.0)
     np.testing.assert_allclose(D @ line**2, 2.0)
+
+
+def test_planarity_and_orientation(base, rng):
+    from kirigami_fab.solver.energies.orientation import orientation_block, signed_areas
+    from kirigami_fab.solver.energies.planarity import planarity_block
+
+    topology = build_topology(base, "B")
+    classes = topology.closing_classes
+    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    x = rng.normal(scale=10.0, size=unknowns.size)
+    s = base.mean_edge_length
+    check(planarity_block(unknowns, topology.faces, classes, s), x, unknowns.size)
+    areas = signed_areas(unknowns.view(x, "Mbar"), topology.faces)
+    # a floor between the areas: some faces active, some not; every row differentiable away from the hinge
+    floor = np.abs(areas) * rng.uniform(0.5, 1.5, len(areas))
+    block = orientation_block(unknowns, topology.faces, floor, s)
+    assert 0 < np.count_nonzero(block.evaluate(x).r) < block.n_rows
+    check(block, x, unknowns.size)
+
+
+def test_planarity_vanishes_on_planar_faces_only(rng):
+    from kirigami_fab.solver.energies.planarity import planarity_block
+
+    faces = np.array([[0, 1, 2, 3]])
+    unknowns = Unknowns((("M", 4, 3),))
+    square = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    R, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    block = planarity_block(unknowns, faces, np.arange(4), 1.0)
+    assert abs(block.evaluate((square @ R.T).ravel()).r[0]) < 1e-12
+    bent = square.copy()
+    bent[2, 2] = 0.1
+    assert abs(block.evaluate(bent.ravel()).r[0]) == pytest.approx(0.1, rel=1e-12)
