@@ -261,6 +261,28 @@ def main():
             self.assertFalse(feature.ViewObject.Visibility)   # the design is hidden under the kirigami
             obj.ViewObject.Visibility = False                 # keep the screenshot to the first one
 
+        def test_08b_create_from_a_selected_face(self):
+            import Part
+
+            cylinder = self.doc.addObject("Part::Feature", "Quarter")
+            cylinder.Shape = Part.makeCylinder(60, 80, FreeCAD.Vector(0, 0, -150), FreeCAD.Vector(0, 0, 1), 90)
+            self.doc.recompute()
+            name = next(f"Face{i + 1}" for i, f in enumerate(cylinder.Shape.Faces)
+                        if f.Surface.__class__.__name__ == "Cylinder")
+            Gui.Selection.addSelection(self.doc.Name, cylinder.Name, name)
+            Gui.runCommand("KirigamiFab_Create")
+            process_events()
+            panel = self._panel()
+            self.assertIsNone(panel.surface)
+            panel.samples_u.setValue(4)
+            panel.samples_v.setValue(3)
+            self.assertTrue(panel.accept())
+            obj = [o for o in self.doc.Objects if getattr(o, "Base", None) and o.Base[0] == cylinder][0]
+            self.assertEqual(tuple(obj.Base[1]), (name,))
+            self.assertTrue(obj.isValid())
+            self.assertEqual(obj.FaceCount, 5 * 12)
+            obj.ViewObject.Visibility = False                 # keep the screenshot to the first one
+
         def test_09_screenshot_of_the_3d_view(self):
             obj = self.kirigami()
             view = Gui.ActiveDocument.ActiveView

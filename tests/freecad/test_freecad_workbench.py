@@ -50,7 +50,7 @@ def test_gui_smoke_under_xvfb(freecad_env, require, artifacts, tmp_path):
     rc, out = run([xvfb, "-a", "-s", "-screen 0 1280x1024x24", exe, str(HERE / "fc_gui_smoke.py")], env, timeout=900)
     ran, failures, errors = summary(r"KIRIGAMI-GUI: ran (\d+) failures (\d+) errors (\d+)", out)
     assert (failures, errors) == (0, 0), out[-8000:]
-    assert ran >= 10
+    assert ran >= 12
     assert rc == 0, out[-4000:]
     assert f"KIRIGAMI-SCREENSHOT: {shot}" in out
     assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
