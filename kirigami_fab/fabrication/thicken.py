@@ -173,7 +173,7 @@ class ThickModel:
 # ------------------------------------------------------------------------------------------------
 # public entry points
 # ------------------------------------------------------------------------------------------------
-def thicken(result, thickness: float, *, side: str = "outside", joint: str = "mitre", seams: str = "square",
+def thicken(result, thickness: float, *, side: str = "outside", joint: str = "mitre", seams: str | None = None,
             gaps=None, labels=None, relief: bool | None = None, min_size: float = 1e-6) -> ThickModel:
     """Plates of ``thickness`` for every face of ``result`` (a KirigamiResult), folded and flat.
 
@@ -181,6 +181,8 @@ def thicken(result, thickness: float, *, side: str = "outside", joint: str = "mi
               fold (cuts ignore it); each plate is set back by half of it.
     seams     "square" (cuts end square, also where two cut edges close up in M) or "mitre": the
               cut edges that meet in M (the box corners, closing pairs) are mitred like folds.
+              Default: "mitre" for side "inside" (plates inside a box meet at its corners),
+              "square" for "outside" (they open away from each other there).
     labels    None (``"F<face>"``) or one name per face of M.
     relief    bevel cut ends where plates sharing only a corner overlap (:func:`relieve_corners`);
               default: on for ``joint="mitre"`` (a bevel is not a laser cut, so off for "square")
@@ -188,6 +190,8 @@ def thicken(result, thickness: float, *, side: str = "outside", joint: str = "mi
               count as degenerate and are skipped.
     """
     topology = result.topology
+    if seams is None:
+        seams = "mitre" if side == "inside" else "square"
     recipe = plate_recipe(result.M, result.Mbar3, topology, thickness, side=side, joint=joint, seams=seams,
                           gaps=gaps, min_size=min_size)
     if relief is None:
@@ -334,12 +338,14 @@ def interference(plates: Plates, *, worst: int = 10, chunk: int = 20000) -> Inte
 
 def _overlapping_pairs(plates: Plates, chunk: int = 20000):
     """(K, 2) plate pairs that overlap by more than touching, the number of candidates, the tolerance."""
+    hits = [np.zeros((0, 2), dtype=np.int64)]
+    if len(plates) < 2:
+        return hits[0], 0, 0.0
     v = plates.vertices
     lo, hi = v.min(axis=1), v.max(axis=1)
     scale = float(np.median(np.linalg.norm(hi - lo, axis=1)))
     tol = 1e-9 * max(scale, 1e-300)
     pairs = _box_pairs(lo, hi, tol)
-    hits = [np.zeros((0, 2), dtype=np.int64)]
     for start in range(0, len(pairs), chunk):
         p = pairs[start:start + chunk]
         p = p[_sat_depth(plates, p[:, 0], p[:, 1], edges=False) > 1e-7 * scale]   # face normals first (cheap)
@@ -364,31 +370,39 @@ def relieve_corners(M: np.ndarray, topology: KirigamiTopology, recipe: PlateReci
     faces = topology.faces
     geo = _FaceGeometry(M, faces)
     tilt = np.array(recipe.tilt)
-    bevelled = set()
+    bevelled = np.zeros(tilt.shape, dtype=bool)
     for _ in range(rounds):
         current = _replace_tilt(recipe, tilt)
         plates = folded_plates(M, topology, current)
         hits, _, tol = _overlapping_pairs(plates)
-        changed = False
-        for a, b in hits:
-            fa, fb = int(plates.face[a]), int(plates.face[b])
-            gap = np.linalg.norm(M[faces[fa]][:, None] - M[faces[fb]][None], axis=2)
-            close = np.argwhere(gap < 1e-7 * max(float(gap.max()), 1e-300))
-            if not len(close):
-                continue                                   # not a corner contact
-            plane = _separating_bisector(geo, M, faces, fa, fb)
-            if plane is None:
-                continue
-            for plate, face, corner, sgn in ((a, fa, close[0, 0], 1.0), (b, fb, close[0, 1], -1.0)):
-                k, value = _corner_tilt(geo, current, plates, plate, face, corner, sgn * plane[0], sgn * plane[1],
-                                        tol, max_tilt)
-                if k is not None:
-                    tilt[face, k] = value
-                    bevelled.add((face, k))
-                    changed = True
-        if not changed:
+        if not len(hits):
             break
-    return _replace_tilt(recipe, tilt), len(bevelled)
+        a, b = hits[:, 0], hits[:, 1]
+        fa, fb = plates.face[a], plates.face[b]
+        pa, pb = M[faces[fa]], M[faces[fb]]                                   # (K, 4, 3)
+        gap = np.linalg.norm(pa[:, :, None] - pb[:, None], axis=3)            # (K, 4, 4)
+        size = np.linalg.norm(pa.max(axis=1) - pa.min(axis=1), axis=1)
+        close = gap < 1e-7 * size[:, None, None]
+        contact = close.reshape(len(a), -1).any(axis=1)
+        first = close.reshape(len(a), -1).argmax(axis=1)
+        ca, cb = first // 4, first % 4
+        bn, bd, ok = _separating_bisectors(geo, pa, pb, fa, fb, size)
+        use = contact & ok
+        if not use.any():
+            break
+        plate = np.concatenate([a[use], b[use]])
+        face = np.concatenate([fa[use], fb[use]])
+        corner = np.concatenate([ca[use], cb[use]])
+        normal = np.concatenate([bn[use], -bn[use]])
+        offset = np.concatenate([bd[use], -bd[use]])
+        k, value, found = _corner_tilts(geo, current, plates, plate, face, corner, normal, offset, tol, max_tilt)
+        if not found.any():
+            break
+        k, value, face = k[found], value[found], face[found]
+        order = np.argsort(np.abs(value), kind="stable")                     # the largest bevel wins
+        tilt[face[order], k[order]] = value[order]
+        bevelled[face, k] = True
+    return _replace_tilt(recipe, tilt), int(bevelled.sum())
 
 
 def _replace_tilt(recipe: PlateRecipe, tilt: np.ndarray) -> PlateRecipe:
@@ -396,56 +410,59 @@ def _replace_tilt(recipe: PlateRecipe, tilt: np.ndarray) -> PlateRecipe:
                        tilt=tilt, setback=recipe.setback, keep=recipe.keep, skipped=recipe.skipped)
 
 
-def _separating_bisector(geo, M, faces, fa, fb):
-    """(normal, offset) of a bisector plane of the planes of fa, fb with fa on its negative side."""
+def _separating_bisectors(geo, pa, pb, fa, fb, size):
+    """(K, 3) normal, (K,) offset of a bisector plane of the planes of fa, fb with fa on its
+    negative side and fb on its positive side, and (K,) ok where one exists."""
     na, nb = geo.normal[fa], geo.normal[fb]
     da, db = geo.offset[fa], geo.offset[fb]
-    pa, pb = M[faces[fa]], M[faces[fb]]
-    scale = float(np.linalg.norm(pa.max(axis=0) - pa.min(axis=0)))
+    tol = 1e-9 * size[:, None]
+    normal = np.zeros_like(na)
+    offset = np.zeros(len(na))
+    ok = np.zeros(len(na), dtype=bool)
     for m, off in ((na - nb, da - db), (na + nb, da + db)):
-        length = float(np.linalg.norm(m))
-        if length < 1e-9:
-            continue
-        m, off = m / length, off / length
-        sa, sb = pa @ m - off, pb @ m - off
-        tol = 1e-9 * scale
-        if (sa <= tol).all() and (sb >= -tol).all():
-            return m, off
-        if (sa >= -tol).all() and (sb <= tol).all():
-            return -m, -off
-    return None
+        length = np.linalg.norm(m, axis=1)
+        good = length > 1e-9
+        m = m / np.where(good, length, 1.0)[:, None]
+        off = off / np.where(good, length, 1.0)
+        sa = np.einsum("kvj,kj->kv", pa, m) - off[:, None]
+        sb = np.einsum("kvj,kj->kv", pb, m) - off[:, None]
+        for sign in (1.0, -1.0):
+            fits = good & ~ok & (sign * sa <= tol).all(axis=1) & (sign * sb >= -tol).all(axis=1)
+            normal[fits], offset[fits] = sign * m[fits], sign * off[fits]
+            ok |= fits
+    return normal, offset, ok
 
 
-def _corner_tilt(geo, recipe, plates, plate, face, corner, bn, bd, tol, max_tilt):
-    """(edge, tilt) bevelling a cut edge at ``corner`` so the far corner meets bn . x = bd; (None, 0) if none."""
+def _corner_tilts(geo, recipe, plates, plate, face, corner, bn, bd, tol, max_tilt):
+    """Per contact: the cut edge at ``corner`` to bevel and its tilt putting the far corner on
+    the plane bn . x = bd. Returns (edge, tilt, found) arrays."""
+    count = len(plate)
     far = plates.vertices[plate, 4 + corner]
-    if far @ bn <= bd + tol:
-        return None, 0.0
+    beyond = np.einsum("kj,kj->k", far, bn) > bd + tol
+    n_far, d_far = plates.normals[plate, 1], plates.offsets[plate, 1]
+    best_k = np.zeros(count, dtype=np.int64)
+    best = np.full(count, np.inf)
     kinds = recipe.edge_kind[face]
-    incoming, outgoing = (corner - 1) % 4, corner
-    free = [k for k in (incoming, outgoing) if kinds[k] == CUT]
-    if not free:
-        return None, 0.0
-    best = None
-    for k in free:
-        fixed = outgoing if k == incoming else incoming
-        n_far, d_far = plates.normals[plate, 1], plates.offsets[plate, 1]
+    for free, fixed in (((corner - 1) % 4, corner), (corner, (corner - 1) % 4)):
+        is_cut = kinds[np.arange(count), free] == CUT
         m_fix, d_fix = plates.normals[plate, 2 + fixed], plates.offsets[plate, 2 + fixed]
         w = np.cross(n_far, m_fix)
-        if np.linalg.norm(w) < 1e-12 or abs(w @ bn) < 1e-12:
-            continue
-        A = np.stack([n_far, m_fix, w])
-        x0 = np.linalg.solve(A, np.array([d_far, d_fix, w @ far]))
-        x = x0 + ((bd - bn @ x0) / (bn @ w)) * w            # far corner moved onto the bisector
-        r = x - geo.mid[face, k]
-        value = float(np.arctan2(-(geo.out[face, k] @ r), geo.normal[face] @ r))
-        if value > np.pi / 2:
-            value -= np.pi
-        elif value < -np.pi / 2:
-            value += np.pi
-        if abs(value) <= max_tilt and (best is None or abs(value) < abs(best[1])):
-            best = (k, value)
-    return best if best is not None else (None, 0.0)
+        wb = np.einsum("kj,kj->k", w, bn)
+        good = is_cut & beyond & (np.linalg.norm(w, axis=1) > 1e-12) & (np.abs(wb) > 1e-12)
+        A = np.stack([n_far, m_fix, np.where(good[:, None], w, [[1.0, 1.0, 1.0]])], axis=1)
+        A = np.where(good[:, None, None], A, np.eye(3))
+        rhs = np.stack([d_far, d_fix, np.einsum("kj,kj->k", w, far)], axis=1)
+        x0 = np.linalg.solve(A, rhs[..., None])[..., 0]
+        step = (bd - np.einsum("kj,kj->k", bn, x0)) / np.where(good, wb, 1.0)
+        x = x0 + step[:, None] * w                                   # far corner moved onto the plane
+        r = x - geo.mid[face, free]
+        value = np.arctan2(-np.einsum("kj,kj->k", geo.out[face, free], r), np.einsum("kj,kj->k", geo.normal[face], r))
+        value = np.where(value > np.pi / 2, value - np.pi, np.where(value < -np.pi / 2, value + np.pi, value))
+        better = good & (np.abs(value) <= max_tilt) & (np.abs(value) < np.abs(best))
+        best = np.where(better, value, best)
+        best_k = np.where(better, free, best_k)
+    found = np.isfinite(best)
+    return best_k, np.where(found, best, 0.0), found
 
 
 # ------------------------------------------------------------------------------------------------

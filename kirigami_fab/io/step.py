@@ -467,7 +467,7 @@ def _labels(result):
 
 
 def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, side: str | None = None,
-               joint: str | None = None, seams: str = "square", labels=None, reproducible: bool = False,
+               joint: str | None = None, seams: str | None = None, labels=None, reproducible: bool = False,
                check: bool = True, worst_pairs: int = 10, writer: str = "native", progress=None) -> dict:
     """Write ``folded.step`` and ``flat.step`` (and ``fused.step`` if ``fused``) into ``out_dir``.
 
@@ -477,8 +477,10 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
     joint     "mitre" (plates meet on the folds' bisector planes) or "square" (as a laser cuts
               them, set back by the material's hinge gaps); default: "square" for membrane
               hinges, "mitre" otherwise
-    seams     "square" or "mitre" for the cut edges that close up in M (box corners)
+    seams     "square" or "mitre" for the cut edges that close up in M (box corners); default
+              "mitre" inside, "square" outside (see :func:`~kirigami_fab.fabrication.thicken.thicken`)
     labels    one name per face of M (default: the sheets' labels, else "F<face>")
+    progress  called as ``progress(stage: str, fraction: float)``
     check     run the interference check on the folded plates (for the manifest)
     writer    "native": the plates' B-rep written directly (fast, needs no OpenCascade);
               "occ": built and written with OpenCascade (the fused solid always is)
@@ -488,6 +490,8 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
     """
     from ..fabrication.thicken import thicken, interference
 
+    if writer not in ("native", "occ"):
+        raise DesignError(f"unknown STEP writer {writer!r}; expected native or occ")
     start = time.perf_counter()
     material, thickness = _material(material_or_thickness)
     membrane_side, gaps = _hinges(result, material)
@@ -495,6 +499,8 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
         side = "inside" if membrane_side == "top" else "outside"
     if joint is None:
         joint = "square" if gaps is not None else "mitre"
+    if seams is None:
+        seams = "mitre" if side == "inside" and joint == "mitre" else "square"
     if labels is None:
         labels = _labels(result)
     out = Path(out_dir)
@@ -503,13 +509,11 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
     except OSError as exc:
         raise ExportError(f"{out}: cannot create the output folder ({exc.strerror})") from None
 
-    def report(stage):
+    def report(stage, fraction):
         if progress is not None:
-            progress(stage)
+            progress(f"STEP {stage}", fraction)
 
-    if writer not in ("native", "occ"):
-        raise DesignError(f"unknown STEP writer {writer!r}; expected native or occ")
-    report("plates")
+    report("plates", 0.0)
     model = thicken(result, thickness, side=side, joint=joint, seams=seams, gaps=gaps if joint == "square" else None,
                     labels=labels)
     timings = {"plates": time.perf_counter() - start}
@@ -517,7 +521,7 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
     written = []
     try:
         for state, plates in (("folded", model.folded), ("flat", model.flat)):
-            report(state)
+            report(state, 0.3 if state == "folded" else 0.6)
             t0 = time.perf_counter()
             path = out / FILES[state]
             if writer == "native":
@@ -529,7 +533,7 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
             files[state] = path.name
             timings[state] = time.perf_counter() - t0
         if fused:
-            report("fused")
+            report("fused", 0.8)
             t0 = time.perf_counter()
             shape = fuse_solids(plate_solids(model.folded))
             written.append(write_step_file(out / FILES["fused"], [shape], ["fused"], product="kirigami fused",
@@ -560,7 +564,7 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
         "labels": {name: int(face) for name, face in zip(model.folded.labels, model.folded.face)},
     }
     if check:
-        report("interference")
+        report("interference", 0.9)
         t0 = time.perf_counter()
         entry["interference"] = interference(model.folded, worst=worst_pairs).as_dict()
         timings["interference"] = time.perf_counter() - t0

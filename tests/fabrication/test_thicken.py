@@ -168,10 +168,15 @@ def test_pyramid_tops_are_skipped_and_sides_become_triangular_prisms():
 
 
 def test_plates_too_thick_for_their_face_are_skipped_not_inverted():
-    r = flat_box_kirigami(3, 3, kind="B", sf=0.2)
-    model = th.thicken(r, 6.0, side="inside")
-    assert model.skipped and all("does not fit" in why for why in model.skipped.values())
-    assert (model.folded.volumes > 0).all() and not len(model.folded.unfit)
+    r = flat_box_kirigami(3, 3, kind="B", sf=0.2)             # 4 mm tops, 40 degree folds to the sides
+    fits = th.thicken(r, 5.5, side="inside")                  # top's far side: 4 - 2 * 5.5 tan(20 deg) > 0
+    assert not fits.skipped and (fits.folded.volumes > 0).all()
+    model = th.thicken(r, 6.0, side="inside")                 # ... < 0: the tops (and here the sides) do not fit
+    tops = set(np.flatnonzero(r.topology.face_kind == 0).tolist())
+    assert tops <= set(model.skipped) and all("does not fit" in why for why in model.skipped.values())
+    assert len(model.folded) + len(model.skipped) == r.topology.n_faces
+    assert not len(model.folded.unfit) and (model.folded.volumes > 0).all()
+    assert th.interference(model.folded).total_volume == 0.0
 
 
 def test_intersection_volume_is_exact():
