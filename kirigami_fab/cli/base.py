@@ -60,6 +60,9 @@ def add_parser(subparsers) -> None:
                    help="smooth a noisy (scanned) reference over this length; auto detects noise")
     p.add_argument("--max-distortion", type=float, default=None, metavar="X",
                    help="cut the surface further while its ARAP map expands more than X (e.g. 2.5)")
+    p.add_argument("--boundary", choices=("lattice", "rectangle"), default="lattice",
+                   help="lattice: every grid cell on the surface (stepped edge); rectangle: the largest "
+                        "structured grid (4 corners, smaller coverage)")
     p.add_argument("--reference", default=None, metavar="REF", help="reference surface when improving a quad mesh")
     p.add_argument("--report", default=None, metavar="JSON", help="write the quality report here")
     p.add_argument("--out", required=True, metavar="B.obj", help="output quad mesh (OBJ)")
@@ -91,7 +94,8 @@ def run(args) -> int:
     else:
         surface = read_tri_surface(args.input)
         options = BaseMeshOptions(field=args.field, faces=args.faces, guide=args.guide, target=args.target,
-                                  iterations=args.iterations, denoise=args.denoise, max_distortion=args.max_distortion)
+                                  iterations=args.iterations, denoise=args.denoise, max_distortion=args.max_distortion,
+                                  boundary=args.boundary)
         result = generate_base_mesh(surface, options)
     report = result.report()
     report["input"] = str(args.input)

@@ -37,7 +37,8 @@ def test_base_from_stl(tmp_path, torus_stl, capsys):
 
 
 def test_guide_and_arap_fields(tmp_path, torus_stl):
-    for args in (["--field", "guide", "--guide", "0,0,1"], ["--field", "arap", "--iterations", "5"]):
+    for args in (["--field", "guide", "--guide", "0,0,1"], ["--field", "arap", "--iterations", "5"],
+                 ["--boundary", "rectangle", "--max-distortion", "3"]):
         out = tmp_path / "B.obj"
         assert main(["base", str(torus_stl), *args, "--faces", "80", "--out", str(out)]) == 0
         assert read_quad_obj(out).n_faces > 60
