@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .quadmesh import QuadMesh
+from .proximity import _closest_on_triangles
 from .trisurface import TriSurface
 
 
@@ -114,27 +115,6 @@ class Reference:
         pick = np.argmin(d, axis=1)
         rows = np.arange(len(q))
         return best[rows, pick], d[rows, pick], cand[rows, pick]
-
-
-def _closest_on_segment(P, A, B):
-    ab = B - A
-    t = np.clip(((P - A) * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300), 0.0, 1.0)
-    return A + t[..., None] * ab
-
-
-def _closest_on_triangles(P, A, B, C):
-    """Closest points on triangles ABC (broadcast, (..., 3)) to points P."""
-    n = np.cross(B - A, C - A)
-    nn = np.maximum((n * n).sum(-1), 1e-300)
-    proj = P - (((P - A) * n).sum(-1) / nn)[..., None] * n
-    # barycentric signs of the projection
-    inside = ((np.cross(B - A, proj - A) * n).sum(-1) >= 0) & ((np.cross(C - B, proj - B) * n).sum(-1) >= 0) & \
-        ((np.cross(A - C, proj - C) * n).sum(-1) >= 0)
-    e = [_closest_on_segment(P, A, B), _closest_on_segment(P, B, C), _closest_on_segment(P, C, A)]
-    d = np.stack([np.linalg.norm(x - P, axis=-1) for x in e], axis=-1)
-    k = np.argmin(d, axis=-1)
-    edge_best = np.where((k == 0)[..., None], e[0], np.where((k == 1)[..., None], e[1], e[2]))
-    return np.where(inside[..., None], proj, edge_best)
 
 
 def conjugacy(mesh_vertices: np.ndarray, faces: np.ndarray, reference: Reference):

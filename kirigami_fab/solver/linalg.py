@@ -11,7 +11,10 @@ from ..errors import SolverError
 
 
 class CholmodSolver:
-    """CHOLMOD (cvxopt) on the lower triangle of a fixed pattern; symbolic analysis reused."""
+    """CHOLMOD (cvxopt) on the lower triangle of a fixed pattern; symbolic analysis reused.
+
+    ``pattern`` is the lower triangle in canonical CSC; ``factor(data)`` takes its values.
+    """
 
     name = "cholmod"
 
@@ -21,27 +24,18 @@ class CholmodSolver:
 
         self._cvxopt = cvxopt
         self._cholmod = cvxopt.cholmod
-        lower = sp.tril(pattern, format="csc")
-        lower.sort_indices()
         self.n = pattern.shape[0]
-        # positions of the lower triangle inside the full pattern's data (both canonical CSC)
-        full = pattern.copy()
-        full.data = np.arange(full.nnz, dtype=np.float64)
-        self._take = sp.tril(full, format="csc")
-        self._take.sort_indices()
-        self._take = self._take.data.astype(np.int64)
-        self._rows = cvxopt.matrix(lower.indices.astype(np.int64))
-        self._cols = cvxopt.matrix(np.repeat(np.arange(self.n, dtype=np.int64), np.diff(lower.indptr)))
-        self._matrix(np.ones(pattern.nnz))
+        rows = cvxopt.matrix(pattern.indices.astype(np.int64))
+        cols = cvxopt.matrix(np.repeat(np.arange(self.n, dtype=np.int64), np.diff(pattern.indptr)))
+        self._A = cvxopt.spmatrix(cvxopt.matrix(np.ones(pattern.nnz)), rows, cols, (self.n, self.n))
+        if self._A.V.size[0] != pattern.nnz:
+            raise RuntimeError("cvxopt merged entries of the pattern")
         cvxopt.cholmod.options["supernodal"] = 2
-        self._factor = cvxopt.cholmod.symbolic(self._A)
-
-    def _matrix(self, data):
-        self._A = self._cvxopt.spmatrix(self._cvxopt.matrix(np.ascontiguousarray(data[self._take])),
-                                        self._rows, self._cols, (self.n, self.n))
+        self._factor = cvxopt.cholmod.symbolic(self._A, uplo="L")
 
     def factor(self, data: np.ndarray) -> None:
-        self._matrix(data)
+        # same pattern, column-major order as the CSC data: assigning V changes only the values
+        self._A.V = self._cvxopt.matrix(np.ascontiguousarray(data, dtype=np.float64))
         try:
             self._cholmod.numeric(self._A, self._factor)
         except ArithmeticError as exc:
@@ -54,7 +48,10 @@ class CholmodSolver:
 
 
 class SuperLUSolver:
-    """SciPy SuperLU with MMD on A^T+A and symmetric mode (never the default COLAMD)."""
+    """SciPy SuperLU with MMD on A^T+A and symmetric mode (never the default COLAMD).
+
+    ``pattern`` is the lower triangle in canonical CSC; the full matrix is L + L^T - diag(L).
+    """
 
     name = "superlu"
 
@@ -62,9 +59,10 @@ class SuperLUSolver:
         self.pattern = pattern.copy()
 
     def factor(self, data: np.ndarray) -> None:
-        self.pattern.data = data
+        self.pattern.data = np.asarray(data, dtype=np.float64)
+        full = (self.pattern + self.pattern.T - sp.diags(self.pattern.diagonal())).tocsc()
         try:
-            self._lu = spla.splu(self.pattern, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+            self._lu = spla.splu(full, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                                  options={"SymmetricMode": True})
         except RuntimeError as exc:
             raise np.linalg.LinAlgError(f"SuperLU: {exc}") from None

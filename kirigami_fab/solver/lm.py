@@ -1,8 +1,7 @@
 """Sparse Levenberg-Marquardt (Madsen, Nielsen, Tingleff 2004, section 3.2).
 
-Normal equations (J^T J + mu I) h = -J^T r on a pattern fixed once per problem: the sparsity of
-J^T J comes from the topology (SciPy drops entries that cancel to 0, which would change the
-pattern between iterations), and the constant part A^T A of the linear blocks is computed once.
+Normal equations (J^T J + mu I) h = -J^T r on a pattern fixed once per problem (see assembly.py);
+the constant part A^T A of the linear blocks is computed once per penalty factor.
 """
 from __future__ import annotations
 
@@ -14,9 +13,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from .blocks import LinearBlock, NonlinearBlock
+from .assembly import FixedPatternAssembly
 from .linalg import make_solver
 
-_TINY = 1e-300  # keeps structural entries that cancel to exactly 0 in the fixed pattern
 
 
 @dataclass
@@ -96,6 +95,12 @@ class LeastSquaresProblem:
             J, r = sp.csr_matrix((0, self.n)), np.zeros(0)
         return r, self.linear_residual(x), J
 
+    def evaluate_blocks(self, x: np.ndarray):
+        """Jacobians (one per nonlinear block), all nonlinear residuals and the linear residuals."""
+        jacobians = [block.evaluate(x) for block in self.nonlinear]
+        r = np.concatenate([j.r for j in jacobians]) if jacobians else np.zeros(0)
+        return jacobians, r, self.linear_residual(x)
+
     def cost(self, x: np.ndarray) -> float:
         r_nl, r_lin, _ = self.evaluate(x)
         return 0.5 * (r_nl @ r_nl + r_lin @ r_lin)
@@ -127,34 +132,20 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
     timings = {"assemble": 0.0, "factor": 0.0, "analyse": 0.0}
     x = np.array(x0, dtype=np.float64)
     t0 = time.perf_counter()
-    r_nl, r_lin, J = problem.evaluate(x)
-    structure = J.copy()
-    structure.data = np.ones_like(structure.data)
-    pattern = (structure.T @ structure).tocsc() + abs(problem.AtA) + sp.identity(problem.n, format="csc")
-    pattern = pattern.tocsc()
-    pattern.sort_indices()
-    pattern.data[:] = _TINY
-    diagonal_index = _diagonal_positions(pattern)
+    jacobians, r_nl, r_lin = problem.evaluate_blocks(x)
+    assembly = FixedPatternAssembly(problem, jacobians)
+    diagonal_index = assembly.diagonal
     t1 = time.perf_counter()
-    solver = make_solver(pattern, backend)
+    solver = make_solver(assembly.pattern, backend)
     timings["analyse"] = time.perf_counter() - t1
     timings["assemble"] += t1 - t0
 
-    def normal_matrix(J):
-        N = (J.T @ J).tocsc() + problem.AtA_eff + pattern
-        N.sort_indices()
-        if N.nnz != pattern.nnz:
-            raise RuntimeError("normal-matrix pattern changed between iterations")
-        return N
-
-    def gradient(r_nl, r_lin, J):
-        return J.T @ r_nl + problem.A_eff.T @ r_lin
-
     cost = 0.5 * (r_nl @ r_nl + r_lin @ r_lin)
-    N = normal_matrix(J)
-    g = gradient(r_nl, r_lin, J)
-    mu = tau * float(N.data[diagonal_index].max())
-    mu_floor = mu_floor * float(N.data[diagonal_index].max())
+    N = assembly.normal_matrix(jacobians)
+    g = assembly.gradient(jacobians, [j.r for j in jacobians], r_lin)
+    diag_max = float(N[diagonal_index].max())
+    mu = tau * diag_max
+    mu_floor = mu_floor * diag_max
     nu = 2.0
     history = [cost]
     message = "maximum number of iterations reached"
@@ -167,10 +158,9 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
         if np.abs(g).max() <= gradient_tol:
             converged, message = True, "gradient below tolerance"
             break
-        data = N.data.copy()
+        data = N.copy()
         if marquardt:
-            dmax = float(N.data[diagonal_index].max())
-            data[diagonal_index] += mu * np.maximum(N.data[diagonal_index], 1e-6 * dmax) / dmax
+            data[diagonal_index] += mu * np.maximum(N[diagonal_index], 1e-6 * diag_max) / diag_max
         else:
             data[diagonal_index] += mu
         t = time.perf_counter()
@@ -188,19 +178,19 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
             break
         x_new = x + h
         t = time.perf_counter()
-        r_nl_new, r_lin_new, J_new = problem.evaluate(x_new)
+        jac_new, r_nl_new, r_lin_new = problem.evaluate_blocks(x_new)
         cost_new = 0.5 * (r_nl_new @ r_nl_new + r_lin_new @ r_lin_new)
         predicted = 0.5 * h @ (mu * h - g)
         rho = (cost - cost_new) / predicted if predicted > 0 else -1.0
         iterations += 1
         if rho > 0 and np.isfinite(cost_new):
-            x, cost, r_nl, r_lin, J = x_new, cost_new, r_nl_new, r_lin_new, J_new
+            x, cost, r_nl, r_lin, jacobians = x_new, cost_new, r_nl_new, r_lin_new, jac_new
             if penalty_decay < 1.0 and problem.linear_factor > penalty_floor:
                 problem.linear_factor = max(problem.linear_factor * penalty_decay, penalty_floor)
                 r_lin = problem.linear_residual(x)
                 cost = 0.5 * (r_nl @ r_nl + r_lin @ r_lin)
-            N = normal_matrix(J)
-            g = gradient(r_nl, r_lin, J)
+            N = assembly.normal_matrix(jacobians)
+            g = assembly.gradient(jacobians, [j.r for j in jacobians], r_lin)
             mu = max(mu * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), mu_floor)
             nu = 2.0
             accepted = True
@@ -222,13 +212,3 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
     return LMResult(x=x, cost=cost, iterations=iterations, converged=converged, message=message,
                     history=history, residual_by_block=problem.residual_by_block(x), seconds=timings,
                     backend=solver.name)
-
-
-def _diagonal_positions(csc: sp.csc_matrix) -> np.ndarray:
-    """Index into csc.data of every diagonal entry (all present)."""
-    n = csc.shape[0]
-    cols = np.repeat(np.arange(n), np.diff(csc.indptr))
-    pos = np.flatnonzero(csc.indices == cols)
-    if len(pos) != n:
-        raise RuntimeError("pattern lacks diagonal entries")
-    return pos

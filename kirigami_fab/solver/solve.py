@@ -8,6 +8,7 @@ from typing import Callable
 import numpy as np
 
 from ..errors import DesignError
+from ..mesh.proximity import as_proximity
 from ..mesh.quadmesh import QuadMesh
 from ..mesh.surfaces import DesignSurface
 from ..result import KirigamiResult
@@ -133,8 +134,8 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float = 1e-4, w_prox: flo
                                                 w_fair=w_fair, w_prox=w_prox, reference_object=reference_object,
                                                 original_base=original_base)
     problem = LeastSquaresProblem(unknowns.size, nonlinear, linear)
-    ref_vertices = np.asarray(reference[0])
-    reference_diagonal = float(np.linalg.norm(ref_vertices.max(axis=0) - ref_vertices.min(axis=0)))
+    reference = as_proximity(reference)          # closest-point tree built once for the whole solve
+    reference_diagonal = reference.bbox_diagonal
     x0 = unknowns.pack(M=M_class0, Mbar=Mbar0)
     edges = topology.edges
 

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..mesh.proximity import as_proximity
 from ..result import Metrics
 from ..tolerances import Tolerances
 from ..topology.model import TOP, KirigamiTopology
@@ -85,23 +86,15 @@ def box_heights(M: np.ndarray, topology: KirigamiTopology, base_faces: np.ndarra
 
 
 def closest_points(points: np.ndarray, reference) -> tuple[np.ndarray, np.ndarray]:
-    """Closest points on the reference triangle mesh and the unit normals there (oriented as given)."""
-    import trimesh
-
-    vertices, triangles = reference
-    mesh = trimesh.Trimesh(vertices, triangles, process=False)
-    feet, _, triangle = trimesh.proximity.closest_point(mesh, points)
-    return np.asarray(feet), np.asarray(mesh.face_normals[triangle])
+    """Closest points on the reference triangle mesh and the unit normals of their triangles."""
+    ref = as_proximity(reference)
+    feet, _, triangle = ref.closest(points)
+    return feet, ref.triangle_normals[triangle]
 
 
 def surface_distances(points: np.ndarray, reference) -> np.ndarray:
-    """Distance of points to the reference triangle mesh ``(vertices, triangles)``."""
-    import trimesh
-
-    vertices, triangles = reference
-    mesh = trimesh.Trimesh(vertices, triangles, process=False)
-    _, distance, _ = trimesh.proximity.closest_point(mesh, points)
-    return np.asarray(distance)
+    """Distance of points to the reference triangle mesh (a TriangleProximity or (vertices, triangles))."""
+    return as_proximity(reference).closest(points)[1]
 
 
 def verify(M, Mbar, topology: KirigamiTopology, base_faces: np.ndarray, reference, tolerances: Tolerances):
@@ -111,9 +104,8 @@ def verify(M, Mbar, topology: KirigamiTopology, base_faces: np.ndarray, referenc
     mean_edge = float(L[L > 0].mean())
     planarity = face_planarity(M, topology.faces, mean_edge)
     B = M[topology.base_vertex_class]
-    ref_vertices = np.asarray(reference[0])
-    diag = float(np.linalg.norm(ref_vertices.max(axis=0) - ref_vertices.min(axis=0)))
-    surface = surface_distances(B, reference) / diag
+    reference = as_proximity(reference)
+    surface = surface_distances(B, reference) / reference.bbox_diagonal
     pairs = topology.closing_pairs
     closure = np.linalg.norm(M[pairs[:, 0]] - M[pairs[:, 1]], axis=1) / mean_edge if len(pairs) else np.zeros(1)
     zero = tolerances.zero_area * mean_edge**2

@@ -133,3 +133,41 @@ def test_planarity_vanishes_on_planar_faces_only(rng):
     bent = square.copy()
     bent[2, 2] = 0.1
     assert abs(block.evaluate(bent.ravel()).r[0]) == pytest.approx(0.1, rel=1e-12)
+
+
+@pytest.mark.parametrize("backend", ["cholmod", "superlu"])
+def test_fixed_pattern_normal_equations_match_scipy(base, rng, backend):
+    """The assembled J^T J + A^T A and gradient equal SciPy's products, and the solvers solve them."""
+    from kirigami_fab.solver.assembly import FixedPatternAssembly
+    from kirigami_fab.solver.linalg import available_backends, make_solver
+    from kirigami_fab.solver.lm import LeastSquaresProblem
+
+    if backend not in available_backends():
+        pytest.skip(f"{backend} not installed")
+    topology = build_topology(base, "B")
+    # merge some vertices pairwise so rows hold repeated columns (the diagonal-pair case)
+    classes = topology.closing_classes
+    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    s = base.mean_edge_length
+    rep = topology.base_vertex_class
+    problem = LeastSquaresProblem(unknowns.size, [isometry_block(unknowns, topology.faces, classes, s)],
+                                  [proximity_block(unknowns, classes[rep], np.asarray(base.vertices),
+                                                   np.asarray(base.vertex_normals), s, 0.5)])
+    x = rng.normal(scale=10.0, size=unknowns.size)
+    jacobians, r, r_lin = problem.evaluate_blocks(x)
+    assembly = FixedPatternAssembly(problem, jacobians)
+    _, _, J = problem.evaluate(x)
+    expected = (J.T @ J + problem.AtA_eff).toarray()
+    lower = assembly.pattern.copy()
+    lower.data = assembly.normal_matrix(jacobians)
+    full = (lower + lower.T - sp.diags(lower.diagonal())).toarray()
+    np.testing.assert_allclose(full, expected, atol=1e-12 * np.abs(expected).max())
+    g = assembly.gradient(jacobians, [j.r for j in jacobians], r_lin)
+    np.testing.assert_allclose(g, J.T @ r + problem.A_eff.T @ r_lin, atol=1e-12 * np.abs(g).max())
+    solver = make_solver(assembly.pattern, backend)
+    data = lower.data.copy()
+    data[assembly.diagonal] += 1e-3 * data[assembly.diagonal].max()
+    solver.factor(data)
+    b = rng.normal(size=unknowns.size)
+    A = full + np.diag(np.full(len(b), 1e-3 * lower.diagonal().max()))
+    np.testing.assert_allclose(A @ solver.solve(b), b, atol=1e-8 * np.abs(b).max() * np.abs(A).max())
