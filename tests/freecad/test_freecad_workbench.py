@@ -7,8 +7,10 @@ Both load the workbench the way a user's FreeCAD does (FREECAD_USER_DATA/Mod/Kir
 the repository) and print one summary line; freecadcmd's exit code is set by the script
 (os._exit), since freecadcmd itself exits 0 after an uncaught exception.
 """
+import os
 import re
 import shutil
+import signal
 import subprocess
 from pathlib import Path
 
@@ -20,8 +22,16 @@ pytestmark = pytest.mark.freecad
 
 
 def run(cmd, env, timeout):
-    proc = subprocess.run(cmd, env=env, cwd=str(REPO), capture_output=True, text=True, timeout=timeout)
-    return proc.returncode, proc.stdout + proc.stderr
+    """(exit code, stdout + stderr); on timeout the whole process group (Xvfb, FreeCAD) is killed."""
+    proc = subprocess.Popen(cmd, env=env, cwd=str(REPO), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, start_new_session=True)
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        out, _ = proc.communicate()
+        pytest.fail(f"{cmd[0]} did not finish in {timeout} s:\n{out[-4000:]}")
+    return proc.returncode, out
 
 
 def summary(pattern, output):
