@@ -19,6 +19,19 @@ PRINCIPAL_ANGLE_DEG = 5.0       # orthogonality: deviation of the midline angle 
 PRINCIPAL_PLANARITY = 2e-2      # conjugacy: diagonal distance / mean edge length
 
 
+#: solver settings of the kinds where they differ from B / CB (None in solve() takes these). C kirigami
+#: are far more constrained (paper 3.2.2): isometry alone enforces planarity only to second
+#: order, so the planarity energy carries a large weight, fairness a larger one (Fig. 9, 15 used
+#: 1e-2) and the solve gets more iterations.
+KIND_DEFAULTS = {"C": {"w_fair": 1e-3, "w_planarity": 10.0, "iterations": 150}}
+
+
+def kind_defaults(kind: str, base_defaults: dict, **given) -> tuple:
+    """The values of ``given`` (in order), None replaced by the kind's default, else ``base_defaults``."""
+    table = KIND_DEFAULTS.get(str(kind).upper(), {})
+    return tuple(value if value is not None else table.get(name, base_defaults[name]) for name, value in given.items())
+
+
 class KindWarning(UserWarning):
     """A design is poorly suited to the kirigami kind asked for (the solve still runs)."""
 
