@@ -54,8 +54,8 @@ def _per_face(value, n_faces: int, name: str) -> np.ndarray:
     return np.array(array)
 
 
-def solve(design, kind: str = "B", *, sf=None, w_fair: float = 1e-4, w_prox: float = 1e-2, w_planarity: float = 1e-2,
-          iterations: int = 30, height: float = 0.3, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
+def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_prox: float = 1e-2,
+          w_planarity: float | None = None, iterations: int | None = None, height: float = 0.3, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
           penalty_decay: float = 0.3, penalty_floor: float = 1e-6, reprojection_rounds: int = 3,
           backend: str = "auto", tolerances: Tolerances = DEFAULT_TOLERANCES,
           progress: ProgressCallback | None = None, pyramid: bool = False, hexagons: bool = False, cuts=None,
@@ -76,6 +76,10 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float = 1e-4, w_prox: flo
     ``collisions`` checks that faces of the folded M do not intersect.
     """
     start = time.perf_counter()
+    # None: the kind's default (solver.kinds.KIND_DEFAULTS), else these B / CB values
+    w_fair, w_planarity, iterations = _kinds.kind_defaults(
+        kind, {"w_fair": 1e-4, "w_planarity": 1e-2, "iterations": 30},
+        w_fair=w_fair, w_planarity=w_planarity, iterations=iterations)
     for name, value, low in (("w_fair", w_fair, 0.0), ("w_prox", w_prox, 0.0)):
         if not (np.isfinite(value) and value >= low):
             raise DesignError(f"{name} must be a non-negative number, got {value}")
