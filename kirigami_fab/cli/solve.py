@@ -1,4 +1,4 @@
-"""``kirigami-fab solve (INPUT.obj | --surface NAME) --type B|CB --out DIR``."""
+"""``kirigami-fab solve (INPUT.obj | --surface NAME) --type B|CB|C|support|gsupport|double|pyramid --out DIR``."""
 from __future__ import annotations
 
 import sys
@@ -8,15 +8,58 @@ def add_design_arguments(parser) -> None:
     """Design and solver options shared by ``solve`` and ``export``."""
     parser.add_argument("--surface", metavar="NAME[:k=v,...]",
                         help="built-in design surface, e.g. enneper:n=16,size=200 (default when no INPUT)")
-    parser.add_argument("--type", default="B", choices=["B", "CB"], type=str.upper, help="kirigami type (default B)")
-    parser.add_argument("--sf", type=float, default=0.5, help="top-size factor s_f of the boxes, 0..1 (default 0.5)")
+    parser.add_argument("--type", default="B", type=kind_name, metavar="TYPE",
+                        help="kirigami type: B, CB, C (checkerboard), support, gsupport (generalized support "
+                             "structure), double (double-sided boxes), pyramid (default B)")
+    parser.add_argument("--sf", type=sf_value, default=None, metavar="SF|FILE",
+                        help="top-size factor s_f of the boxes, 0..1, or a file with one value per base face "
+                             "(default 1 for C and support structures, else 0.5)")
+    parser.add_argument("--pyramid", action="store_true", help="pyramid boxes (top shrunk to a point; B, CB, double)")
+    parser.add_argument("--hexagons", action="store_true",
+                        help="double-sided boxes: the two side faces at each base edge form a planar hexagon")
+    parser.add_argument("--cut", action="append", type=vertex_polyline, default=None, metavar="I,J,K,...",
+                        help="cut the base mesh open along this polyline of base-vertex indices (repeatable)")
+    parser.add_argument("--proximity", default="plane", choices=["plane", "surface"],
+                        help="reference term: tangent planes re-projected between rounds (plane) or closest points "
+                             "on the original surface at every evaluation (surface)")
+    parser.add_argument("--no-collisions", action="store_true", help="skip the collision check of the folded M")
+    parser.add_argument("--wplanarity", type=float, default=None, help="planarity weight (default per type)")
     parser.add_argument("--height", type=float, default=0.3, help="box height / mean edge length (default 0.3)")
     parser.add_argument("--minimal-height", action="store_true", help="boxes as low as the surface allows (Fig. 15)")
-    parser.add_argument("--wfair", type=float, default=1e-4, help="fairness weight w_fair (default 1e-4)")
-    parser.add_argument("--iterations", type=int, default=30, help="maximum LM iterations (default 30)")
+    parser.add_argument("--wfair", type=float, default=None, help="fairness weight w_fair (default 1e-4; C: 1e-3)")
+    parser.add_argument("--iterations", type=int, default=None, help="maximum LM iterations (default 30; C: 150)")
     parser.add_argument("--backend", default="auto", choices=["auto", "cholmod", "superlu"],
                         help="sparse linear solver (default: CHOLMOD if installed)")
     parser.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def kind_name(text: str) -> str:
+    """--type value, case-insensitive, as the topology spells it."""
+    import argparse
+
+    from ..topology import KINDS
+
+    for kind in KINDS:
+        if text.lower() == kind.lower():
+            return kind
+    raise argparse.ArgumentTypeError(f"unknown type {text!r}; choose from {', '.join(KINDS)}")
+
+
+def sf_value(text: str):
+    """--sf: a number, or the path of a file with one s_f per base face."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def vertex_polyline(text: str) -> list[int]:
+    import argparse
+
+    try:
+        return [int(item) for item in text.replace(" ", "").split(",") if item]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--cut {text!r}: expected comma-separated base-vertex indices") from None
 
 
 def add_parser(subparsers) -> None:
@@ -76,7 +119,9 @@ def solve_from_args(args):
     design = load_design(args)
     progress = Progress(args.quiet)
     result = solve(design, args.type, sf=args.sf, height=args.height, minimal_height=args.minimal_height,
-                   w_fair=args.wfair, iterations=args.iterations, backend=args.backend, progress=progress)
+                   w_fair=args.wfair, iterations=args.iterations, backend=args.backend, progress=progress,
+                   pyramid=args.pyramid, hexagons=args.hexagons, cuts=args.cut, proximity=args.proximity,
+                   collisions=not args.no_collisions, w_planarity=args.wplanarity)
     progress.done()
     return result
 
