@@ -86,7 +86,9 @@ def read_solved(folder) -> KirigamiResult:
     Mbar, faces_bar = mesh("Mbar.obj")
     base = QuadMesh(B, base_faces, name=folder.name, source=str(folder / "B.obj"))
     params = report.get("parameters", {})
-    topology = build_topology(base, report["type"], cb_parity=int(params.get("cb_parity", 0)))
+    topology = build_topology(base, report["type"], cb_parity=int(params.get("cb_parity", 0)),
+                              pyramid=bool(params.get("pyramid", False)), hexagons=bool(params.get("hexagons", False)),
+                              cut_origin=params.get("cut_origin"))
     if not (np.array_equal(topology.faces, faces) and np.array_equal(faces, faces_bar)):
         raise DesignError(f"{folder}: M.obj / Mbar.obj do not match the {report['type']} topology of B.obj")
     metrics = Metrics(**report["metrics"])
