@@ -78,7 +78,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     start = time.perf_counter()
     # None: the kind's default (solver.kinds.KIND_DEFAULTS), else these B / CB values
     w_fair, w_planarity, iterations = _kinds.kind_defaults(
-        kind, {"w_fair": 1e-4, "w_planarity": 1e-2, "iterations": 30},
+        kind, {"w_fair": 1e-4, "w_planarity": 1e-2, "iterations": 50},
         w_fair=w_fair, w_planarity=w_planarity, iterations=iterations)
     for name, value, low in (("w_fair", w_fair, 0.0), ("w_prox", w_prox, 0.0)):
         if not (np.isfinite(value) and value >= low):
