@@ -196,6 +196,8 @@ def customise_blocks(topology: KirigamiTopology, unknowns, classes, base: QuadMe
     if reference_object is not None:
         linear = [b for b in linear if b.name != "proximity"]
         nonlinear.append(surface_proximity_block(unknowns, classes[rep], reference_object, scale, w_prox))
+    if topology.kind in ("C", "support", "gsupport"):
+        linear.append(top_fairness_block(topology, unknowns, classes, base, scale, w_fair))
     if topology.kind == "gsupport":
         # the flaps' feet are not closed: every copy of a base vertex stays on the reference
         from .energies.proximity import proximity_block
@@ -207,6 +209,30 @@ def customise_blocks(topology: KirigamiTopology, unknowns, classes, base: QuadMe
                                               np.asarray(base.vertex_normals)[bv], scale, w_prox),
                               name="proximity_feet"))
     return nonlinear, linear
+
+
+def top_fairness_block(topology: KirigamiTopology, unknowns, classes, base: QuadMesh, scale: float, weight: float):
+    """E_fair of the seamless top mesh T (C, support structures): second differences along the
+    base polylines of the merged top corners, so that T -- whose edge lengths carry the Gauss
+    curvature read off the unfolding (3.3.3) -- is as fair as B."""
+    import scipy.sparse as sp
+
+    from ..mesh.combinatorics import polyline_triples
+    from .blocks import LinearBlock
+    from .energies.fairness import _component_matrix, second_difference_operator
+
+    tops = np.flatnonzero(topology.top_face >= 0)
+    over = base.faces[topology.top_face[tops], topology.top_corner[tops]]
+    top_class = np.full(base.n_vertices, -1, dtype=np.int64)
+    top_class[over] = classes[tops]
+    triples = polyline_triples(base)
+    triples = triples[(top_class[triples] >= 0).all(axis=1)]
+    n_classes = int(classes.max()) + 1
+    has = np.flatnonzero(top_class >= 0)
+    select = sp.csr_matrix((np.ones(len(has)), (has, top_class[has])), shape=(base.n_vertices, n_classes))
+    D = second_difference_operator(triples, base.n_vertices)
+    A = _component_matrix(D @ select, unknowns, "M", 3) * (np.sqrt(weight) / scale)
+    return LinearBlock("fairness_tops", sp.csr_matrix(A), np.zeros(A.shape[0]))
 
 
 # ---- after verification ----------------------------------------------------------------------------
