@@ -54,9 +54,25 @@ def _per_face(value, n_faces: int, name: str) -> np.ndarray:
     return np.array(array)
 
 
+def _prefit_unfolding(unknowns, nonlinear, x0, scale, iterations, backend, progress):
+    """Fit M-bar to the initial M with M held: the fitted regular unfoldings of Fig. 13 disagree
+    where B-bar is strongly distorted; a few LM steps on M-bar alone (isometry and orientation,
+    M anchored) give the joint optimisation a sheet whose faces already match M's."""
+    from .blocks import linear_block
+
+    n_m = unknowns.view(x0, "M").size
+    cols = np.arange(n_m)   # the M block comes first in the unknowns
+    anchor = linear_block("anchor_M", cols, cols, np.full(n_m, 1e3 / scale), 1e3 / scale * x0[:n_m],
+                          n_m, unknowns.size, decays=False)
+    blocks = [b for b in nonlinear if b.name in ("isometry", "orientation")]
+    problem = LeastSquaresProblem(unknowns.size, blocks, [anchor])
+    return levenberg_marquardt(problem, x0, max_iterations=iterations, backend=backend, progress=progress).x
+
+
 def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_prox: float = 1e-2,
           w_planarity: float | None = None, iterations: int | None = None, height: float = 0.3, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
           penalty_decay: float = 0.3, penalty_floor: float = 1e-6, reprojection_rounds: int = 3,
+          prefit_iterations: int = 10,
           backend: str = "auto", tolerances: Tolerances = DEFAULT_TOLERANCES,
           progress: ProgressCallback | None = None, pyramid: bool = False, hexagons: bool = False, cuts=None,
           proximity: str = "plane", collisions: bool = True) -> KirigamiResult:
@@ -141,6 +157,8 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     reference = as_proximity(reference)          # closest-point tree built once for the whole solve
     reference_diagonal = reference.bbox_diagonal
     x0 = unknowns.pack(M=M_class0, Mbar=Mbar0)
+    if prefit_iterations > 0:
+        x0 = _prefit_unfolding(unknowns, nonlinear, x0, scale, prefit_iterations, backend, report("unfolding"))
     edges = topology.edges
 
     def positions(x):

@@ -42,9 +42,9 @@ def test_b_converges_on_builtin_surfaces_16x16(surface):
     assert result.topology.n_faces == 5 * 256
 
 
-@pytest.mark.parametrize("surface", ["ellipsoid"])
+@pytest.mark.parametrize("surface", ["ellipsoid", "torus"])
 def test_cb_converges_16x16_and_holes_are_kites(surface):
-    result = solve(parse_surface(f"{surface}:n=16"), "CB", iterations=100)
+    result = solve(parse_surface(f"{surface}:n=16"), "CB")
     assert_meets_issue_bounds(result)
     t = result.topology
     assert t.n_faces == 3 * 256
