@@ -53,6 +53,15 @@ METRIC_PROPERTIES = (
 )
 
 
+PARAMETERS = "User parameter:BaseApp/Preferences/Mod/KirigamiFab"
+
+
+def default_surface() -> str:
+    """The design of a new Kirigami without a selection: the user parameter DefaultSurface
+    (Tools > Edit parameters > Preferences/Mod/KirigamiFab), else enneper:n=8."""
+    return FreeCAD.ParamGet(PARAMETERS).GetString("DefaultSurface", DEFAULT_SURFACE) or DEFAULT_SURFACE
+
+
 def material_names() -> list[str]:
     from kirigami_fab.fabrication.materials import list_materials
 
@@ -357,8 +366,7 @@ def make_kirigami(doc=None, base=None, subelements=(), surface=None, name="Kirig
     KirigamiFeature(obj)
     if base is not None:
         obj.Base = (base, list(subelements))
-    if surface is not None:
-        obj.Surface = surface
+    obj.Surface = surface if surface is not None else default_surface()
     for key, value in values.items():
         if key not in obj.PropertiesList:
             raise AttributeError(f"Kirigami has no property {key!r}")

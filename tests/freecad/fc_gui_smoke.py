@@ -43,6 +43,10 @@ def main():
         @classmethod
         def setUpClass(cls):
             Gui.activateWorkbench("KirigamiWorkbench")
+            import kirigami_wb_feature
+
+            # new kirigami start from this small design (a user preference; the default is n=8)
+            FreeCAD.ParamGet(kirigami_wb_feature.PARAMETERS).SetString("DefaultSurface", DESIGN)
             cls.doc = FreeCAD.newDocument("KirigamiGui")
 
         def setUp(self):
@@ -108,7 +112,7 @@ def main():
             Gui.runCommand("KirigamiFab_Create")
             process_events()
             panel = self._panel()
-            panel.surface.setText(DESIGN)
+            self.assertEqual(panel.surface.text(), DESIGN)          # the DefaultSurface preference
             panel.kind.setCurrentText("B")
             panel.apply()
             obj = panel.obj

@@ -188,6 +188,17 @@ def main():
             self.doc.recompute()
             self.assertEqual(len(unfolding.Shape.Faces), 3 * N_BASE)
 
+        def test_default_design_is_a_user_preference(self):
+            import kirigami_wb_feature
+
+            params = FreeCAD.ParamGet(kirigami_wb_feature.PARAMETERS)
+            self.assertEqual(kirigami_wb_feature.make_kirigami(self.doc).Surface, "enneper:n=8")
+            params.SetString("DefaultSurface", "torus:n=5")
+            try:
+                self.assertEqual(kirigami_wb_feature.make_kirigami(self.doc).Surface, "torus:n=5")
+            finally:
+                params.RemString("DefaultSurface")
+
         def test_non_convergence_is_reported_in_the_report_view(self):
             import kirigami_wb_feature
 
