@@ -6,7 +6,8 @@ faces / vertices at once in one ``coo_matrix`` call:
 
   orthogonality  per face  (|d1|^2 - |d2|^2) / (|d1|^2 + |d2|^2)   (equal diagonals)
   planarity      per face  det(p1 - p0, p2 - p0, p3 - p0) / l_f^3   (principal mode only)
-  closeness      per vertex  n . (x - c) / l  at the closest reference point c (tangent plane);
+  closeness      per vertex  n . (x - c) / l  at the closest reference point c, n the
+                 interpolated vertex normal there (a smooth tangent plane over the facets);
                  the full vector x - c where c lies on the reference's boundary
   fairness       per polyline triple  tangential part of (x_a - 2 x_v + x_b) / l, decaying
 
@@ -72,8 +73,10 @@ def _face_rows(r, grads, F, weight, row0):
 
 
 class _Problem:
-    def __init__(self, mesh: QuadMesh, reference: Reference, target: str, weights: NetWeights):
+    def __init__(self, mesh: QuadMesh, reference: Reference, target: str, weights: NetWeights,
+                 smooth_normals: bool = True):
         self.mesh, self.reference, self.target, self.weights = mesh, reference, target, weights
+        self.smooth_normals = smooth_normals
         self.F = np.asarray(mesh.faces)
         self.n = mesh.n_vertices
         self.ell = mesh.mean_edge_length
@@ -98,7 +101,7 @@ class _Problem:
         # closeness: tangent-plane distance; the full vector where the closest point is on the
         # reference's boundary (keeps the mesh from sliding off the edge)
         c, _, tri = self.reference.closest(X)
-        nrm = self.reference.surface.face_normals[tri]
+        nrm = self.reference.smooth_normals(c, tri) if self.smooth_normals else self.reference.surface.face_normals[tri]
         diff = (X - c) / ell
         along = (diff * nrm).sum(1)
         tangential = diff - along[:, None] * nrm

@@ -103,6 +103,19 @@ class Reference:
             self._tensor = curvature_tensor(self._curv_surface, self._smoothing)
         return self._tensor
 
+    def smooth_normals(self, points: np.ndarray, faces: np.ndarray) -> np.ndarray:
+        """(k, 3) unit normals at points on the given faces, interpolated from the vertex normals."""
+        T = self.surface.vertices[self.surface.faces[faces]]
+        a, b, c = T[:, 0], T[:, 1], T[:, 2]
+        n = np.cross(b - a, c - a)
+        nn = np.maximum((n * n).sum(1), 1e-300)
+        w1 = (np.cross(points - a, c - a) * n).sum(1) / nn
+        w2 = (np.cross(b - a, points - a) * n).sum(1) / nn
+        w = np.clip(np.column_stack([1 - w1 - w2, w1, w2]), 0.0, 1.0)
+        vn = self.surface.vertex_normals[self.surface.faces[faces]]
+        out = (w[:, :, None] * vn).sum(1)
+        return out / np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-300)
+
     def closest(self, points: np.ndarray):
         """(closest (k,3), distance (k,), face (k,))."""
         q = np.asarray(points, float)

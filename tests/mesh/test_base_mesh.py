@@ -162,6 +162,12 @@ def hole_area(result) -> float:
     return total
 
 
+def _accepts_reference(solve) -> bool:
+    import inspect
+
+    return "reference" in inspect.signature(solve).parameters
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["B", "CB"])
 def test_solves_from_generated_base_meshes_converge(kind):
@@ -172,14 +178,24 @@ def test_solves_from_generated_base_meshes_converge(kind):
     # canary: hold our meshes to what the solver reaches on its own built-in principal net
     if not solve(parse_surface("torus:n=12"), kind=kind).converged:
         pytest.skip(f"the solver does not converge {kind} on its built-in torus yet (solver core issue)")
-    # B on the staircase (lattice) boundary; CB on the structured (rectangle) grid, where the
-    # solver currently converges (the torus patch in CB does not yet: see the issue note)
-    cases = {"B": ((sample_surfaces.sphere_cap(), "lattice"), (sample_surfaces.torus_patch(), "lattice")),
-             "CB": ((sample_surfaces.sphere_cap(), "rectangle"),)}[kind]
-    for s, boundary in cases:
+    with_reference = _accepts_reference(solve)
+    if with_reference:
+        # the input triangles as the reference surface (it extends past the stepped boundary)
+        cases = {"B": (("sphere_cap", "lattice"), ("torus_patch", "lattice"), ("noisy_scan", "lattice")),
+                 "CB": (("sphere_cap", "rectangle"), ("torus_patch", "lattice"), ("torus_patch", "rectangle"))}[kind]
+    else:
+        # reference = the base mesh's own triangulation: B on stepped boundaries, CB where it converges
+        cases = {"B": (("sphere_cap", "lattice"), ("torus_patch", "lattice")),
+                 "CB": (("sphere_cap", "rectangle"),)}[kind]
+    for name, boundary in cases:
+        s = {"sphere_cap": sample_surfaces.sphere_cap, "torus_patch": sample_surfaces.torus_patch,
+             "noisy_scan": sample_surfaces.noisy_scan}[name]()
         r = generate_base_mesh(s, field="principal", faces=144, boundary=boundary)
-        res = solve(r.mesh, kind=kind)
-        assert res.converged, (s.name, kind, res.failed)
+        if with_reference:
+            res = solve(r.mesh, kind=kind, reference=(np.asarray(s.vertices), np.asarray(s.faces)))
+        else:
+            res = solve(r.mesh, kind=kind)
+        assert res.converged, (name, boundary, kind, res.failed)
 
 
 @pytest.mark.slow
