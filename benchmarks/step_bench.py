@@ -23,6 +23,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=35, help="grid size n x n of the flat-grid design (default 35)")
     parser.add_argument("--kind", default="B", choices=["B", "CB"])
+    parser.add_argument("--sf", type=float, default=0.5, help="top size factor of the flat-grid design (0: pyramids)")
     parser.add_argument("--surface", help="solve this built-in surface instead of the flat grid")
     parser.add_argument("--thickness", type=float, default=1.5)
     parser.add_argument("--side", default="outside", choices=["outside", "inside"])
@@ -43,7 +44,7 @@ def main(argv=None) -> int:
     else:
         from kirigami_fab.testing import flat_box_kirigami
 
-        result = flat_box_kirigami(args.n, args.n, kind=args.kind)
+        result = flat_box_kirigami(args.n, args.n, kind=args.kind, sf=args.sf)
     print(f"design: {result.kind}, {result.topology.n_faces} faces of M, load average {os.getloadavg()[0]:.2f} "
           f"on {os.cpu_count()} cores")
 

@@ -173,16 +173,16 @@ class ThickModel:
 # ------------------------------------------------------------------------------------------------
 # public entry points
 # ------------------------------------------------------------------------------------------------
-def thicken(result, thickness: float, *, side: str = "outside", joint: str = "mitre", seams: str | None = None,
+def thicken(result, thickness: float, *, side: str = "outside", joint: str = "mitre", seams: str = "square",
             gaps=None, labels=None, relief: bool | None = None, min_size: float = 1e-6) -> ThickModel:
     """Plates of ``thickness`` for every face of ``result`` (a KirigamiResult), folded and flat.
 
     gaps      None, a number, or (E,) per edge of ``result.topology.edges``: hinge gap (mm) of each
               fold (cuts ignore it); each plate is set back by half of it.
-    seams     "square" (cuts end square, also where two cut edges close up in M) or "mitre": the
-              cut edges that meet in M (the box corners, closing pairs) are mitred like folds.
-              Default: "mitre" for side "inside" (plates inside a box meet at its corners),
-              "square" for "outside" (they open away from each other there).
+    seams     "square" (cuts end square, also where two cut edges close up in M; where such
+              plates collide the relief bevels them) or "mitre": the cut edges that meet in M
+              (the box corners, closing pairs) are mitred like folds (leaves corner contacts of
+              other plates at those vertices unresolved on curved designs).
     labels    None (``"F<face>"``) or one name per face of M.
     relief    bevel cut ends where plates sharing only a corner overlap (:func:`relieve_corners`);
               default: on for ``joint="mitre"`` (a bevel is not a laser cut, so off for "square")
@@ -190,8 +190,6 @@ def thicken(result, thickness: float, *, side: str = "outside", joint: str = "mi
               count as degenerate and are skipped.
     """
     topology = result.topology
-    if seams is None:
-        seams = "mitre" if side == "inside" else "square"
     recipe = plate_recipe(result.M, result.Mbar3, topology, thickness, side=side, joint=joint, seams=seams,
                           gaps=gaps, min_size=min_size)
     if relief is None:
@@ -382,19 +380,16 @@ def relieve_corners(M: np.ndarray, topology: KirigamiTopology, recipe: PlateReci
         pa, pb = M[faces[fa]], M[faces[fb]]                                   # (K, 4, 3)
         gap = np.linalg.norm(pa[:, :, None] - pb[:, None], axis=3)            # (K, 4, 4)
         size = np.linalg.norm(pa.max(axis=1) - pa.min(axis=1), axis=1)
-        close = gap < 1e-7 * size[:, None, None]
-        contact = close.reshape(len(a), -1).any(axis=1)
-        first = close.reshape(len(a), -1).argmax(axis=1)
-        ca, cb = first // 4, first % 4
         bn, bd, ok = _separating_bisectors(geo, pa, pb, fa, fb, size)
-        use = contact & ok
-        if not use.any():
+        close = (gap < 1e-7 * size[:, None, None]) & ok[:, None, None]
+        pair, ca, cb = np.nonzero(close)                                      # every corner in contact
+        if not len(pair):
             break
-        plate = np.concatenate([a[use], b[use]])
-        face = np.concatenate([fa[use], fb[use]])
-        corner = np.concatenate([ca[use], cb[use]])
-        normal = np.concatenate([bn[use], -bn[use]])
-        offset = np.concatenate([bd[use], -bd[use]])
+        plate = np.concatenate([a[pair], b[pair]])
+        face = np.concatenate([fa[pair], fb[pair]])
+        corner = np.concatenate([ca, cb])
+        normal = np.concatenate([bn[pair], -bn[pair]])
+        offset = np.concatenate([bd[pair], -bd[pair]])
         k, value, found = _corner_tilts(geo, current, plates, plate, face, corner, normal, offset, tol, max_tilt)
         if not found.any():
             break
@@ -415,7 +410,7 @@ def _separating_bisectors(geo, pa, pb, fa, fb, size):
     negative side and fb on its positive side, and (K,) ok where one exists."""
     na, nb = geo.normal[fa], geo.normal[fb]
     da, db = geo.offset[fa], geo.offset[fb]
-    tol = 1e-9 * size[:, None]
+    tol = 1e-3 * size[:, None]           # the faces' own non-planarity (Pl-Err) is far above round-off
     normal = np.zeros_like(na)
     offset = np.zeros(len(na))
     ok = np.zeros(len(na), dtype=bool)
@@ -458,7 +453,9 @@ def _corner_tilts(geo, recipe, plates, plate, face, corner, bn, bd, tol, max_til
         r = x - geo.mid[face, free]
         value = np.arctan2(-np.einsum("kj,kj->k", geo.out[face, free], r), np.einsum("kj,kj->k", geo.normal[face], r))
         value = np.where(value > np.pi / 2, value - np.pi, np.where(value < -np.pi / 2, value + np.pi, value))
-        better = good & (np.abs(value) <= max_tilt) & (np.abs(value) < np.abs(best))
+        m_free, d_free = plates.normals[plate, 2 + free], plates.offsets[plate, 2 + free]
+        inward = np.einsum("kj,kj->k", m_free, x) <= d_free + tol           # a bevel only removes material
+        better = good & inward & (np.abs(value) <= max_tilt) & (np.abs(value) < np.abs(best))
         best = np.where(better, value, best)
         best_k = np.where(better, free, best_k)
     found = np.isfinite(best)

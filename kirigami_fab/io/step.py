@@ -467,7 +467,7 @@ def _labels(result):
 
 
 def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, side: str | None = None,
-               joint: str | None = None, seams: str | None = None, labels=None, reproducible: bool = False,
+               joint: str | None = None, seams: str = "square", labels=None, reproducible: bool = False,
                check: bool = True, worst_pairs: int = 10, writer: str = "native", progress=None) -> dict:
     """Write ``folded.step`` and ``flat.step`` (and ``fused.step`` if ``fused``) into ``out_dir``.
 
@@ -477,8 +477,8 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
     joint     "mitre" (plates meet on the folds' bisector planes) or "square" (as a laser cuts
               them, set back by the material's hinge gaps); default: "square" for membrane
               hinges, "mitre" otherwise
-    seams     "square" or "mitre" for the cut edges that close up in M (box corners); default
-              "mitre" inside, "square" outside (see :func:`~kirigami_fab.fabrication.thicken.thicken`)
+    seams     "square" or "mitre" for the cut edges that close up in M (box corners), see
+              :func:`~kirigami_fab.fabrication.thicken.thicken`
     labels    one name per face of M (default: the sheets' labels, else "F<face>")
     progress  called as ``progress(stage: str, fraction: float)``
     check     run the interference check on the folded plates (for the manifest)
@@ -499,8 +499,6 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
         side = "inside" if membrane_side == "top" else "outside"
     if joint is None:
         joint = "square" if gaps is not None else "mitre"
-    if seams is None:
-        seams = "mitre" if side == "inside" and joint == "mitre" else "square"
     if labels is None:
         labels = _labels(result)
     out = Path(out_dir)

@@ -66,6 +66,28 @@ def test_mitred_plates_do_not_overlap(designs, kind, side):
     assert check.relative < 1e-6, check.worst
 
 
+@pytest.fixture(scope="module")
+def solved_b():
+    from kirigami_fab import parse_surface, solve
+
+    result = solve(parse_surface("enneper:n=8"), kind="B")
+    if not result.converged:
+        pytest.skip(f"the solver did not converge on enneper:n=8 ({', '.join(result.failed)})")
+    return result
+
+
+@pytest.mark.parametrize("side", th.SIDES)
+def test_solved_curved_design_has_no_interference(solved_b, side):
+    """On a solved (slightly non-planar) Enneper kirigami the mitres and bevels leave < 1e-6 overlap."""
+    model = th.thicken(solved_b, 1.0, side=side)      # 1 mm on ~14 mm edges, folds up to 151 degrees
+    assert not model.skipped
+    check = th.interference(model.folded)
+    assert check.relative < 1e-6, check.worst
+    # the membrane side stays on the faces within their planarity error
+    err = np.abs(model.folded.vertices[:, :4] - solved_b.M[solved_b.faces[model.folded.face]]).max()
+    assert err < 1e-3 * np.linalg.norm(np.ptp(solved_b.M, axis=0))
+
+
 def test_neighbours_share_the_mitre_plane_exactly(designs):
     r = designs["B"]
     model = th.thicken(r, T)
@@ -169,9 +191,9 @@ def test_pyramid_tops_are_skipped_and_sides_become_triangular_prisms():
 
 def test_plates_too_thick_for_their_face_are_skipped_not_inverted():
     r = flat_box_kirigami(3, 3, kind="B", sf=0.2)             # 4 mm tops, 40 degree folds to the sides
-    fits = th.thicken(r, 5.5, side="inside")                  # top's far side: 4 - 2 * 5.5 tan(20 deg) > 0
+    fits = th.thicken(r, 5.5, side="inside", seams="mitre")   # top's far side: 4 - 2 * 5.5 tan(20 deg) > 0
     assert not fits.skipped and (fits.folded.volumes > 0).all()
-    model = th.thicken(r, 6.0, side="inside")                 # ... < 0: the tops (and here the sides) do not fit
+    model = th.thicken(r, 6.0, side="inside", seams="mitre")  # ... < 0: the tops (and here the sides) do not fit
     tops = set(np.flatnonzero(r.topology.face_kind == 0).tolist())
     assert tops <= set(model.skipped) and all("does not fit" in why for why in model.skipped.values())
     assert len(model.folded) + len(model.skipped) == r.topology.n_faces
