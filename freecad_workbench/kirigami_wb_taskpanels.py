@@ -47,10 +47,10 @@ def metrics_html(obj) -> str:
         verdict = "<b style='color:#2a7d2a'>converged</b>"
     else:
         verdict = f"<b style='color:#b02020'>NOT converged</b>: {obj.FailedChecks}"
-    rows = [(label, getattr(obj, name)) for name, _, _, label in kirigami_wb_feature.METRIC_PROPERTIES
+    rows = [(name, tip, getattr(obj, name)) for name, _, _, tip in kirigami_wb_feature.METRIC_PROPERTIES
             if name not in ("Converged", "FailedChecks")]
-    cells = "".join(f"<tr><td>{label}</td><td align='right'>{value:.3g}</td></tr>" if isinstance(value, float)
-                    else f"<tr><td>{label}</td><td align='right'>{value}</td></tr>" for label, value in rows)
+    cells = "".join(f"<tr><td title='{tip}'>{name}</td><td align='right'>"
+                    f"{f'{value:.3g}' if isinstance(value, float) else value}</td></tr>" for name, tip, value in rows)
     return f"{verdict}<table cellspacing='2'>{cells}</table>"
 
 

@@ -18,6 +18,7 @@ import unittest
 
 OUT = os.environ.get("KIRIGAMI_TEST_OUT") or os.path.join(os.getcwd(), "kirigami-fc-gui")
 SCREENSHOT = os.environ.get("KIRIGAMI_SCREENSHOT") or os.path.join(OUT, "kirigami-3dview.png")
+PANEL_SHOT = os.path.join(os.path.dirname(os.path.abspath(SCREENSHOT)), "kirigami-taskpanel.png")
 DESIGN = "enneper:n=4"
 N_BASE = 16
 
@@ -122,6 +123,8 @@ def main():
             if not obj.Converged:
                 self.assertIn(obj.FailedChecks.split(",")[0], text)
             self.assertIn(f"<td align='right'>{5 * N_BASE}</td>", text)
+            process_events(0.2)
+            self.assertTrue(Gui.getMainWindow().grab().save(PANEL_SHOT))    # the panel, for people
             self.assertTrue(panel.accept())
             process_events()
             self.assertFalse(Gui.Control.activeDialog())
