@@ -6,8 +6,8 @@ faces / vertices at once in one ``coo_matrix`` call:
 
   orthogonality  per face  (|d1|^2 - |d2|^2) / (|d1|^2 + |d2|^2)   (equal diagonals)
   planarity      per face  det(p1 - p0, p2 - p0, p3 - p0) / l_f^3   (principal mode only)
-  closeness      per vertex  n . (x - c) / l  at the closest reference point c, n the
-                 interpolated vertex normal there (a smooth tangent plane over the facets);
+  closeness      per vertex  n . (x - c) / l  at the closest reference point c, n the face
+                 normal there (optionally the interpolated vertex normal: a smooth tangent plane);
                  the full vector x - c where c lies on the reference's boundary
   fairness       per polyline triple  tangential part of (x_a - 2 x_v + x_b) / l, decaying
 
@@ -74,7 +74,7 @@ def _face_rows(r, grads, F, weight, row0):
 
 class _Problem:
     def __init__(self, mesh: QuadMesh, reference: Reference, target: str, weights: NetWeights,
-                 smooth_normals: bool = True):
+                 smooth_normals: bool = False):
         self.mesh, self.reference, self.target, self.weights = mesh, reference, target, weights
         self.smooth_normals = smooth_normals
         self.F = np.asarray(mesh.faces)

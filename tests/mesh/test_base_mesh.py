@@ -186,7 +186,7 @@ def test_solves_from_generated_base_meshes_converge(kind):
     else:
         # reference = the base mesh's own triangulation: B on stepped boundaries, CB where it converges
         cases = {"B": (("sphere_cap", "lattice"), ("torus_patch", "lattice")),
-                 "CB": (("sphere_cap", "rectangle"),)}[kind]
+                 "CB": (("sphere_cap", "rectangle"), ("torus_patch", "lattice"))}[kind]
     for name, boundary in cases:
         s = {"sphere_cap": sample_surfaces.sphere_cap, "torus_patch": sample_surfaces.torus_patch,
              "noisy_scan": sample_surfaces.noisy_scan}[name]()
