@@ -259,7 +259,9 @@ def _part_labels(result, material, faces, mask, plan, joint_id, texts, hole_text
     e = np.roll(quads, -1, axis=1) - quads
     longest = np.argmax(np.linalg.norm(e, axis=2), axis=1)
     u = e[np.arange(len(faces)), longest]
-    u = u / np.linalg.norm(u, axis=1, keepdims=True)
+    norm = np.linalg.norm(u, axis=1, keepdims=True)
+    # a collapsed face (pyramid top) has no edge to write along; it gets no label (fits nothing)
+    u = np.where(norm > 0, u / np.where(norm > 0, norm, 1.0), np.array([1.0, 0.0]))
     cl = base_cl + extra
     mean = quads.mean(axis=1)
     v = np.stack([-u[:, 1], u[:, 0]], axis=1)
