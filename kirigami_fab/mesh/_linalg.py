@@ -1,7 +1,9 @@
-"""Sparse symmetric positive-definite solves for the mesh tools (scipy only).
+"""Sparse symmetric positive-definite solves for the mesh tools.
 
-SuperLU with a symmetric ordering and no pivoting search (numerics.md, 'zero-dependency
-fallback'): several times faster than the default on these Laplacian-like systems.
+Real systems go through the solver's backends (CHOLMOD via cvxopt when installed, the
+``fast`` extra); otherwise, and for complex Hermitian systems, SuperLU with a symmetric
+ordering and no pivoting search (numerics.md, 'zero-dependency fallback'), several times
+faster than SciPy's default on these Laplacian-like systems.
 """
 from __future__ import annotations
 
@@ -25,8 +27,20 @@ def spd_factor(A):
             return x[:n] + 1j * x[n:]
 
         return solve_complex
-    lu = splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-    return lu.solve
+    try:
+        import cvxopt.cholmod  # noqa: F401
+    except ImportError:
+        lu = splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+        return lu.solve
+    from scipy.sparse import tril
+
+    from ..solver.linalg import make_solver
+
+    lower = tril(A, format="csc")
+    lower.sort_indices()
+    solver = make_solver(lower, "cholmod")
+    solver.factor(lower.data)
+    return solver.solve
 
 
 def spd_solve(A, b):

@@ -85,7 +85,7 @@ class Reference:
     """
 
     def __init__(self, surface: TriSurface, curvature_smoothing: int = 2, curvature_surface: TriSurface | None = None,
-                 candidates: int = 12):
+                 candidates: int = 8):
         from scipy.spatial import cKDTree
 
         self.surface = surface
