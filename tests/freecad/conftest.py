@@ -46,4 +46,4 @@ def artifacts():
 
 def pytest_terminal_summary(terminalreporter):
     for path in _screenshots:
-        terminalreporter.write_line(f"FreeCAD 3D-view screenshot: {path}")
+        terminalreporter.write_line(f"FreeCAD screenshot: {path}")

@@ -18,6 +18,7 @@ import unittest
 
 OUT = os.environ.get("KIRIGAMI_TEST_OUT") or os.path.join(os.getcwd(), "kirigami-fc-gui")
 SCREENSHOT = os.environ.get("KIRIGAMI_SCREENSHOT") or os.path.join(OUT, "kirigami-3dview.png")
+FOLD_SHOT = os.path.join(os.path.dirname(os.path.abspath(SCREENSHOT)), "kirigami-fold50.png")
 PANEL_SHOT = os.path.join(os.path.dirname(os.path.abspath(SCREENSHOT)), "kirigami-taskpanel.png")
 DESIGN = "enneper:n=4"
 N_BASE = 16
@@ -183,6 +184,13 @@ def main():
             process_events()
             self.assertTrue(Gui.Control.activeDialog())
             panel = self._panel()
+            panel.slider.setValue(50)
+            Gui.Selection.clearSelection()                    # no selection highlight in the picture
+            view = Gui.ActiveDocument.ActiveView
+            view.viewIsometric()
+            view.fitAll()
+            process_events(0.2)
+            view.saveImage(FOLD_SHOT, 1000, 750, "White")     # half-way along the folding path
             panel.slider.setValue(25)
             self.assertAlmostEqual(obj.Fold, 0.25)
             self.assertLess(obj.Shape.BoundBox.ZLength, float(np.ptp(obj.Proxy.result(obj).M[:, 2])) + 1e-6)

@@ -67,7 +67,8 @@ def test_gui_smoke_under_xvfb(freecad_env, require, artifacts, tmp_path):
     kept = folder / shot.name
     shutil.copyfile(shot, kept)                # kept for CI: build/freecad/ is the artefact folder
     record_screenshot(str(kept))
-    panel = tmp_path / "kirigami-taskpanel.png"    # the main window with the Kirigami task panel
-    assert panel.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    shutil.copyfile(panel, folder / panel.name)
-    record_screenshot(str(folder / panel.name))
+    # the main window with the Kirigami task panel, and the kirigami half-way along its fold
+    for name in ("kirigami-taskpanel.png", "kirigami-fold50.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+        shutil.copyfile(tmp_path / name, folder / name)
+        record_screenshot(str(folder / name))
