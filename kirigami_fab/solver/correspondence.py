@@ -77,7 +77,8 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     problem = LeastSquaresProblem(unknowns.size, blocks, linear)
     x0 = unknowns.pack(Bbar=Bbar0, Cbar=Cbar0, eta2=eta2_0)
     result = levenberg_marquardt(problem, x0, max_iterations=iterations, backend=backend, progress=progress,
-                                 cost_tol=0.5 * (1e-10) ** 2 * problem.n_nonlinear_rows)
+                                 cost_tol=0.5 * (1e-10) ** 2 * problem.n_nonlinear_rows,
+                                 relative_decrease_tol=1e-3)
     Bbar = unknowns.view(result.x, "Bbar").copy()
     eta2 = np.zeros(base.n_faces)
     eta2[box_faces] = np.maximum(unknowns.view(result.x, "eta2")[:, 0], 0.0)

@@ -122,9 +122,12 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
                         progress: Callable[[int, float, float], None] | None = None,
                         stop: Callable[[np.ndarray], bool] | None = None,
                         penalty_decay: float = 1.0, penalty_floor: float = 1.0, mu_floor: float = 1e-15,
-                        marquardt: bool = False, stop_at_start: bool = True) -> LMResult:
+                        marquardt: bool = False, stop_at_start: bool = True,
+                        relative_decrease_tol: float = 0.0) -> LMResult:
     """Minimise 1/2 |r(x)|^2. ``stop(x)`` ends the iteration early when the caller is satisfied.
 
+    ``relative_decrease_tol`` ends the iteration when an accepted step lowers the cost by less than
+    that fraction (for least-squares problems without an exact solution, e.g. the correspondence).
     With ``penalty_decay`` < 1 the linear blocks (soft regularisers) are scaled down by that factor
     after every accepted step, to at least ``penalty_floor``: the regularisers shape the first steps
     and the last ones satisfy the nonlinear constraints (isometry) to solver precision.
@@ -184,6 +187,7 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
         rho = (cost - cost_new) / predicted if predicted > 0 else -1.0
         iterations += 1
         if rho > 0 and np.isfinite(cost_new):
+            stalled = cost - cost_new <= relative_decrease_tol * cost
             x, cost, r_nl, r_lin, jacobians = x_new, cost_new, r_nl_new, r_lin_new, jac_new
             if penalty_decay < 1.0 and problem.linear_factor > penalty_floor:
                 problem.linear_factor = max(problem.linear_factor * penalty_decay, penalty_floor)
@@ -204,6 +208,9 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
             progress(iterations, cost, mu)
         if accepted and cost <= cost_tol:
             converged, message = True, "cost below tolerance"
+            break
+        if accepted and stalled:
+            converged, message = True, "cost no longer decreasing"
             break
         if accepted and stop is not None and stop(x):
             converged, message = True, "tolerances met"

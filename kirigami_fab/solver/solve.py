@@ -66,7 +66,8 @@ def _prefit_unfolding(unknowns, nonlinear, x0, scale, iterations, backend, progr
                           n_m, unknowns.size, decays=False)
     blocks = [b for b in nonlinear if b.name in ("isometry", "orientation")]
     problem = LeastSquaresProblem(unknowns.size, blocks, [anchor])
-    return levenberg_marquardt(problem, x0, max_iterations=iterations, backend=backend, progress=progress).x
+    return levenberg_marquardt(problem, x0, max_iterations=iterations, backend=backend, progress=progress,
+                               relative_decrease_tol=1e-2).x
 
 
 def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_prox: float = 1e-2,
