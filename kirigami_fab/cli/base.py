@@ -78,7 +78,7 @@ def run(args) -> int:
     from ..io.obj import write_obj
     from ..io.trimesh_reader import read_polygons, read_tri_surface
     from ..mesh.load import _all_quads, load_design
-    from ..mesh.remesh import BaseMeshOptions, generate_base_mesh, improve_quad_mesh
+    from ..mesh.remesh import TARGET_OF_FIELD, BaseMeshOptions, generate_base_mesh, improve_quad_mesh
 
     out = Path(args.out)
     if out.suffix.lower() != ".obj":
@@ -90,7 +90,8 @@ def run(args) -> int:
     if _all_quads(Path(args.input), read_polygons):
         mesh = load_design(args.input)
         reference = read_tri_surface(args.reference) if args.reference else None
-        result = improve_quad_mesh(mesh, reference, target=args.target or "orthogonal", iterations=args.iterations)
+        result = improve_quad_mesh(mesh, reference, target=args.target or TARGET_OF_FIELD[args.field],
+                                   iterations=args.iterations)
     else:
         surface = read_tri_surface(args.input)
         options = BaseMeshOptions(field=args.field, faces=args.faces, guide=args.guide, target=args.target,
