@@ -73,7 +73,7 @@ def _prefit_unfolding(unknowns, nonlinear, x0, scale, iterations, backend, progr
 def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_prox: float = 1e-2,
           w_planarity: float | None = None, iterations: int | None = None, height: float = 0.3, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
           penalty_decay: float = 0.3, penalty_floor: float = 1e-6, reprojection_rounds: int = 3,
-          prefit_iterations: int = 10,
+          prefit_iterations: int = 10, orientation_weight: float = 1.0,
           backend: str = "auto", tolerances: Tolerances = DEFAULT_TOLERANCES,
           progress: ProgressCallback | None = None, pyramid: bool = False, hexagons: bool = False, cuts=None,
           proximity: str = "plane", collisions: bool = True) -> KirigamiResult:
@@ -139,7 +139,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         nonlinear.append(planarity_block(unknowns, topology.faces, classes, scale, w_planarity))
     # faces of M-bar may not flip: pushed back when they lose most of their initial area
     nonlinear.append(orientation_block(unknowns, topology.faces, 0.25 * np.maximum(signed_areas(Mbar0, topology.faces), 0.0),
-                                       scale))
+                                       scale, orientation_weight))
     linear = [
         closure_block(unknowns, topology.closing_pairs, classes, scale),
         fairness_block(unknowns, polyline_triples(base), classes[rep], topology.base_vertex, base.n_vertices,
