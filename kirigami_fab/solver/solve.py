@@ -73,7 +73,7 @@ def _prefit_unfolding(unknowns, nonlinear, x0, scale, iterations, backend, progr
 def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_prox: float = 1e-2,
           w_planarity: float | None = None, iterations: int | None = None, height: float = 0.3, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
           penalty_decay: float = 0.3, penalty_floor: float = 1e-6, reprojection_rounds: int = 3,
-          prefit_iterations: int = 10, orientation_weight: float = 1.0,
+          prefit_iterations: int | None = None, orientation_weight: float = 1.0,
           backend: str = "auto", tolerances: Tolerances = DEFAULT_TOLERANCES,
           progress: ProgressCallback | None = None, pyramid: bool = False, hexagons: bool = False, cuts=None,
           proximity: str = "plane", collisions: bool = True) -> KirigamiResult:
@@ -94,9 +94,10 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     """
     start = time.perf_counter()
     # None: the kind's default (solver.kinds.KIND_DEFAULTS), else these B / CB values
-    w_fair, w_planarity, iterations = _kinds.kind_defaults(
-        kind, {"w_fair": 1e-4, "w_planarity": 1e-2, "iterations": 50},
-        w_fair=w_fair, w_planarity=w_planarity, iterations=iterations)
+    w_fair, w_planarity, iterations, prefit_iterations = _kinds.kind_defaults(
+        kind, {"w_fair": 1e-4, "w_planarity": 1e-2, "iterations": 50, "prefit_iterations": 10},
+        pyramid=bool(pyramid) or kind.lower() == "pyramid",
+        w_fair=w_fair, w_planarity=w_planarity, iterations=iterations, prefit_iterations=prefit_iterations)
     for name, value, low in (("w_fair", w_fair, 0.0), ("w_prox", w_prox, 0.0)):
         if not (np.isfinite(value) and value >= low):
             raise DesignError(f"{name} must be a non-negative number, got {value}")
