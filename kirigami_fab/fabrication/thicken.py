@@ -17,6 +17,14 @@ side plane per edge.
   A hinge gap ``g`` given with ``"mitre"`` sets each mitre back by ``g/2`` (measured on the
   membrane surface), i.e. a clearance.
 
+Cut edges that close up in M (the box corners) end square too, or are mitred with
+``seams="mitre"``. Where two plates that share only a corner in M still collide (the sides of two
+boxes at a flat face's corner in CB, the two sides at an inside box corner), the square cut end
+at that corner is bevelled about its edge until the plate stays on its side of the two faces'
+bisector plane (:func:`relieve_corners`, on by default with mitres). Plates too thick for their
+face (the far side would turn inside out) are skipped and reported, like degenerate faces.
+:func:`interference` measures what overlap is left: total volume and the worst pairs.
+
 Each plate is described once in its face's own frame by a :class:`PlateRecipe` (per edge a tilt
 and a setback) and placed twice: on M (folded) and on M-bar (flat, the sheet as cut), so both
 models hold the same solids. The folded mitres are built from the shared bisector planes, which
