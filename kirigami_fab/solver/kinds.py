@@ -23,12 +23,14 @@ PRINCIPAL_PLANARITY = 2e-2      # conjugacy: diagonal distance / mean edge lengt
 #: are far more constrained (paper 3.2.2): isometry alone enforces planarity only to second
 #: order, so the planarity energy carries a large weight, fairness a larger one (Fig. 9, 15 used
 #: 1e-2) and the solve gets more iterations.
-KIND_DEFAULTS = {"C": {"w_fair": 1e-3, "w_planarity": 10.0, "iterations": 150}}
+KIND_DEFAULTS = {"C": {"w_fair": 1e-3, "w_planarity": 10.0, "iterations": 150},
+                 # the prefit of M-bar to M turns the apex-hinged triangles of pyramids into each other
+                 "PYRAMID": {"prefit_iterations": 0}}
 
 
-def kind_defaults(kind: str, base_defaults: dict, **given) -> tuple:
+def kind_defaults(kind: str, base_defaults: dict, *, pyramid: bool = False, **given) -> tuple:
     """The values of ``given`` (in order), None replaced by the kind's default, else ``base_defaults``."""
-    table = KIND_DEFAULTS.get(str(kind).upper(), {})
+    table = KIND_DEFAULTS.get("PYRAMID" if pyramid else str(kind).upper(), {})
     return tuple(value if value is not None else table.get(name, base_defaults[name]) for name, value in given.items())
 
 
@@ -180,6 +182,10 @@ def customise_blocks(topology: KirigamiTopology, unknowns, classes, base: QuadMe
 
     nonlinear, linear = list(nonlinear), list(linear)
     rep = topology.base_vertex_class
+    if topology.options.get("pyramid"):
+        from .energies.pyramid_gaps import apex_gaps, pyramid_gap_block
+
+        nonlinear.append(pyramid_gap_block(unknowns, apex_gaps(topology)))
     if topology.options.get("hexagons"):
         nonlinear.append(hexagon_block(unknowns, hexagon_quads(topology), classes, scale, w_hexagon))
     origin = topology.options.get("cut_origin")
