@@ -115,6 +115,8 @@ class KirigamiFeature:
         if not obj.getEnumerationsOfProperty("KirigamiType"):
             obj.KirigamiType = ["B", "CB"]
             obj.KirigamiType = "B"
+        _add(obj, "App::PropertyIntegerConstraint", "CheckerboardParity", GROUP_INPUT,
+             "CB only: which colour of the checkerboard carries the boxes (0 or 1)", (0, 0, 1, 1))
         _add(obj, "App::PropertyFloatConstraint", "TopSize", GROUP_INPUT,
              "box-top size factor s_f (top edge / face edge)", (0.5, 0.05, 0.95, 0.05))
         _add(obj, "App::PropertyFloat", "FairnessWeight", GROUP_INPUT, "fairness weight w_fair", 1e-4)
@@ -147,6 +149,8 @@ class KirigamiFeature:
 
     def solve_options(self, obj) -> dict:
         options = {"sf": float(obj.TopSize), "w_fair": float(obj.FairnessWeight)}
+        if obj.KirigamiType == "CB":
+            options["cb_parity"] = int(obj.CheckerboardParity)
         if obj.Iterations > 0:
             options["iterations"] = int(obj.Iterations)
         return options

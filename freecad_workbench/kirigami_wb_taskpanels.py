@@ -62,8 +62,8 @@ class KirigamiTaskPanel:
         self.created = created
         self.doc = obj.Document
         self.saved = {name: getattr(obj, name) for name in
-                      ("Surface", "KirigamiType", "TopSize", "FairnessWeight", "Iterations", "Material",
-                       "SamplesU", "SamplesV")}
+                      ("Surface", "KirigamiType", "CheckerboardParity", "TopSize", "FairnessWeight", "Iterations",
+                       "Material", "SamplesU", "SamplesV")}
         if not created:                 # the edit is one undo step (Create opens its own)
             self.doc.openTransaction("Edit kirigami")
         self.form = QtGui.QWidget()
@@ -95,6 +95,13 @@ class KirigamiTaskPanel:
         self.kind.addItems(obj.getEnumerationsOfProperty("KirigamiType"))
         self.kind.setCurrentText(obj.KirigamiType)
         layout.addRow("Type", self.kind)
+        self.parity = QtGui.QSpinBox()
+        self.parity.setRange(0, 1)
+        self.parity.setValue(obj.CheckerboardParity)
+        self.parity.setToolTip("which colour of the checkerboard carries the boxes")
+        self.parity.setEnabled(obj.KirigamiType == "CB")
+        self.kind.currentTextChanged.connect(lambda text: self.parity.setEnabled(text == "CB"))
+        layout.addRow("CB boxes on colour", self.parity)
         self.top_size = QtGui.QDoubleSpinBox()
         self.top_size.setRange(0.05, 0.95)
         self.top_size.setSingleStep(0.05)
@@ -131,6 +138,7 @@ class KirigamiTaskPanel:
         obj.SamplesU = self.samples_u.value()
         obj.SamplesV = self.samples_v.value()
         obj.KirigamiType = self.kind.currentText()
+        obj.CheckerboardParity = self.parity.value()
         obj.TopSize = self.top_size.value()
         try:
             obj.FairnessWeight = float(self.fairness.text().replace(",", "."))

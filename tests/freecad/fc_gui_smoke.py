@@ -115,7 +115,10 @@ def main():
             process_events()
             panel = self._panel()
             self.assertEqual(panel.surface.text(), DESIGN)          # the DefaultSurface preference
+            panel.kind.setCurrentText("CB")
+            self.assertTrue(panel.parity.isEnabled())
             panel.kind.setCurrentText("B")
+            self.assertFalse(panel.parity.isEnabled())
             panel.apply()
             obj = panel.obj
             self.assertTrue(obj.isValid())

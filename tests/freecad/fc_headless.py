@@ -138,10 +138,18 @@ def main():
             self.assertEqual(obj.FaceCount, 3 * N_BASE)
             self.assertEqual(len(obj.Shape.Faces), 3 * N_BASE)
             self.assertNotEqual(faces_b, len(obj.Shape.Faces))
+            boxes = set(obj.Proxy.result(obj).topology.box_faces.tolist())
+            obj.CheckerboardParity = 1                    # the boxes move to the other colour
+            self.doc.recompute()
+            self.assertEqual(obj.Proxy.solve_count, 3)
+            self.assertEqual(obj.FaceCount, 3 * N_BASE)
+            other = set(obj.Proxy.result(obj).topology.box_faces.tolist())
+            self.assertEqual(len(other), len(boxes))
+            self.assertFalse(other & boxes)
             before = obj.Shape.BoundBox
             obj.TopSize = 0.35
             self.doc.recompute()
-            self.assertEqual(obj.Proxy.solve_count, 3)
+            self.assertEqual(obj.Proxy.solve_count, 4)
             self.assertNotAlmostEqual(before.ZLength, obj.Shape.BoundBox.ZLength, places=3)
 
         def test_fold_moves_along_the_path_without_solving(self):
