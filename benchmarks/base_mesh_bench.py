@@ -47,6 +47,13 @@ def hole_area(result) -> float:
     return total
 
 
+def sheet_area(result) -> float:
+    """Total area of the faces of M-bar (the material of the sheet, holes excluded)."""
+    p = np.asarray(result.Mbar)[np.asarray(result.faces)]
+    d1, d2 = p[:, 2] - p[:, 0], p[:, 3] - p[:, 1]
+    return float(0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]).sum())
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--faces", type=int, nargs="+", default=[256, 1024])
@@ -84,15 +91,18 @@ def main(argv=None) -> int:
         if solve is None:
             print("kirigami_fab.solve is not available: skipping the solves")
             return 0
-        print("\nsolves (hole area = total area of the M-bar holes, mm^2)")
+        print("\nsolves (hole area = total area of the M-bar holes, mm^2; per surface = / area of B; "
+              "sheet = M-bar face area / area of B)")
         for (name, field, n), r in meshes.items():
             for kind in ("B", "CB"):
                 t = time.perf_counter()
                 res = solve(r.mesh, kind=kind)
                 m = res.metrics
+                area = float(r.mesh.face_areas.sum())
                 print(f"{name:12s} {field:9s} {n:5d} {kind:2s} converged={res.converged!s:5s} "
                       f"L-Err {m.l_err:.1e} Pl {m.planarity_max:.1e} Pr {m.surface_err_max:.1e} "
-                      f"hole area {hole_area(res):10.1f}  {time.perf_counter() - t:.1f} s")
+                      f"hole area {hole_area(res):9.1f} per surface {hole_area(res) / area:.4f} "
+                      f"sheet {sheet_area(res) / area:.3f}  {time.perf_counter() - t:.1f} s")
     return 0
 
 

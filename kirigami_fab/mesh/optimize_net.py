@@ -142,7 +142,7 @@ class _Problem:
 
 def optimize_net(mesh: QuadMesh, reference: Reference, *, target: str = "orthogonal", iterations: int = 30,
                  weights: NetWeights = NetWeights(), fixed: np.ndarray | None = None, tol: float = 1e-8,
-                 progress=None) -> tuple[QuadMesh, list[dict]]:
+                 rel_tol: float = 1e-3, progress=None) -> tuple[QuadMesh, list[dict]]:
     """Return (optimised mesh, history: rms residual per block and iteration).
 
     Levenberg-Marquardt on the stacked residuals (a step is kept only when it lowers the
@@ -186,7 +186,11 @@ def optimize_net(mesh: QuadMesh, reference: Reference, *, target: str = "orthogo
         if step is None:
             break
         X = X + step.reshape(-1, 3)
+        at_floor = w_fair <= weights.fairness_min
         w_fair = max(w_fair * weights.fairness_decay, weights.fairness_min)
         if np.abs(step).max() < tol * problem.ell:
+            break
+        # with the fairness weight at its floor the objective is fixed: stop when it stalls
+        if at_floor and len(history) >= 2 and history[-2]["energy"] - energy < rel_tol * history[-2]["energy"]:
             break
     return mesh.with_vertices(X), history
