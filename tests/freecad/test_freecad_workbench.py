@@ -51,9 +51,10 @@ def test_headless_freecadcmd(freecad_env, require, tmp_path):
 
 
 def test_gui_smoke_under_xvfb(freecad_env, require, artifacts, tmp_path):
-    require("freecadcmd")
-    exe = require("freecad")
-    xvfb = require("xvfb-run")
+    require("freecadcmd")                      # FreeCAD absent: skip; FreeCAD without its GUI tools: fail
+    exe, xvfb = shutil.which("freecad"), shutil.which("xvfb-run")
+    assert exe and xvfb, ("freecadcmd is installed but freecad or xvfb-run is not: "
+                          "`bash scripts/setup.sh --freecad` installs freecad-python3, xvfb and xauth")
     folder, record_screenshot = artifacts
     shot = tmp_path / "kirigami-3dview.png"
     env = dict(freecad_env, KIRIGAMI_TEST_OUT=str(tmp_path), KIRIGAMI_SCREENSHOT=str(shot))
