@@ -52,7 +52,7 @@ class LeastSquaresProblem:
             self.b = np.concatenate([b.b for b in self.linear])
             self._decays = np.concatenate([np.full(b.n_rows, b.decays) for b in self.linear])
         else:
-            self.A = sp.csr_matrix((0, n_unknowns))
+            self.A = sp.csr_matrix((0, self.n))
             self.b = np.zeros(0)
             self._decays = np.zeros(0, dtype=bool)
         self._A_fixed = sp.diags((~self._decays).astype(float)) @ self.A

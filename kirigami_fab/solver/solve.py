@@ -18,7 +18,7 @@ from ..mesh.combinatorics import polyline_triples
 from .correspondence import base_correspondence
 from .energies.closure import closure_block
 from .energies.fairness import fairness_block, hole_centre_operator
-from .energies.isometry import isometry_block
+from .energies.isometry import isometry_block, unfolding_fit_block
 from .energies.orientation import orientation_block, signed_areas
 from .energies.planarity import planarity_block
 from .energies.proximity import proximity_block
@@ -54,20 +54,17 @@ def _per_face(value, n_faces: int, name: str) -> np.ndarray:
     return np.array(array)
 
 
-def _prefit_unfolding(unknowns, nonlinear, x0, scale, iterations, backend, progress):
+def _prefit_unfolding(topology, M0, Mbar0, min_area, scale, iterations, backend, progress):
     """Fit M-bar to the initial M with M held: the fitted regular unfoldings of Fig. 13 disagree
-    where B-bar is strongly distorted; a few LM steps on M-bar alone (isometry and orientation,
-    M anchored) give the joint optimisation a sheet whose faces already match M's."""
-    from .blocks import linear_block
-
-    n_m = unknowns.view(x0, "M").size
-    cols = np.arange(n_m)   # the M block comes first in the unknowns
-    anchor = linear_block("anchor_M", cols, cols, np.full(n_m, 1e3 / scale), 1e3 / scale * x0[:n_m],
-                          n_m, unknowns.size, decays=False)
-    blocks = [b for b in nonlinear if b.name in ("isometry", "orientation")]
-    problem = LeastSquaresProblem(unknowns.size, blocks, [anchor])
-    return levenberg_marquardt(problem, x0, max_iterations=iterations, backend=backend, progress=progress,
-                               relative_decrease_tol=1e-2).x
+    where B-bar is strongly distorted; a few LM steps on M-bar alone (isometry to the faces of M,
+    orientation kept) give the joint optimisation a sheet whose faces already match M's."""
+    unknowns = Unknowns((("Mbar", topology.n_vertices, 2),))
+    blocks = [unfolding_fit_block(unknowns, topology.faces, M0, scale),
+              orientation_block(unknowns, topology.faces, min_area, scale)]
+    problem = LeastSquaresProblem(unknowns.size, blocks, [])
+    lm = levenberg_marquardt(problem, unknowns.pack(Mbar=Mbar0), max_iterations=iterations, backend=backend,
+                             progress=progress, relative_decrease_tol=1e-2)
+    return unknowns.view(lm.x, "Mbar").copy()
 
 
 def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_prox: float = 1e-2,
@@ -139,8 +136,8 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     if w_planarity > 0:
         nonlinear.append(planarity_block(unknowns, topology.faces, classes, scale, w_planarity))
     # faces of M-bar may not flip: pushed back when they lose most of their initial area
-    nonlinear.append(orientation_block(unknowns, topology.faces, 0.25 * np.maximum(signed_areas(Mbar0, topology.faces), 0.0),
-                                       scale, orientation_weight))
+    min_area = 0.25 * np.maximum(signed_areas(Mbar0, topology.faces), 0.0)
+    nonlinear.append(orientation_block(unknowns, topology.faces, min_area, scale, orientation_weight))
     linear = [
         closure_block(unknowns, topology.closing_pairs, classes, scale),
         fairness_block(unknowns, polyline_triples(base), classes[rep], topology.base_vertex, base.n_vertices,
@@ -158,9 +155,10 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     problem = LeastSquaresProblem(unknowns.size, nonlinear, linear)
     reference = as_proximity(reference)          # closest-point tree built once for the whole solve
     reference_diagonal = reference.bbox_diagonal
-    x0 = unknowns.pack(M=M_class0, Mbar=Mbar0)
     if prefit_iterations > 0:
-        x0 = _prefit_unfolding(unknowns, nonlinear, x0, scale, prefit_iterations, backend, report("unfolding"))
+        Mbar0 = _prefit_unfolding(topology, M_class0[classes], Mbar0, min_area, scale, prefit_iterations, backend,
+                                  report("unfolding"))
+    x0 = unknowns.pack(M=M_class0, Mbar=Mbar0)
     edges = topology.edges
 
     def positions(x):

@@ -171,3 +171,13 @@ def test_fixed_pattern_normal_equations_match_scipy(base, rng, backend):
     b = rng.normal(size=unknowns.size)
     A = full + np.diag(np.full(len(b), 1e-3 * lower.diagonal().max()))
     np.testing.assert_allclose(A @ solver.solve(b), b, atol=1e-8 * np.abs(b).max() * np.abs(A).max())
+
+
+def test_unfolding_fit(base, rng):
+    from kirigami_fab.solver.energies.isometry import unfolding_fit_block
+
+    topology = build_topology(base, "CB")
+    unknowns = Unknowns((("Mbar", topology.n_vertices, 2),))
+    M = rng.normal(scale=10.0, size=(topology.n_vertices, 3))
+    check(unfolding_fit_block(unknowns, topology.faces, M, base.mean_edge_length),
+          rng.normal(scale=10.0, size=unknowns.size), unknowns.size)

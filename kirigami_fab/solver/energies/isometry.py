@@ -38,3 +38,23 @@ def isometry_block(unknowns: Unknowns, faces: np.ndarray, vertex_class: np.ndarr
         return Jacobian(r, rows, cols.ravel(), vals.ravel())
 
     return NonlinearBlock("isometry", n, evaluate)
+
+
+def unfolding_fit_block(unknowns: Unknowns, faces: np.ndarray, M: np.ndarray, scale: float) -> NonlinearBlock:
+    """E_iso with M held fixed: only ``Mbar`` (V, 2) is unknown (fits a sheet to given faces)."""
+    pairs = isometry_pairs(faces)
+    i, j = pairs[:, 0], pairs[:, 1]
+    target = np.einsum("ij,ij->i", M[i] - M[j], M[i] - M[j])
+    n = len(pairs)
+    cols = np.concatenate([unknowns.columns("Mbar", i), unknowns.columns("Mbar", j)], axis=1)   # (n, 4)
+    rows = np.repeat(np.arange(n), 4)
+    k = 1.0 / scale**2
+
+    def evaluate(x: np.ndarray) -> Jacobian:
+        Mbar = unknowns.view(x, "Mbar")
+        d2 = Mbar[i] - Mbar[j]
+        r = k * (target - np.einsum("ij,ij->i", d2, d2))
+        vals = np.concatenate([-2 * k * d2, 2 * k * d2], axis=1)
+        return Jacobian(r, rows, cols.ravel(), vals.ravel())
+
+    return NonlinearBlock("unfolding_fit", n, evaluate)
