@@ -204,15 +204,18 @@ def test_arap_field_gives_smaller_holes_than_a_plain_field():
 
     Plain = the guide field along the surface's main axis (what a generic remesher gives).
     Both totals and totals per covered surface area must be smaller (the lattice meshes cover
-    slightly different parts of the patch)."""
+    slightly different parts of the patch). Low boxes (height 0.15 of the edge) so the holes
+    reflect the distortion rather than the box height (measured: -12 % total, -9 % per area;
+    at height 0.3: -6 % / -2 %). The torus patch is anisotropically distorted; on a sphere cap
+    (sigma1/sigma2 ~ 1) the directions do not matter and the areas agree within 1 %."""
     solve = _solve()
     from kirigami_fab.mesh.remesh import generate_base_mesh
 
     s = sample_surfaces.torus_patch()
     arap_mesh = generate_base_mesh(s, field="arap", faces=144).mesh
     plain_mesh = generate_base_mesh(s, field="guide", faces=144).mesh
-    arap, plain = solve(arap_mesh, kind="B"), solve(plain_mesh, kind="B")
+    arap, plain = solve(arap_mesh, kind="B", height=0.15), solve(plain_mesh, kind="B", height=0.15)
     assert arap.converged and plain.converged, (arap.failed, plain.failed)
     a, p = hole_area(arap), hole_area(plain)
-    assert a < p, (a, p)
-    assert a / arap_mesh.face_areas.sum() < p / plain_mesh.face_areas.sum()
+    assert a < 0.95 * p, (a, p)
+    assert a / arap_mesh.face_areas.sum() < 0.97 * p / plain_mesh.face_areas.sum()
