@@ -58,6 +58,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--faces", type=int, nargs="+", default=[256, 1024])
     parser.add_argument("--solve", action="store_true")
+    parser.add_argument("--height", type=float, nargs="+", default=[0.3, 0.15],
+                        help="box heights (fraction of the edge) for the solves")
     args = parser.parse_args(argv)
     surfaces = {"sphere_cap": sample_surfaces.sphere_cap(), "torus_patch": sample_surfaces.torus_patch(),
                 "noisy_scan": sample_surfaces.noisy_scan()}
@@ -94,12 +96,12 @@ def main(argv=None) -> int:
         print("\nsolves (hole area = total area of the M-bar holes, mm^2; per surface = / area of B; "
               "sheet = M-bar face area / area of B)")
         for (name, field, n), r in meshes.items():
-            for kind in ("B", "CB"):
+            for kind, height in ((k, h) for k in ("B", "CB") for h in args.height):
                 t = time.perf_counter()
-                res = solve(r.mesh, kind=kind)
+                res = solve(r.mesh, kind=kind, height=height)
                 m = res.metrics
                 area = float(r.mesh.face_areas.sum())
-                print(f"{name:12s} {field:9s} {n:5d} {kind:2s} converged={res.converged!s:5s} "
+                print(f"{name:12s} {field:9s} {n:5d} {kind:2s} h={height:<4g} converged={res.converged!s:5s} "
                       f"L-Err {m.l_err:.1e} Pl {m.planarity_max:.1e} Pr {m.surface_err_max:.1e} "
                       f"hole area {hole_area(res):9.1f} per surface {hole_area(res) / area:.4f} "
                       f"sheet {sheet_area(res) / area:.3f}  {time.perf_counter() - t:.1f} s")
