@@ -78,6 +78,13 @@ def unfolding_curvature(result, *, from_M: bool = False) -> np.ndarray:
     (``from_M``: in M). Every edge of T must be a top edge (C kirigami, support structures)."""
     base = result.base
     nv, nu = _grid_shape(base)
+    t = result.topology
+    tops = np.flatnonzero(t.top_face >= 0)
+    over = base.faces[t.top_face[tops], t.top_corner[tops]]
+    shared = len(np.unique(over)) == len(np.unique(t.closing_classes[tops]))
+    if not shared:
+        raise ValueError(f"{result.kind} kirigami: the box tops do not form one mesh (no shared box-top edge); "
+                         "curvature from the unfolding needs C kirigami or a support structure")
     L = top_edge_lengths(result.M if from_M else result.Mbar, result)
     interior = ~base.boundary_edges
     if np.isnan(L[interior]).any():
