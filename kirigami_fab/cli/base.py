@@ -58,8 +58,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--iterations", type=_positive_int, default=30, help="optimisation iterations (0: none)")
     p.add_argument("--denoise", type=_denoise, default="auto", metavar="auto|MM",
                    help="smooth a noisy (scanned) reference over this length; auto detects noise")
-    p.add_argument("--max-distortion", type=float, default=None, metavar="X",
-                   help="cut the surface further while its ARAP map expands more than X (e.g. 2.5)")
+    p.add_argument("--max-distortion", type=float, default=2.5, metavar="X",
+                   help="cut the surface open (from its boundary to where the Gauss curvature sits) while its "
+                        "ARAP map to the plane expands more than X (default 2.5; 0: never)")
     p.add_argument("--boundary", choices=("lattice", "rectangle"), default="lattice",
                    help="lattice: every grid cell on the surface (stepped edge); rectangle: the largest "
                         "structured grid (4 corners, smaller coverage)")

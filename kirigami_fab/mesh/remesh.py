@@ -42,7 +42,7 @@ class BaseMeshOptions:
     field_smoothing: float | str = "auto"  # direction estimation scale in target edge lengths; auto: 1 (2 if noisy)
     field_weights: str = "cotan"        # smoothing used for the directions: cotan | uniform
     alignment: float = 0.1              # field alignment vs smoothness
-    max_distortion: float | None = None  # extra cuts while the ARAP expansion exceeds this
+    max_distortion: float | None = 2.5  # extra cuts while the ARAP expansion exceeds this (None: never)
     boundary: str = "lattice"           # lattice (staircase along the surface edge) | rectangle
     weights: NetWeights = NetWeights()
 
@@ -57,6 +57,7 @@ class BaseMeshResult:
     singularities: int                   # singular vertices of the field (each ends a cut)
     cut_edges: int                       # triangle edges cut open
     denoised: float                      # diffusion length used for the reference (0: none)
+    expansion: tuple = (float("nan"), float("nan"))   # ARAP expansion of the disk before / after extra cuts
     seconds: dict = field(default_factory=dict)
     history: tuple = ()
     notes: tuple = ()
@@ -66,6 +67,7 @@ class BaseMeshResult:
             "field": self.options.field, "target": self.options.target or TARGET_OF_FIELD[self.options.field],
             "faces_requested": self.options.faces, "faces": self.mesh.n_faces, "vertices": self.mesh.n_vertices,
             "singularities": self.singularities, "cut_edges": self.cut_edges, "denoised_mm": self.denoised,
+            "expansion_before_cuts": self.expansion[0], "expansion_after_cuts": self.expansion[1],
             "quality": self.quality.as_dict(), "initial_quality": self.initial_quality.as_dict(),
             "seconds": dict(self.seconds), "notes": list(self.notes),
         }
@@ -141,7 +143,7 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
 
     # 2. cut through singularities (and for distortion)
     t = time.perf_counter()
-    cut = cut_to_disk(work, sing, max_distortion=opt.max_distortion)
+    cut = cut_to_disk(work, sing, max_distortion=opt.max_distortion or None)
     notes.extend(cut.notes)
     disk = cut.surface
     origin = cut.origin if pre_cut is None else pre_cut.origin[cut.origin]
@@ -189,7 +191,7 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
     timings["total"] = time.perf_counter() - t0
     return BaseMeshResult(mesh, quads, quality, initial_quality, replace(opt, target=target), int(len(sing)),
                           int(cut.n_cut_edges + (pre_cut.n_cut_edges if pre_cut is not None else 0)), float(denoise),
-                          timings, history, tuple(notes))
+                          (cut.distortion_before, cut.distortion_after), timings, history, tuple(notes))
 
 
 def improve_quad_mesh(mesh: QuadMesh, reference: TriSurface | None = None, *, target: str = "orthogonal",
@@ -204,8 +206,8 @@ def improve_quad_mesh(mesh: QuadMesh, reference: TriSurface | None = None, *, ta
     out, hist = optimize_net(mesh, ref, target=target, iterations=iterations, weights=weights)
     after = net_quality(out, ref)
     opt = BaseMeshOptions(field="guide", faces=mesh.n_faces, target=target, iterations=iterations, weights=weights)
-    return BaseMeshResult(out, mesh, after, before, opt, 0, 0, 0.0, {"total": time.perf_counter() - t0}, tuple(hist),
-                          ("improved an existing quad mesh",))
+    return BaseMeshResult(out, mesh, after, before, opt, 0, 0, 0.0, seconds={"total": time.perf_counter() - t0},
+                          history=tuple(hist), notes=("improved an existing quad mesh",))
 
 
 def quad_reference(mesh: QuadMesh) -> TriSurface:

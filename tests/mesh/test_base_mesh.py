@@ -88,6 +88,22 @@ def test_principal_noisy_scan(make_base):
     assert q.surface_err_max <= 3e-3, q.summary()
 
 
+def test_too_curved_surfaces_are_cut():
+    """A 150-degree cap (ARAP expansion 6.8 uncut) is cut open until the expansion is below 2.5."""
+    from kirigami_fab.mesh.arap import arap_parametrization
+    from kirigami_fab.mesh.cut import expansion
+    from kirigami_fab.mesh.remesh import generate_base_mesh
+
+    s = sample_surfaces.sphere_cap(opening_deg=150, n=36)
+    assert expansion(s, arap_parametrization(s)) > 5.0
+    r = generate_base_mesh(s, field="principal", faces=200)
+    assert r.cut_edges > 0 and r.expansion[1] <= 2.5
+    check_quad_mesh(r.mesh)
+    assert r.quality.angle_dev_max <= 0.5 and r.quality.irregular_vertices == 0
+    flat = generate_base_mesh(sample_surfaces.sphere_cap(), field="principal", faces=100, iterations=0)
+    assert flat.cut_edges == 0 and flat.expansion[1] < 1.5      # a 60-degree cap stays whole
+
+
 def test_faces_request_is_followed(make_sample):
     from kirigami_fab.mesh.remesh import generate_base_mesh
 
