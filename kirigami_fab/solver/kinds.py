@@ -189,6 +189,12 @@ def customise_blocks(topology: KirigamiTopology, unknowns, classes, base: QuadMe
     if topology.options.get("hexagons"):
         nonlinear.append(hexagon_block(unknowns, hexagon_quads(topology), classes, scale, w_hexagon))
     origin = topology.options.get("cut_origin")
+    if origin is not None:
+        from .energies.cut_sides import cut_flap_pairs, cut_sides_block
+
+        pairs = cut_flap_pairs(topology, base)
+        if len(pairs):
+            nonlinear.append(cut_sides_block(unknowns, pairs, scale))
     if origin is not None and original_base is not None:
         # fairness of B (in M) runs across the cuts: polylines of the uncut mesh, any copy of a vertex
         first_copy = np.full(original_base.n_vertices, -1, dtype=np.int64)
