@@ -66,26 +66,32 @@ def test_mitred_plates_do_not_overlap(designs, kind, side):
     assert check.relative < 1e-6, check.worst
 
 
-@pytest.fixture(scope="module")
-def solved_b():
+_SOLVED = {}
+
+
+def _solved(spec, kind):
     from kirigami_fab import parse_surface, solve
 
-    result = solve(parse_surface("enneper:n=8"), kind="B")
+    if (spec, kind) not in _SOLVED:
+        _SOLVED[spec, kind] = solve(parse_surface(spec), kind=kind)
+    result = _SOLVED[spec, kind]
     if not result.converged:
-        pytest.skip(f"the solver did not converge on enneper:n=8 ({', '.join(result.failed)})")
+        pytest.skip(f"the solver did not converge on {spec} {kind} ({', '.join(result.failed)})")
     return result
 
 
-@pytest.mark.parametrize("side", th.SIDES)
-def test_solved_curved_design_has_no_interference(solved_b, side):
-    """On a solved (slightly non-planar) Enneper kirigami the mitres and bevels leave < 1e-6 overlap."""
-    model = th.thicken(solved_b, 1.0, side=side)      # 1 mm on ~14 mm edges, folds up to 151 degrees
+@pytest.mark.parametrize("spec, kind, side", [("enneper:n=8", "B", "outside"), ("enneper:n=8", "B", "inside"),
+                                              ("ellipsoid:n=8", "CB", "outside")])
+def test_solved_curved_design_has_no_interference(spec, kind, side):
+    """On solved (slightly non-planar) kirigami the mitres and bevels leave < 1e-6 overlap."""
+    result = _solved(spec, kind)
+    model = th.thicken(result, 1.0, side=side)      # 1 mm on ~14 mm edges, folds up to 151 degrees
     assert not model.skipped
     check = th.interference(model.folded)
     assert check.relative < 1e-6, check.worst
     # the membrane side stays on the faces within their planarity error
-    err = np.abs(model.folded.vertices[:, :4] - solved_b.M[solved_b.faces[model.folded.face]]).max()
-    assert err < 1e-3 * np.linalg.norm(np.ptp(solved_b.M, axis=0))
+    err = np.abs(model.folded.vertices[:, :4] - result.M[result.faces[model.folded.face]]).max()
+    assert err < 1e-3 * np.linalg.norm(np.ptp(result.M, axis=0))
 
 
 def test_neighbours_share_the_mitre_plane_exactly(designs):
