@@ -239,3 +239,20 @@ def test_surface_proximity_jacobian_is_the_distance_gradient():
     block = surface_proximity_block(unknowns, np.arange(int(interior.sum())), ref, base.mean_edge_length, 1.0)
     x = (np.asarray(base.vertices)[interior] + 0.3).ravel()
     _check_jacobian(block, x, unknowns.size, rtol=1e-4)
+
+
+def test_cut_sides_jacobian():
+    from kirigami_fab.solver.energies.cut_sides import cut_flap_pairs, cut_sides_block
+    from kirigami_fab.topology.kinds import cut_base_mesh
+
+    base = parse_surface("ellipsoid:n=4,size=60").base_mesh()
+    cut, origin = cut_base_mesh(base, [[2, 7, 12]])
+    t = build_topology(cut, "B", cut_origin=origin)
+    pairs = cut_flap_pairs(t, cut)
+    assert len(pairs) == 2
+    unknowns = Unknowns((("M", 1, 3), ("Mbar", t.n_vertices, 2)))
+    x = np.random.default_rng(5).normal(scale=20.0, size=unknowns.size)
+    block = cut_sides_block(unknowns, pairs, 15.0)
+    r = block.evaluate(x).r
+    assert (r > 0).any() and (r == 0).any()              # a random sheet crosses some of the lines
+    _check_jacobian(block, x, unknowns.size)
