@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .quadmesh import QuadMesh
-from .proximity import _closest_on_triangles
+from .proximity import TriangleProximity
 from .trisurface import TriSurface
 
 
@@ -86,11 +86,8 @@ class Reference:
 
     def __init__(self, surface: TriSurface, curvature_smoothing: int = 2, curvature_surface: TriSurface | None = None,
                  candidates: int = 8):
-        from scipy.spatial import cKDTree
-
         self.surface = surface
-        self._tree = cKDTree(surface.face_centroids)
-        self._k = min(candidates, surface.n_faces)
+        self._proximity = TriangleProximity(surface.vertices, surface.faces, candidates)
         self._curv_surface = curvature_surface if curvature_surface is not None else surface
         self._smoothing = curvature_smoothing
         self._tensor = None
@@ -118,16 +115,7 @@ class Reference:
 
     def closest(self, points: np.ndarray):
         """(closest (k,3), distance (k,), face (k,))."""
-        q = np.asarray(points, float)
-        _, cand = self._tree.query(q, k=self._k)
-        cand = cand.reshape(len(q), -1)
-        T = self.surface.vertices[self.surface.faces[cand]]          # (k, c, 3, 3)
-        P = q[:, None, :]
-        best = _closest_on_triangles(P, T[:, :, 0], T[:, :, 1], T[:, :, 2])
-        d = np.linalg.norm(best - P, axis=2)
-        pick = np.argmin(d, axis=1)
-        rows = np.arange(len(q))
-        return best[rows, pick], d[rows, pick], cand[rows, pick]
+        return self._proximity.closest(points)
 
 
 def conjugacy(mesh_vertices: np.ndarray, faces: np.ndarray, reference: Reference):
