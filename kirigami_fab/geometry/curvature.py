@@ -119,3 +119,17 @@ def save_curvature_preview(result, path, K: np.ndarray | None = None) -> np.ndar
     field = face_field_on_M(result, np.nan_to_num(K, nan=0.0))
     save_preview(result, path, field=field, label="Gauss curvature K (1/mm^2) read off M-bar (0 on the border ring)")
     return field
+
+
+def curvature_report(result) -> dict | None:
+    """Per-base-face K read off the unfolding, for the report (None where it cannot be read:
+    kinds without a seamless top mesh, base meshes that are not grids)."""
+    if result.kind not in ("C", "support", "gsupport") or result.base.grid_shape is None:
+        return None
+    try:
+        K = unfolding_curvature(result)
+    except ValueError:
+        return None
+    return {"convention": "K > 0 on a sphere; K l1 l2 = -[D1(D1 l2 / l1) + D2(D2 l1 / l2)] over the box-top "
+                          "edge lengths of M-bar (paper eq. 3 with the sign of the smooth Liouville formula)",
+            "unit": "1/mm^2", "per_base_face": [None if not np.isfinite(k) else float(k) for k in K]}
