@@ -31,7 +31,16 @@ def report_dict(result: KirigamiResult) -> dict:
         "face_base": t.face_base.tolist(),
         "parameters": result.parameters,
         "history": [float(c) for c in result.history],
+        **_kind_fields(result),
     }
+
+
+def _kind_fields(result: KirigamiResult) -> dict:
+    """Fields of the further kinds: the Gauss curvature read off the unfolding (C, support)."""
+    from ..geometry.curvature import curvature_report
+
+    curvature = curvature_report(result)
+    return {} if curvature is None else {"gauss_curvature": curvature}
 
 
 def write_solved(result: KirigamiResult, out_dir, *, preview: bool = True) -> list[Path]:
@@ -59,6 +68,11 @@ def write_solved(result: KirigamiResult, out_dir, *, preview: bool = True) -> li
 
         save_preview(result, out / "preview.png")
         written.append(out / "preview.png")
+        if "gauss_curvature" in _kind_fields(result):
+            from ..geometry.curvature import save_curvature_preview
+
+            save_curvature_preview(result, out / "curvature.png")
+            written.append(out / "curvature.png")
     return written
 
 
