@@ -81,9 +81,9 @@ def main() -> None:
           f"{'L-Err':>8} {'Pl-Err':>8} {'Pr-Err':>8} conv  | paper: fig, |V_M|, T, L-Err, Pl-Err")
     for size in args.sizes.split(","):
         n = SIZES[size]
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         result = solve(parse_surface(f"{args.surface}:n={n}"), args.type)
-        total = time.perf_counter() - t
+        total, cpu = time.perf_counter() - t, time.process_time() - c
         m = result.metrics
         lm_time = result.parameters["timings"].get("total", float("nan"))
         fig, pv, pt, pl, pp = PAPER[size]
@@ -91,7 +91,8 @@ def main() -> None:
               f"{total:>8.2f} {lm_time:>7.2f} {result.iterations:>5} {m.l_err:>8.1e} {m.planarity_max:>8.1e} "
               f"{m.surface_err_max:>8.1e} {str(result.converged):>5} | {fig}, {pv:.0f}, {pt} s, {pl:.1e}, {pp:.1e}",
               flush=True)
-        print(f"       backend {result.parameters['backend']}; LM phases {result.parameters['timings']}", flush=True)
+        print(f"       backend {result.parameters['backend']}; CPU {cpu:.2f} s (2 cores: CPU/wall shows the machine's load); "
+              f"LM phases {result.parameters['timings']}", flush=True)
     if not args.no_scipy:
         size = args.sizes.split(",")[0]
         elapsed, nfev, l_err, pl = scipy_reference(args.surface, SIZES[size], args.type)

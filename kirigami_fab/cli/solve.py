@@ -98,30 +98,32 @@ class Progress:
 
 
 def load_design(args):
-    """The design named by INPUT or --surface (the default surface when neither)."""
+    """(design, reference) named by INPUT or --surface (the default surface when neither).
+
+    A triangle or mixed mesh becomes a generated base mesh whose reference is the input surface.
+    """
     from ..errors import DesignError
     from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
 
     if args.input and args.surface:
         raise DesignError("give either INPUT or --surface, not both")
     if args.input:
-        try:
-            from ..mesh.load import load_design as load_any
-        except ImportError:
-            from ..io.obj import read_quad_obj as load_any
-        return load_any(args.input)
-    return parse_surface(args.surface or DEFAULT_SURFACE)
+        from ..mesh.load import load_design_and_reference
+
+        return load_design_and_reference(args.input)
+    return parse_surface(args.surface or DEFAULT_SURFACE), None
 
 
 def solve_from_args(args):
     from ..solver.solve import solve
 
-    design = load_design(args)
+    design, reference = load_design(args)
     progress = Progress(args.quiet)
     result = solve(design, args.type, sf=args.sf, height=args.height, minimal_height=args.minimal_height,
                    w_fair=args.wfair, iterations=args.iterations, backend=args.backend, progress=progress,
                    pyramid=args.pyramid, hexagons=args.hexagons, cuts=args.cut, proximity=args.proximity,
-                   collisions=not args.no_collisions, w_planarity=args.wplanarity)
+                   collisions=not args.no_collisions, w_planarity=args.wplanarity,
+                   reference=reference)
     progress.done()
     return result
 

@@ -70,7 +70,7 @@ def _prefit_unfolding(topology, M0, Mbar0, min_area, scale, iterations, backend,
 def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_prox: float = 1e-2,
           w_planarity: float | None = None, iterations: int | None = None, height: float = 0.3, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
           penalty_decay: float = 0.3, penalty_floor: float = 1e-6, reprojection_rounds: int = 3,
-          prefit_iterations: int | None = None, orientation_weight: float = 1.0,
+          prefit_iterations: int | None = None, orientation_weight: float = 1.0, reference=None,
           backend: str = "auto", tolerances: Tolerances = DEFAULT_TOLERANCES,
           progress: ProgressCallback | None = None, pyramid: bool = False, hexagons: bool = False, cuts=None,
           proximity: str = "plane", collisions: bool = True) -> KirigamiResult:
@@ -80,6 +80,8 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     weight (dimensionless: residuals are scaled by the mean edge length); ``w_prox`` weight of
     the base vertices' distance to the reference tangent planes; ``height`` the wished box height
     as a fraction of the mean edge length (``minimal_height``: as low as the surface allows). The result is verified a posteriori;
+    ``reference`` (vertices, triangles): the surface the base vertices must stay near and
+    Pr-Err is measured against (default: the analytic surface, or the base mesh's triangulation);
     ``result.converged`` is true only when every tolerance holds (``result.failed`` says which not).
 
     Further kinds (kirigami_fab.topology.kinds): "C", "support", "gsupport", "double", "pyramid";
@@ -102,7 +104,15 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         raise DesignError(f"height must be a positive fraction of the edge length, got {height}")
     if not (isinstance(iterations, (int, np.integer)) and iterations >= 0):
         raise DesignError(f"iterations must be a non-negative whole number, got {iterations}")
-    base, reference = _as_base(design)
+    base, default_reference = _as_base(design)
+    if reference is None:
+        reference = default_reference
+    else:
+        vertices, triangles = (np.asarray(a) for a in reference)
+        if vertices.ndim != 2 or vertices.shape[1] != 3 or triangles.ndim != 2 or triangles.shape[1] != 3 \
+                or len(triangles) == 0 or triangles.min() < 0 or triangles.max() >= len(vertices):
+            raise DesignError("reference must be (vertices (n, 3), triangles (t, 3)) with valid indices")
+        reference = (vertices.astype(np.float64), triangles.astype(np.int64))
     if proximity not in ("plane", "surface"):
         raise DesignError(f"proximity must be 'plane' or 'surface', got {proximity!r}")
     original_base = base
