@@ -20,7 +20,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ..errors import DesignError, ExportError, KirigamiError
+from ..errors import DesignError, ExportError
 from .atomic import atomic_path
 
 FILES = {"folded": "folded.step", "flat": "flat.step", "fused": "fused.step"}
@@ -56,7 +56,11 @@ def _occ():
                           "install them with: pip install 'kirigami_fab[step]'") from None
     for printer in Message.Message.DefaultMessenger_s().Printers():
         printer.SetTraceLevel(Message.Message_Gravity.Message_Fail)
-    return SimpleNamespace(**{k: v for k, v in locals().items() if k != "printer"})
+    return SimpleNamespace(APIHeaderSection=APIHeaderSection, BRep=BRep, BRepAlgoAPI=BRepAlgoAPI, BRepCheck=BRepCheck,
+                           BRepGProp=BRepGProp, Geom=Geom, GProp=GProp, Interface=Interface, STEPConstruct=STEPConstruct,
+                           STEPControl=STEPControl, TCollection=TCollection, TopAbs=TopAbs, TopExp=TopExp,
+                           TopoDS=TopoDS, TopTools=TopTools, gp=gp, IFSelect=IFSelect, ShapeUpgrade=ShapeUpgrade,
+                           BOPAlgo=BOPAlgo)
 
 
 # ------------------------------------------------------------------------------------------------
