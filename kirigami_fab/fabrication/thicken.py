@@ -182,11 +182,14 @@ class ThickModel:
 # public entry points
 # ------------------------------------------------------------------------------------------------
 def thicken(result, thickness: float, *, side: str = "outside", joint: str = "mitre", seams: str = "square",
-            gaps=None, labels=None, relief: bool | None = None, min_size: float = 1e-6) -> ThickModel:
+            gaps=None, cut_setbacks=None, labels=None, relief: bool | None = None,
+            min_size: float = 1e-6) -> ThickModel:
     """Plates of ``thickness`` for every face of ``result`` (a KirigamiResult), folded and flat.
 
     gaps      None, a number, or (E,) per edge of ``result.topology.edges``: hinge gap (mm) of each
               fold (cuts ignore it); each plate is set back by half of it.
+    cut_setbacks  None or (E,): how far (mm) the square end of each cut edge is set back
+              (a corner relief cut into the sheet; see :func:`square_setbacks`).
     seams     "square" (cuts end square, also where two cut edges close up in M; where such
               plates collide the relief bevels them) or "mitre": the cut edges that meet in M
               (the box corners, closing pairs) are mitred like folds (leaves corner contacts of
@@ -199,7 +202,7 @@ def thicken(result, thickness: float, *, side: str = "outside", joint: str = "mi
     """
     topology = result.topology
     recipe = plate_recipe(result.M, result.Mbar3, topology, thickness, side=side, joint=joint, seams=seams,
-                          gaps=gaps, min_size=min_size)
+                          gaps=gaps, cut_setbacks=cut_setbacks, min_size=min_size)
     if relief is None:
         relief = joint == "mitre"
     recipe = _drop_unfit(result, recipe)
@@ -226,9 +229,35 @@ def _drop_unfit(result, recipe: PlateRecipe) -> PlateRecipe:
                        tilt=recipe.tilt, setback=recipe.setback, keep=keep, skipped=dict(sorted(skipped.items())))
 
 
+def square_setbacks(result, thickness: float, *, side: str = "outside") -> tuple[np.ndarray, np.ndarray]:
+    """What square-cut plates need so that they clear each other at the folded angles (rigid pivot).
+
+    Returns (gaps, cut_setbacks), both (E,) per edge of ``result.topology.edges``:
+
+    * gaps: at a fold closing toward the plates, ``2 t tan(rho/2)`` (the V-groove opening, the
+      pivot hinge gap), 0 at folds opening away from them;
+    * cut_setbacks: at a cut edge that closes up in M against another one (a box corner), how
+      far its square end must be set back, ``t tan(phi)`` with ``phi`` the mitre's tilt there,
+      when the two plates close toward each other; 0 elsewhere.
+
+    Pass them to :func:`thicken` with ``joint="square"``; a fabrication layer cuts the same.
+    """
+    topology = result.topology
+    recipe = plate_recipe(result.M, result.Mbar3, topology, thickness, side=side, joint="mitre", seams="mitre")
+    need = np.maximum(0.0, recipe.sign * recipe.thickness * np.tan(recipe.tilt))      # (F, 4)
+    he_edge, _ = _halfedge_edges(topology)
+    gaps = np.zeros(len(topology.edges))
+    cut = np.zeros(len(topology.edges))
+    fold = recipe.edge_kind == FOLD
+    np.maximum.at(gaps, he_edge[fold], 2.0 * need[fold])
+    seam = recipe.edge_kind == SEAM
+    np.maximum.at(cut, he_edge[seam], need[seam])
+    return gaps, cut
+
+
 def plate_recipe(M: np.ndarray, Mbar3: np.ndarray, topology: KirigamiTopology, thickness: float, *,
                  side: str = "outside", joint: str = "mitre", seams: str = "square", gaps=None,
-                 min_size: float = 1e-6) -> PlateRecipe:
+                 cut_setbacks=None, min_size: float = 1e-6) -> PlateRecipe:
     """The plates' shape in their faces' frames, from the folded state M (see module docstring)."""
     thickness = _check_thickness(thickness)
     if side not in SIDES:
@@ -243,6 +272,7 @@ def plate_recipe(M: np.ndarray, Mbar3: np.ndarray, topology: KirigamiTopology, t
     faces = topology.faces
     n_faces = len(faces)
     edge_gap = _edge_gaps(gaps, topology)
+    cut_back = _edge_gaps(cut_setbacks, topology, what="cut setback")
 
     geo = _FaceGeometry(M, faces)
     geo_flat = _FaceGeometry(Mbar3, faces)
@@ -260,7 +290,7 @@ def plate_recipe(M: np.ndarray, Mbar3: np.ndarray, topology: KirigamiTopology, t
     kind = np.where(collapsed, COLLAPSED, np.where(is_fold, FOLD, CUT)).astype(np.int8)
     if seams == "mitre":
         kind[_seam_halfedges(topology, he_edge, kind, degenerate)] = SEAM
-    setback = np.where(is_fold, 0.5 * edge_gap[he_edge], 0.0)
+    setback = np.where(is_fold, 0.5 * edge_gap[he_edge], np.where(kind == CUT, cut_back[he_edge], 0.0))
 
     tilt = np.zeros((n_faces, 4))
     joined = (kind == FOLD) if joint == "mitre" else np.zeros_like(is_fold)
@@ -501,7 +531,7 @@ def _check_thickness(thickness) -> float:
     return t
 
 
-def _edge_gaps(gaps, topology: KirigamiTopology) -> np.ndarray:
+def _edge_gaps(gaps, topology: KirigamiTopology, what: str = "hinge gap") -> np.ndarray:
     n_edges = len(topology.edges)
     if gaps is None:
         return np.zeros(n_edges)
@@ -509,10 +539,10 @@ def _edge_gaps(gaps, topology: KirigamiTopology) -> np.ndarray:
     if g.ndim == 0:
         g = np.full(n_edges, float(g))
     if g.shape != (n_edges,):
-        raise DesignError(f"hinge gaps: expected one value per edge ({n_edges}), got shape {g.shape}")
+        raise DesignError(f"{what}s: expected one value per edge ({n_edges}), got shape {g.shape}")
     if not np.isfinite(g).all() or (g < 0).any():
         bad = int(np.flatnonzero(~np.isfinite(g) | (g < 0))[0])
-        raise DesignError(f"hinge gap of edge {bad} is {g[bad]!r}; expected a finite value >= 0")
+        raise DesignError(f"{what} of edge {bad} is {g[bad]!r}; expected a finite value >= 0")
     return g
 
 

@@ -471,7 +471,8 @@ def _labels(result):
 
 
 def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, side: str | None = None,
-               joint: str | None = None, seams: str = "square", labels=None, reproducible: bool = False,
+               joint: str | None = None, seams: str = "square", gaps=None, corner_relief: bool = False, labels=None,
+               reproducible: bool = False,
                check: bool = True, worst_pairs: int = 10, writer: str = "native", progress=None) -> dict:
     """Write ``folded.step`` and ``flat.step`` (and ``fused.step`` if ``fused``) into ``out_dir``.
 
@@ -483,6 +484,12 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
               hinges, "mitre" otherwise
     seams     "square" or "mitre" for the cut edges that close up in M (box corners), see
               :func:`~kirigami_fab.fabrication.thicken.thicken`
+    gaps      hinge gaps of square joints (mm, a number or one per edge); default: the material's
+              (membrane hinges), else the pivot gaps of ``square_setbacks``
+    corner_relief  with square joints, also set the square ends at box corners back as far as
+              :func:`~kirigami_fab.fabrication.thicken.square_setbacks` says they need (the
+              manifest reports that amount either way); without a membrane material the fold
+              gaps of square joints are the pivot gaps from the same function
     labels    one name per face of M (default: the sheets' labels, else "F<face>")
     progress  called as ``progress(stage: str, fraction: float)``
     check     run the interference check on the folded plates (for the manifest)
@@ -492,17 +499,21 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
     Returns the manifest entry: files, material, plate counts, skipped faces, volumes, bounds and
     the interference of the folded plates.
     """
-    from ..fabrication.thicken import thicken, interference
+    from ..fabrication.thicken import interference, square_setbacks, thicken
 
     if writer not in ("native", "occ"):
         raise DesignError(f"unknown STEP writer {writer!r}; expected native or occ")
     start = time.perf_counter()
     material, thickness = _material(material_or_thickness)
-    membrane_side, gaps = _hinges(result, material)
+    membrane_side, material_gaps = _hinges(result, material)
+    if gaps is None:
+        gaps = material_gaps
+    elif np.ndim(gaps) == 0:
+        gaps = np.full(len(result.topology.edges), float(gaps))
     if side is None:
         side = "inside" if membrane_side == "top" else "outside"
     if joint is None:
-        joint = "square" if gaps is not None else "mitre"
+        joint = "square" if material_gaps is not None else "mitre"
     if labels is None:
         labels = _labels(result)
     out = Path(out_dir)
@@ -516,8 +527,11 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
             progress(f"STEP {stage}", fraction)
 
     report("plates", 0.0)
+    needed_gaps, needed_setbacks = square_setbacks(result, thickness, side=side)
+    if joint == "square" and gaps is None:
+        gaps = needed_gaps
     model = thicken(result, thickness, side=side, joint=joint, seams=seams, gaps=gaps if joint == "square" else None,
-                    labels=labels)
+                    cut_setbacks=needed_setbacks if joint == "square" and corner_relief else None, labels=labels)
     timings = {"plates": time.perf_counter() - start}
     files = {}
     written = []
@@ -555,7 +569,10 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
         "joint": joint,
         "seams": seams,
         "membrane_side": membrane_side,
-        "max_hinge_gap": float(gaps.max()) if gaps is not None and len(gaps) else 0.0,
+        "max_hinge_gap": float(np.max(gaps)) if joint == "square" and gaps is not None and len(gaps) else 0.0,
+        "square_cut_needs": {"max_fold_gap": float(needed_gaps.max()) if len(needed_gaps) else 0.0,
+                             "max_corner_setback": float(needed_setbacks.max()) if len(needed_setbacks) else 0.0,
+                             "corner_relief_applied": bool(joint == "square" and corner_relief)},
         "plates": len(model.folded),
         "faces": int(result.topology.n_faces),
         "skipped_faces": {str(k): v for k, v in sorted(model.skipped.items())},

@@ -150,6 +150,26 @@ def test_square_plates_with_hinge_gaps(designs, model_name):
     assert half.relative > check.relative + 1e-4
 
 
+@pytest.mark.parametrize("kind", ["B", "CB"])
+def test_square_setbacks_clear_folds_and_box_corners(designs, kind):
+    """Laser-cut plates inside the boxes collide at the box corners unless those ends are set back."""
+    r = designs[kind]
+    gaps, setbacks = th.square_setbacks(r, T, side="inside")
+    # at the folds: the pivot hinge gap of the fabrication layer (no membrane), where the fold closes
+    # toward the plates (mountains, seen from +z, for plates below the sheet)
+    fold = r.topology.fold_edges
+    expected = hinge_gap(np.abs(r.fold_angles), T, 0.0, r.fold_angles < 0, "pivot")
+    np.testing.assert_allclose(gaps[fold], expected[fold], atol=1e-9)
+    assert (setbacks[fold] == 0).all() and setbacks.max() > 0.5
+    folds_only = th.thicken(r, T, side="inside", joint="square", gaps=gaps)
+    both = th.thicken(r, T, side="inside", joint="square", gaps=gaps, cut_setbacks=setbacks)
+    corners = th.interference(folds_only.folded)
+    assert corners.relative > 1e-2
+    assert all(r.topology.face_base[int(a[1:])] == r.topology.face_base[int(b[1:])] for a, b, _ in corners.worst)
+    assert th.interference(both.folded).relative < 1e-6
+    assert both.flat.volume < folds_only.flat.volume             # the relief is material cut away
+
+
 def test_flat_mitres_are_v_grooves_of_the_pivot_gap(designs):
     """Unfolded, a mitre toward the plates opens 2 t tan(rho/2) on the far side (the pivot hinge gap)."""
     r = designs["B"]

@@ -85,7 +85,7 @@ def test_bounding_boxes_match_M_and_Mbar(box, written):
 
 
 def test_flat_square_plates_volume_is_area_times_thickness(box, tmp_path):
-    entry = step.write_step(box, T, tmp_path, joint="square", check=False)
+    entry = step.write_step(box, T, tmp_path, joint="square", gaps=0.0, check=False)
     report = step.solid_report(step.read_step(tmp_path / "flat.step"))
     assert report["valid"].all()
     assert report["volumes"].sum() == pytest.approx(_areas(box.Mbar3, box.faces).sum() * T, rel=1e-9)
@@ -136,6 +136,17 @@ def test_cb_with_a_membrane_hinge_material(tmp_path):
         report = step.solid_report(step.read_step(tmp_path / f"{state}.step"))
         assert report["valid"].all() and len(report["valid"]) == r.topology.n_faces
     assert {"overlap_volume", "overlap_relative", "worst_pairs", "pairs_checked"} <= set(entry["interference"])
+
+
+def test_square_cut_with_corner_relief_has_no_interference(tmp_path):
+    r = flat_box_kirigami(4, 4, kind="CB")
+    plain = step.write_step(r, T, tmp_path / "a", side="inside", joint="square")
+    relieved = step.write_step(r, T, tmp_path / "b", side="inside", joint="square", corner_relief=True)
+    assert plain["interference"]["overlap_relative"] > 1e-2       # box corners collide
+    assert relieved["interference"]["overlap_relative"] < 1e-6
+    needs = relieved["square_cut_needs"]
+    assert needs["corner_relief_applied"] and needs["max_corner_setback"] > 0.5
+    assert relieved["max_hinge_gap"] == pytest.approx(needs["max_fold_gap"])
 
 
 def test_mitred_cb_has_no_interference(tmp_path):
