@@ -24,6 +24,9 @@ PRINCIPAL_PLANARITY = 2e-2      # conjugacy: diagonal distance / mean edge lengt
 #: order, so the planarity energy carries a large weight, fairness a larger one (Fig. 9, 15 used
 #: 1e-2) and the solve gets more iterations.
 KIND_DEFAULTS = {"C": {"w_fair": 1e-3, "w_planarity": 10.0, "iterations": 150},
+                 # half the faces stay flat, so the boxes take all the distortion: taller boxes give them
+                 # room (measured at 16x16: height 0.3 converges on 2 of 5 built-in surfaces, 0.5 on 4)
+                 "CB": {"height": 0.5, "iterations": 100},
                  # the prefit of M-bar to M turns the apex-hinged triangles of pyramids into each other
                  "PYRAMID": {"prefit_iterations": 0}}
 
@@ -185,7 +188,8 @@ def customise_blocks(topology: KirigamiTopology, unknowns, classes, base: QuadMe
     if topology.options.get("pyramid"):
         from .energies.pyramid_gaps import apex_gaps, pyramid_gap_block
 
-        nonlinear.append(pyramid_gap_block(unknowns, apex_gaps(topology)))
+        nonlinear.append(pyramid_gap_block(unknowns, apex_gaps(topology), margin=1e-3))
+        nonlinear.append(height_floor(topology, unknowns, classes, base, scale))
     if topology.options.get("hexagons"):
         nonlinear.append(hexagon_block(unknowns, hexagon_quads(topology), classes, scale, w_hexagon))
     origin = topology.options.get("cut_origin")
@@ -221,6 +225,24 @@ def customise_blocks(topology: KirigamiTopology, unknowns, classes, base: QuadMe
                                               np.asarray(base.vertex_normals)[bv], scale, w_prox),
                               name="proximity_feet"))
     return nonlinear, linear
+
+
+def height_floor(topology: KirigamiTopology, unknowns, classes, base: QuadMesh, scale: float,
+                 fraction: float = 0.02):
+    """One-sided floor on the box heights (energies.box_height), boxes on their own side."""
+    from .energies.box_height import box_height_block
+
+    is_top = topology.face_kind == TOP
+    fb = topology.face_base[is_top]
+    tops = classes[topology.faces[is_top]]
+    bases = classes[topology.base_vertex_class[base.faces[fb]]]
+    p = np.asarray(base.vertices)[base.faces[fb]]
+    normal = np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+    side = topology.options.get("box_side")
+    if side is not None:
+        normal = normal * np.asarray(side)[np.searchsorted(topology.box_faces, fb)][:, None]
+    return box_height_block(unknowns, tops, bases, normal, fraction * scale, scale)
 
 
 def top_fairness_block(topology: KirigamiTopology, unknowns, classes, base: QuadMesh, scale: float, weight: float):

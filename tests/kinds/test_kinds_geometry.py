@@ -256,3 +256,18 @@ def test_cut_sides_jacobian():
     r = block.evaluate(x).r
     assert (r > 0).any() and (r == 0).any()              # a random sheet crosses some of the lines
     _check_jacobian(block, x, unknowns.size)
+
+
+def test_box_height_floor_jacobian():
+    from kirigami_fab.solver.energies.box_height import box_height_block
+
+    rng = np.random.default_rng(6)
+    unknowns = Unknowns((("M", 12, 3),))
+    tops, bases = np.array([[0, 1, 2, 3], [4, 5, 6, 7]]), np.array([[8, 9, 10, 11], [8, 9, 10, 11]])
+    normals = rng.normal(size=(2, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    block = box_height_block(unknowns, tops, bases, normals, h_min=50.0, scale=10.0)
+    x = rng.normal(scale=5.0, size=unknowns.size)
+    assert (block.evaluate(x).r < 0).all()                # all below the floor: active
+    _check_jacobian(block, x, unknowns.size)
+    assert (box_height_block(unknowns, tops, bases, normals, h_min=-1e3, scale=10.0).evaluate(x).r == 0).all()
