@@ -68,7 +68,7 @@ def _prefit_unfolding(topology, M0, Mbar0, min_area, scale, iterations, backend,
 
 
 def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_prox: float = 1e-2,
-          w_planarity: float | None = None, iterations: int | None = None, height: float = 0.3, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
+          w_planarity: float | None = None, iterations: int | None = None, height: float | None = None, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
           penalty_decay: float = 0.3, penalty_floor: float = 1e-6, reprojection_rounds: int = 3,
           prefit_iterations: int | None = None, orientation_weight: float = 1.0, reference=None,
           backend: str = "auto", tolerances: Tolerances = DEFAULT_TOLERANCES,
@@ -93,10 +93,11 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     """
     start = time.perf_counter()
     # None: the kind's default (solver.kinds.KIND_DEFAULTS), else these B / CB values
-    w_fair, w_planarity, iterations, prefit_iterations = _kinds.kind_defaults(
-        kind, {"w_fair": 1e-4, "w_planarity": 1e-2, "iterations": 50, "prefit_iterations": 10},
+    w_fair, w_planarity, iterations, prefit_iterations, height = _kinds.kind_defaults(
+        kind, {"w_fair": 1e-4, "w_planarity": 1e-2, "iterations": 50, "prefit_iterations": 10, "height": 0.3},
         pyramid=bool(pyramid) or kind.lower() == "pyramid",
-        w_fair=w_fair, w_planarity=w_planarity, iterations=iterations, prefit_iterations=prefit_iterations)
+        w_fair=w_fair, w_planarity=w_planarity, iterations=iterations, prefit_iterations=prefit_iterations,
+        height=height)
     for name, value, low in (("w_fair", w_fair, 0.0), ("w_prox", w_prox, 0.0)):
         if not (np.isfinite(value) and value >= low):
             raise DesignError(f"{name} must be a non-negative number, got {value}")
@@ -144,7 +145,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     rep = topology.base_vertex_class
     nonlinear = [isometry_block(unknowns, topology.faces, classes, scale)]
     if w_planarity > 0:
-        nonlinear.append(planarity_block(unknowns, topology.faces, classes, scale, w_planarity))
+        nonlinear.append(planarity_block(unknowns, topology.faces, classes, scale, w_planarity, M_initial=M_class0))
     # faces of M-bar may not flip: pushed back when they lose most of their initial area
     min_area = 0.25 * np.maximum(signed_areas(Mbar0, topology.faces), 0.0)
     nonlinear.append(orientation_block(unknowns, topology.faces, min_area, scale, orientation_weight))

@@ -42,7 +42,7 @@ def test_b_converges_on_builtin_surfaces_16x16(surface):
     assert result.topology.n_faces == 5 * 256
 
 
-@pytest.mark.parametrize("surface", ["ellipsoid", "torus"])
+@pytest.mark.parametrize("surface", ["enneper", "ellipsoid", "revolution", "torus"])
 def test_cb_converges_16x16_and_holes_are_kites(surface):
     result = solve(parse_surface(f"{surface}:n=16"), "CB")
     assert_meets_issue_bounds(result)

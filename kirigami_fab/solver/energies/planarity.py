@@ -15,7 +15,10 @@ from ..unknowns import Unknowns
 
 
 def planarity_block(unknowns: Unknowns, faces: np.ndarray, vertex_class: np.ndarray, scale: float,
-                    weight: float = 1.0) -> NonlinearBlock:
+                    weight: float = 1.0, M_initial: np.ndarray | None = None) -> NonlinearBlock:
+    """``M_initial`` (classes, 3): when given, each face's row is divided by its initial
+    |d1 x d2| / s^2 (clipped to [0.01, 1]), so that the residual measures the distance of the
+    diagonals for small faces too (small box tops otherwise stay the least planar)."""
     c = vertex_class[faces]                                         # (F, 4) classes of M
     srt = np.sort(c, axis=1)
     keep = (srt[:, 1:] != srt[:, :-1]).all(axis=1)       # collapsed faces (pyramid tops) have no plane
@@ -24,6 +27,10 @@ def planarity_block(unknowns: Unknowns, faces: np.ndarray, vertex_class: np.ndar
     cols = np.concatenate([unknowns.columns("M", c[:, k]) for k in range(4)], axis=1).ravel()   # (n, 12)
     rows = np.repeat(np.arange(n), 12)
     k = np.sqrt(weight) / scale**3
+    if M_initial is not None:
+        p = M_initial[c]
+        size = np.linalg.norm(np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1]), axis=1) / scale**2
+        k = k / np.clip(size, 0.01, 1.0)
 
     def evaluate(x: np.ndarray) -> Jacobian:
         M = unknowns.view(x, "M")
@@ -31,7 +38,7 @@ def planarity_block(unknowns: Unknowns, faces: np.ndarray, vertex_class: np.ndar
         a, b, d = v2 - v0, v3 - v1, v1 - v0
         axb, bxd, dxa = np.cross(a, b), np.cross(b, d), np.cross(d, a)
         r = k * np.einsum("ij,ij->i", axb, d)
-        vals = k * np.concatenate([-bxd - axb, -dxa + axb, bxd, dxa], axis=1)
+        vals = np.concatenate([-bxd - axb, -dxa + axb, bxd, dxa], axis=1) * np.reshape(k, (-1, 1))
         return Jacobian(r, rows, cols, vals.ravel())
 
     return NonlinearBlock("planarity", n, evaluate)
