@@ -166,12 +166,15 @@ def export_sheets(result, material, out_dir, formats=("dxf", "svg", "lbrn2", "gc
             sheets_info.append({"index": sheet.index, "files": files, "parts": sheet.part_names, **est})
             if progress:
                 progress(f"sheet {sheet.index}/{len(layout.sheets)} written", 0.8 + 0.15 * sheet.index / len(layout.sheets))
+        step_entry = None
         if "step" in formats:
-            from ..io.step import write_step   # lazy: cadquery only when STEP is asked for
-            step_files = write_step(result, material, stage, **(step_options or {}))
-            names += sorted(str(Path(p).relative_to(stage)) if Path(p).is_absolute() else str(p)
-                            for p in (step_files or []))
+            from ..io.step import write_step   # lazy: OpenCascade only when STEP needs it
+            step_entry = write_step(result, material, stage, reproducible=reproducible, progress=progress,
+                                    **(step_options or {}))
+            names += sorted(str(Path(p).name) for p in step_entry["files"].values())
         manifest = make_manifest(result, layout, sheets_info, formats, reproducible)
+        if step_entry is not None:
+            manifest["step"] = step_entry
         if preview:
             render_preview(layout, stage / PREVIEW)
             names.append(PREVIEW)

@@ -115,21 +115,17 @@ def test_failure_mid_export_leaves_nothing(tmp_path, monkeypatch):
     assert sorted(p.name for p in (tmp_path / "old").iterdir()) == ["keep.txt"]
 
 
-def test_step_is_requested_lazily(tmp_path, monkeypatch):
-    import sys
-    import types
-    calls = []
-    fake = types.ModuleType("kirigami_fab.io.step")
-
-    def write_step(result, material, out_dir, **kw):
-        calls.append(out_dir)
-        p = Path(out_dir) / "kirigami.step"
-        p.write_text("ISO-10303-21;")
-        return [p]
-    fake.write_step = write_step
-    monkeypatch.setitem(sys.modules, "kirigami_fab.io.step", fake)
-    m = export_sheets(flat_box_kirigami(2, 2), "plywood1.5", tmp_path / "o", formats="svg,step", preview=False)
-    assert calls and "kirigami.step" in m["files"] and (tmp_path / "o" / "kirigami.step").is_file()
+def test_step_export_through_the_cli(tmp_path):
+    """--formats step writes folded.step and flat.step next to the sheets and records them in the manifest."""
+    out = tmp_path / "o"
+    assert main(["export", "--surface", "ellipsoid:n=4", "--material", "plywood1.5", "--out", str(out),
+                 "--formats", "svg,step", "--quiet", "--reproducible"]) == 0
+    m = json.loads((out / "manifest.json").read_text())
+    assert {"folded.step", "flat.step"} <= set(m["files"])
+    assert set(m["step"]["files"].values()) == {"folded.step", "flat.step"}
+    for name in ("folded.step", "flat.step"):
+        text = (out / name).read_text()
+        assert text.startswith("ISO-10303-21;") and text.rstrip().endswith("END-ISO-10303-21;")
 
 
 def test_real_solver_default_export(tmp_path):
