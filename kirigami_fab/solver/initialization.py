@@ -103,10 +103,13 @@ def initial_kirigami(topology: KirigamiTopology, base_faces: np.ndarray, B: np.n
     if len(on_boundary):
         quad = faces[side[on_boundary]]                    # (s_a, s_b, t_{k+1}, t_k)
         t0, t1 = quad[:, 3], quad[:, 2]
-        u3 = M[t1] - M[t0]
-        u3 /= np.maximum(np.linalg.norm(u3, axis=1, keepdims=True), 1e-300)
-        u2 = Mbar[t1] - Mbar[t0]
-        u2 /= np.maximum(np.linalg.norm(u2, axis=1, keepdims=True), 1e-300)
+        d3, d2 = M[t1] - M[t0], Mbar[t1] - Mbar[t0]
+        # a collapsed top edge (pyramid apex, s_f = 0) has no direction: take the base edge's
+        collapsed = np.linalg.norm(d3, axis=1) <= 1e-9 * np.linalg.norm(M[quad[:, 1]] - M[quad[:, 0]], axis=1)
+        d3[collapsed] = M[quad[collapsed, 1]] - M[quad[collapsed, 0]]
+        d2[collapsed] = Mbar[quad[collapsed, 1]] - Mbar[quad[collapsed, 0]]
+        u3 = d3 / np.maximum(np.linalg.norm(d3, axis=1, keepdims=True), 1e-300)
+        u2 = d2 / np.maximum(np.linalg.norm(d2, axis=1, keepdims=True), 1e-300)
         out2 = np.column_stack([u2[:, 1], -u2[:, 0]])      # right of t_k -> t_{k+1}: away from the top
         for foot in (quad[:, 0], quad[:, 1]):
             rel = M[foot] - M[t0]

@@ -50,7 +50,10 @@ def flipped_faces(Mbar: np.ndarray, faces: np.ndarray, zero: float) -> np.ndarra
     b = np.roll(p, 1, axis=1) - p
     corner = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]      # > 0 at a convex corner of a CCW face
     area = quad_signed_areas(Mbar, faces)
-    collapsed = (np.roll(faces, -1, axis=1) == faces).any(axis=1) & (np.abs(area) <= zero)
+    # a face shrunk to a point or a segment (pyramid top, by shared indices or by coinciding corners)
+    extent = np.abs(a).max(axis=(1, 2))
+    collapsed = (((np.roll(faces, -1, axis=1) == faces).any(axis=1) | (extent**2 <= zero))
+                 & (np.abs(area) <= zero))
     return ~collapsed & ((area <= zero) | ((corner < -zero).sum(axis=1) >= 2))
 
 

@@ -128,3 +128,16 @@ def test_non_convergence_is_reported():
 def test_bad_parameters(kwargs, fragment):
     with pytest.raises(DesignError, match=fragment):
         solve(flat_grid(2, 2), "B", **kwargs)
+
+
+@pytest.mark.parametrize("kind", ["B", "CB"])
+@pytest.mark.parametrize("sf", [0.0, 0.5, 1.0])
+def test_initialisation_is_exact_on_a_flat_grid(kind, sf):
+    """The regular unfolding of Fig. 13 fitted to a uniformly expanded B-bar: M and M-bar congruent
+    face by face, boundary flaps included, also for pyramids (s_f = 0, collapsed tops)."""
+    exact = flat_box_kirigami(4, 3, kind, sf=sf)
+    f = exact.faces
+    for a, b in [(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)]:
+        np.testing.assert_allclose(np.linalg.norm(exact.M[f[:, a]] - exact.M[f[:, b]], axis=1),
+                                   np.linalg.norm(exact.Mbar[f[:, a]] - exact.Mbar[f[:, b]], axis=1), atol=1e-9)
+    assert not flipped_faces(np.asarray(exact.Mbar), f, 1e-9).any()
