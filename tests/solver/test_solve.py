@@ -141,3 +141,17 @@ def test_initialisation_is_exact_on_a_flat_grid(kind, sf):
         np.testing.assert_allclose(np.linalg.norm(exact.M[f[:, a]] - exact.M[f[:, b]], axis=1),
                                    np.linalg.norm(exact.Mbar[f[:, a]] - exact.Mbar[f[:, b]], axis=1), atol=1e-9)
     assert not flipped_faces(np.asarray(exact.Mbar), f, 1e-9).any()
+
+
+def test_cb_on_the_heightfield_through_a_principal_base_mesh():
+    """The plain height-field grid is not a conjugate net, so its CB (half the faces planar on the
+    surface) does not converge; remeshed along principal directions it does."""
+    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.mesh.trisurface import TriSurface
+
+    surface = parse_surface("heightfield:n=16")
+    vertices, triangles = surface.reference_triangles(refine=4, margin=0.0)
+    base = generate_base_mesh(TriSurface(vertices, triangles), field="principal", faces=256,
+                              boundary="rectangle").mesh
+    result = solve(base, "CB", reference=(vertices, triangles))
+    assert_meets_issue_bounds(result)
