@@ -10,7 +10,6 @@ class Tolerances:
     surface_err_max: float = 5e-3  # base vertex distance to reference / bbox diagonal
     min_box_height: float = 1e-3  # box height / mean edge length: boxes must stand up
     zero_area: float = 1e-12     # relative face area below which a face is degenerate
-    merge: float = 1e-9
 
 
 DEFAULT_TOLERANCES = Tolerances()

@@ -10,8 +10,9 @@ import numpy as np
 from ..mesh.quadmesh import QuadMesh
 from .arap import arap, singular_values
 from .energies.expansion import eta_floor_block, eta_target_block, expansion_block
-from .initialization import expansion_for_height
+from .energies.orientation import signed_areas
 from .energies.orthogonality import orthogonality_block
+from .initialization import expansion_for_height
 from .lm import LeastSquaresProblem, levenberg_marquardt
 from .unknowns import Unknowns
 
@@ -24,12 +25,6 @@ class Correspondence:
     iterations: int
     residual: float        # max |constraint| / mean edge length
     seconds: float
-
-
-def signed_quad_areas(points2: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    p = points2[faces]
-    x, y = p[..., 0], p[..., 1]
-    return 0.5 * (x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y).sum(axis=1)
 
 
 def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *, height: float = 0.3,
@@ -47,7 +42,7 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     # both diagonal splits of every quad: the flattening does not prefer one diagonal
     triangles = np.concatenate([base.triangles(), faces[:, [0, 1, 3]], faces[:, [1, 2, 3]]])
     flat_map = arap(V, triangles)
-    if signed_quad_areas(flat_map, faces).sum() < 0:
+    if signed_areas(flat_map, faces).sum() < 0:
         flat_map[:, 0] *= -1                       # M-bar faces must run counter-clockwise
     has_box = np.zeros(base.n_faces, dtype=bool)
     has_box[box_faces] = True

@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..mesh.proximity import as_proximity
+from .energies.orientation import signed_areas
 from ..result import Metrics
 from ..tolerances import Tolerances
 from ..topology.model import TOP, KirigamiTopology
@@ -34,12 +35,6 @@ def face_planarity(M: np.ndarray, faces: np.ndarray, mean_edge: float) -> np.nda
     return np.where(parallel, np.where(d1n > 0, line, 0.0), skew) / mean_edge
 
 
-def quad_signed_areas(Mbar: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    p = Mbar[faces]
-    x, y = p[..., 0], p[..., 1]
-    return 0.5 * (x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y).sum(axis=1)
-
-
 def flipped_faces(Mbar: np.ndarray, faces: np.ndarray, zero: float) -> np.ndarray:
     """(F,) bool: face of M-bar clockwise or self-intersecting (two reflex corners: a bow-tie).
 
@@ -49,7 +44,7 @@ def flipped_faces(Mbar: np.ndarray, faces: np.ndarray, zero: float) -> np.ndarra
     a = np.roll(p, -1, axis=1) - p
     b = np.roll(p, 1, axis=1) - p
     corner = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]      # > 0 at a convex corner of a CCW face
-    area = quad_signed_areas(Mbar, faces)
+    area = signed_areas(Mbar, faces)
     # a face shrunk to a point or a segment (pyramid top, by shared indices or by coinciding corners)
     extent = np.abs(a).max(axis=(1, 2))
     collapsed = (((np.roll(faces, -1, axis=1) == faces).any(axis=1) | (extent**2 <= zero))
