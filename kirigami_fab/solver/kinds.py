@@ -189,6 +189,8 @@ def customise_blocks(topology: KirigamiTopology, unknowns, classes, base: QuadMe
         from .energies.pyramid_gaps import apex_gaps, pyramid_gap_block
 
         nonlinear.append(pyramid_gap_block(unknowns, apex_gaps(topology), margin=1e-3))
+    if len(topology.box_faces):
+        # inactive while boxes stand upright; catches a box passing through its base
         nonlinear.append(height_floor(topology, unknowns, classes, base, scale))
     if topology.options.get("hexagons"):
         nonlinear.append(hexagon_block(unknowns, hexagon_quads(topology), classes, scale, w_hexagon))
