@@ -67,7 +67,8 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
                               face_eta, scale),
               orthogonality_block(unknowns, base.edges, base.edge_faces, scale)]
     # boxes keep at least a tenth of the wished expansion (a box of zero height is no box)
-    blocks.append(eta_floor_block(unknowns, (0.02 if minimal_height else 0.1) * target_eta2, scale))
+    floor = (0.02 if minimal_height else 0.1) * target_eta2
+    blocks.append(eta_floor_block(unknowns, floor, scale))
     linear = [eta_target_block(unknowns, 0.0 * target_eta2 if minimal_height else target_eta2, scale, target_weight)]
     problem = LeastSquaresProblem(unknowns.size, blocks, linear)
     x0 = unknowns.pack(Bbar=Bbar0, Cbar=Cbar0, eta2=eta2_0)
@@ -76,7 +77,8 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
                                  relative_decrease_tol=1e-3)
     Bbar = unknowns.view(result.x, "Bbar").copy()
     eta2 = np.zeros(base.n_faces)
-    eta2[box_faces] = np.maximum(unknowns.view(result.x, "eta2")[:, 0], 0.0)
+    # the floor is a penalty; a box must not start with zero height (it may pass through its base)
+    eta2[box_faces] = np.maximum(unknowns.view(result.x, "eta2")[:, 0], floor)
     r = blocks[0].evaluate(result.x).r
     return Correspondence(Bbar=Bbar, Cbar=unknowns.view(result.x, "Cbar").copy(), eta2=eta2,
                           iterations=result.iterations, residual=float(np.abs(r).max()),
