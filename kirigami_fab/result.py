@@ -18,7 +18,7 @@ class Metrics:
     l_err: float             # ||L_bar - L|| / ||L|| over the edges of M
     planarity_max: float     # distance between the diagonals / mean edge length
     planarity_avg: float
-    surface_err_max: float   # base vertices' distance to the reference / bbox diagonal
+    surface_err_max: float   # base vertices' distance to the reference / its (principal-axes) bbox diagonal
     surface_err_avg: float
     closure_max: float       # max closing-pair distance / mean edge length
     flipped_faces: int       # faces of M-bar with non-positive orientation

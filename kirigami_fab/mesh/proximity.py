@@ -1,6 +1,7 @@
-"""Closest points on a triangle mesh: candidate triangles by the nearest centroids (cKDTree), then the
-exact point-triangle distance to each, vectorised. Exact whenever the true closest triangle is
-among the candidates, which holds on smooth meshes for points near the surface (the use here)."""
+"""Closest points on a triangle mesh, exact: a first guess from the triangles with the nearest
+centroids (cKDTree), then every triangle whose centroid lies within (that distance + the largest
+centroid-to-corner radius) -- no other triangle can hold a closer point -- with the exact
+point-triangle distance, vectorised."""
 from __future__ import annotations
 
 from functools import cached_property
@@ -29,21 +30,48 @@ class TriangleProximity:
         return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
 
     @cached_property
+    def _radius(self) -> float:
+        p = self.vertices[self.triangles]
+        return float(np.linalg.norm(p - p.mean(axis=1, keepdims=True), axis=2).max())
+
+    @cached_property
     def bbox_diagonal(self) -> float:
-        return float(np.linalg.norm(self.vertices.max(axis=0) - self.vertices.min(axis=0)))
+        """Diagonal of the bounding box along the principal axes: the size Pr-Err is relative to.
+
+        An axis-aligned box would change with the design's placement, and so would Pr-Err.
+        """
+        centred = self.vertices - self.vertices.mean(axis=0)
+        axes = np.linalg.svd(centred, full_matrices=False)[2]
+        local = centred @ axes.T
+        return float(np.linalg.norm(local.max(axis=0) - local.min(axis=0)))
+
+    def _nearest_of(self, q, cand):
+        T = self.vertices[self.triangles[cand]]
+        best = _closest_on_triangles(q, T[..., 0, :], T[..., 1, :], T[..., 2, :])
+        return best, np.linalg.norm(best - q, axis=-1)
 
     def closest(self, points):
         """(feet (k, 3), distances (k,), triangle index (k,))."""
         q = np.asarray(points, dtype=np.float64).reshape(-1, 3)
         _, cand = self._tree.query(q, k=self._k)
         cand = np.asarray(cand).reshape(len(q), -1)
-        T = self.vertices[self.triangles[cand]]                      # (k, c, 3, 3)
-        P = q[:, None, :]
-        best = _closest_on_triangles(P, T[:, :, 0], T[:, :, 1], T[:, :, 2])
-        d = np.linalg.norm(best - P, axis=2)
+        best, d = self._nearest_of(q[:, None, :], cand)
         pick = np.argmin(d, axis=1)
         rows = np.arange(len(q))
-        return best[rows, pick], d[rows, pick], cand[rows, pick]
+        foot, dist, tri = best[rows, pick], d[rows, pick], cand[rows, pick]
+        # exactness: any closer triangle has its centroid within dist + radius
+        balls = self._tree.query_ball_point(q, dist + self._radius + 1e-12 * self.bbox_diagonal)
+        counts = np.array([len(b) for b in balls])
+        if counts.sum():
+            owner = np.repeat(rows, counts)
+            flat = np.concatenate([np.asarray(b, dtype=np.int64) for b in balls if len(b)])
+            fb, fd = self._nearest_of(q[owner], flat)
+            order = np.lexsort((fd, owner))                            # per point, nearest first
+            first = order[np.r_[True, owner[order][1:] != owner[order][:-1]]]
+            better = fd[first] < dist[owner[first]]
+            who = owner[first][better]
+            foot[who], dist[who], tri[who] = fb[first][better], fd[first][better], flat[first][better]
+        return foot, dist, tri
 
 
 def as_proximity(reference) -> TriangleProximity:

@@ -17,7 +17,7 @@ class FixedPatternAssembly:
         n = problem.n
         self.n = n
         self.problem = problem
-        cols, structure_rows, offset = [], [], 0
+        cols, structure_cols, structure_rows, offset = [], [], [], 0
         self.k = []
         for block, jac in zip(problem.nonlinear, jacobians):
             k = len(jac.vals) // block.n_rows if block.n_rows else 0
@@ -25,9 +25,11 @@ class FixedPatternAssembly:
                 raise RuntimeError(f"block {block.name!r}: rows must be repeat(arange(n), k)")
             self.k.append(k)
             cols.append(jac.cols.reshape(block.n_rows, k) if block.n_rows else np.zeros((0, 0), np.int64))
-            structure_rows.append(jac.rows + offset)
-            offset += block.n_rows
-        flat_cols = np.concatenate([c.ravel() for c in cols]) if cols else np.zeros(0, np.int64)
+            if not block.lagged:             # lagged blocks add only diagonal entries (always present)
+                structure_cols.append(jac.cols)
+                structure_rows.append(jac.rows + offset)
+                offset += block.n_rows
+        flat_cols = np.concatenate(structure_cols) if structure_cols else np.zeros(0, np.int64)
         flat_rows = np.concatenate(structure_rows) if structure_rows else np.zeros(0, np.int64)
         S = sp.csr_matrix((np.ones(len(flat_cols)), (flat_rows, flat_cols)), shape=(offset, n))
         pattern = (S.T @ S).tocsc() + abs(problem.AtA) + sp.identity(n, format="csc")
@@ -39,8 +41,10 @@ class FixedPatternAssembly:
         self._keys = col_of * n + lower.indices.astype(np.int64)
         self.diagonal = self._lookup(np.arange(n), np.arange(n))
         slots, factors, self._pairs = [], [], []
-        for c, k in zip(cols, self.k):
+        for c, k, block in zip(cols, self.k, problem.nonlinear):
             a, b = np.triu_indices(k)
+            if block.lagged:
+                a, b = np.arange(k), np.arange(k)
             self._pairs.append((a, b))
             ca, cb = c[:, a], c[:, b]
             slots.append(self._lookup(np.maximum(ca, cb), np.minimum(ca, cb)).ravel())

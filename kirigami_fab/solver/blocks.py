@@ -24,6 +24,9 @@ class NonlinearBlock:
     name: str
     n_rows: int
     evaluate: Callable[[np.ndarray], Jacobian]   # x -> residuals and Jacobian triplets
+    # lagged: the block enters residual and gradient exactly but the normal matrix by its diagonal
+    # only -- for one-sided guards that are inactive at the solution and would add fill to the factor
+    lagged: bool = False
 
 
 @dataclass(frozen=True, eq=False)

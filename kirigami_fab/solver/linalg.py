@@ -10,6 +10,28 @@ import scipy.sparse.linalg as spla
 from ..errors import SolverError
 
 
+def nested_dissection(lower: sp.csc_matrix) -> np.ndarray | None:
+    """METIS nested-dissection fill-reducing ordering of a symmetric pattern (None without pymetis).
+
+    Measured on our normal matrices (B kirigami, torus): CHOLMOD's numeric factorisation drops from
+    0.21 s (AMD) to 0.09 s at |V_M| = 10k and from 2.40 s to 0.67 s at 50k; METIS itself takes
+    0.25 s / 1.5 s once per problem.
+    """
+    try:
+        import pymetis
+    except ImportError:
+        return None
+    structure = lower.copy()
+    structure.data = np.ones_like(structure.data)      # the pattern's values may all be 0
+    graph = (structure + structure.T).tocsr()
+    graph.setdiag(0)
+    graph.eliminate_zeros()
+    graph.sort_indices()
+    adjacency = pymetis.CSRAdjacency(adj_starts=graph.indptr.astype(np.int64), adjacent=graph.indices.astype(np.int64))
+    perm, _ = pymetis.nested_dissection(adjacency=adjacency)   # perm[k]: the original row eliminated k-th
+    return np.asarray(perm, dtype=np.int64)
+
+
 class CholmodSolver:
     """CHOLMOD (cvxopt) on the lower triangle of a fixed pattern; symbolic analysis reused.
 
@@ -31,7 +53,12 @@ class CholmodSolver:
         if self._A.V.size[0] != pattern.nnz:
             raise RuntimeError("cvxopt merged entries of the pattern")
         cvxopt.cholmod.options["supernodal"] = 2
-        self._factor = cvxopt.cholmod.symbolic(self._A, uplo="L")
+        order = nested_dissection(pattern)
+        if order is None:   # cvxopt's CHOLMOD has AMD only
+            self._factor = cvxopt.cholmod.symbolic(self._A, uplo="L")
+        else:
+            self._factor = cvxopt.cholmod.symbolic(self._A, p=cvxopt.matrix([int(v) for v in order]), uplo="L")
+        self.ordering = "metis" if order is not None else "amd"
 
     def factor(self, data: np.ndarray) -> None:
         # same pattern, column-major order as the CSC data: assigning V changes only the values

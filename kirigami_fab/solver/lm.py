@@ -34,8 +34,15 @@ class LMResult:
 class LeastSquaresProblem:
     """Sum of squares of nonlinear and linear residual blocks over one unknown vector."""
 
-    def __init__(self, n_unknowns: int, nonlinear: Sequence[NonlinearBlock], linear: Sequence[LinearBlock]):
+    def __init__(self, n_unknowns: int, nonlinear: Sequence[NonlinearBlock], linear: Sequence[LinearBlock],
+                 lag_regularisers: bool = False):
+        """``lag_regularisers``: the decaying linear blocks (fairness) enter residual and gradient
+        exactly but the normal matrix only by their diagonal. Their couplings (a B-bar vertex is the
+        mean of all its copies) triple the Cholesky factor's fill for a term whose weight goes to 0:
+        measured on B at |V_M| = 50k, LM 36.5 s -> 12.2 s at equal errors. The approximate Hessian
+        costs CB on Enneper's surface its convergence, so CB keeps the exact one."""
         self.n = n_unknowns
+        self.lag_regularisers = lag_regularisers
         self.nonlinear = list(nonlinear)
         self.n_nonlinear_rows = sum(b.n_rows for b in self.nonlinear)
         self.linear_factor = 1.0   # scales the decaying linear blocks (penalty continuation)
@@ -57,9 +64,11 @@ class LeastSquaresProblem:
             self._decays = np.zeros(0, dtype=bool)
         self._A_fixed = sp.diags((~self._decays).astype(float)) @ self.A
         self._A_decay = sp.diags(self._decays.astype(float)) @ self.A
-        self.AtA = (self.A.T @ self.A).tocsc()
         self._AtA_fixed = (self._A_fixed.T @ self._A_fixed).tocsc()
         self._AtA_decay = (self._A_decay.T @ self._A_decay).tocsc()
+        if self.lag_regularisers:
+            self._AtA_decay = sp.diags(self._AtA_decay.diagonal(), format="csc")
+        self.AtA = (self._AtA_fixed + self._AtA_decay).tocsc()
 
     @property
     def _row_factor(self):

@@ -71,6 +71,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
           w_planarity: float | None = None, iterations: int | None = None, height: float | None = None, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
           penalty_decay: float = 0.3, penalty_floor: float = 1e-6, reprojection_rounds: int = 3,
           prefit_iterations: int | None = None, orientation_weight: float = 1.0, reference=None,
+          lag_regularisers: bool | None = None,
           backend: str = "auto", tolerances: Tolerances = DEFAULT_TOLERANCES,
           progress: ProgressCallback | None = None, pyramid: bool = False, hexagons: bool = False, cuts=None,
           proximity: str = "plane", collisions: bool = True) -> KirigamiResult:
@@ -93,11 +94,12 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     """
     start = time.perf_counter()
     # None: the kind's default (solver.kinds.KIND_DEFAULTS), else these B / CB values
-    w_fair, w_planarity, iterations, prefit_iterations, height = _kinds.kind_defaults(
-        kind, {"w_fair": 1e-4, "w_planarity": 1e-2, "iterations": 50, "prefit_iterations": 10, "height": 0.3},
+    w_fair, w_planarity, iterations, prefit_iterations, height, lag_regularisers = _kinds.kind_defaults(
+        kind, {"w_fair": 1e-4, "w_planarity": 1e-2, "iterations": 50, "prefit_iterations": 10, "height": 0.3,
+               "lag_regularisers": True},
         pyramid=bool(pyramid) or kind.lower() == "pyramid",
         w_fair=w_fair, w_planarity=w_planarity, iterations=iterations, prefit_iterations=prefit_iterations,
-        height=height)
+        height=height, lag_regularisers=lag_regularisers)
     for name, value, low in (("w_fair", w_fair, 0.0), ("w_prox", w_prox, 0.0)):
         if not (np.isfinite(value) and value >= low):
             raise DesignError(f"{name} must be a non-negative number, got {value}")
@@ -163,7 +165,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     nonlinear, linear = _kinds.customise_blocks(topology, unknowns, classes, base, scale, nonlinear, linear,
                                                 w_fair=w_fair, w_prox=w_prox, reference_object=reference_object,
                                                 original_base=original_base)
-    problem = LeastSquaresProblem(unknowns.size, nonlinear, linear)
+    problem = LeastSquaresProblem(unknowns.size, nonlinear, linear, lag_regularisers=lag_regularisers)
     reference = as_proximity(reference)          # closest-point tree built once for the whole solve
     reference_diagonal = reference.bbox_diagonal
     if prefit_iterations > 0:

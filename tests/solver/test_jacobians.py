@@ -181,3 +181,25 @@ def test_unfolding_fit(base, rng):
     M = rng.normal(scale=10.0, size=(topology.n_vertices, 3))
     check(unfolding_fit_block(unknowns, topology.faces, M, base.mean_edge_length),
           rng.normal(scale=10.0, size=unknowns.size), unknowns.size)
+
+
+def test_lagged_blocks_enter_the_normal_matrix_by_their_diagonal(base, rng):
+    from dataclasses import replace
+
+    from kirigami_fab.solver.assembly import FixedPatternAssembly
+    from kirigami_fab.solver.lm import LeastSquaresProblem
+
+    topology = build_topology(base, "B")
+    classes = topology.closing_classes
+    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    block = isometry_block(unknowns, topology.faces, classes, base.mean_edge_length)
+    x = rng.normal(scale=10.0, size=unknowns.size)
+    full = LeastSquaresProblem(unknowns.size, [block], [])
+    lagged = LeastSquaresProblem(unknowns.size, [replace(block, lagged=True)], [])
+    jac, r, r_lin = full.evaluate_blocks(x)
+    a_full = FixedPatternAssembly(full, jac)
+    a_lag = FixedPatternAssembly(lagged, jac)
+    assert a_lag.pattern.nnz == unknowns.size                      # the diagonal only
+    np.testing.assert_allclose(a_lag.normal_matrix(jac)[a_lag.diagonal], a_full.normal_matrix(jac)[a_full.diagonal])
+    np.testing.assert_allclose(a_lag.gradient(jac, [j.r for j in jac], r_lin),
+                               a_full.gradient(jac, [j.r for j in jac], r_lin))

@@ -31,4 +31,5 @@ def box_height_block(unknowns: Unknowns, tops: np.ndarray, bases: np.ndarray, no
         return Jacobian(w * np.where(active, h - h_min, 0.0), rows, cols.ravel(),
                         (grad * (w * active)[:, None]).ravel())
 
-    return NonlinearBlock("box_height", b, evaluate)
+    # lagged: inactive on upright boxes, and its top-to-base couplings would add fill to the factor
+    return NonlinearBlock("box_height", b, evaluate, lagged=True)
