@@ -23,7 +23,7 @@ PRINCIPAL_PLANARITY = 2e-2      # conjugacy: diagonal distance / mean edge lengt
 #: are far more constrained (paper 3.2.2): isometry alone enforces planarity only to second
 #: order, so the planarity energy carries a large weight, fairness a larger one (Fig. 9, 15 used
 #: 1e-2) and the solve gets more iterations.
-KIND_DEFAULTS = {"C": {"w_fair": 1e-3, "w_planarity": 10.0, "iterations": 150, "lag_regularisers": False},
+KIND_DEFAULTS = {"C": {"w_fair": 1e-3, "w_planarity": 10.0, "iterations": 300, "lag_regularisers": False},
                  # half the faces stay flat, so the boxes take all the distortion: taller boxes give them
                  # room (measured at 16x16: height 0.3 converges on 2 of 5 built-in surfaces, 0.5 on 4)
                  # CB needs the exact Hessian of the fairness term (solver.lm.LeastSquaresProblem)
