@@ -28,7 +28,7 @@ def add_design_arguments(parser) -> None:
                         help="box height / mean edge length (default 0.3; CB 0.5)")
     parser.add_argument("--minimal-height", action="store_true", help="boxes as low as the surface allows (Fig. 15)")
     parser.add_argument("--wfair", type=float, default=None, help="fairness weight w_fair (default 1e-4; C: 1e-3)")
-    parser.add_argument("--iterations", type=int, default=None, help="maximum LM iterations (default 50; C: 150)")
+    parser.add_argument("--iterations", type=int, default=None, help="maximum LM iterations (default 50; C: 300)")
     parser.add_argument("--backend", default="auto", choices=["auto", "cholmod", "superlu"],
                         help="sparse linear solver (default: CHOLMOD if installed)")
     parser.add_argument("--quiet", action="store_true", help="no progress display")
