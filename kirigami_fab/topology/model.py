@@ -103,32 +103,65 @@ class KirigamiTopology:
     def boundary_loops(self) -> tuple[np.ndarray, ...]:
         """Closed loops of M-bar's boundary, each (k,) vertex indices in halfedge order.
 
-        Hole loops run clockwise and the outline counter-clockwise in M-bar (faces are CCW).
+        Hole loops run clockwise and the outline counter-clockwise in M-bar (faces are CCW). The
+        successor of a boundary halfedge a -> b is found by turning around b through the faces
+        (not by any boundary edge leaving b), so loops that touch at a vertex (pyramid apexes)
+        stay apart.
         """
         f = self.faces
-        he = np.stack([f, np.roll(f, -1, axis=1)], axis=2).reshape(-1, 2)
-        he = he[he[:, 0] != he[:, 1]]
+        F = len(f)
+        start, end = f, np.roll(f, -1, axis=1)
+        valid = start != end                                        # collapsed edges are no halfedges
+        # next halfedge within the face: the following corner whose edge is not collapsed
+        nxt = np.full((F, 4), -1, dtype=np.int64)
+        for offset in (3, 2, 1):                                    # the nearest valid one wins
+            k2 = (np.arange(4) + offset) % 4
+            nxt = np.where(valid[:, k2], k2[None, :], nxt)
+        ids = np.arange(F * 4).reshape(F, 4)
+        next_he = np.where(valid, ids - np.arange(4) + nxt, -1).ravel()
+        a, b = start.ravel(), end.ravel()
         n = self.n_vertices
-        keys = he[:, 0] * n + he[:, 1]
-        twin_keys = he[:, 1] * n + he[:, 0]
-        boundary = he[~np.isin(keys, twin_keys)]
-        succ = {}
-        for a, b in boundary:
-            succ.setdefault(int(a), []).append(int(b))
+        keys = a * n + b
+        order = np.argsort(keys)
+        sorted_keys = keys[order]
+
+        def twin(h):
+            q = b[h] * n + a[h]
+            pos = np.minimum(np.searchsorted(sorted_keys, q), len(sorted_keys) - 1)
+            return np.where(sorted_keys[pos] == q, order[pos], -1)
+
+        halfedges = np.flatnonzero(valid.ravel())
+        boundary = halfedges[twin(halfedges) < 0]
+        # turn around the end vertex until the next boundary halfedge
+        succ = next_he[boundary]
+        t = twin(succ)
+        while (t >= 0).any():
+            succ = np.where(t >= 0, next_he[np.maximum(t, 0)], succ)
+            t = np.where(t >= 0, twin(succ), -1)
+        # at a pinch vertex (a pyramid apex, where several holes touch) the fan can lead to the
+        # wrong hole: a hole's loop keeps to the copies of one base vertex, so take the boundary
+        # halfedge leaving that vertex whose end copies the same base vertex as our start
+        bv = self.base_vertex
+        wrong = (bv[a[boundary]] >= 0) & (bv[b[succ]] >= 0) & (bv[b[succ]] != bv[a[boundary]])
+        if wrong.any():
+            leaving: dict[int, list[int]] = {}
+            for h in boundary.tolist():
+                leaving.setdefault(int(a[h]), []).append(h)
+            for i in np.flatnonzero(wrong):
+                match = [c for c in leaving[int(b[boundary[i]])] if bv[b[c]] == bv[a[boundary[i]]]]
+                if match:
+                    succ[i] = match[0]
+        successor = dict(zip(boundary.tolist(), succ.tolist()))
         loops, seen = [], set()
-        for start in sorted(succ):
-            for first in succ[start]:
-                if (start, first) in seen:
-                    continue
-                loop, a, b = [start], start, first
-                while True:
-                    seen.add((a, b))
-                    if b == start:
-                        break
-                    loop.append(b)
-                    options = [c for c in succ[b] if (b, c) not in seen]
-                    a, b = b, options[0]
-                loops.append(np.array(loop, dtype=np.int64))
+        for h0 in boundary.tolist():
+            if h0 in seen:
+                continue
+            loop, h = [], h0
+            while h not in seen:
+                seen.add(h)
+                loop.append(int(a[h]))
+                h = successor[h]
+            loops.append(np.array(loop, dtype=np.int64))
         return tuple(frozen_array(x) for x in loops)
 
     @cached_property

@@ -96,3 +96,14 @@ def test_cb_refuses_a_mesh_that_is_not_two_colourable():
 def test_unknown_type():
     with pytest.raises(DesignError, match="unknown kirigami type 'X'"):
         build_topology(flat_grid(2, 2), "X")
+
+
+@pytest.mark.parametrize("kind, sides", [("B", 8), ("pyramid", 8), ("CB", 4)])
+def test_holes_stay_apart_where_they_touch(kind, sides):
+    """Pyramid apexes are pinch points of M-bar where four holes meet: each hole is still its own loop."""
+    topology = build_topology(flat_grid(4, 4), kind)
+    assert len(topology.holes) == 9 and len(topology.outlines) == 1
+    assert all(len(h) == sides for h in topology.holes)
+    for hole, v in zip(topology.holes, topology.hole_base_vertex):
+        copies = topology.base_vertex[hole]
+        assert set(copies[copies >= 0]) == {v}
