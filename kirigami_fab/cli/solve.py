@@ -85,9 +85,9 @@ class Progress:
         if self.quiet:
             return
         if self.tty:
-            sys.stderr.write(f"\r{stage}: iteration {iteration:3d}  cost {cost:.3e}   ")
             if stage != self.stage and self.stage is not None:
-                pass
+                sys.stderr.write("\n")            # keep the last line of the previous stage
+            sys.stderr.write(f"\r{stage}: iteration {iteration:3d}  cost {cost:.3e}   ")
         elif stage != self.stage or iteration % 5 == 0:
             sys.stderr.write(f"{stage}: iteration {iteration} cost {cost:.3e}\n")
         self.stage = stage
