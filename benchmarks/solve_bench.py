@@ -37,7 +37,6 @@ def scipy_reference(surface: str, n: int, kind: str):
     base = parse_surface(f"{surface}:n={n}").base_mesh()
     topology = build_topology(base, kind)
     sf = np.full(base.n_faces, 0.5)
-    start = time.perf_counter()
     corr = base_correspondence(base, topology.box_faces, sf)
     M0, Mbar0 = initial_kirigami(topology, base.faces, np.asarray(base.vertices), corr.Bbar, corr.eta2, sf)
     classes = topology.closing_classes

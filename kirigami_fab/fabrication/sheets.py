@@ -18,12 +18,12 @@ from shapely.geometry import Polygon
 from .._arrays import frozen_array
 from . import folds as _folds
 from .hinges import choose_membrane_side, hinge_gap, slot_polygons
-from .kerf import dilate, shorten, swallowed_edges
+from .kerf import dilate, swallowed_edges
 from .labels import Label, face_label_texts, fit_heights, text_size
 from .layout import nest, rect_of, split_to_fit
 from .loops import face_halfedges, material_polygon, polygon_rings
 from .materials import Material
-from .operations import CUT_ORDER, Operation
+from .operations import Operation
 from .perforation import perforate
 
 REFERENCE_STRIP = 12.0   # mm reserved at the bottom of every sheet for the reference bar

@@ -24,9 +24,6 @@ def _fixed_metadata(on: bool):
 
 
 def render_dxf(sheet, *, reproducible: bool = False, version: str = "R2010") -> bytes:
-    import ezdxf
-    from ezdxf import units
-
     with _fixed_metadata(reproducible):   # also read when the document is created (its meta data)
         return _render(sheet, version)
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from xml.sax.saxutils import quoteattr
 
-from ..fabrication.operations import CUT_ORDER, OPERATIONS, Operation
+from ..fabrication.operations import CUT_ORDER, OPERATIONS
 
 
 def _num(v: float) -> str:

@@ -54,7 +54,6 @@ def extract_quads(uv: np.ndarray, triangles: np.ndarray, points3d: np.ndarray, *
     ``boundary``: "lattice" keeps every full cell (a staircase boundary along the surface's
     edge); "rectangle" keeps the largest rectangle of cells (a structured grid, 4 corners).
     """
-    from scipy import ndimage
 
     ij, xyz, _ = locate_lattice(uv, triangles, points3d, offset)
     if len(ij) == 0:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import DesignError
-from ..mesh.combinatorics import face_two_colouring, halfedge_lookup
+from ..mesh.combinatorics import face_two_colouring
 from ..mesh.quadmesh import QuadMesh
 from .model import FLAT, SIDE, TOP, KirigamiTopology
 
@@ -106,7 +106,6 @@ def _box_topology(base: QuadMesh, kind: str, has_box: np.ndarray) -> KirigamiTop
     side_edge = np.concatenate([np.full((nb, 1), -1), corner_edge[box]], axis=1).reshape(-1)
     face_base_edge = np.concatenate([side_edge, np.full(flat.sum(), -1)])
 
-    n_vertices = n_slot_vertices + 4 * nb
     base_vertex = np.concatenate([base_vertex_of_slotv, np.full(4 * nb, -1)])
     top_face = np.concatenate([np.full(n_slot_vertices, -1), np.repeat(box, 4)])
     top_corner = np.concatenate([np.full(n_slot_vertices, -1), np.tile(np.arange(4), nb)])

@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import DesignError
 from ..mesh.combinatorics import face_two_colouring
 from ..mesh.quadmesh import QuadMesh
-from .model import SIDE, TOP, KirigamiTopology
+from .model import KirigamiTopology
 
 #: kind -> (underlying topology, short description)
 EXTRA_KINDS = {

@@ -28,7 +28,7 @@ def main():
     import FreeCAD
     import FreeCADGui as Gui
     import numpy as np
-    from PySide import QtCore, QtGui
+    from PySide import QtGui
 
     os.makedirs(OUT, exist_ok=True)
     os.makedirs(os.path.dirname(os.path.abspath(SCREENSHOT)), exist_ok=True)

@@ -3,7 +3,7 @@ invariance under rigid motions, and a verification that can fail."""
 import numpy as np
 import pytest
 
-from kirigami_fab import DesignError, QuadMesh, Tolerances, parse_surface, solve
+from kirigami_fab import DesignError, QuadMesh, parse_surface, solve
 from kirigami_fab import DEFAULT_TOLERANCES
 from kirigami_fab.solver.verify import flipped_faces, overlapping_pairs, verify
 from kirigami_fab.testing import flat_box_kirigami, flat_grid

@@ -31,7 +31,6 @@ def hole_centre_operator(base_vertex: np.ndarray, n_base: int) -> sp.csr_matrix:
 def _component_matrix(op: sp.csr_matrix, unknowns: Unknowns, name: str, dim: int) -> sp.csr_matrix:
     """Apply op (rows x items) to each of the dim components of block ``name`` -> (rows*dim, size)."""
     coo = op.tocoo()
-    n = coo.nnz
     cols = unknowns.columns(name, coo.col)                       # (n, dim)
     rows = coo.row[:, None] * dim + np.arange(dim)
     return sp.csr_matrix((np.repeat(coo.data, dim), (rows.ravel(), cols.ravel())),
