@@ -27,6 +27,8 @@ import zipfile
 import FreeCAD
 
 GROUP_INPUT, GROUP_FOLD, GROUP_METRICS = "Kirigami", "Fold", "Metrics"
+SF_KINDS = ("B", "CB", "double")                # kinds whose box-top size TopSize sets
+CHECKERBOARD_KINDS = ("CB", "C")                # kinds with boxes on one colour of a checkerboard
 DEFAULT_SURFACE = "enneper:n=8"
 DEFAULT_MATERIAL = "plywood1.5"
 
@@ -111,10 +113,15 @@ class KirigamiFeature:
         _add(obj, "App::PropertyIntegerConstraint", "SamplesV", GROUP_INPUT,
              "faces along v when Base is one curved face", (8, 1, 500, 1))
         _add(obj, "App::PropertyEnumeration", "KirigamiType", GROUP_INPUT,
-             "B: a box on every face; CB: boxes on a checkerboard, the other faces stay flat")
-        if not obj.getEnumerationsOfProperty("KirigamiType"):
-            obj.KirigamiType = ["B", "CB"]
-            obj.KirigamiType = "B"
+             "B: a box on every face; CB: boxes on a checkerboard, the other faces stay flat; C: CB with "
+             "adjacent boxes sharing an edge; support / gsupport: box tops (or side faces) shared; "
+             "double: boxes on alternating sides; pyramid: tops shrunk to a point")
+        from kirigami_fab.topology import KINDS
+
+        if list(obj.getEnumerationsOfProperty("KirigamiType")) != list(KINDS):
+            current = obj.KirigamiType if obj.getEnumerationsOfProperty("KirigamiType") else "B"
+            obj.KirigamiType = list(KINDS)            # documents saved with fewer kinds keep their choice
+            obj.KirigamiType = current if current in KINDS else "B"
         _add(obj, "App::PropertyIntegerConstraint", "CheckerboardParity", GROUP_INPUT,
              "CB only: which colour of the checkerboard carries the boxes (0 or 1)", (0, 0, 1, 1))
         _add(obj, "App::PropertyFloatConstraint", "TopSize", GROUP_INPUT,
@@ -148,8 +155,10 @@ class KirigamiFeature:
         return kirigami_wb_shapes.design_from_inputs(base, subs, obj.Surface, (obj.SamplesU, obj.SamplesV))
 
     def solve_options(self, obj) -> dict:
-        options = {"sf": float(obj.TopSize), "w_fair": float(obj.FairnessWeight)}
-        if obj.KirigamiType == "CB":
+        options = {"w_fair": float(obj.FairnessWeight)}
+        if obj.KirigamiType in SF_KINDS:               # the others have their own top size (C, support: 1; pyramid: 0)
+            options["sf"] = float(obj.TopSize)
+        if obj.KirigamiType in CHECKERBOARD_KINDS:
             options["cb_parity"] = int(obj.CheckerboardParity)
         if obj.Iterations > 0:
             options["iterations"] = int(obj.Iterations)

@@ -128,6 +128,18 @@ def main():
             np.testing.assert_allclose([box.XMax, box.YMax, box.ZMax], result.M.max(axis=0), atol=1e-2 * mean_edge)
             self.assertTrue(all(f.isValid() for f in obj.Shape.Faces))
 
+        def test_every_kind_of_the_library_is_offered_and_solves(self):
+            from kirigami_fab.topology import KINDS
+
+            obj = self.kirigami()
+            self.assertEqual(list(obj.getEnumerationsOfProperty("KirigamiType")), list(KINDS))
+            obj.KirigamiType = "support"                  # B with the box tops shared: seamless tops
+            self.doc.recompute()
+            result = obj.Proxy.result(obj)
+            self.assertEqual(result.kind.lower(), "support")
+            self.assertNotIn("sf", obj.Proxy.solve_options(obj))   # the kind's own top size (1)
+            self.assertEqual(len(obj.Shape.Faces), result.topology.n_faces)
+
         def test_property_change_recomputes_and_resolves(self):
             obj = self.kirigami()
             faces_b = len(obj.Shape.Faces)

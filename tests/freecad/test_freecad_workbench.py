@@ -46,7 +46,7 @@ def test_headless_freecadcmd(freecad_env, require, tmp_path):
     rc, out = run([exe, str(HERE / "fc_headless.py")], env, timeout=900)
     ran, failures, errors, skipped = summary(r"KIRIGAMI-HEADLESS: ran (\d+) failures (\d+) errors (\d+) skipped (\d+)", out)
     assert (failures, errors, skipped) == (0, 0, 0), out[-8000:]
-    assert ran >= 20, out[-4000:]
+    assert ran >= 21, out[-4000:]
     assert rc == 0, out[-4000:]
 
 
