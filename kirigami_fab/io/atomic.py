@@ -24,13 +24,15 @@ def atomic_path(path, suffix: str | None = None):
     except OSError as exc:
         raise ExportError(f"{path}: cannot write ({exc.strerror})") from None
     os.close(fd)
+    done = False
     try:
         yield Path(tmp)
         os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+        done = True
+    finally:
+        if not done:                 # any failure, Ctrl-C included: no partial file is left
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
 
 
 def write_text(path, text: str) -> None:
