@@ -112,11 +112,7 @@ def plate_solids(plates, tolerance: float = 1e-7) -> list:
             builder.MakeFace(face, Geom.Geom_Plane(gp.gp_Pnt(*Q[i][f]), gp.gp_Dir(*N[i][f])), tolerance)
             builder.Add(face, wire)
             builder.Add(shell, face)
-        shell.Closed(True)
-        solid = TopoDS.TopoDS_Solid()
-        builder.MakeSolid(solid)
-        builder.Add(solid, shell)
-        solids.append(solid)
+        solids.append(_closed_solid(occ, builder, shell))
     return solids
 
 
@@ -155,8 +151,13 @@ def _generic_solid(occ, builder, points, loops, tolerance):
         builder.MakeFace(face, Geom.Geom_Plane(gp.gp_Pnt(*p[0].tolist()), gp.gp_Dir(*normal.tolist())), tolerance)
         builder.Add(face, wire)
         builder.Add(shell, face)
+    return _closed_solid(occ, builder, shell)
+
+
+def _closed_solid(occ, builder, shell):
+    """Close a shell of outward faces and make it the one shell of a solid."""
     shell.Closed(True)
-    solid = TopoDS.TopoDS_Solid()
+    solid = occ.TopoDS.TopoDS_Solid()
     builder.MakeSolid(solid)
     builder.Add(solid, shell)
     return solid
@@ -535,6 +536,7 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
     timings = {"plates": time.perf_counter() - start}
     files = {}
     written = []
+    complete = False
     try:
         for state, plates in (("folded", model.folded), ("flat", model.flat)):
             report(state, 0.3 if state == "folded" else 0.6)
@@ -556,10 +558,11 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
                                            reproducible=reproducible))
             files["fused"] = FILES["fused"]
             timings["fused"] = time.perf_counter() - t0
-    except BaseException:
-        for path in written:                 # all or nothing
-            path.unlink(missing_ok=True)
-        raise
+        complete = True
+    finally:
+        if not complete:                     # all or nothing, Ctrl-C included
+            for path in written:
+                path.unlink(missing_ok=True)
     files = {k: files[k] for k in FILES if k in files}
     entry = {
         "files": files,
