@@ -5,6 +5,7 @@ import numpy as np
 
 from ..errors import DesignError
 from ..tolerances import DEFAULT_TOLERANCES
+from .polygon_arrays import check_edges
 from .quadmesh import QuadMesh
 
 
@@ -40,17 +41,5 @@ def check_quad_mesh(mesh: QuadMesh, *, face_lines: np.ndarray | None = None) -> 
     if degenerate.any():
         raise DesignError(f"{at(int(np.flatnonzero(degenerate)[0]))} is degenerate (zero area)")
 
-    he = mesh.halfedges
-    face_of_he = np.repeat(np.arange(mesh.n_faces), 4)
-    directed, counts = np.unique(he, axis=0, return_counts=True)
-    undirected_counts = np.bincount(mesh.halfedge_edge, minlength=len(mesh.edges))
-    if (undirected_counts > 2).any():
-        e = int(np.flatnonzero(undirected_counts > 2)[0])
-        faces = np.unique(face_of_he[mesh.halfedge_edge == e])
-        i, j = mesh.edges[e]
-        raise DesignError(f"{at(int(faces[-1]))}: edge ({i}, {j}) is non-manifold (shared by faces {faces.tolist()})")
-    if (counts > 1).any():
-        i, j = directed[int(np.flatnonzero(counts > 1)[0])]
-        faces = face_of_he[(he[:, 0] == i) & (he[:, 1] == j)]
-        raise DesignError(f"{at(int(faces[-1]))}: orientation inconsistent with face {int(faces[0])} along edge ({i}, {j})")
+    check_edges(mesh.halfedges, mesh.halfedge_edge, mesh.edges, 4, at)
     return mesh

@@ -7,7 +7,7 @@ from functools import cached_property
 import numpy as np
 
 from .._arrays import frozen_array
-from ..errors import DesignError
+from .polygon_arrays import face_halfedges, unique_edges, validated_polygon_arrays
 
 
 @dataclass(frozen=True, eq=False)
@@ -26,21 +26,9 @@ class QuadMesh:
     source: str = field(default="<memory>", compare=False)
 
     def __post_init__(self):
-        vertices = np.asarray(self.vertices, dtype=np.float64)
-        faces = np.asarray(self.faces)
-        if vertices.ndim != 2 or vertices.shape[1] != 3:
-            raise DesignError(f"{self.source}: vertices must have shape (n, 3), got {vertices.shape}")
-        if faces.ndim != 2 or faces.shape[1] != 4:
-            raise DesignError(f"{self.source}: faces must have shape (m, 4), got {faces.shape}")
-        if len(faces) == 0:
-            raise DesignError(f"{self.source}: the mesh has no faces")
-        if not np.issubdtype(faces.dtype, np.integer):
-            raise DesignError(f"{self.source}: face indices must be integers")
-        bad = np.flatnonzero(((faces < 0) | (faces >= len(vertices))).any(axis=1))
-        if len(bad):
-            raise DesignError(f"{self.source}: face {bad[0]} has a vertex index out of range 0..{len(vertices) - 1}")
-        object.__setattr__(self, "vertices", frozen_array(vertices))
-        object.__setattr__(self, "faces", frozen_array(faces, dtype=np.int64))
+        vertices, faces = validated_polygon_arrays(self.vertices, self.faces, 4, self.source)
+        object.__setattr__(self, "vertices", vertices)
+        object.__setattr__(self, "faces", faces)
 
     # ---- counts ---------------------------------------------------------------------------
     @property
@@ -55,14 +43,11 @@ class QuadMesh:
     @cached_property
     def halfedges(self) -> np.ndarray:
         """(4m, 2) directed edges, face-major: halfedge 4f+k goes faces[f,k] -> faces[f,k+1]."""
-        return frozen_array(np.stack([self.faces, np.roll(self.faces, -1, axis=1)], axis=2).reshape(-1, 2))
+        return face_halfedges(self.faces)
 
     @cached_property
     def _edge_data(self):
-        he = self.halfedges
-        key = np.sort(he, axis=1)
-        edges, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-        return edges, inverse.reshape(-1), counts
+        return unique_edges(self.halfedges)
 
     @cached_property
     def edges(self) -> np.ndarray:

@@ -14,6 +14,7 @@ import numpy as np
 from .._arrays import frozen_array
 from ..errors import DesignError
 from ..tolerances import DEFAULT_TOLERANCES
+from .polygon_arrays import check_edges, face_halfedges, unique_edges, validated_polygon_arrays
 
 
 @dataclass(frozen=True, eq=False)
@@ -26,21 +27,9 @@ class TriSurface:
     source: str = field(default="<memory>", compare=False)
 
     def __post_init__(self):
-        vertices = np.asarray(self.vertices, dtype=np.float64)
-        faces = np.asarray(self.faces)
-        if vertices.ndim != 2 or vertices.shape[1] != 3:
-            raise DesignError(f"{self.source}: vertices must have shape (n, 3), got {vertices.shape}")
-        if faces.ndim != 2 or faces.shape[1] != 3:
-            raise DesignError(f"{self.source}: triangles must have shape (m, 3), got {faces.shape}")
-        if len(faces) == 0:
-            raise DesignError(f"{self.source}: the mesh has no faces")
-        if not np.issubdtype(faces.dtype, np.integer):
-            raise DesignError(f"{self.source}: face indices must be integers")
-        bad = np.flatnonzero(((faces < 0) | (faces >= len(vertices))).any(axis=1))
-        if len(bad):
-            raise DesignError(f"{self.source}: face {bad[0]} has a vertex index out of range 0..{len(vertices) - 1}")
-        object.__setattr__(self, "vertices", frozen_array(vertices))
-        object.__setattr__(self, "faces", frozen_array(faces, dtype=np.int64))
+        vertices, faces = validated_polygon_arrays(self.vertices, self.faces, 3, self.source, "triangles")
+        object.__setattr__(self, "vertices", vertices)
+        object.__setattr__(self, "faces", faces)
 
     @property
     def n_vertices(self) -> int:
@@ -54,13 +43,11 @@ class TriSurface:
     @cached_property
     def halfedges(self) -> np.ndarray:
         """(3m, 2) directed edges, face-major: halfedge 3f+k goes faces[f,k] -> faces[f,k+1]."""
-        return frozen_array(np.stack([self.faces, np.roll(self.faces, -1, axis=1)], axis=2).reshape(-1, 2))
+        return face_halfedges(self.faces)
 
     @cached_property
     def _edge_data(self):
-        key = np.sort(self.halfedges, axis=1)
-        edges, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-        return edges, inverse.reshape(-1), counts
+        return unique_edges(self.halfedges)
 
     @cached_property
     def edges(self) -> np.ndarray:
@@ -271,19 +258,7 @@ def check_tri_surface(surface: TriSurface, *, face_name=None) -> TriSurface:
     degenerate = surface.face_areas <= DEFAULT_TOLERANCES.zero_area * scale**2
     if degenerate.any():
         raise DesignError(f"{at(int(np.flatnonzero(degenerate)[0]))} is degenerate (zero area)")
-    he = surface.halfedges
-    face_of_he = np.repeat(np.arange(surface.n_faces), 3)
-    counts = np.bincount(surface.halfedge_edge, minlength=len(surface.edges))
-    if (counts > 2).any():
-        e = int(np.flatnonzero(counts > 2)[0])
-        faces = np.unique(face_of_he[surface.halfedge_edge == e])
-        i, j = surface.edges[e]
-        raise DesignError(f"{at(int(faces[-1]))}: edge ({i}, {j}) is non-manifold (shared by faces {faces.tolist()})")
-    directed, dcounts = np.unique(he, axis=0, return_counts=True)
-    if (dcounts > 1).any():
-        i, j = directed[int(np.flatnonzero(dcounts > 1)[0])]
-        faces = face_of_he[(he[:, 0] == i) & (he[:, 1] == j)]
-        raise DesignError(f"{at(int(faces[-1]))}: orientation inconsistent with face {int(faces[0])} along edge ({i}, {j})")
+    check_edges(surface.halfedges, surface.halfedge_edge, surface.edges, 3, at)
     bad_vertex = _nonmanifold_vertex(surface)
     if bad_vertex >= 0:
         raise DesignError(f"{where}: vertex {bad_vertex} is non-manifold (two separate fans of faces meet there)")
