@@ -2,6 +2,7 @@
 edge checks (manifold, consistently oriented) with messages naming the face."""
 from __future__ import annotations
 
+from functools import cached_property
 from typing import Callable
 
 import numpy as np
@@ -54,3 +55,65 @@ def check_edges(halfedges: np.ndarray, halfedge_edge: np.ndarray, edges: np.ndar
         i, j = directed[int(np.flatnonzero(dcounts > 1)[0])]
         faces = face_of_he[(halfedges[:, 0] == i) & (halfedges[:, 1] == j)]
         raise DesignError(f"{at(int(faces[-1]))}: orientation inconsistent with face {int(faces[0])} along edge ({i}, {j})")
+
+
+class SurfaceTopology:
+    """Topology and angle defects of a polygon surface, for any class with ``vertices``, ``faces``,
+    ``edges``, ``edge_faces``, ``boundary_edges``, ``boundary_vertices``, ``n_vertices`` and
+    ``n_faces`` (QuadMesh and TriSurface), so cutting and field code runs on either."""
+
+    @cached_property
+    def euler_characteristic(self) -> int:
+        used = np.unique(self.faces).size
+        return int(used - len(self.edges) + self.n_faces)
+
+    @cached_property
+    def n_boundary_loops(self) -> int:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        b = self.edges[self.boundary_edges]
+        if len(b) == 0:
+            return 0
+        verts, inv = np.unique(b, return_inverse=True)
+        inv = inv.reshape(-1, 2)
+        g = coo_matrix((np.ones(len(b)), (inv[:, 0], inv[:, 1])), shape=(len(verts), len(verts)))
+        return int(connected_components(g, directed=False)[0])
+
+    @cached_property
+    def face_adjacency_matrix(self):
+        from scipy.sparse import coo_matrix
+
+        ef = self.edge_faces
+        inner = (ef >= 0).all(axis=1)
+        a, b = ef[inner, 0], ef[inner, 1]
+        m = self.n_faces
+        return coo_matrix((np.ones(2 * len(a)), (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(m, m)).tocsr()
+
+    @cached_property
+    def n_components(self) -> int:
+        from scipy.sparse.csgraph import connected_components
+
+        return int(connected_components(self.face_adjacency_matrix, directed=False)[0])
+
+    @cached_property
+    def genus(self) -> int:
+        """Genus of a connected surface: chi = 2 - 2g - b."""
+        return int((2 - self.euler_characteristic - self.n_boundary_loops) // 2)
+
+    @cached_property
+    def is_disk(self) -> bool:
+        return self.n_components == 1 and self.n_boundary_loops == 1 and self.euler_characteristic == 1
+
+    @cached_property
+    def angle_defect(self) -> np.ndarray:
+        """(n,) 2pi - sum of corner angles (pi - sum at boundary vertices): discrete Gauss curvature."""
+        p = self.vertices[self.faces]
+        k_corners = self.faces.shape[1]
+        total = np.zeros(self.n_vertices)
+        for k in range(k_corners):
+            a = p[:, (k + 1) % k_corners] - p[:, k]
+            b = p[:, (k - 1) % k_corners] - p[:, k]
+            ang = np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), (a * b).sum(axis=1))
+            np.add.at(total, self.faces[:, k], ang)
+        return frozen_array(np.where(self.boundary_vertices, np.pi, 2 * np.pi) - total)

@@ -7,11 +7,11 @@ from functools import cached_property
 import numpy as np
 
 from .._arrays import frozen_array
-from .polygon_arrays import face_halfedges, unique_edges, validated_polygon_arrays
+from .polygon_arrays import SurfaceTopology, face_halfedges, unique_edges, validated_polygon_arrays
 
 
 @dataclass(frozen=True, eq=False)
-class QuadMesh:
+class QuadMesh(SurfaceTopology):
     """A quad mesh. Derived combinatorics are cached properties (arrays, read-only).
 
     Construction checks shapes and index ranges only; geometric and manifold checks

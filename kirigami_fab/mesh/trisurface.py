@@ -14,11 +14,11 @@ import numpy as np
 from .._arrays import frozen_array
 from ..errors import DesignError
 from ..tolerances import DEFAULT_TOLERANCES
-from .polygon_arrays import check_edges, face_halfedges, unique_edges, validated_polygon_arrays
+from .polygon_arrays import SurfaceTopology, check_edges, face_halfedges, unique_edges, validated_polygon_arrays
 
 
 @dataclass(frozen=True, eq=False)
-class TriSurface:
+class TriSurface(SurfaceTopology):
     """vertices (n, 3) float64, faces (m, 3) int64 (counter-clockwise seen from the normal side)."""
 
     vertices: np.ndarray
@@ -80,49 +80,6 @@ class TriSurface:
         mask[self.edges[self.boundary_edges].ravel()] = True
         return frozen_array(mask)
 
-    @cached_property
-    def euler_characteristic(self) -> int:
-        used = np.unique(self.faces).size
-        return int(used - len(self.edges) + self.n_faces)
-
-    @cached_property
-    def n_boundary_loops(self) -> int:
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-
-        b = self.edges[self.boundary_edges]
-        if len(b) == 0:
-            return 0
-        verts, inv = np.unique(b, return_inverse=True)
-        inv = inv.reshape(-1, 2)
-        g = coo_matrix((np.ones(len(b)), (inv[:, 0], inv[:, 1])), shape=(len(verts), len(verts)))
-        return int(connected_components(g, directed=False)[0])
-
-    @cached_property
-    def n_components(self) -> int:
-        from scipy.sparse.csgraph import connected_components
-
-        return int(connected_components(self.face_adjacency_matrix, directed=False)[0])
-
-    @cached_property
-    def genus(self) -> int:
-        """Genus of a connected surface: chi = 2 - 2g - b."""
-        return int((2 - self.euler_characteristic - self.n_boundary_loops) // 2)
-
-    @cached_property
-    def is_disk(self) -> bool:
-        return self.n_components == 1 and self.n_boundary_loops == 1 and self.euler_characteristic == 1
-
-    @cached_property
-    def face_adjacency_matrix(self):
-        from scipy.sparse import coo_matrix
-
-        ef = self.edge_faces
-        inner = (ef >= 0).all(axis=1)
-        a, b = ef[inner, 0], ef[inner, 1]
-        m = self.n_faces
-        return coo_matrix((np.ones(2 * len(a)), (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(m, m)).tocsr()
-
     # ---- geometry ---------------------------------------------------------------------------
     @cached_property
     def _face_cross(self) -> np.ndarray:
@@ -177,18 +134,6 @@ class TriSurface:
     @cached_property
     def area(self) -> float:
         return float(self.face_areas.sum())
-
-    @cached_property
-    def angle_defect(self) -> np.ndarray:
-        """(n,) 2pi - sum of corner angles (pi - sum at boundary vertices): discrete Gauss curvature."""
-        p = self.vertices[self.faces]
-        total = np.zeros(self.n_vertices)
-        for k in range(3):
-            a = p[:, (k + 1) % 3] - p[:, k]
-            b = p[:, (k + 2) % 3] - p[:, k]
-            ang = np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), (a * b).sum(axis=1))
-            np.add.at(total, self.faces[:, k], ang)
-        return frozen_array(np.where(self.boundary_vertices, np.pi, 2 * np.pi) - total)
 
     @cached_property
     def cotangent_laplacian(self):
