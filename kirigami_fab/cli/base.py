@@ -4,7 +4,8 @@ INPUT is a triangle or mixed mesh (STL, OBJ, PLY): a base mesh is generated alon
 field and optimised to an orthogonal (arap, guide) or principal (principal) net. INPUT may also
 be a quad mesh (all faces quads): then it is improved in place towards the chosen net, staying
 on ``--reference`` (default: its own surface). Writes the quad OBJ atomically, with the
-quality figures in its header, and optionally a JSON report.
+quality figures in its header and the cuts the unfolding needs as ``l`` polylines (``solve``
+closes them in M and opens them in M-bar), and optionally a JSON report.
 """
 from __future__ import annotations
 
@@ -64,6 +65,12 @@ def add_parser(subparsers) -> None:
     p.add_argument("--boundary", choices=("lattice", "rectangle"), default="lattice",
                    help="lattice: every grid cell on the surface (stepped edge); rectangle: the largest "
                         "structured grid (4 corners, smaller coverage)")
+    p.add_argument("--seams", choices=("close", "open"), default=None,
+                   help="close: a seamless lattice, watertight across the cuts (default); open: one chart, the "
+                        "cuts stay open slits (default with --boundary rectangle)")
+    p.add_argument("--singularities", choices=("slits", "vertices"), default="slits",
+                   help="slits: singularities of the field end open slits, every vertex regular (default); "
+                        "vertices: watertight, singularities become irregular vertices (valence 3, 5, ...)")
     p.add_argument("--reference", default=None, metavar="REF", help="reference surface when improving a quad mesh")
     p.add_argument("--report", default=None, metavar="JSON", help="write the quality report here")
     p.add_argument("--out", required=True, metavar="B.obj", help="output quad mesh (OBJ)")
@@ -97,12 +104,15 @@ def run(args) -> int:
         surface = read_tri_surface(args.input)
         options = BaseMeshOptions(field=args.field, faces=args.faces, guide=args.guide, target=args.target,
                                   iterations=args.iterations, denoise=args.denoise, max_distortion=args.max_distortion,
-                                  boundary=args.boundary)
+                                  boundary=args.boundary, seams=args.seams, singularities=args.singularities)
         result = generate_base_mesh(surface, options)
     report = result.report()
     report["input"] = str(args.input)
     header = f"kirigami-fab base mesh from {Path(args.input).name}\n{result.quality.summary()}"
-    write_obj(out, result.mesh.vertices, result.mesh.faces, header=header)
+    if result.cuts:
+        header += (f"\n{len(result.cuts)} cuts as 'l' lines: closed in M, open in the unfolding "
+                   "(kirigami-fab solve reads them)")
+    write_obj(out, result.mesh.vertices, result.mesh.faces, header=header, polylines=result.cuts)
     if args.report:
         write_text(args.report, json.dumps(report, indent=2, allow_nan=True) + "\n")
     print(f"{out}: {result.quality.summary()}")

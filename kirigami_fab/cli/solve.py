@@ -99,9 +99,10 @@ class Progress:
 
 
 def load_design(args):
-    """(design, reference) named by INPUT or --surface (the default surface when neither).
+    """(design, reference, cuts) named by INPUT or --surface (the default surface when neither).
 
-    A triangle or mixed mesh becomes a generated base mesh whose reference is the input surface.
+    A triangle or mixed mesh becomes a generated base mesh whose reference is the input surface
+    and whose cuts are the generator's; a quad OBJ brings its ``l`` lines as cuts.
     """
     from ..errors import DesignError
     from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
@@ -109,20 +110,24 @@ def load_design(args):
     if args.input and args.surface:
         raise DesignError("give either INPUT or --surface, not both")
     if args.input:
-        from ..mesh.load import load_design_and_reference
+        from ..mesh.load import load_design_with_cuts
 
-        return load_design_and_reference(args.input)
-    return parse_surface(args.surface or DEFAULT_SURFACE), None
+        loaded = load_design_with_cuts(args.input)
+        return loaded.mesh, loaded.reference, loaded.cuts
+    return parse_surface(args.surface or DEFAULT_SURFACE), None, ()
 
 
 def solve_from_args(args):
     from ..solver.solve import solve
 
-    design, reference = load_design(args)
+    design, reference, file_cuts = load_design(args)
+    cuts = list(file_cuts) + list(args.cut or [])
+    if file_cuts and not args.quiet:
+        print(f"kirigami-fab: {len(file_cuts)} cuts from {args.input} (closed in M, open in M-bar)", file=sys.stderr)
     progress = Progress(args.quiet)
     result = solve(design, args.type, sf=args.sf, height=args.height, minimal_height=args.minimal_height,
                    w_fair=args.wfair, iterations=args.iterations, backend=args.backend, progress=progress,
-                   pyramid=args.pyramid, hexagons=args.hexagons, cuts=args.cut, proximity=args.proximity,
+                   pyramid=args.pyramid, hexagons=args.hexagons, cuts=cuts or None, proximity=args.proximity,
                    collisions=not args.no_collisions, w_planarity=args.wplanarity,
                    reference=reference)
     progress.done()

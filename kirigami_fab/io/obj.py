@@ -83,17 +83,51 @@ def read_quad_obj(path) -> QuadMesh:
     return check_quad_mesh(mesh, face_lines=face_lines)
 
 
-def format_obj(vertices, faces, header: str = "") -> str:
-    """OBJ text; 2D vertices get z = 0. Fixed %.10g formatting so output is byte-stable."""
+def format_obj(vertices, faces, header: str = "", polylines=()) -> str:
+    """OBJ text; 2D vertices get z = 0. Fixed %.10g formatting so output is byte-stable.
+    ``polylines`` (vertex index sequences, e.g. the cuts of a base mesh) become ``l`` lines."""
     vertices = np.asarray(vertices, dtype=np.float64)
     if vertices.shape[1] == 2:
         vertices = np.column_stack([vertices, np.zeros(len(vertices))])
     lines = [f"# {line}" for line in header.splitlines()] if header else []
     lines += [f"v {x:.10g} {y:.10g} {z:.10g}" for x, y, z in vertices]
     lines += ["f " + " ".join(str(int(i) + 1) for i in face) for face in np.asarray(faces)]
+    lines += ["l " + " ".join(str(int(i) + 1) for i in line) for line in polylines]
     return "\n".join(lines) + "\n"
 
 
-def write_obj(path, vertices, faces, header: str = "") -> None:
-    """Write a polygon mesh atomically."""
-    write_text(path, format_obj(vertices, faces, header))
+def write_obj(path, vertices, faces, header: str = "", polylines=()) -> None:
+    """Write a polygon mesh (and polylines as ``l`` lines) atomically."""
+    write_text(path, format_obj(vertices, faces, header, polylines))
+
+
+def read_obj_polylines(path) -> tuple[np.ndarray, ...]:
+    """The ``l`` (polyline) statements of an OBJ file, 0-based: a base mesh's cuts.
+    Raises DesignError naming the file and line for indices that are not vertices."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8", errors="strict")
+    except (OSError, UnicodeDecodeError):
+        return ()                      # the mesh reader reports unreadable files
+    n_vertices = 0
+    out = []
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split("#", 1)[0].split()
+        if not line:
+            continue
+        if line[0] == "v":
+            n_vertices += 1
+        elif line[0] == "l":
+            try:
+                idx = [int(token.split("/", 1)[0]) for token in line[1:]]
+            except ValueError:
+                raise DesignError(f"{path}: line {lineno}: cannot parse polyline indices {' '.join(line[1:])!r}") from None
+            idx = [i - 1 if i > 0 else n_vertices + i for i in idx]
+            if len(idx) < 2:
+                raise DesignError(f"{path}: line {lineno}: a polyline needs at least 2 vertices")
+            bad = [i for i in idx if not 0 <= i < n_vertices]
+            if bad:
+                raise DesignError(f"{path}: line {lineno}: polyline index {bad[0] + 1} out of range "
+                                  f"(only {n_vertices} vertices so far)")
+            out.append(np.asarray(idx, dtype=np.int64))
+    return tuple(out)

@@ -87,22 +87,24 @@ def _edge_ids(surface: TriSurface, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.searchsorted(keys, q)
 
 
-def shortest_path_to(surface: TriSurface, sources: np.ndarray, target: int, graph=None) -> np.ndarray:
-    """Edge ids of a shortest path from ``target`` to the nearest vertex of ``sources`` (mask)."""
+def shortest_path_to(surface: TriSurface, sources: np.ndarray, target, graph=None) -> np.ndarray:
+    """Edge ids of a shortest path from ``target`` (a vertex, or several: from the nearest of
+    them) to the nearest vertex of ``sources`` (mask)."""
     from scipy.sparse.csgraph import dijkstra
 
     graph = _edge_graph(surface) if graph is None else graph
+    targets = np.atleast_1d(np.asarray(target, dtype=np.int64))
     src = np.flatnonzero(sources)
-    if len(src) == 0 or sources[target]:
+    if len(src) == 0 or sources[targets].any():
         return np.zeros(0, dtype=np.int64)
-    dist, pred = dijkstra(graph, directed=False, indices=[target], return_predecessors=True)
-    reach = np.isfinite(dist[0, src])
+    dist, pred, _ = dijkstra(graph, directed=False, indices=targets, return_predecessors=True, min_only=True)
+    reach = np.isfinite(dist[src])
     if not reach.any():
-        raise DesignError(f"{surface.source}: vertex {target} cannot be connected to the cut (separate component)")
-    end = int(src[reach][np.argmin(dist[0, src][reach])])
+        raise DesignError(f"{surface.source}: vertex {int(targets[0])} cannot be connected to the cut (separate component)")
+    end = int(src[reach][np.argmin(dist[src][reach])])
     path = [end]
-    while path[-1] != target:   # walk back along the predecessor tree (path length, not faces)
-        path.append(int(pred[0, path[-1]]))
+    while pred[path[-1]] >= 0:   # walk back along the predecessor tree (path length, not faces)
+        path.append(int(pred[path[-1]]))
     path = np.asarray(path)
     return _edge_ids(surface, path[:-1], path[1:])
 
@@ -170,7 +172,8 @@ def cut_graph(surface: TriSurface, terminals=()) -> np.ndarray:
         on_cut[verts[loop == 0]] = True
         on_cut[e[cut].ravel()] = True
         for k in range(1, loop.max() + 1):
-            path = shortest_path_to(surface, on_cut, int(verts[loop == k][0]), graph)
+            # from the nearest vertex of the loop: a path from a fixed one could run along the loop
+            path = shortest_path_to(surface, on_cut, verts[loop == k], graph)
             cut[path] = True
             on_cut[e[path].ravel()] = True
             on_cut[verts[loop == k]] = True
@@ -252,3 +255,42 @@ def cut_to_disk(surface: TriSurface, terminals=(), *, max_distortion: float | No
             notes.append(f"cut {len(path)} edges to vertex {target}: expansion {after:.2f} -> {d:.2f}")
             cut, cut_surface, origin, uv, after = trial_cut, trial_surface, trial_origin, trial_uv, d
     return CutSurface(cut_surface, origin, cut, before, after, tuple(notes))
+
+
+def edge_polylines(edges: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The edge set ``edges[mask]`` as vertex polylines: maximal chains between vertices of
+    degree other than 2 (a closed loop without such vertex starts at its smallest vertex)."""
+    e = np.asarray(edges)[np.asarray(mask, bool)]
+    if len(e) == 0:
+        return ()
+    n = int(e.max()) + 1
+    deg = np.bincount(e.ravel(), minlength=n)
+    # adjacency lists of the cut graph (its edges, not faces: small)
+    nbrs: dict[int, list[int]] = {}
+    for a, b in e.tolist():
+        nbrs.setdefault(a, []).append(b)
+        nbrs.setdefault(b, []).append(a)
+    used = set()
+    lines = []
+
+    def walk(start, nxt):
+        line = [start]
+        prev, cur = start, nxt
+        while True:
+            used.add((min(prev, cur), max(prev, cur)))
+            line.append(cur)
+            if deg[cur] != 2 or cur == start:
+                return line
+            a, b = nbrs[cur]
+            prev, cur = cur, (b if a == prev else a)
+
+    for v in sorted(nbrs):
+        if deg[v] != 2:
+            for w in nbrs[v]:
+                if (min(v, w), max(v, w)) not in used:
+                    lines.append(walk(v, w))
+    for v in sorted(nbrs):                     # loops through degree-2 vertices only
+        for w in nbrs[v]:
+            if (min(v, w), max(v, w)) not in used:
+                lines.append(walk(v, w))
+    return tuple(np.asarray(line, dtype=np.int64) for line in lines)

@@ -8,6 +8,7 @@
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -55,6 +56,36 @@ def _quad_ply(path, read_polygons) -> QuadMesh:
     return check_quad_mesh(mesh)
 
 
+@dataclass(frozen=True, eq=False)
+class LoadedDesign:
+    """A base mesh from a file, the surface it must stay near, and the cuts to open in M-bar."""
+
+    mesh: QuadMesh
+    reference: tuple                       # (vertices (n, 3), triangles (t, 3))
+    cuts: tuple = ()                       # vertex polylines of ``mesh``
+
+
+def load_design_with_cuts(path, *, field: str = "principal", faces: int = 400, **options) -> LoadedDesign:
+    """:func:`load_design_and_reference` plus the cuts: ``l`` lines of a quad OBJ (as
+    ``kirigami-fab base`` writes them), or the cuts the generator chose for a triangle input."""
+    from ..io.trimesh_reader import read_polygons, read_tri_surface
+
+    path = Path(path)
+    if _all_quads(path, read_polygons):
+        mesh = load_design(path)
+        cuts = ()
+        if path.suffix.lower() == ".obj":
+            from ..io.obj import read_obj_polylines
+
+            cuts = read_obj_polylines(path)
+        return LoadedDesign(mesh, (np.asarray(mesh.vertices), mesh.triangles()), cuts)
+    from .remesh import generate_base_mesh
+
+    surface = read_tri_surface(path)
+    result = generate_base_mesh(surface, field=field, faces=faces, **options)
+    return LoadedDesign(result.mesh, (np.asarray(surface.vertices), np.asarray(surface.faces)), result.cuts)
+
+
 def load_design_and_reference(path, *, field: str = "principal", faces: int = 400, **options):
     """(base mesh, reference (vertices (n,3), triangles (t,3))) from a mesh file.
 
@@ -64,14 +95,5 @@ def load_design_and_reference(path, *, field: str = "principal", faces: int = 40
     and CB on four; with the base mesh's own triangulation as reference, CB fails on Pr-Err).
     For a quad input it is the quad mesh's own triangulation.
     """
-    from ..io.trimesh_reader import read_polygons, read_tri_surface
-
-    path = Path(path)
-    if _all_quads(path, read_polygons):
-        mesh = load_design(path)
-        return mesh, (np.asarray(mesh.vertices), mesh.triangles())
-    from .remesh import generate_base_mesh
-
-    surface = read_tri_surface(path)
-    mesh = generate_base_mesh(surface, field=field, faces=faces, **options).mesh
-    return mesh, (np.asarray(surface.vertices), np.asarray(surface.faces))
+    loaded = load_design_with_cuts(path, field=field, faces=faces, **options)
+    return loaded.mesh, loaded.reference

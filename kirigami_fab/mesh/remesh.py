@@ -5,13 +5,23 @@ Pipeline (each step its own module):
 1. direction field on a denoised copy (fields.py): principal curvature directions, the
    principal distortion directions of an ARAP map to the plane (Fig. 14), or a guide vector;
 2. cut (cut.py) closed surfaces, handles and every singularity of the field to the boundary,
-   so the field combs into two smooth vector fields on a disk -- singularities become the ends
-   of cut slits, and every interior vertex of the quad mesh is regular (valence 4, so B and CB
-   both accept it); optionally more cuts where the map to the plane expands too much;
-3. a parametrisation whose gradients follow the combed field (param.py), scaled so the unit
-   lattice has about the requested number of cells, and the lattice's quads (extract.py);
+   so the field combs into two smooth vector fields on a disk; optionally more cuts where the
+   map to the plane expands too much;
+3. a parametrisation whose gradients follow the combed field, scaled so the unit lattice has
+   about the requested number of cells, and the lattice's quads. Two ways (``seams``):
+   - "close" (default): seamless across the cuts (seamless.py: integer transitions, cones on
+     lattice points), the quads traced across the seams (extract.trace_quads): the base mesh
+     is watertight -- a closed surface gives a closed mesh -- and the singularities become
+     irregular vertices (valence 3, 5, ...);
+   - "open": one chart (param.py), the lattice cut along the seams: every interior vertex is
+     regular, the cuts stay open slits about one cell wide;
 4. guided-projection optimisation (optimize_net.py) towards an orthogonal net (B) or a
-   principal net (CB / C: orthogonal + planar) staying on the reference surface.
+   principal net (CB / C: orthogonal + planar) staying on the reference surface;
+5. the cuts the unfolding needs (seams="close"), as polylines of base-mesh edges for
+   ``solve(cuts=...)``: closed surfaces and handles opened to a disk, the low-distortion cuts of
+   step 2 followed on the quad mesh, and -- for a principal target (CB / C need even valences)
+   -- every odd-valence vertex joined to the boundary. In M they are closed again (closing
+   pairs across the cut), in M-bar they open.
 """
 from __future__ import annotations
 
@@ -43,7 +53,10 @@ class BaseMeshOptions:
     field_weights: str = "cotan"        # smoothing used for the directions: cotan | uniform
     alignment: float = 0.1              # field alignment vs smoothness
     max_distortion: float | None = 2.5  # extra cuts while the ARAP expansion exceeds this (None: never)
-    boundary: str = "lattice"           # lattice (staircase along the surface edge) | rectangle
+    boundary: str = "lattice"           # lattice (staircase along the surface edge) | rectangle (seams="open")
+    seams: str | None = None            # close (seamless, watertight) | open (slits; every vertex regular);
+                                        # default: close, open for boundary="rectangle" (a single grid)
+    singularities: str = "slits"        # seams="close": slits (cut ends, every vertex regular) | vertices (irregular)
     weights: NetWeights = NetWeights()
 
 
@@ -61,6 +74,8 @@ class BaseMeshResult:
     seconds: dict = field(default_factory=dict)
     history: tuple = ()
     notes: tuple = ()
+    cuts: tuple = ()                     # vertex polylines of ``mesh`` to open in M-bar (solve(cuts=...))
+    seam_residual: float = 0.0           # seamless map: max transition error (lattice units)
 
     def report(self) -> dict:
         return {
@@ -69,6 +84,11 @@ class BaseMeshResult:
             "singularities": self.singularities, "cut_edges": self.cut_edges, "denoised_mm": self.denoised,
             "expansion_before_cuts": self.expansion[0], "expansion_after_cuts": self.expansion[1],
             "quality": self.quality.as_dict(), "initial_quality": self.initial_quality.as_dict(),
+            "seams": self.options.seams, "seam_residual": self.seam_residual,
+            "boundary_edges": int(np.count_nonzero(self.mesh.boundary_edges)),
+            "irregular_vertices": {str(k): int(v) for k, v in zip(*np.unique(
+                self.mesh.valence[~self.mesh.boundary_vertices], return_counts=True)) if k != 4},
+            "cuts": [np.asarray(c).tolist() for c in self.cuts],
             "seconds": dict(self.seconds), "notes": list(self.notes),
         }
 
@@ -99,6 +119,16 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
         raise DesignError(f"unknown field {opt.field!r}; expected one of {', '.join(fields.FIELDS)}")
     if not (isinstance(opt.faces, (int, np.integer)) and 4 <= opt.faces <= 200_000):
         raise DesignError(f"faces must be a whole number from 4 to 200000, got {opt.faces!r}")
+    if opt.seams is None:
+        opt = replace(opt, seams="open" if opt.boundary == "rectangle" else "close")
+    if opt.seams not in ("close", "open"):
+        raise DesignError(f"seams must be 'close' or 'open', got {opt.seams!r}")
+    if opt.singularities not in ("slits", "vertices"):
+        raise DesignError(f"singularities must be 'slits' or 'vertices', got {opt.singularities!r}")
+    if opt.seams == "open" and opt.singularities == "vertices":
+        raise DesignError("singularities='vertices' needs seams='close' (one chart cannot close around a singularity)")
+    if opt.seams == "close" and opt.boundary != "lattice":
+        raise DesignError("boundary='rectangle' needs seams='open' (a seamless lattice has no single grid)")
     target = opt.target or TARGET_OF_FIELD[opt.field]
     timings = {}
     notes = []
@@ -161,20 +191,12 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
     X = X - (X * n).sum(1, keepdims=True) * n
     X /= np.maximum(np.linalg.norm(X, axis=1, keepdims=True), 1e-300)
     Y = np.cross(n, X)
-    uv = param.aligned_parametrization(flat, X, Y)
-    scale = 1.0 / h
-    quads = None
-    # the count is a step function of scale and lattice offset: search both, keep the closest
-    offsets = ((0.5, 0.5), (0.0, 0.0), (0.5, 0.0), (0.0, 0.5), (0.25, 0.25), (0.75, 0.75))
-    for attempt in range(5 + len(offsets)):
-        offset = offsets[max(0, attempt - 5)] if attempt >= 5 else (0.5, 0.5)
-        trial = extract.extract_quads(uv * scale, disk.faces, points, spacing3d=1.0 / scale, offset=offset,
-                                      boundary=opt.boundary, name=surface.name, source=f"base mesh of {surface.source}")
-        if quads is None or abs(trial.n_faces - opt.faces) < abs(quads.n_faces - opt.faces):
-            quads, best_scale = trial, scale
-        if abs(quads.n_faces - opt.faces) <= 0.03 * opt.faces:
-            break
-        scale = scale * np.sqrt(opt.faces / trial.n_faces) if attempt < 5 else best_scale
+    seam_residual = 0.0
+    if opt.seams == "close":
+        quads, seam_residual = _seamless_quads(surface, flat, disk, X, Y, _first_copies(cut.origin, sing),
+                                               _singularity_paths(surface, cut, sing, pre_cut), points, h, opt)
+    else:
+        quads = _single_chart_quads(surface, flat, disk, X, Y, points, h, opt)
     timings["parametrise"] = time.perf_counter() - t
 
     # 4. optimisation
@@ -188,10 +210,139 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
         history = tuple(hist)
     timings["optimise"] = time.perf_counter() - t
     quality = net_quality(mesh, Reference(surface, curvature_surface=dir_surface))
+    cuts = ()
+    if opt.seams == "close":
+        t = time.perf_counter()
+        cuts = unfolding_cuts(mesh, _distortion_targets(surface, cut, sing, pre_cut, mesh),
+                              odd_vertices=target == "principal")
+        if cuts:
+            notes.append(f"{len(cuts)} cut polylines ({sum(len(c) - 1 for c in cuts)} edges) open the base mesh "
+                         "in the unfolding (closed again in M)")
+        timings["cuts"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
     return BaseMeshResult(mesh, quads, quality, initial_quality, replace(opt, target=target), int(len(sing)),
                           int(cut.n_cut_edges + (pre_cut.n_cut_edges if pre_cut is not None else 0)), float(denoise),
-                          (cut.distortion_before, cut.distortion_after), timings, history, tuple(notes))
+                          (cut.distortion_before, cut.distortion_after), timings, history, tuple(notes),
+                          tuple(cuts), float(seam_residual))
+
+
+def _first_copies(origin: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """One copy (the first) in the cut disk of every vertex in ``vertices``."""
+    first = np.full(int(origin.max()) + 1, -1, dtype=np.int64)
+    first[origin[::-1]] = np.arange(len(origin))[::-1]
+    return first[np.asarray(vertices, dtype=np.int64)]
+
+
+_OFFSETS_OPEN = ((0.5, 0.5), (0.0, 0.0), (0.5, 0.0), (0.0, 0.5), (0.25, 0.25), (0.75, 0.75))
+
+
+def _count_search(make, faces: int, h: float, offsets):
+    """The lattice mesh closest to ``faces`` quads: the count is a step function of scale and
+    lattice offset, so search the scale (5 secant steps), then the offsets at the best scale."""
+    scale = best_scale = 1.0 / h
+    best = None
+    failure = None
+    for attempt in range(5 + len(offsets)):
+        offset = offsets[attempt - 5] if attempt >= 5 else offsets[0]
+        try:
+            trial = make(scale, offset)
+        except DesignError as exc:           # too coarse a lattice at this scale: try a finer one
+            failure = exc
+            scale = scale * 1.5 if best is None else best_scale
+            continue
+        if best is None or abs(trial[0].n_faces - faces) < abs(best[0].n_faces - faces):
+            best, best_scale = trial, scale
+        if abs(best[0].n_faces - faces) <= 0.03 * faces:
+            break
+        scale = scale * np.sqrt(faces / max(trial[0].n_faces, 1)) if attempt < 5 else best_scale
+    if best is None:
+        raise failure
+    return best
+
+
+def _single_chart_quads(surface, flat, disk, X, Y, points, h, opt):
+    uv = param.aligned_parametrization(flat, X, Y)
+
+    def make(scale, offset):
+        return (extract.extract_quads(uv * scale, disk.faces, points, spacing3d=1.0 / scale, offset=offset,
+                                      boundary=opt.boundary, name=surface.name,
+                                      source=f"base mesh of {surface.source}"),)
+
+    return _count_search(make, opt.faces, h, _OFFSETS_OPEN)[0]
+
+
+def _seamless_quads(surface, flat, disk, X, Y, cone_copies, cone_path_edges, points, h, opt):
+    from .seamless import LATTICE_OFFSETS, find_seams, seamless_parametrization
+
+    seams = find_seams(surface, disk.faces, X, Y)
+    if opt.singularities == "slits":
+        # the cut's branches that only serve singularities stay open: the singularities are slit
+        # tips (every vertex regular); the other arcs (handles, closed surfaces, low-distortion
+        # cuts) close
+        on_cone_path = np.isin(seams.seam_edges, cone_path_edges)
+        seams = seams.opened(np.isin(np.arange(seams.n_arcs), seams.edge_arc[on_cone_path]))
+        cone_copies = cone_copies[:0]
+
+    def make(scale, offset):
+        sm = seamless_parametrization(flat, X, Y, seams, scale, cones=cone_copies, offset=offset)
+        q = extract.trace_quads(sm, disk.faces, points, flat.face_normals, spacing3d=1.0 / scale,
+                                cone_points=points[cone_copies], name=surface.name,
+                                source=f"base mesh of {surface.source}")
+        return q, sm.seam_residual
+
+    return _count_search(make, opt.faces, h, LATTICE_OFFSETS)
+
+
+def _singularity_paths(surface, cut, sing, pre_cut) -> np.ndarray:
+    """Edge ids (of ``surface``) of the cut's branches that lead to singularities only (what is
+    left after pruning the cut back to the boundary, the handles and the low-distortion tips)."""
+    from .cut import _edge_ids, _prune
+
+    work = pre_cut.surface if pre_cut is not None else surface
+    cut_mask = np.asarray(cut.cut_edges, bool)
+    deg = np.bincount(work.edges[cut_mask].ravel(), minlength=work.n_vertices)
+    tips = (deg == 1) & ~work.boundary_vertices
+    tips[np.asarray(sing, dtype=np.int64)] = False
+    pruned = cut_mask & ~_prune(work, cut_mask, keep=work.boundary_vertices | tips)
+    to_input = pre_cut.origin if pre_cut is not None else np.arange(work.n_vertices)
+    a, b = to_input[work.edges[pruned, 0]], to_input[work.edges[pruned, 1]]
+    return _edge_ids(surface, a, b)
+
+
+def _distortion_targets(surface, cut, sing, pre_cut, mesh) -> np.ndarray:
+    """Quad-mesh vertices nearest the tips of the triangle cut that are not singularities
+    (the low-distortion cuts of step 2; singular tips became irregular vertices)."""
+    from scipy.spatial import cKDTree
+
+    work = pre_cut.surface if pre_cut is not None else surface
+    e = work.edges[cut.cut_edges]
+    if len(e) == 0:
+        return np.zeros(0, dtype=np.int64)
+    n_work = work.n_vertices
+    deg = np.bincount(e.ravel(), minlength=n_work)
+    tips = np.flatnonzero((deg == 1) & ~work.boundary_vertices)
+    tips = np.setdiff1d(tips, np.asarray(sing, dtype=np.int64))
+    if len(tips) == 0:
+        return np.zeros(0, dtype=np.int64)
+    to_input = pre_cut.origin if pre_cut is not None else np.arange(n_work)
+    _, idx = cKDTree(np.asarray(mesh.vertices)).query(surface.vertices[to_input[tips]])
+    return np.unique(idx)
+
+
+def unfolding_cuts(mesh: QuadMesh, terminals=(), *, odd_vertices: bool = False) -> tuple[np.ndarray, ...]:
+    """Vertex polylines of ``mesh`` whose cutting makes it a disk reaching every terminal (and,
+    with ``odd_vertices``, every interior vertex of odd valence): what the unfolding needs."""
+    from .cut import cut_graph, edge_polylines
+
+    terminals = np.asarray(terminals, dtype=np.int64)
+    if odd_vertices:
+        odd = np.flatnonzero((mesh.valence % 2 == 1) & ~mesh.boundary_vertices)
+        terminals = np.union1d(terminals, odd)
+    closed_or_handles = mesh.n_boundary_loops != 1 or mesh.genus > 0
+    if not closed_or_handles and len(terminals) == 0:
+        return ()
+    mask = cut_graph(mesh, terminals)
+    return edge_polylines(mesh.edges, mask)
 
 
 def improve_quad_mesh(mesh: QuadMesh, reference: TriSurface | None = None, *, target: str = "orthogonal",

@@ -85,3 +85,19 @@ def closed_torus(R: float = 80.0, r: float = 30.0, n: int = 48, m: int = 24) -> 
     d = (((j + 1) % m) * n + i).ravel()
     F = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
     return TriSurface(P, F, name="torus", source="sample closed_torus")
+
+
+def torus_band(R: float = 80.0, r: float = 30.0, half_angle_deg: float = 50.0, n: int = 64, m: int = 16) -> TriSurface:
+    """The outer band of a torus (|v| <= half_angle, K > 0): an annulus, closed around the axis,
+    so it must be cut once to unfold (a seam that M closes again)."""
+    a = np.radians(half_angle_deg)
+    u, v = np.meshgrid(np.arange(n) * 2 * np.pi / n, np.linspace(-a, a, m + 1), indexing="xy")
+    u, v = u.ravel(), v.ravel()
+    P = np.column_stack([(R + r * np.cos(v)) * np.cos(u), (R + r * np.cos(v)) * np.sin(u), r * np.sin(v)])
+    i, j = np.meshgrid(np.arange(n), np.arange(m), indexing="xy")
+    a0 = (j * n + i).ravel()
+    b0 = (j * n + (i + 1) % n).ravel()
+    c0 = ((j + 1) * n + (i + 1) % n).ravel()
+    d0 = ((j + 1) * n + i).ravel()
+    F = np.concatenate([np.column_stack([a0, b0, c0]), np.column_stack([a0, c0, d0])])
+    return TriSurface(P, F, name="torus_band", source="sample torus_band")

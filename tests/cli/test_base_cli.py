@@ -90,3 +90,22 @@ def test_load_design(tmp_path, torus_stl):
     again = load_design(path)
     np.testing.assert_array_equal(again.faces, mesh.faces)
     np.testing.assert_allclose(again.vertices, mesh.vertices, rtol=1e-9, atol=1e-9)
+
+
+def test_base_writes_the_cuts_and_solve_closes_them(tmp_path, capsys):
+    """A ring (annulus) needs one cut to unfold: ``base`` writes it as an OBJ polyline, ``solve``
+    reads it and closes it in M (converged), the outline of M-bar is the ring cut open."""
+    from kirigami_fab.io.obj import read_obj_polylines
+
+    s = sample_surfaces.torus_band(R=300.0, r=30.0, half_angle_deg=40.0)
+    stl = tmp_path / "band.stl"
+    trimesh.Trimesh(np.asarray(s.vertices), np.asarray(s.faces), process=False).export(stl)
+    base = tmp_path / "B.obj"
+    assert main(["base", str(stl), "--faces", "160", "--out", str(base)]) == 0
+    cuts = read_obj_polylines(base)
+    assert len(cuts) == 1
+    mesh = read_quad_obj(base)
+    assert mesh.n_boundary_loops == 2 and mesh.euler_characteristic == 0
+    assert main(["solve", str(base), "--type", "B", "--out", str(tmp_path / "out"), "--no-preview", "--quiet"]) == 0
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert report["parameters"]["cuts"] == [c.tolist() for c in cuts]

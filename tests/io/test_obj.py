@@ -68,3 +68,27 @@ def test_missing_and_binary_files(tmp_path):
     binary.write_bytes(b"\xff\xfe\x00\x81")
     with pytest.raises(DesignError, match="not a text OBJ"):
         read_quad_obj(binary)
+
+
+def test_polylines_round_trip_as_l_lines(tmp_path):
+    from kirigami_fab.io.obj import read_obj_polylines
+
+    mesh = flat_grid(3, 3)
+    cuts = (np.array([0, 1, 2]), np.array([5, 9, 13, 12]))
+    path = tmp_path / "B.obj"
+    write_obj(path, mesh.vertices, mesh.faces, polylines=cuts)
+    back = read_obj_polylines(path)
+    assert [c.tolist() for c in back] == [c.tolist() for c in cuts]
+    assert read_quad_obj(path).n_faces == mesh.n_faces        # the mesh reader ignores the l lines
+
+
+@pytest.mark.parametrize("line, message", [("l 1", "at least 2"), ("l 1 99", "out of range"), ("l 1 x", "parse")])
+def test_bad_polylines_name_the_line(tmp_path, line, message):
+    from kirigami_fab.io.obj import read_obj_polylines
+
+    mesh = flat_grid(1, 1)
+    path = tmp_path / "B.obj"
+    write_obj(path, mesh.vertices, mesh.faces)
+    path.write_text(path.read_text() + line + "\n")
+    with pytest.raises(DesignError, match=f"line 6: .*{message}"):
+        read_obj_polylines(path)
