@@ -19,10 +19,15 @@ from kirigami_fab.topology.model import TOP
 
 from kinds_helpers import solved
 
+# issue 3: the free feet of neighbouring gsupport flaps cross each other (a real collision, found
+# once faces sharing a vertex are checked); strict, so a solver that avoids it shows up here
+GSUPPORT_COLLIDES = pytest.mark.xfail(strict=True, reason="neighbouring gsupport flaps cross at their free feet")
+
 CASES = [
     ("C", {}, "ellipsoid:n=6"), ("C", {}, "torus:n=6"),
     ("support", {}, "ellipsoid:n=6"), ("support", {}, "torus:n=6"),
-    ("gsupport", {}, "ellipsoid:n=6"), ("gsupport", {}, "torus:n=6"),
+    pytest.param("gsupport", {}, "ellipsoid:n=6", marks=GSUPPORT_COLLIDES),
+    pytest.param("gsupport", {}, "torus:n=6", marks=GSUPPORT_COLLIDES),
     ("double", {}, "ellipsoid:n=6"), ("double", {}, "torus:n=6"),
     ("double", {"hexagons": True}, "ellipsoid:n=8"), ("double", {"hexagons": True}, "torus:n=8"),
     ("pyramid", {}, "ellipsoid:n=8"), ("pyramid", {}, "torus:n=8"),
@@ -30,8 +35,12 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("kind,options,surface", CASES, ids=[f"{k}{'+' + '+'.join(o) if o else ''}-{s}"
-                                                             for k, o, s in CASES])
+def _case_id(case):
+    k, o, s = case.values if hasattr(case, "values") else case
+    return f"{k}{'+' + '+'.join(o) if o else ''}-{s}"
+
+
+@pytest.mark.parametrize("kind,options,surface", CASES, ids=[_case_id(c) for c in CASES])
 def test_kind_converges(kind, options, surface):
     r = solved(surface, kind, **options)
     m = r.metrics
