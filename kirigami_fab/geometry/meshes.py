@@ -9,7 +9,25 @@ from ..mesh.quadmesh import QuadMesh
 
 def star_mesh(n: int, k: int = 3, radius: float = 60.0, bend: float = 0.002) -> QuadMesh:
     """n quad sectors around a centre vertex of valence n, each split into k x k quads, on the dome
-    z = bend (x^2 + y^2). Every other vertex is regular (valence 4 inside)."""
+    z = bend (x^2 + y^2). Every other vertex is regular (valence 4 inside). Its smooth reference
+    surface is :func:`star_reference`."""
+    xy, faces = _star_grid(n, k, radius)
+    z = bend * (xy[:, 0] ** 2 + xy[:, 1] ** 2)
+    return QuadMesh(np.column_stack([xy, z]), faces, name=f"star{n}", source=f"star mesh (valence {n})")
+
+
+def star_reference(n: int, k: int = 3, radius: float = 60.0, bend: float = 0.002, *, refine: int = 6,
+                   margin: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, triangles): the dome of :func:`star_mesh` finely triangulated, extended ``margin``
+    past the patch (like the built-in surfaces' references), so Pr-Err measures the distance to
+    the smooth surface and boundary vertices that slide outwards stay over it."""
+    xy, quads = _star_grid(n, k * refine, radius * (1 + margin))
+    z = bend * (xy[:, 0] ** 2 + xy[:, 1] ** 2)
+    return np.column_stack([xy, z]), np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+
+
+def _star_grid(n: int, k: int, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """(xy (v, 2), faces (n k^2, 4)) of the planar star: n sectors of k x k quads around the origin."""
     if n < 3 or k < 1:
         raise ValueError("a star mesh needs n >= 3 sectors of k >= 1 quads a side")
     angles = 2 * np.pi * np.arange(n) / n
@@ -39,6 +57,4 @@ def star_mesh(n: int, k: int = 3, radius: float = 60.0, bend: float = 0.002) -> 
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
     xy = points[first[order]]
-    faces = rank[inverse.reshape(-1)][faces]
-    z = bend * (xy[:, 0] ** 2 + xy[:, 1] ** 2)
-    return QuadMesh(np.column_stack([xy, z]), faces, name=f"star{n}", source=f"star mesh (valence {n})")
+    return xy, rank[inverse.reshape(-1)][faces]

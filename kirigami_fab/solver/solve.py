@@ -81,8 +81,9 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     weight (dimensionless: residuals are scaled by the mean edge length); ``w_prox`` weight of
     the base vertices' distance to the reference tangent planes; ``height`` the wished box height
     as a fraction of the mean edge length (``minimal_height``: as low as the surface allows). The result is verified a posteriori;
-    ``reference`` (vertices, triangles): the surface the base vertices must stay near and
-    Pr-Err is measured against (default: the analytic surface, or the base mesh's triangulation);
+    ``reference`` (vertices, triangles): the surface the base vertices must stay near (with
+    ``proximity="surface"`` their closest points on it) and Pr-Err is measured against (default:
+    the analytic surface, or the base mesh's triangulation);
     ``result.converged`` is true only when every tolerance holds (``result.failed`` says which not).
 
     Further kinds (kirigami_fab.topology.kinds): "C", "support", "gsupport", "double", "pyramid";
@@ -108,6 +109,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     if not (isinstance(iterations, (int, np.integer)) and iterations >= 0):
         raise DesignError(f"iterations must be a non-negative whole number, got {iterations}")
     base, default_reference = _as_base(design)
+    explicit_reference = reference is not None
     if reference is None:
         reference = default_reference
     else:
@@ -159,9 +161,11 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     ]
     reference_object = None
     if proximity == "surface":
-        from ..geometry.reference import reference_for
+        from ..geometry.reference import MeshReference, reference_for
 
-        reference_object, reprojection_rounds = reference_for(design, base, origin), 1
+        # a given reference is the surface to stay on, not the design's own (analytic or base mesh)
+        reference_object = MeshReference(*reference) if explicit_reference else reference_for(design, base, origin)
+        reprojection_rounds = 1
     nonlinear, linear = _kinds.customise_blocks(topology, unknowns, classes, base, scale, nonlinear, linear,
                                                 w_fair=w_fair, w_prox=w_prox, reference_object=reference_object,
                                                 original_base=original_base)

@@ -4,10 +4,10 @@ import json
 import numpy as np
 import pytest
 
-from kirigami_fab import solve
+from kirigami_fab import DEFAULT_TOLERANCES, solve
 from kirigami_fab.errors import DesignError
 from kirigami_fab.geometry.holes import kite_errors, rhombus_errors
-from kirigami_fab.geometry.meshes import star_mesh
+from kirigami_fab.geometry.meshes import star_mesh, star_reference
 from kirigami_fab.io.solved import read_solved, write_solved
 from kirigami_fab.mesh.quadmesh import QuadMesh
 from kirigami_fab.mesh.surfaces import parse_surface
@@ -209,9 +209,38 @@ def test_reference_proximity_on_the_original_surface():
     assert r.parameters["proximity"] == "surface" and r.metrics.surface_err_max < 2e-3
 
 
+def test_star_reference_is_the_smooth_dome_past_the_patch():
+    from kirigami_fab.solver.verify import surface_distances
+
+    mesh = star_mesh(5, 3)
+    reference = star_reference(5, 3)
+    V = np.asarray(mesh.vertices)
+    assert surface_distances(V, reference).max() < 1e-3 * np.ptp(V[:, 0])
+    # 5 % further out, radially, and back on the dome: still on the reference, not past its edge
+    out = V.copy()
+    out[:, :2] *= 1.05
+    out[:, 2] = 0.002 * (out[:, 0] ** 2 + out[:, 1] ** 2)
+    assert surface_distances(out, reference).max() < 1e-3 * np.ptp(V[:, 0])
+    # the star's own triangulation ends at the patch: those points are far off it
+    assert surface_distances(out, (V, mesh.triangles())).max() > 1e-2 * np.ptp(V[:, 0])
+
+
+STARS = [("B", 3), ("B", 5), ("CB", 6)]
+
+
+@pytest.mark.parametrize("proximity", ["plane", "surface"])
+@pytest.mark.parametrize("kind,n", STARS, ids=[f"{k}{n}" for k, n in STARS])
+def test_extraordinary_vertices_meet_the_bounds_against_the_smooth_surface(kind, n, proximity):
+    r = solve(star_mesh(n, 3), kind, proximity=proximity, reference=star_reference(n, 3))
+    m = r.metrics
+    assert r.converged, r.failed
+    assert m.l_err <= 1e-5 and m.planarity_max <= 1e-3 and m.surface_err_max <= DEFAULT_TOLERANCES.surface_err_max
+    assert m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.colliding_pairs == 0
+
+
 @pytest.mark.parametrize("n", [3, 5])
 def test_b_at_extraordinary_vertices(n):
-    r = solve(star_mesh(n, 3), "B", proximity="surface")
+    r = solve(star_mesh(n, 3), "B", reference=star_reference(n, 3))
     assert r.converged, r.failed
     (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex) if v == 0]
     assert len(loop) == 2 * n
@@ -221,8 +250,8 @@ def test_b_at_extraordinary_vertices(n):
 
 
 def test_cb_at_a_valence_6_vertex_has_a_hexagonal_kite_like_hole():
-    r = solve(star_mesh(6, 3), "CB", proximity="surface", w_planarity=1.0, iterations=60)
-    assert r.metrics.l_err < 5e-5 and r.metrics.flipped_faces == 0 and r.metrics.overlapping_pairs == 0
+    r = solve(star_mesh(6, 3), "CB", reference=star_reference(6, 3))
+    assert r.converged, r.failed
     (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex) if v == 0]
     assert len(loop) == 6
     p = r.Mbar[loop]
