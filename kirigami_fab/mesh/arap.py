@@ -1,7 +1,10 @@
-"""Maps of a disk-like triangle surface to the plane: LSCM and ARAP (local/global, Liu et al. 2008).
+"""Maps of triangles to the plane: LSCM (Levy et al. 2002) and ARAP (local/global, Liu et al. 2008).
 
-Both are written with the per-face gradient operator in the face frames, so the ARAP global
-step is the cotangent Laplacian, factored once.
+One implementation for TriSurfaces (base meshes from scans: mesh.cut, mesh.fields) and for plain
+(V, T) arrays (the solver's initial B-bar, paper 4.1.3, flattens a soup of both diagonal splits of
+every quad). Both are written with the per-face gradient operator in the face frames (e1 along
+edge 0 -> 1, e2 = n x e1), so the ARAP global step is the cotangent Laplacian, factored once, and
+the local step is the polar decomposition of each face's Jacobian.
 """
 from __future__ import annotations
 
@@ -11,21 +14,91 @@ from ..errors import DesignError
 from .trisurface import TriSurface
 
 
+def array_frame_gradients(V: np.ndarray, T: np.ndarray):
+    """(G1, G2, areas): (t, n) csr gradient components of a P1 function along e1 and e2 of each
+    triangle of (V (n, 3), T (t, 3)), and the triangle areas (t,)."""
+    from scipy.sparse import csr_matrix
+
+    p = V[T]
+    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    twice_area = np.linalg.norm(cross, axis=1)
+    n = cross / np.where(twice_area > 0, twice_area, 1.0)[:, None]
+    e1 = p[:, 1] - p[:, 0]
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(n, e1)
+    # gradient of the hat function of corner k: n x (opposite edge) / 2A
+    g = np.cross(n[:, None], np.roll(p, -2, axis=1) - np.roll(p, -1, axis=1)) / np.maximum(twice_area, 1e-300)[:, None, None]
+    rows = np.repeat(np.arange(len(T)), 3)
+    shape = (len(T), len(V))
+    G1 = csr_matrix((np.einsum("tkd,td->tk", g, e1).ravel(), (rows, T.ravel())), shape=shape)
+    G2 = csr_matrix((np.einsum("tkd,td->tk", g, e2).ravel(), (rows, T.ravel())), shape=shape)
+    return G1, G2, 0.5 * twice_area
+
+
+def _jacobians(G1, G2, uv: np.ndarray) -> np.ndarray:
+    return np.stack([np.stack([G1 @ uv[:, 0], G2 @ uv[:, 0]], 1), np.stack([G1 @ uv[:, 1], G2 @ uv[:, 1]], 1)], 1)
+
+
+def lscm_arrays(V: np.ndarray, T: np.ndarray, pins: tuple[int, int]) -> np.ndarray:
+    """(n, 2) least-squares conformal map of (V, T) with vertex pins[0] at (0, 0) and pins[1] at
+    (|V[pins[1]] - V[pins[0]]|, 0)."""
+    from scipy.sparse import bmat, diags
+    from scipy.sparse.linalg import splu
+
+    G1, G2, areas = array_frame_gradients(V, T)
+    sa = diags(np.sqrt(areas))
+    # conformal: grad v = rot90 grad u -> (G1 v + G2 u) = 0, (G2 v - G1 u) = 0
+    A = bmat([[sa @ G2, sa @ G1], [-sa @ G1, sa @ G2]]).tocsr()
+    i, j = (int(k) for k in pins)
+    n = len(V)
+    d = float(np.linalg.norm(V[j] - V[i]))
+    fixed = np.array([i, j, n + i, n + j])
+    values = np.array([0.0, d, 0.0, 0.0])
+    free = np.setdiff1d(np.arange(2 * n), fixed)
+    Af, Ax = A[:, free], A[:, fixed]
+    x = np.zeros(2 * n)
+    x[fixed] = values
+    x[free] = splu((Af.T @ Af).tocsc(), permc_spec="MMD_AT_PLUS_A").solve(-(Af.T @ (Ax @ values)))
+    return np.column_stack([x[:n], x[n:]])
+
+
+def arap_arrays(V: np.ndarray, T: np.ndarray, uv0: np.ndarray, iterations: int) -> np.ndarray:
+    """(n, 2) ARAP map of (V, T) from the start ``uv0`` (n, 2); vertex 0 stays where uv0 has it."""
+    from scipy.sparse import diags
+    from scipy.sparse.linalg import splu
+
+    uv = np.array(uv0, dtype=float)
+    G1, G2, areas = array_frame_gradients(V, T)
+    A = diags(areas)
+    L = (G1.T @ A @ G1 + G2.T @ A @ G2).tocsr()
+    pin, free = 0, np.arange(1, len(V))
+    solver = splu(L[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A")
+    for _ in range(iterations):
+        U, _, Vt = np.linalg.svd(_jacobians(G1, G2, uv))
+        flip = np.linalg.det(U @ Vt) < 0
+        U[flip, :, 1] *= -1
+        R = U @ Vt
+        for c in range(2):
+            rhs = G1.T @ (areas * R[:, c, 0]) + G2.T @ (areas * R[:, c, 1])
+            uv[free, c] = solver.solve(rhs[free] - L[free][:, [pin]] @ uv[[pin], c])
+    return uv
+
+
+def array_singular_values(V: np.ndarray, T: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """(t, 2) singular values sigma1 >= sigma2 of the map's Jacobian per triangle (stretch factors)."""
+    G1, G2, _ = array_frame_gradients(V, T)
+    return np.linalg.svd(_jacobians(G1, G2, uv), compute_uv=False)
+
+
+# ---- TriSurface ----------------------------------------------------------------------------------
 def frame_gradients(surface: TriSurface):
     """(G1, G2) (m, n) csr: the gradient components of a P1 function along e1 and e2 of each face."""
-    from scipy.sparse import diags
-
-    G = surface.gradient_operator
-    fr = surface.face_frames
-    G1 = sum(diags(fr[:, 0, c]) @ G[c::3] for c in range(3))
-    G2 = sum(diags(fr[:, 1, c]) @ G[c::3] for c in range(3))
-    return G1.tocsr(), G2.tocsr()
+    return array_frame_gradients(surface.vertices, surface.faces)[:2]
 
 
 def face_jacobians(surface: TriSurface, uv: np.ndarray) -> np.ndarray:
     """(m, 2, 2) Jacobian of the map (face frame -> plane); rows are grad u and grad v."""
-    G1, G2 = frame_gradients(surface)
-    return np.stack([np.stack([G1 @ uv[:, 0], G2 @ uv[:, 0]], 1), np.stack([G1 @ uv[:, 1], G2 @ uv[:, 1]], 1)], 1)
+    return _jacobians(*frame_gradients(surface), uv)
 
 
 def _require_disk(surface: TriSurface):
@@ -37,54 +110,18 @@ def _require_disk(surface: TriSurface):
 
 def lscm(surface: TriSurface) -> np.ndarray:
     """(n, 2) least-squares conformal map, two far-apart boundary vertices pinned."""
-    from scipy.sparse import bmat, diags
-    from scipy.sparse.linalg import splu
-
     _require_disk(surface)
-    G1, G2 = frame_gradients(surface)
-    sa = diags(np.sqrt(surface.face_areas))
-    # conformal: grad v = rot90 grad u -> (G1 v + G2 u) = 0, (G2 v - G1 u) = 0
-    A = bmat([[sa @ G2, sa @ G1], [-sa @ G1, sa @ G2]]).tocsr()
     b = np.flatnonzero(surface.boundary_vertices)
     p = surface.vertices[b]
     i = b[np.argmax(np.linalg.norm(p - p[0], axis=1))]
     j = b[np.argmax(np.linalg.norm(p - surface.vertices[i], axis=1))]
-    n = surface.n_vertices
-    d = np.linalg.norm(surface.vertices[j] - surface.vertices[i])
-    fixed = np.array([i, j, n + i, n + j])
-    values = np.array([0.0, d, 0.0, 0.0])
-    free = np.setdiff1d(np.arange(2 * n), fixed)
-    Af, Ax = A[:, free], A[:, fixed]
-    M = (Af.T @ Af).tocsc()
-    x = np.zeros(2 * n)
-    x[fixed] = values
-    x[free] = splu(M, permc_spec="MMD_AT_PLUS_A").solve(-(Af.T @ (Ax @ values)))
-    return np.column_stack([x[:n], x[n:]])
+    return lscm_arrays(surface.vertices, surface.faces, (i, j))
 
 
 def arap_parametrization(surface: TriSurface, iterations: int = 30, uv0: np.ndarray | None = None) -> np.ndarray:
     """(n, 2) as-rigid-as-possible map to the plane, initialised by LSCM."""
-    from scipy.sparse import diags
-    from scipy.sparse.linalg import splu
-
-    uv = lscm(surface) if uv0 is None else np.array(uv0, dtype=float)
-    G1, G2 = frame_gradients(surface)
-    A = diags(surface.face_areas)
-    L = (G1.T @ A @ G1 + G2.T @ A @ G2).tocsr()
-    n = surface.n_vertices
-    pin = 0
-    free = np.arange(1, n)
-    solver = splu(L[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A")
-    for _ in range(iterations):
-        J = np.stack([np.stack([G1 @ uv[:, 0], G2 @ uv[:, 0]], 1), np.stack([G1 @ uv[:, 1], G2 @ uv[:, 1]], 1)], 1)
-        U, _, Vt = np.linalg.svd(J)
-        flip = np.linalg.det(U @ Vt) < 0
-        U[flip, :, 1] *= -1
-        R = U @ Vt
-        for c in range(2):
-            rhs = G1.T @ (surface.face_areas * R[:, c, 0]) + G2.T @ (surface.face_areas * R[:, c, 1])
-            uv[free, c] = solver.solve(rhs[free] - L[free][:, [pin]] @ uv[[pin], c])
-    return uv
+    uv = lscm(surface) if uv0 is None else uv0
+    return arap_arrays(surface.vertices, surface.faces, uv, iterations)
 
 
 def distortion(surface: TriSurface, uv: np.ndarray) -> np.ndarray:
