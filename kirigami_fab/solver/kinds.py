@@ -215,7 +215,9 @@ def customise_blocks(topology: KirigamiTopology, unknowns, classes, base: QuadMe
     if reference_object is not None:
         linear = [b for b in linear if b.name != "proximity"]
         nonlinear.append(surface_proximity_block(unknowns, classes[rep], reference_object, scale, w_prox))
-    if topology.kind in ("C", "support", "gsupport"):
+    if topology.kind == "C":
+        linear.extend(c_shape_blocks(topology, unknowns, classes, base, scale, C_SHAPE_WEIGHT))
+    elif topology.kind in ("support", "gsupport"):
         linear.append(top_fairness_block(topology, unknowns, classes, base, scale, w_fair))
     if topology.kind == "gsupport":
         # the flaps' feet are not closed: every copy of a base vertex stays on the reference
@@ -246,6 +248,39 @@ def height_floor(topology: KirigamiTopology, unknowns, classes, base: QuadMesh, 
     if side is not None:
         normal = normal * np.asarray(side)[np.searchsorted(topology.box_faces, fb)][:, None]
     return box_height_block(unknowns, tops, bases, normal, fraction * scale, scale)
+
+
+#: weight of the shape terms of C kirigami (kept through the solve, dropped for the polish steps).
+#: Measured on Enneper 16x16 / ellipsoid 12x12: 1e-3 leaves L-Err at 1e-4 (they fight the
+#: constraints), 1e-5 lets the net slide again (K of T off by a median 13 %); 1e-4 gives 2-3 %.
+C_SHAPE_WEIGHT = 1e-4
+#: the shape terms that the polish re-centres (names of their blocks), its rounds and iterations per round
+SHAPE_BLOCKS = ("fairness_displacement", "fairness_vertical")
+POLISH_ROUNDS, POLISH_ITERATIONS = 10, 10
+
+
+def top_classes(topology: KirigamiTopology, classes, base: QuadMesh) -> np.ndarray:
+    """(n_base,) class in M of the merged top corner over each base vertex (-1: none)."""
+    tops = np.flatnonzero(topology.top_face >= 0)
+    over = base.faces[topology.top_face[tops], topology.top_corner[tops]]
+    top_class = np.full(base.n_vertices, -1, dtype=np.int64)
+    top_class[over] = classes[tops]
+    return top_class
+
+
+def c_shape_blocks(topology: KirigamiTopology, unknowns, classes, base: QuadMesh, scale: float, weight: float):
+    """C kirigami: B keeps the initial principal net's spacing (fair displacement) and the box tops
+    follow their base faces (fair vertical edges), so that K can be read off M-bar (3.3.3)."""
+    from ..mesh.combinatorics import polyline_triples
+    from .energies.displacement_fairness import displacement_fairness_block
+    from .energies.vertical_fairness import vertical_fairness_block
+
+    rep = classes[topology.base_vertex_class]
+    triples = polyline_triples(base)
+    return [replace(displacement_fairness_block(unknowns, triples, rep, np.asarray(base.vertices), scale, weight),
+                    decays=False),
+            replace(vertical_fairness_block(unknowns, triples, top_classes(topology, classes, base), rep, scale,
+                                            weight), decays=False)]
 
 
 def top_fairness_block(topology: KirigamiTopology, unknowns, classes, base: QuadMesh, scale: float, weight: float):

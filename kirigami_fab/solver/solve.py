@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Callable
 
@@ -200,6 +201,32 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         off = float(surface_distances(unknowns.view(x, "M")[classes[rep]], reference).max()) / reference_diagonal
         if off <= 0.5 * tolerances.surface_err_max:
             break
+    shape = [b for b in problem.linear if b.name in _kinds.SHAPE_BLOCKS]
+    for _ in range(_kinds.POLISH_ROUNDS if shape else 0):
+        if satisfied(x):
+            break
+        # polish (iterated Tikhonov): the kept shape terms of C kirigami hold the constraints at
+        # ~1e-5. Dropping them lets Gauss-Newton land on the constraints along rough directions
+        # (K of T off by 90 % after 5 steps, measured); re-centred on the current x they keep the
+        # correction fair and only its size shrinks round by round
+        for block in shape:
+            problem.replace_linear(replace(block, b=block.A @ x))
+        lm = levenberg_marquardt(problem, x, max_iterations=_kinds.POLISH_ITERATIONS, backend=backend,
+                                 progress=report("polish"), stop=satisfied, penalty_decay=penalty_decay,
+                                 penalty_floor=penalty_floor, stop_at_start=False)
+        x, total = lm.x, total + lm.iterations
+        history.extend(lm.history[1:])
+    M_now, Mbar_now = positions(x)
+    if shape and (edge_length_error(M_now, Mbar_now, edges) > tolerances.l_err
+                  or float(face_planarity(M_now, topology.faces, scale).max()) > tolerances.planarity_max):
+        # last resort, so that C converges where the re-centred rounds stall (torus 6x6: L-Err 5e-5):
+        # the shape terms go and K read off M-bar is no longer to be trusted
+        problem.set_linear([b for b in problem.linear if b.name not in _kinds.SHAPE_BLOCKS])
+        lm = levenberg_marquardt(problem, x, max_iterations=3 * _kinds.POLISH_ITERATIONS, backend=backend,
+                                 progress=report("polish"), stop=satisfied, penalty_decay=penalty_decay,
+                                 penalty_floor=penalty_floor, stop_at_start=False)
+        x, total = lm.x, total + lm.iterations
+        history.extend(lm.history[1:])
     lm.iterations, lm.history = total, history
     M, Mbar = positions(lm.x)
     M, Mbar = np.array(M), np.array(Mbar)

@@ -58,13 +58,28 @@ def test_c_kirigami_curvature_reads_off_the_unfolding(tmp_path):
     K_bar = unfolding_curvature(r)
     K_M = unfolding_curvature(r, from_M=True)
     ok = np.isfinite(K_bar)
-    assert ok.sum() == 16
+    assert ok.sum() == 4                                   # 6x6 faces less the two outer rings
     # the unfolding alone carries the Gauss curvature of the top mesh, to solver precision
     assert np.abs(K_bar[ok] - K_M[ok]).max() <= 1e-3 * np.abs(K_M[ok]).max()
     field = save_curvature_preview(r, tmp_path / "K.png")
     assert (tmp_path / "K.png").stat().st_size > 10_000
     assert field.shape == (r.topology.n_faces,)
     assert np.array_equal(field, face_field_on_M(r, np.nan_to_num(K_bar)))
+
+
+@pytest.mark.parametrize("surface,median_max,max_max", [("enneper:n=16", 0.10, 0.5), ("torus:n=12", 0.2, 0.3)])
+def test_c_kirigami_curvature_read_off_the_unfolding_matches_the_exact_K(surface, median_max, max_max):
+    # the torus bound is loose on purpose: T is an offset of B by the box height, and the offset
+    # surface's K differs from K by ~11 % there (Enneper: 0.05 %, H = 0)
+    r = solved(surface, "C")
+    assert r.converged, r.failed
+    K = unfolding_curvature(r)
+    exact = exact_face_curvature(parse_surface(surface))
+    ok = np.isfinite(K)
+    assert ok.sum() >= 64
+    rel = np.abs(K[ok] - exact[ok]) / np.abs(exact[ok])
+    assert np.median(rel) < median_max and rel.max() < max_max
+    assert np.mean(np.sign(K[ok]) == np.sign(exact[ok])) > 0.95
 
 
 def test_b_kirigami_cannot_read_curvature_off_the_unfolding():

@@ -203,3 +203,36 @@ def test_lagged_blocks_enter_the_normal_matrix_by_their_diagonal(base, rng):
     np.testing.assert_allclose(a_lag.normal_matrix(jac)[a_lag.diagonal], a_full.normal_matrix(jac)[a_full.diagonal])
     np.testing.assert_allclose(a_lag.gradient(jac, [j.r for j in jac], r_lin),
                                a_full.gradient(jac, [j.r for j in jac], r_lin))
+
+
+def test_c_shape_blocks(rng):
+    """Displacement fairness vanishes at the initial B (and on B + a rigid translation) and is nonzero
+    on a rough B; vertical-edge fairness vanishes when the tops are B offset by one constant vector."""
+    from kirigami_fab.solver.energies.displacement_fairness import displacement_fairness_block
+    from kirigami_fab.solver.energies.vertical_fairness import vertical_fairness_block
+    from kirigami_fab.solver.kinds import top_classes
+
+    base = parse_surface("ellipsoid:n=6").base_mesh()
+    topology = build_topology(base, "C")
+    classes = topology.closing_classes
+    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    s, rep, B = base.mean_edge_length, classes[topology.base_vertex_class], np.asarray(base.vertices)
+    triples = polyline_triples(base)
+    top = top_classes(topology, classes, base)
+    has = top >= 0
+    assert (~has).sum() == 2          # C: a top corner over every base vertex but two flat grid corners
+    disp = displacement_fairness_block(unknowns, triples, rep, B, s, 1e-2)
+    vert = vertical_fairness_block(unknowns, triples, top, rep, s, 1e-2)
+    for block in (disp, vert):
+        assert block.n_rows > 0
+        linear_fd(block, rng.normal(scale=10.0, size=unknowns.size))
+    M = rng.normal(scale=10.0, size=(unknowns.view(np.zeros(unknowns.size), "M").shape))
+    M[rep] = B + [1.0, -2.0, 3.0]
+    M[top[has]] = B[has] + [0.5, 0.5, 4.0]
+    x = unknowns.pack(M=M, Mbar=np.zeros((topology.n_vertices, 2)))
+    np.testing.assert_allclose(disp.residual(x), 0.0, atol=1e-9)
+    np.testing.assert_allclose(vert.residual(x), 0.0, atol=1e-9)
+    M[top[np.flatnonzero(has)[7]]] += [0.0, 0.0, 1.0]                          # one top corner out of line
+    M[rep[8]] += [1.0, 0.0, 0.0]                          # one base vertex slid
+    x = unknowns.pack(M=M, Mbar=np.zeros((topology.n_vertices, 2)))
+    assert np.abs(vert.residual(x)).max() > 1e-3 and np.abs(disp.residual(x)).max() > 1e-3
