@@ -255,3 +255,14 @@ def test_collision_check_finds_a_box_pushed_into_its_neighbour():
     M[tops] += np.array([14.0, 0.0, -2.0])           # the top of the centre box slides into box 5's side
     found = find_collisions(M, t)
     assert found.count > 0 and [4, 5] in found.box_pairs.tolist()
+
+
+def test_c_at_a_valence_6_vertex_is_reported_as_far_from_a_principal_net():
+    # reference behaviour: the star mesh's spokes meet at 60 deg and its sector grids are skew, so it
+    # is no principal net; C needs one (3.3.1) and the solve warns instead of claiming convergence
+    with pytest.warns(KindWarning, match="principal"):
+        r = solve(star_mesh(6, 3), "C", proximity="surface", iterations=2)
+    net = r.parameters["principal_net"]
+    assert net["principal"] is False and net["angle_dev_max_deg"] > 20.0
+    (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex) if v == 0]
+    assert len(loop) == 6                                  # the centre opens to a hexagon, 3 boxes around it
