@@ -15,8 +15,8 @@ from ._linalg import spd_factor
 from .trisurface import TriSurface
 
 
-def aligned_parametrization(surface: TriSurface, X: np.ndarray, Y: np.ndarray, *, beta: float = 20.0) -> np.ndarray:
-    """(n, 2) (u, v) in length units with grad u ~ X and grad v ~ Y (X, Y (m, 3) unit, combed)."""
+def aligned_energy(surface: TriSurface, X: np.ndarray, Y: np.ndarray, beta: float = 20.0):
+    """(Mu, Mv, bu, bv): the energy of u is u.Mu.u - 2 bu.u + const, that of v likewise."""
     from scipy.sparse import diags
 
     G = surface.gradient_operator
@@ -27,11 +27,19 @@ def aligned_parametrization(surface: TriSurface, X: np.ndarray, Y: np.ndarray, *
     # |grad u - X|^2 = (grad u . X - 1)^2 + (grad u . Y)^2 on a face
     Mu = GX.T @ Wa @ GX + (1.0 + beta) * (GY.T @ Wa @ GY)
     Mv = GY.T @ Wa @ GY + (1.0 + beta) * (GX.T @ Wa @ GX)
+    return Mu, Mv, GX.T @ A, GY.T @ A
+
+
+def aligned_parametrization(surface: TriSurface, X: np.ndarray, Y: np.ndarray, *, beta: float = 20.0) -> np.ndarray:
+    """(n, 2) (u, v) in length units with grad u ~ X and grad v ~ Y (X, Y (m, 3) unit, combed)."""
+    from scipy.sparse import diags
+
+    Mu, Mv, bu, bv = aligned_energy(surface, X, Y, beta)
     n = surface.n_vertices
     eps = 1e-9 * Mu.diagonal().mean()
     reg = diags(np.full(n, eps))
-    u = spd_factor((Mu + reg).tocsc())(GX.T @ A)
-    v = spd_factor((Mv + reg).tocsc())(GY.T @ A)
+    u = spd_factor((Mu + reg).tocsc())(bu)
+    v = spd_factor((Mv + reg).tocsc())(bv)
     uv = np.column_stack([u, v])
     return uv - uv.mean(axis=0)
 

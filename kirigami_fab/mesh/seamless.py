@@ -10,7 +10,7 @@ is one unknown per seam *arc* (a maximal run of seam edges with one rotation):
 With t integer and the singularities (cones) on lattice points, the integer lattice of one
 chart continues into the next, so the lattice's quads close across the seams (extract.py
 traces them): the quad mesh is watertight and the singularities become irregular vertices.
-The energy is that of param.py; the constraints are imposed by a stiff penalty (the system
+The energy is that of param.py (``aligned_energy``); the constraints are imposed by a stiff penalty (the system
 stays SPD, one sparse Cholesky per solve); the integer variables are rounded greedily, the one
 nearest an integer first, re-solving after each rounding (as MIQ does).
 """
@@ -163,18 +163,14 @@ def seamless_parametrization(disk: TriSurface, X: np.ndarray, Y: np.ndarray, sea
     lattice points Z^2 + offset."""
     from scipy.sparse import block_diag, coo_matrix, diags
 
+    from .param import aligned_energy
+
     n = disk.n_vertices
     A = seams.n_arcs
-    G = disk.gradient_operator
-    w_area = disk.face_areas / disk.face_areas.mean()
-    GX = sum(diags(X[:, c]) @ G[c::3] for c in range(3)).tocsr()
-    GY = sum(diags(Y[:, c]) @ G[c::3] for c in range(3)).tocsr()
-    Wa = diags(w_area)
-    Mu = GX.T @ Wa @ GX + (1.0 + beta) * (GY.T @ Wa @ GY)
-    Mv = GY.T @ Wa @ GY + (1.0 + beta) * (GX.T @ Wa @ GX)
+    Mu, Mv, bu, bv = aligned_energy(disk, X, Y, beta)
     N = 2 * n + 2 * A
     H = block_diag([Mu, Mv, coo_matrix((2 * A, 2 * A))]).tocsr()
-    rhs = np.r_[GX.T @ w_area, GY.T @ w_area, np.zeros(2 * A)] * scale
+    rhs = np.r_[bu, bv, np.zeros(2 * A)] * scale
     w = stiffness * Mu.diagonal().mean()
     # seam rows: uv[to, c] - sum_d R[c, d] uv[from, d] - t[arc, c]
     P = len(seams.pair_arc)
