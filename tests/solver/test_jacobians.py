@@ -236,3 +236,23 @@ def test_c_shape_blocks(rng):
     M[rep[8]] += [1.0, 0.0, 0.0]                          # one base vertex slid
     x = unknowns.pack(M=M, Mbar=np.zeros((topology.n_vertices, 2)))
     assert np.abs(vert.residual(x)).max() > 1e-3 and np.abs(disp.residual(x)).max() > 1e-3
+
+
+def test_flap_gaps(rng):
+    from kirigami_fab.solver.energies.flap_gaps import flap_corners, flap_gap_block
+
+    base = parse_surface("ellipsoid:n=3,size=60").base_mesh()
+    topology = build_topology(base, "gsupport")
+    classes = topology.closing_classes
+    rows, apex = flap_corners(topology, classes)
+    assert len(rows) == 2 * 4 * len(topology.box_faces)          # every corner's feet are free
+    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    x = rng.normal(scale=20.0, size=unknowns.size)
+    s = base.mean_edge_length
+    block = flap_gap_block(unknowns, rows, apex, s, margin=1e3)    # every row active
+    assert (block.evaluate(x).r < 0).all()
+    check(block, x, unknowns.size)
+    block = flap_gap_block(unknowns, rows, apex, s, margin=0.0)    # a random M: some feet across, some not
+    r = block.evaluate(x).r
+    assert (r < 0).any() and (r == 0).any()
+    check(block, x, unknowns.size)
