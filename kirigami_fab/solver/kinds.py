@@ -29,7 +29,10 @@ KIND_DEFAULTS = {"C": {"w_fair": 1e-3, "w_planarity": 10.0, "iterations": 300, "
                  # CB needs the exact Hessian of the fairness term (solver.lm.LeastSquaresProblem)
                  "CB": {"height": 0.5, "iterations": 100, "lag_regularisers": False},
                  # the prefit of M-bar to M turns the apex-hinged triangles of pyramids into each other
-                 "PYRAMID": {"prefit_iterations": 0}}
+                 "PYRAMID": {"prefit_iterations": 0},
+                 # the flap gaps hold the free feet apart and the isometry alone lets the box tops bend
+                 # (Pl-Err 1.3e-3 on ellipsoid 12x12, 2.6e-3 on torus 12x12 at 1e-2; <= 4e-5 at 1)
+                 "GSUPPORT": {"w_planarity": 1.0}}
 
 
 def kind_defaults(kind: str, base_defaults: dict, *, pyramid: bool = False, **given) -> tuple:
@@ -220,14 +223,20 @@ def customise_blocks(topology: KirigamiTopology, unknowns, classes, base: QuadMe
     elif topology.kind in ("support", "gsupport"):
         linear.append(top_fairness_block(topology, unknowns, classes, base, scale, w_fair))
     if topology.kind == "gsupport":
-        # the flaps' feet are not closed: every copy of a base vertex stays on the reference
+        # the flaps' feet are not closed: the two sides of a box corner keep their feet apart so
+        # that they meet only at the top corner, and every copy of a base vertex is held (weakly,
+        # FEET_PROXIMITY) near the reference
+        from .energies.flap_gaps import flap_corners, flap_gap_block
         from .energies.proximity import proximity_block
+
+        rows, apex = flap_corners(topology, classes)
+        nonlinear.append(flap_gap_block(unknowns, rows, apex, scale, FLAP_GAP * scale))
 
         copies = np.flatnonzero(topology.base_vertex >= 0)
         copies = copies[classes[copies] != classes[rep[topology.base_vertex[copies]]]]
         bv = topology.base_vertex[copies]
         linear.append(replace(proximity_block(unknowns, classes[copies], np.asarray(base.vertices)[bv],
-                                              np.asarray(base.vertex_normals)[bv], scale, w_prox),
+                                              np.asarray(base.vertex_normals)[bv], scale, FEET_PROXIMITY * w_prox),
                               name="proximity_feet"))
     return nonlinear, linear
 
@@ -248,6 +257,18 @@ def height_floor(topology: KirigamiTopology, unknowns, classes, base: QuadMesh, 
     if side is not None:
         normal = normal * np.asarray(side)[np.searchsorted(topology.box_faces, fb)][:, None]
     return box_height_block(unknowns, tops, bases, normal, fraction * scale, scale)
+
+
+#: gsupport: distance (x the mean edge length) by which the free foot of a flap stays inside the
+#: box off the plane of the other side at a box corner (energies.flap_gaps)
+FLAP_GAP = 0.02
+#: gsupport: weight of the free feet's tangent-plane proximity, relative to w_prox. The foot of a flap
+#: lies on the line of its fold in M-bar, and that line is fixed by how the box tops fit together in
+#: M-bar; held on the tangent plane too, the foot has no room left to stay out of the next flap. At
+#: 1 the feet sit 0.5 % of the edge length off the planes and ellipsoid/torus 6x6 stall at L-Err
+#: 4e-5, Pl-Err 2.5e-3 after 50 iterations; at 0.01 they sit up to 1-2 % off and both converge
+#: (at 0 up to 4 %)
+FEET_PROXIMITY = 1e-2
 
 
 #: weight of the shape terms of C kirigami (kept through the solve, dropped for the polish steps).

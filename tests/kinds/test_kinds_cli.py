@@ -6,12 +6,8 @@ import pytest
 from kirigami_fab.cli.main import main
 
 
-# issue 3: the free feet of neighbouring gsupport flaps cross each other (a real collision, found
-# once faces sharing a vertex are checked); strict, so a solver that avoids it shows up here
-GSUPPORT_COLLIDES = pytest.mark.xfail(strict=True, reason="neighbouring gsupport flaps cross at their free feet")
 
-
-@pytest.mark.parametrize("kind,extra", [("C", []), ("support", []), pytest.param("gsupport", [], marks=GSUPPORT_COLLIDES),
+@pytest.mark.parametrize("kind,extra", [("C", []), ("support", []), ("gsupport", []),
                                         ("double", ["--hexagons"]), ("pyramid", []), ("CB", ["--pyramid"])])
 def test_every_kind_from_the_cli(tmp_path, capsys, kind, extra):
     out = tmp_path / kind

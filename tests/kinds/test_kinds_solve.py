@@ -15,19 +15,15 @@ from kirigami_fab.solver.collision import find_collisions
 from kirigami_fab.solver.energies.hexagon import hexagon_quads
 from kirigami_fab.solver.kinds import KindWarning
 from kirigami_fab.testing import flat_box_kirigami, flat_grid
-from kirigami_fab.topology.model import TOP
+from kirigami_fab.topology.model import SIDE, TOP
 
 from kinds_helpers import solved
-
-# issue 3: the free feet of neighbouring gsupport flaps cross each other (a real collision, found
-# once faces sharing a vertex are checked); strict, so a solver that avoids it shows up here
-GSUPPORT_COLLIDES = pytest.mark.xfail(strict=True, reason="neighbouring gsupport flaps cross at their free feet")
 
 CASES = [
     ("C", {}, "ellipsoid:n=6"), ("C", {}, "torus:n=6"),
     ("support", {}, "ellipsoid:n=6"), ("support", {}, "torus:n=6"),
-    pytest.param("gsupport", {}, "ellipsoid:n=6", marks=GSUPPORT_COLLIDES),
-    pytest.param("gsupport", {}, "torus:n=6", marks=GSUPPORT_COLLIDES),
+    ("gsupport", {}, "ellipsoid:n=6"),
+    ("gsupport", {}, "torus:n=6"),
     ("double", {}, "ellipsoid:n=6"), ("double", {}, "torus:n=6"),
     ("double", {"hexagons": True}, "ellipsoid:n=8"), ("double", {"hexagons": True}, "torus:n=8"),
     ("pyramid", {}, "ellipsoid:n=8"), ("pyramid", {}, "torus:n=8"),
@@ -81,6 +77,28 @@ def test_support_tops_form_one_quad_mesh():
             corners.setdefault(int(r.base.faces[f, k]), []).append(r.M[q[k]])
     for v, pts in corners.items():
         assert np.ptp(np.array(pts), axis=0).max() == 0.0
+
+
+@pytest.mark.parametrize("surface", ["ellipsoid:n=6", "torus:n=6"])
+def test_gsupport_flaps_meet_only_at_their_top_corner(surface):
+    from kirigami_fab.solver.kinds import FLAP_GAP
+
+    r = solved(surface, "gsupport")
+    t = r.topology
+    s = r.base.mean_edge_length
+    sides = np.flatnonzero(t.face_kind == SIDE)
+    # every box corner: the free foot of each side lies inside the box, off the other side's plane
+    for box in np.flatnonzero(t.face_kind == TOP)[:, None] + 1 + np.arange(4):
+        for k in range(4):
+            before, here = r.M[t.faces[box[k - 1]]], r.M[t.faces[box[k]]]
+            top = here[3]
+            assert np.abs(before[2] - top).max() == 0.0             # the top corner is shared
+            for foot, other in ((before[1], here), (here[0], before)):
+                n = np.cross(other[2] - other[0], other[3] - other[1])
+                assert n @ (top - foot) / np.linalg.norm(n) > 0.9 * FLAP_GAP * s
+    # the two layers of a flap stay one face in M, so the unfolding folds each flap in half
+    layers = np.sort(t.closing_classes[t.faces[sides]], axis=1)
+    assert np.unique(layers, axis=0, return_counts=True)[1].max() == 2
 
 
 def test_double_sided_boxes_stand_on_alternate_sides_and_hexagons_are_planar():

@@ -121,18 +121,47 @@ def test_a_solved_design_has_no_collisions_and_is_invariant():
 
 
 def test_flap_layers_are_one_face_but_crossing_flaps_are_reported():
+    from kirigami_fab.solver.collision import class_points
+    from kirigami_fab.solver.energies.flap_gaps import flap_corners
+
     r = solve(parse_surface("ellipsoid:n=4"), "gsupport")
     t = r.topology
     cls = np.sort(t.closing_classes[t.faces], axis=1)
     flaps = np.unique(cls, axis=0, return_counts=True)[1]
     assert (flaps == 2).sum() > 0                       # the two layers of a flap lie on each other
-    found = find_collisions(r.M, t)
+    assert r.converged and find_collisions(r.M, t).count == 0
+    # swing both free feet of one box corner along their fold lines past the corner, 0.1 of the
+    # edge length into the neighbouring flap (each flap stays planar): the flaps cross
+    P = class_points(r.M, t)
+    rows, apex = flap_corners(t, t.closing_classes)
+    half = len(rows) // 2                               # row c and row c + half: the two feet of corner c
+    foot_vertex = np.zeros(len(P), dtype=np.int64)
+    foot_vertex[t.closing_classes] = np.arange(t.n_vertices)
+    over = t.base_vertex[foot_vertex[rows[:half, 0]]]
+    corner = int(np.flatnonzero(~r.base.boundary_vertices[over])[0])   # a corner over an inner vertex
+    s = r.base.mean_edge_length
+    moved = P.copy()
+    for k in (corner, corner + half):
+        foot, quad = rows[k, 0], rows[k, 1:]
+        q = P[quad]
+        n = np.cross(q[2] - q[0], q[3] - q[1])
+        n /= np.linalg.norm(n)
+        gap = n @ (q[apex[k]] - P[foot])
+        # the foot's own flap is the side whose corners include it; slide along its fold edge
+        own = t.closing_classes[t.faces[(t.closing_classes[t.faces] == foot).any(axis=1)][0]]
+        other_end = own[1] if own[0] == foot else own[0]
+        e = P[foot] - P[other_end]
+        e /= np.linalg.norm(e)
+        assert n @ e > 0.1                              # pointing out of the box
+        moved[foot] = P[foot] + (gap + 0.1 * s) / (n @ e) * e
+    M = moved[t.closing_classes]
+    found = find_collisions(M, t)
     pairs = found.face_pairs
     assert not (cls[pairs[:, 0]] == cls[pairs[:, 1]]).all(axis=1).any()
     # what is reported is real: an edge of one face pierces the other away from their corners
-    assert found.count > 0 and not r.converged
+    assert found.count > 0 and found.depth_max > 0.01
     for a, b in pairs[:10]:
-        assert _edge_pierces(r.M[t.faces[a]], r.M[t.faces[b]]) or _edge_pierces(r.M[t.faces[b]], r.M[t.faces[a]])
+        assert _edge_pierces(M[t.faces[a]], M[t.faces[b]]) or _edge_pierces(M[t.faces[b]], M[t.faces[a]])
 
 
 def _edge_pierces(A, B, margin=1e-6):
