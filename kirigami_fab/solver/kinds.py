@@ -264,10 +264,10 @@ def height_floor(topology: KirigamiTopology, unknowns, classes, base: QuadMesh, 
 FLAP_GAP = 0.02
 #: gsupport: weight of the free feet's tangent-plane proximity, relative to w_prox. The foot of a flap
 #: lies on the line of its fold in M-bar, and that line is fixed by how the box tops fit together in
-#: M-bar; held on the tangent plane too, the foot has no room left to stay out of the next flap. At
-#: 1 the feet sit 0.5 % of the edge length off the planes and ellipsoid/torus 6x6 stall at L-Err
-#: 4e-5, Pl-Err 2.5e-3 after 50 iterations; at 0.01 they sit up to 1-2 % off and both converge
-#: (at 0 up to 4 %)
+#: M-bar; held on the tangent plane too, the foot has little room left to stay out of the next flap.
+#: Measured with w_planarity 1e-2: at 1 the feet sit <= 0.5 % of the edge length off the planes and
+#: ellipsoid 6x6 stalls at L-Err 3.8e-5, Pl-Err 2.5e-3 after 50 iterations; at 0.01 they sit up to
+#: 1 % (ellipsoid) and 2 % (torus) off and both converge; at 0 up to 4 %
 FEET_PROXIMITY = 1e-2
 
 

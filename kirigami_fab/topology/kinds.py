@@ -11,7 +11,12 @@ list:
   corners over every base vertex coincide and the box tops form one seamless quad mesh;
 - ``gsupport`` (generalized support structure, Figs. 10 and 19): the two boxes at every base
   edge share their side face over it (a double-layer flap); only the top corners close, the
-  feet of the flaps stay free, so the holes close "in a different manner";
+  feet of the flaps stay free, so the holes close "in a different manner" (the two hole edges
+  at a foot pair up, not the two at a top corner). Each flap unfolds to a strip folded in half
+  along its foot edge, and the wedge angles of these strips around a vertex are the gaps
+  omega_i of Fig. 10 (their sum is the curvature of the tops there). With closed feet all the
+  flaps at a vertex would share one edge: the support structure. Free feet may swing into the
+  next flap; the solver keeps them apart (solver.energies.flap_gaps);
 - ``double`` (Fig. 7b): B boxes on alternating sides of the base mesh (checkerboard colouring);
   with ``hexagons`` the two side faces at each inner base edge are made coplanar (a planar
   hexagon, an extra energy in the solver);
