@@ -110,7 +110,7 @@ def run(args) -> int:
     report["input"] = str(args.input)
     header = f"kirigami-fab base mesh from {Path(args.input).name}\n{result.quality.summary()}"
     if result.cuts:
-        header += (f"\n{len(result.cuts)} cuts as 'l' lines: closed in M, open in the unfolding "
+        header += (f"\n{len(result.cuts)} cut polyline(s) as 'l' lines: closed in M, open in the unfolding "
                    "(kirigami-fab solve reads them)")
     write_obj(out, result.mesh.vertices, result.mesh.faces, header=header, polylines=result.cuts)
     if args.report:

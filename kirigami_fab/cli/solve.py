@@ -123,7 +123,9 @@ def solve_from_args(args):
     design, reference, file_cuts = load_design(args)
     cuts = list(file_cuts) + list(args.cut or [])
     if file_cuts and not args.quiet:
-        print(f"kirigami-fab: {len(file_cuts)} cuts from {args.input} (closed in M, open in M-bar)", file=sys.stderr)
+        n = len(file_cuts)
+        print(f"kirigami-fab: {n} cut{'s' if n != 1 else ''} from {args.input} (closed in M, open in M-bar)",
+              file=sys.stderr)
     progress = Progress(args.quiet)
     result = solve(design, args.type, sf=args.sf, height=args.height, minimal_height=args.minimal_height,
                    w_fair=args.wfair, iterations=args.iterations, backend=args.backend, progress=progress,

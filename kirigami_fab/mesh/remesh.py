@@ -216,8 +216,8 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
         cuts = unfolding_cuts(mesh, _distortion_targets(surface, cut, sing, pre_cut, mesh),
                               odd_vertices=target == "principal")
         if cuts:
-            notes.append(f"{len(cuts)} cut polylines ({sum(len(c) - 1 for c in cuts)} edges) open the base mesh "
-                         "in the unfolding (closed again in M)")
+            notes.append(f"{len(cuts)} cut polyline{'s' if len(cuts) != 1 else ''} ({sum(len(c) - 1 for c in cuts)} "
+                         "edges) open the base mesh in the unfolding (closed again in M)")
         timings["cuts"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
     return BaseMeshResult(mesh, quads, quality, initial_quality, replace(opt, target=target), int(len(sing)),
