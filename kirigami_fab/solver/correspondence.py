@@ -1,6 +1,11 @@
 """Base-mesh correspondence B -> B-bar (paper 4.1.3): auxiliary meshes C, C-bar with face centres,
 an expansion eta_l^2 per box face, constraints (4) and (5), solved by the same LM from an ARAP
-initial guess uniformly expanded so that the boxes start with a non-zero height."""
+initial guess uniformly expanded so that the boxes start with a non-zero height.
+
+(4)-(5) hold only in the least-squares sense; where that fit shrinks cells of B-bar below their
+base faces (hemispheres with valence-3 vertices: the cells inside the cones), the fit is redone
+from there with the one-sided guard of :mod:`.energies.expanding`: every diagonal of C-bar grows
+at least as much as boxes of the wished height need."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -9,6 +14,7 @@ import numpy as np
 
 from ..mesh.quadmesh import QuadMesh
 from .arap import arap, singular_values
+from .energies.expanding import diagonal_lengths, expanding_block, minimal_growth
 from .energies.expansion import eta_floor_block, eta_target_block, expansion_block
 from .energies.orientation import signed_areas
 from .energies.orthogonality import orthogonality_block
@@ -72,14 +78,30 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     linear = [eta_target_block(unknowns, 0.0 * target_eta2 if minimal_height else target_eta2, scale, target_weight)]
     problem = LeastSquaresProblem(unknowns.size, blocks, linear)
     x0 = unknowns.pack(Bbar=Bbar0, Cbar=Cbar0, eta2=eta2_0)
-    result = levenberg_marquardt(problem, x0, max_iterations=iterations, backend=backend, progress=progress,
-                                 cost_tol=0.5 * (1e-10) ** 2 * problem.n_nonlinear_rows,
-                                 relative_decrease_tol=1e-3)
+    lm_options = dict(max_iterations=iterations, backend=backend, progress=progress,
+                      cost_tol=0.5 * (1e-10) ** 2 * problem.n_nonlinear_rows, relative_decrease_tol=1e-3)
+    result = levenberg_marquardt(problem, x0, **lm_options)
+    n_iterations, seconds = result.iterations, result.seconds["total"]
+    centroids = np.asarray(base.face_centroids)
+    # compressed somewhere (a diagonal of C-bar shorter than in C): no unfolded box fits that cell.
+    # Redo the fit from there with every diagonal growing at least as boxes of the wished height
+    # need (a tenth of it, the floor, did not suffice on a hemisphere: L-Err 3e-4, measured)
+    shrunk = diagonal_lengths(unknowns.view(result.x, "Bbar"), unknowns.view(result.x, "Cbar"), base.edges,
+                              base.edge_faces) < diagonal_lengths(V, centroids, base.edges, base.edge_faces)
+    if shrunk.any():
+        eta_face = np.zeros(base.n_faces)
+        eta_face[box_faces] = floor if minimal_height else target_eta2
+        growth = minimal_growth(base.edge_faces, eta_face, share == 2.0)
+        guard = expanding_block(unknowns, V, centroids, base.edges, base.edge_faces, growth, scale)
+        problem = LeastSquaresProblem(unknowns.size, blocks + [guard], linear)
+        result = levenberg_marquardt(problem, result.x, **lm_options)
+        n_iterations, seconds = n_iterations + result.iterations, seconds + result.seconds["total"]
     Bbar = unknowns.view(result.x, "Bbar").copy()
     eta2 = np.zeros(base.n_faces)
     # the floor is a penalty; a box must not start with zero height (it may pass through its base)
     eta2[box_faces] = np.maximum(unknowns.view(result.x, "eta2")[:, 0], floor)
     r = blocks[0].evaluate(result.x).r
     return Correspondence(Bbar=Bbar, Cbar=unknowns.view(result.x, "Cbar").copy(), eta2=eta2,
-                          iterations=result.iterations, residual=float(np.abs(r).max()),
-                          seconds=result.seconds["total"])
+                          iterations=n_iterations, residual=float(np.abs(r).max()),
+                          seconds=seconds)
+
