@@ -138,3 +138,28 @@ def test_generator_cuts_are_closed_in_M_and_open_in_the_unfolding(kind, band, fa
         assert np.ptp(res.M[corners], axis=0).max() <= 1e-3 * m.mean_edge_length
     # M-bar is the ring cut open: one outline (an uncut ring would have two)
     assert len(res.topology.outlines) == 1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("opening", [90.0, 110.0])
+def test_B_converges_at_valence_3_vertices_of_a_hemisphere(opening):
+    """Four valence-3 vertices on a (more than) hemisphere, no cuts: the least-squares fit of (4)-(5)
+    shrinks the cells inside the cones, the refit with the expanding guard must not."""
+    from kirigami_fab.solver.correspondence import base_correspondence
+    from kirigami_fab.solver.energies.expanding import diagonal_lengths
+    from kirigami_fab.solver.solve import solve
+
+    s = sample_surfaces.sphere_cap(opening_deg=opening, n=36)
+    m = generate_base_mesh(s, field="arap", faces=160, singularities="vertices").mesh
+    inner = ~m.boundary_vertices
+    assert np.count_nonzero(m.valence[inner] == 3) == 4 and np.all(m.valence[inner] >= 3)
+    corr = base_correspondence(m, np.arange(m.n_faces), np.full(m.n_faces, 0.5))
+    V, C = np.asarray(m.vertices), np.asarray(m.face_centroids)
+    ratio = (diagonal_lengths(corr.Bbar, corr.Cbar, m.edges, m.edge_faces)
+             / diagonal_lengths(V, C, m.edges, m.edge_faces))
+    assert ratio.min() >= 1.0              # B -> B-bar expanding (paper 4.1.2)
+    res = solve(m, kind="B", reference=(np.asarray(s.vertices), np.asarray(s.faces)))
+    assert res.converged, res.failed
+    assert res.metrics.l_err <= 1e-5 and res.metrics.planarity_max <= 1e-3
+    assert res.metrics.flipped_faces == 0 and res.metrics.overlapping_pairs == 0
+    assert res.metrics.colliding_pairs == 0

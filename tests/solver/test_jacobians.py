@@ -6,6 +6,7 @@ import scipy.sparse as sp
 from kirigami_fab.mesh.combinatorics import polyline_triples
 from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.solver.energies.closure import closure_block
+from kirigami_fab.solver.energies.expanding import diagonal_lengths, expanding_block, minimal_growth
 from kirigami_fab.solver.energies.expansion import eta_floor_block, eta_target_block, expansion_block
 from kirigami_fab.solver.energies.fairness import fairness_block
 from kirigami_fab.solver.energies.isometry import isometry_block
@@ -68,6 +69,28 @@ def test_expansion_and_orthogonality(base, kind, rng):
     y = x.copy()
     unknowns.view(y, "eta2")[:, 0] = rng.uniform(-10, 20, len(topology.box_faces))  # both sides of the hinge
     check(eta_floor_block(unknowns, floor, s), y, unknowns.size)
+
+
+@pytest.mark.parametrize("kind", ["B", "CB"])
+def test_expanding_guard(base, kind, rng):
+    topology = build_topology(base, kind)
+    eta2 = np.zeros(base.n_faces)
+    eta2[topology.box_faces] = 0.02 * base.mean_edge_length
+    growth = minimal_growth(base.edge_faces, eta2, kind == "B")
+    unknowns = Unknowns((("Bbar", base.n_vertices, 2), ("Cbar", base.n_faces, 2)))
+    V, C = np.asarray(base.vertices), np.asarray(base.face_centroids)
+    s = base.mean_edge_length
+    block = expanding_block(unknowns, V, C, base.edges, base.edge_faces, growth, s)
+    # the base mesh flattened, stretched along x and shrunk along y: rows on both sides of the hinge
+    flat = np.column_stack([1.4 * V[:, 0], 0.8 * V[:, 1]])
+    x = unknowns.pack(Bbar=flat + rng.normal(scale=0.05 * s, size=flat.shape), Cbar=flat[base.faces].mean(axis=1))
+    r = block.evaluate(x).r
+    assert (r > 0).any() and (r == 0).any()
+    check(block, x, unknowns.size)
+    # residual = weighted shortfall of every row below its rest length plus growth
+    rest = diagonal_lengths(V, C, base.edges, base.edge_faces) + growth
+    now = diagonal_lengths(unknowns.view(x, "Bbar"), unknowns.view(x, "Cbar"), base.edges, base.edge_faces)
+    np.testing.assert_allclose(r, np.sqrt(100.0) / s * np.maximum(rest - now, 0.0), rtol=1e-12)
 
 
 def linear_fd(block, x):
