@@ -2,8 +2,8 @@
 an expansion eta_l^2 per box face, constraints (4) and (5), solved by the same LM from an ARAP
 initial guess uniformly expanded so that the boxes start with a non-zero height.
 
-(4)-(5) hold only in the least-squares sense; where that fit shrinks cells of B-bar below their
-base faces (hemispheres with valence-3 vertices: the cells inside the cones), the fit is redone
+(4)-(5) hold only in the least-squares sense; where that fit shrinks cells of B-bar well below
+their base faces (hemispheres with valence-3 vertices: the cells inside the cones), the fit is redone
 from there with the one-sided guard of :mod:`.energies.expanding`: every diagonal of C-bar grows
 at least as much as boxes of the wished height need."""
 from __future__ import annotations
@@ -21,6 +21,12 @@ from .energies.orthogonality import orthogonality_block
 from .initialization import expansion_for_height
 from .lm import LeastSquaresProblem, levenberg_marquardt
 from .unknowns import Unknowns
+
+# how much the least-squares fit may shrink a diagonal of C before it is redone with the expanding
+# guard. Measured minimum ratios |C-bar| / |C|: torus patch (ARAP field) 0.991, converging as it is
+# (the side flaps absorb it); hemisphere / 110 degree cap with four valence-3 vertices 0.897 / 0.825,
+# failing (L-Err 7e-3 / 1e-2) without the guard
+SHRINK_ALLOWED = 0.05
 
 
 @dataclass(frozen=True)
@@ -83,11 +89,12 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     result = levenberg_marquardt(problem, x0, **lm_options)
     n_iterations, seconds = result.iterations, result.seconds["total"]
     centroids = np.asarray(base.face_centroids)
-    # compressed somewhere (a diagonal of C-bar shorter than in C): no unfolded box fits that cell.
+    # cells shrunk by the fit (a diagonal of C-bar much shorter than in C): no unfolded box fits.
     # Redo the fit from there with every diagonal growing at least as boxes of the wished height
     # need (a tenth of it, the floor, did not suffice on a hemisphere: L-Err 3e-4, measured)
-    shrunk = diagonal_lengths(unknowns.view(result.x, "Bbar"), unknowns.view(result.x, "Cbar"), base.edges,
-                              base.edge_faces) < diagonal_lengths(V, centroids, base.edges, base.edge_faces)
+    ratio = diagonal_lengths(unknowns.view(result.x, "Bbar"), unknowns.view(result.x, "Cbar"), base.edges,
+                             base.edge_faces) / diagonal_lengths(V, centroids, base.edges, base.edge_faces)
+    shrunk = ratio < 1.0 - SHRINK_ALLOWED
     if shrunk.any():
         eta_face = np.zeros(base.n_faces)
         eta_face[box_faces] = floor if minimal_height else target_eta2
