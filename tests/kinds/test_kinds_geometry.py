@@ -82,6 +82,24 @@ def test_c_kirigami_curvature_read_off_the_unfolding_matches_the_exact_K(surface
     assert np.mean(np.sign(K[ok]) == np.sign(exact[ok])) > 0.95
 
 
+@pytest.mark.parametrize("surface", ["enneper:n=16", "ellipsoid:n=12"])
+def test_c_kirigami_curvature_per_face_is_read_to_a_milliradian(surface):
+    """The absolute measure: K times the face area (the face's share of the angle defect, in
+    radians) read off M-bar is within ~1e-3 rad of the exact one on both surfaces. On the
+    ellipsoid patch a face carries only ~3e-3 rad (Enneper 1.8e-2), so the same absolute accuracy
+    is a median relative error of ~33 % there (5 % on Enneper): what is left to read is small."""
+    design = parse_surface(surface)
+    r = solved(surface, "C")
+    assert r.converged, r.failed
+    K = unfolding_curvature(r)
+    exact = exact_face_curvature(design)
+    area = design.base_mesh().face_areas
+    ok = np.isfinite(K)
+    error = np.abs(K[ok] - exact[ok]) * area[ok]
+    assert np.median(error) < 1.5e-3 and error.max() < 5e-3
+    assert np.mean(np.sign(K[ok]) == np.sign(exact[ok])) > 0.95
+
+
 def test_b_kirigami_cannot_read_curvature_off_the_unfolding():
     with pytest.raises(ValueError, match="box-top edge"):
         unfolding_curvature(solved("ellipsoid:n=6", "double"))
