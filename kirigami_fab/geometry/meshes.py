@@ -65,7 +65,7 @@ def _star_grid(n: int, k: int, radius: float) -> tuple[np.ndarray, np.ndarray]:
 PRINCIPAL_STAR_SECTORS = 6
 
 
-def principal_star_mesh(k: int = 3, reach: float = 0.7, size: float = 60.0) -> QuadMesh:
+def principal_star_mesh(k: int = 3, reach: float = 0.5, size: float = 60.0) -> QuadMesh:
     """A principal curvature net with one valence-6 vertex: the generalised Enneper surface of
     Weierstrass data f = 1, g = z^2 around its umbilic z = 0 (a monkey saddle there).
 
@@ -88,7 +88,7 @@ def principal_star_mesh(k: int = 3, reach: float = 0.7, size: float = 60.0) -> Q
                     source=f"principal star mesh (Enneper g = z^2, valence 6, k = {k})")
 
 
-def principal_star_reference(k: int = 3, reach: float = 0.7, size: float = 60.0, *,
+def principal_star_reference(k: int = 3, reach: float = 0.5, size: float = 60.0, *,
                              refine: int = 6, margin: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
     """(vertices, triangles): the surface of :func:`principal_star_mesh` finely triangulated (the
     same curvature-line grid, ``refine`` times denser), extended ``margin`` past the patch in |z|."""

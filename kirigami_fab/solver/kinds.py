@@ -102,15 +102,26 @@ def cut_design(base: QuadMesh, reference, cuts):
 
 
 def principal_net_measure(base: QuadMesh) -> dict:
-    """How far the base mesh is from a principal net: orthogonality (deg) and conjugacy (planarity)."""
+    """How far the base mesh is from a principal net: orthogonality (deg) and conjugacy (planarity).
+
+    The orthogonality criterion leaves out the faces at inner vertices of valence n != 4: a
+    principal net has corner angles of about 2 pi / n there, so the midlines of those faces are
+    off 90 degrees by a fixed amount however fine the net (13.1 deg at valence 6, measured on
+    geometry.meshes.principal_star_mesh). ``angle_dev_max_deg`` still reports every face,
+    ``angle_dev_regular_max_deg`` the faces the criterion uses.
+    """
     from ..mesh.quality import angle_deviation, planarity
 
     V, F = np.asarray(base.vertices), np.asarray(base.faces)
     angle = angle_deviation(V, F)
     plan = planarity(V, F) / base.mean_edge_length
+    irregular = (np.asarray(base.valence) != 4) & ~np.asarray(base.boundary_vertices)
+    regular = ~irregular[F].any(axis=1)
+    angle_regular = float(angle[regular].max()) if regular.any() else float(angle.max())
     return {"angle_dev_max_deg": float(angle.max()), "angle_dev_mean_deg": float(angle.mean()),
+            "angle_dev_regular_max_deg": angle_regular,
             "planarity_max": float(plan.max()), "planarity_avg": float(plan.mean()),
-            "principal": bool(angle.max() <= PRINCIPAL_ANGLE_DEG and plan.max() <= PRINCIPAL_PLANARITY)}
+            "principal": bool(angle_regular <= PRINCIPAL_ANGLE_DEG and plan.max() <= PRINCIPAL_PLANARITY)}
 
 
 def check_principal(base: QuadMesh, kind: str) -> dict | None:
@@ -119,7 +130,7 @@ def check_principal(base: QuadMesh, kind: str) -> dict | None:
     measure = principal_net_measure(base)
     if not measure["principal"]:
         warnings.warn(f"{base.source}: {kind} kirigami needs a principal curvature net, and this base mesh is far "
-                      f"from one (orthogonality off by up to {measure['angle_dev_max_deg']:.1f} deg, planarity up to "
+                      f"from one (orthogonality off by up to {measure['angle_dev_regular_max_deg']:.1f} deg, planarity up to "
                       f"{measure['planarity_max']:.1e} of the edge length); expect a poor or no convergence",
                       KindWarning, stacklevel=3)
     return measure
