@@ -95,7 +95,9 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     ratio = diagonal_lengths(unknowns.view(result.x, "Bbar"), unknowns.view(result.x, "Cbar"), base.edges,
                              base.edge_faces) / diagonal_lengths(V, centroids, base.edges, base.edge_faces)
     shrunk = ratio < 1.0 - SHRINK_ALLOWED
-    if shrunk.any():
+    # only where every face carries a box (B and its variants): measured on CB the refit does not
+    # help and can hurt (principal valence-6 star: converges without it, 12 colliding face pairs with it)
+    if shrunk.any() and has_box.all():
         eta_face = np.zeros(base.n_faces)
         eta_face[box_faces] = floor if minimal_height else target_eta2
         growth = minimal_growth(base.edge_faces, eta_face, share == 2.0)
