@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import DesignError
+from ._linalg import spd_factor
 from .trisurface import TriSurface
 
 
@@ -43,7 +44,6 @@ def lscm_arrays(V: np.ndarray, T: np.ndarray, pins: tuple[int, int]) -> np.ndarr
     """(n, 2) least-squares conformal map of (V, T) with vertex pins[0] at (0, 0) and pins[1] at
     (|V[pins[1]] - V[pins[0]]|, 0)."""
     from scipy.sparse import bmat, diags
-    from scipy.sparse.linalg import splu
 
     G1, G2, areas = array_frame_gradients(V, T)
     sa = diags(np.sqrt(areas))
@@ -58,21 +58,21 @@ def lscm_arrays(V: np.ndarray, T: np.ndarray, pins: tuple[int, int]) -> np.ndarr
     Af, Ax = A[:, free], A[:, fixed]
     x = np.zeros(2 * n)
     x[fixed] = values
-    x[free] = splu((Af.T @ Af).tocsc(), permc_spec="MMD_AT_PLUS_A").solve(-(Af.T @ (Ax @ values)))
+    # SPD normal equations: Cholesky (SuperLU with pivoting took 220 s at 18k vertices, CHOLMOD < 1 s)
+    x[free] = spd_factor((Af.T @ Af).tocsc())(-(Af.T @ (Ax @ values)))
     return np.column_stack([x[:n], x[n:]])
 
 
 def arap_arrays(V: np.ndarray, T: np.ndarray, uv0: np.ndarray, iterations: int) -> np.ndarray:
     """(n, 2) ARAP map of (V, T) from the start ``uv0`` (n, 2); vertex 0 stays where uv0 has it."""
     from scipy.sparse import diags
-    from scipy.sparse.linalg import splu
 
     uv = np.array(uv0, dtype=float)
     G1, G2, areas = array_frame_gradients(V, T)
     A = diags(areas)
     L = (G1.T @ A @ G1 + G2.T @ A @ G2).tocsr()
     pin, free = 0, np.arange(1, len(V))
-    solver = splu(L[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A")
+    solve = spd_factor(L[free][:, free].tocsc())
     for _ in range(iterations):
         U, _, Vt = np.linalg.svd(_jacobians(G1, G2, uv))
         flip = np.linalg.det(U @ Vt) < 0
@@ -80,7 +80,7 @@ def arap_arrays(V: np.ndarray, T: np.ndarray, uv0: np.ndarray, iterations: int) 
         R = U @ Vt
         for c in range(2):
             rhs = G1.T @ (areas * R[:, c, 0]) + G2.T @ (areas * R[:, c, 1])
-            uv[free, c] = solver.solve(rhs[free] - L[free][:, [pin]] @ uv[[pin], c])
+            uv[free, c] = solve(rhs[free] - L[free][:, [pin]] @ uv[[pin], c])
     return uv
 
 
