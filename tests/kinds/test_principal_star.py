@@ -115,9 +115,34 @@ def test_c_centre_hole_is_an_equilateral_hexagon_to_l_err():
     assert np.ptp(side) <= r.metrics.l_err * r.base.mean_edge_length
 
 
+def _sectors(k: int, sectors) -> QuadMesh:
+    """The faces of principal_star_mesh(k) in the given w-quadrant sectors (each 60 deg around the umbilic)."""
+    full = principal_star_mesh(k)
+    F = np.asarray(full.faces).reshape(6, k * k, 4)[list(sectors)].reshape(-1, 4)
+    used, inv = np.unique(F, return_inverse=True)
+    return QuadMesh(np.asarray(full.vertices)[used], inv.reshape(-1, 4))
+
+
+def test_c_converges_on_half_the_star():
+    # three of the six sectors: the same faces at the umbilic (3 of its 6 kites, 16.6 deg from circular),
+    # the umbilic on the boundary; C converges with upright boxes (measured L-Err 2.6e-6, heights >= 0.30)
+    half = _sectors(3, (0, 1, 2))
+    assert (np.asarray(half.faces) == 0).any(axis=1).sum() == 3 and half.boundary_vertices[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = solve(half, "C", reference=principal_star_reference(3))
+    m = r.metrics
+    assert r.converged, r.failed
+    assert m.l_err <= 1e-5 and m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.box_height_min > 0.1
+
+
 @pytest.mark.xfail(strict=True, reason="C stalls at L-Err ~3e-3 on the valence-6 principal net (measured k = 3..6, "
                    "reach 0.3..0.5, height 0.3..1, 1500 iterations) while a valence-4 grid of the same surface "
-                   "converges; open")
+                   "and half the star converge. Not the shared edge over the centre: with the centre's top "
+                   "corners left unmerged (a CB node there) it still stalls (2.9e-3); on 3 / 4 / 5 / 6 sectors "
+                   "L-Err is 2.6e-6 / 2.7e-4 / 2.0e-3 / 3.3e-3 and the lowest box height 0.30 / 0.06 / 0.05 / 0.04. "
+                   "Isometry + planarity alone (no guards) reach |r| 3e-7 from the stall, but with 8 of 27 boxes "
+                   "upside down and 63 flipped faces; open")
 def test_c_converges_at_the_valence_6_vertex():
     r = _solved("C")
     m = r.metrics
