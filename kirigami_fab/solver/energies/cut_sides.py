@@ -6,6 +6,14 @@ box's side over the same edge runs the other way. The two must not cross: the fe
 lie on the right of (or on) the other flap's foot line,
 
     r = sqrt(w) max(0, (u x (p - a)) / |u|) / s,   u = b - a,   p a foot of the other flap.
+
+The half-plane test only means "crossing" where the two flaps are near each other (the sides of a
+slit near its tip). Where they lie far apart in M-bar (a cut that joins two boundaries or runs
+round a handle: its sides end up on opposite ends of the sheet, or on different sheets) it is an
+arbitrary constraint pulling one side of the sheet onto a line through the other: measured on the
+icosphere, the error concentrated at the faces of that cut (mean 3.8e-3 against 4.7e-4 at slits)
+and B stalled at L-Err 1e-3. So a foot counts only within ``REACH`` foot-edge lengths of the line's
+foot edge.
 """
 from __future__ import annotations
 
@@ -13,6 +21,9 @@ import numpy as np
 
 from ..blocks import Jacobian, NonlinearBlock
 from ..unknowns import Unknowns
+
+#: how far (in lengths of the foot edge, from its midpoint) a foot of the other flap is tested
+REACH = 2.0
 
 
 def cut_flap_pairs(topology, base) -> np.ndarray:
@@ -59,8 +70,10 @@ def cut_sides_block(unknowns: Unknowns, pairs: np.ndarray, scale: float, weight:
 
     def evaluate(x: np.ndarray) -> Jacobian:
         P = unknowns.view(x, "Mbar")
-        d, da, db, dp = _signed(P[trip[:, 0]], P[trip[:, 1]], P[trip[:, 2]])
-        active = d > 0
+        a, b, p = P[trip[:, 0]], P[trip[:, 1]], P[trip[:, 2]]
+        d, da, db, dp = _signed(a, b, p)
+        near = np.linalg.norm(p - 0.5 * (a + b), axis=1) <= REACH * np.linalg.norm(b - a, axis=1)
+        active = (d > 0) & near
         vals = np.concatenate([da, db, dp], axis=1) * (w * active)[:, None]
         return Jacobian(w * np.where(active, d, 0.0), rows, cols.ravel(), vals.ravel())
 
