@@ -53,6 +53,10 @@ class BaseMeshOptions:
     field_weights: str = "cotan"        # smoothing used for the directions: cotan | uniform
     alignment: float = 0.1              # field alignment vs smoothness
     max_distortion: float | None = 2.5  # extra cuts while the ARAP expansion exceeds this (None: never)
+    # seams="close", surfaces the unfolding cuts open (closed, handles, several boundaries): more
+    # quad-mesh cuts while the cut-open quad mesh's ARAP expansion exceeds this (None: never).
+    # Icosphere, 160-250 quads: B converges at 1.5 (expansion 3.0-3.6 -> 1.4-1.5), not at 2.0
+    max_unfolding_expansion: float | None = 1.5
     boundary: str = "lattice"           # lattice (staircase along the surface edge) | rectangle (seams="open")
     seams: str | None = None            # close (seamless, watertight) | open (slits; every vertex regular);
                                         # default: close, open for boundary="rectangle" (a single grid)
@@ -214,7 +218,7 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
     if opt.seams == "close":
         t = time.perf_counter()
         cuts = unfolding_cuts(mesh, _distortion_targets(surface, cut, sing, pre_cut, mesh),
-                              odd_vertices=target == "principal")
+                              odd_vertices=target == "principal", max_expansion=opt.max_unfolding_expansion)
         if cuts:
             notes.append(f"{len(cuts)} cut polyline{'s' if len(cuts) != 1 else ''} ({sum(len(c) - 1 for c in cuts)} "
                          "edges) open the base mesh in the unfolding (closed again in M)")
@@ -329,9 +333,87 @@ def _distortion_targets(surface, cut, sing, pre_cut, mesh) -> np.ndarray:
     return np.unique(idx)
 
 
-def unfolding_cuts(mesh: QuadMesh, terminals=(), *, odd_vertices: bool = False) -> tuple[np.ndarray, ...]:
+#: how many of the most compressed vertices ``expansion_cuts`` tries as the tip of a new cut
+TARGET_TRIES = 5
+
+
+def quad_expansion(mesh: QuadMesh, mask: np.ndarray):
+    """ARAP flattening of ``mesh`` cut open along the edge ``mask`` (both diagonal splits of every
+    quad, as the base correspondence): (cut mesh, origin, triangles, per-triangle singular values,
+    expansion p99(sigma1) / p1(sigma2), the ratio the boxes must absorb)."""
+    from ..solver.arap import arap, singular_values
+    from ..topology.kinds import cut_base_mesh
+    from .cut import edge_polylines
+
+    cut, origin = cut_base_mesh(mesh, edge_polylines(mesh.edges, mask))
+    V = np.asarray(cut.vertices)
+    T = np.concatenate([cut.triangles(), cut.faces[:, [0, 1, 3]], cut.faces[:, [1, 2, 3]]])
+    s = singular_values(V, T, arap(V, T))
+    return cut, origin, T, s, float(np.percentile(s[:, 0], 99) / max(np.percentile(s[:, 1], 1), 1e-12))
+
+
+def expansion_cuts(mesh: QuadMesh, mask: np.ndarray, max_expansion: float, max_cuts: int = 4):
+    """Add cuts to the edge ``mask`` (which opens ``mesh`` to a disk) while the ARAP expansion of the
+    cut-open quad mesh exceeds ``max_expansion``: a shortest path from the cut-or-boundary to the
+    most compressed vertex (where the Gauss curvature sits) at least two edges inside, kept when it
+    lowers the expansion by 5 %. Returns (mask, expansion before, after, notes).
+
+    On the triangle surface (cut.cut_to_disk) this is done before remeshing, but the quad mesh's
+    own cut is what the unfolding sees: measured on the icosphere at 160 quads its expansion is
+    3.2 and B-bar needs boxes 2.4 edge lengths high at the most compressed point (M-bar overlaps
+    there); three cuts bring it to 1.5 and the boxes to 1.4."""
+    from .cut import _edge_graph, shortest_path_to
+
+    mask = np.asarray(mask, bool).copy()
+    cut, origin, T, s, before = quad_expansion(mesh, mask)
+    after, notes = before, []
+    graph = _edge_graph(mesh)
+    hops = (graph > 0).astype(np.float64)
+    for _ in range(max_cuts):
+        if after <= max_expansion:
+            break
+        from scipy.sparse.csgraph import dijkstra
+
+        log_area = np.log(np.maximum(s[:, 0] * s[:, 1], 1e-12))
+        per_vertex = np.bincount(T.ravel(), np.repeat(log_area, 3), cut.n_vertices) / \
+            np.maximum(np.bincount(T.ravel(), minlength=cut.n_vertices), 1)
+        on_cut = np.zeros(mesh.n_vertices, bool)
+        on_cut[origin[cut.boundary_vertices]] = True
+        # a target next to the cut gives a one-edge cut that opens nothing (measured on the torus)
+        depth = dijkstra(hops, directed=False, indices=np.flatnonzero(on_cut), min_only=True)[origin]
+        candidates = np.where(depth >= 2, per_vertex, np.inf)
+        found = None
+        # the most compressed vertices first; a path that leaves a face hanging by one edge is
+        # passed over (such a box unfolds with three free flaps, which overlapped on the icosphere)
+        for k in np.argsort(candidates)[:TARGET_TRIES]:
+            if not np.isfinite(candidates[k]):
+                break
+            target = int(origin[k])
+            trial = mask.copy()
+            trial[shortest_path_to(mesh, on_cut, target, graph)] = True
+            trial_cut, trial_origin, trial_T, trial_s, e = quad_expansion(mesh, trial)
+            free_sides = np.bincount(trial_cut.edge_faces[trial_cut.boundary_edges].max(axis=1),
+                                     minlength=trial_cut.n_faces)
+            if trial_cut.n_boundary_loops == 1 and trial_cut.euler_characteristic == 1 and free_sides.max() < 3:
+                found = target
+                break
+        if found is None:
+            notes.append("no further cut keeps every face joined by two edges; stopped")
+            break
+        if e > 0.95 * after:
+            notes.append(f"a cut to vertex {target} did not lower the expansion ({after:.2f} -> {e:.2f}); stopped")
+            break
+        notes.append(f"cut to vertex {target}: expansion of the quad mesh {after:.2f} -> {e:.2f}")
+        mask, cut, origin, T, s, after = trial, trial_cut, trial_origin, trial_T, trial_s, e
+    return mask, before, after, tuple(notes)
+
+
+def unfolding_cuts(mesh: QuadMesh, terminals=(), *, odd_vertices: bool = False,
+                   max_expansion: float | None = None, max_cuts: int = 4) -> tuple[np.ndarray, ...]:
     """Vertex polylines of ``mesh`` whose cutting makes it a disk reaching every terminal (and,
-    with ``odd_vertices``, every interior vertex of odd valence): what the unfolding needs."""
+    with ``odd_vertices``, every interior vertex of odd valence): what the unfolding needs; with
+    ``max_expansion`` (surfaces that are not disks), more cuts while the unfolding expands more
+    (:func:`expansion_cuts`)."""
     from .cut import cut_graph, edge_polylines
 
     terminals = np.asarray(terminals, dtype=np.int64)
@@ -342,6 +424,9 @@ def unfolding_cuts(mesh: QuadMesh, terminals=(), *, odd_vertices: bool = False) 
     if not closed_or_handles and len(terminals) == 0:
         return ()
     mask = cut_graph(mesh, terminals)
+    # disks keep the triangle stage's low-distortion cuts (caps converge with them)
+    if max_expansion is not None and closed_or_handles:
+        mask = expansion_cuts(mesh, mask, max_expansion, max_cuts)[0]
     return edge_polylines(mesh.edges, mask)
 
 
