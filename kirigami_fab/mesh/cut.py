@@ -133,6 +133,58 @@ def _tree_cotree_generators(surface: TriSurface) -> np.ndarray:
     return _prune(surface, cut)
 
 
+def _shortest_handle_loops(surface, max_roots: int = 400) -> np.ndarray:
+    """Edge mask of 2g loops through one vertex cutting the handles, as short as the greedy
+    homotopy basis makes them (Erickson & Whittlesey 2005): a shortest-path tree from the root,
+    a dual spanning tree keeping the longest loops, the 2g edges left over close the shortest
+    ones; the root with the shortest total. Closed surfaces only.
+
+    Why: the unfolding of the cut-open surface. An arbitrary tree-cotree basis of the closed torus
+    (R 80, r 30, 160 quads) ran one loop round a parallel at v = -37 deg and the other zig-zag; cut
+    open, the ARAP map overlaps itself (47 face pairs) and B stalls. The shortest basis is a meridian
+    and the inner equator (the geodesic of most negative curvature): B gets to Pl-Err 1.3e-3."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra, minimum_spanning_tree
+
+    n, m = surface.n_vertices, surface.n_faces
+    e = surface.edges
+    w = surface.edge_lengths
+    ef = surface.edge_faces
+    graph = _edge_graph(surface)
+    roots = np.arange(n) if n <= max_roots else np.linspace(0, n - 1, max_roots).astype(np.int64)
+    dist, pred = dijkstra(graph, directed=False, indices=roots, return_predecessors=True)
+    best = None
+    for k, root in enumerate(roots):
+        d, p = dist[k], pred[k]
+        in_tree = np.zeros(len(e), bool)
+        child = np.flatnonzero(p >= 0)
+        in_tree[_edge_ids(surface, child, p[child])] = True
+        loop = d[e[:, 0]] + w + d[e[:, 1]]
+        idx = np.flatnonzero(~in_tree)
+        # maximum spanning tree of the dual across non-tree edges (weights must stay positive)
+        weight = loop[idx].max() + 1.0 - loop[idx]
+        D = coo_matrix((weight, (ef[idx, 0], ef[idx, 1])), shape=(m, m)).tocsr()
+        C = minimum_spanning_tree(D + D.T).tocoo()
+        crossed = np.zeros(len(e), bool)
+        lookup = {}
+        for j in idx:
+            lookup[(min(ef[j]), max(ef[j]))] = j
+        crossed[[lookup[(min(a, b), max(a, b))] for a, b in zip(C.row, C.col)]] = True
+        left = np.flatnonzero(~in_tree & ~crossed)
+        total = float(loop[left].sum())
+        if best is None or total < best[0]:
+            best = (total, left, p)
+    _, left, p = best
+    cut = np.zeros(len(e), bool)
+    for j in left:
+        cut[j] = True
+        for v in e[j]:
+            while p[v] >= 0:
+                cut[_edge_ids(surface, np.array([v]), np.array([p[v]]))[0]] = True
+                v = p[v]
+    return cut
+
+
 def _prune(surface: TriSurface, cut: np.ndarray, keep: np.ndarray | None = None) -> np.ndarray:
     """Remove dangling edges (ending in a degree-1 vertex that is not in ``keep``) repeatedly."""
     cut = cut.copy()
@@ -147,8 +199,9 @@ def _prune(surface: TriSurface, cut: np.ndarray, keep: np.ndarray | None = None)
         cut &= ~dangling
 
 
-def cut_graph(surface: TriSurface, terminals=()) -> np.ndarray:
-    """Edge mask of a cut that makes ``surface`` a disk and reaches every terminal vertex."""
+def cut_graph(surface: TriSurface, terminals=(), *, shortest_handles: bool = False) -> np.ndarray:
+    """Edge mask of a cut that makes ``surface`` a disk and reaches every terminal vertex
+    (``shortest_handles``: closed surfaces' handles cut along :func:`_shortest_handle_loops`)."""
     from scipy.sparse.csgraph import connected_components
 
     if surface.n_components != 1:
@@ -158,7 +211,8 @@ def cut_graph(surface: TriSurface, terminals=()) -> np.ndarray:
     e = surface.edges
     cut = np.zeros(len(e), bool)
     if surface.genus > 0:
-        cut |= _tree_cotree_generators(surface)
+        shortest = shortest_handles and not surface.boundary_edges.any()
+        cut |= _shortest_handle_loops(surface) if shortest else _tree_cotree_generators(surface)
     # boundary loops: join every loop to the first
     b_edges = e[surface.boundary_edges]
     on_cut = np.zeros(surface.n_vertices, bool)

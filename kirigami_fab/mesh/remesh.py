@@ -423,7 +423,7 @@ def unfolding_cuts(mesh: QuadMesh, terminals=(), *, odd_vertices: bool = False,
     closed_or_handles = mesh.n_boundary_loops != 1 or mesh.genus > 0
     if not closed_or_handles and len(terminals) == 0:
         return ()
-    mask = cut_graph(mesh, terminals)
+    mask = cut_graph(mesh, terminals, shortest_handles=True)
     # disks keep the triangle stage's low-distortion cuts (caps converge with them)
     if max_expansion is not None and closed_or_handles:
         mask = expansion_cuts(mesh, mask, max_expansion, max_cuts)[0]
