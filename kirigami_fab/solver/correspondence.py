@@ -39,6 +39,41 @@ class Correspondence:
     seconds: float
 
 
+def _pieces(faces: np.ndarray, n: int) -> np.ndarray:
+    """(n,) label of the connected piece (faces joined at vertices) every vertex belongs to."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    ring = np.roll(faces, -1, axis=1)
+    graph = coo_matrix((np.ones(faces.size), (faces.ravel(), ring.ravel())), shape=(n, n))
+    return connected_components(graph, directed=False)[1]
+
+
+def _flatten(V: np.ndarray, triangles: np.ndarray, faces: np.ndarray, scale: float) -> np.ndarray:
+    """ARAP map of every piece (cuts may split the base mesh into several sheets), counter-clockwise,
+    the pieces side by side along x with a gap of a few edge lengths (boxes grow into it)."""
+    piece = _pieces(faces, len(V))
+    if piece.max() == 0:
+        P = arap(V, triangles)
+        if signed_areas(P, faces).sum() < 0:
+            P[:, 0] *= -1                          # M-bar faces must run counter-clockwise
+        return P
+    out = np.zeros((len(V), 2))
+    x_next = 0.0
+    for k in range(int(piece.max()) + 1):
+        verts = np.flatnonzero(piece == k)
+        local = np.full(len(V), -1, dtype=np.int64)
+        local[verts] = np.arange(len(verts))
+        T = local[triangles[piece[triangles[:, 0]] == k]]
+        P = arap(V[verts], T)
+        if signed_areas(P, local[faces[piece[faces[:, 0]] == k]]).sum() < 0:
+            P[:, 0] *= -1                          # M-bar faces must run counter-clockwise
+        P = P - [P[:, 0].min() - x_next, P[:, 1].mean()]
+        out[verts] = P
+        x_next = P[:, 0].max() + 4.0 * scale
+    return out
+
+
 def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *, height: float = 0.3,
                         target_weight: float = 1e-2, minimal_height: bool = False, iterations: int = 30,
                         backend: str = "auto", progress=None) -> Correspondence:
@@ -53,9 +88,7 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     scale = base.mean_edge_length
     # both diagonal splits of every quad: the flattening does not prefer one diagonal
     triangles = np.concatenate([base.triangles(), faces[:, [0, 1, 3]], faces[:, [1, 2, 3]]])
-    flat_map = arap(V, triangles)
-    if signed_areas(flat_map, faces).sum() < 0:
-        flat_map[:, 0] *= -1                       # M-bar faces must run counter-clockwise
+    flat_map = _flatten(V, triangles, faces, scale)
     has_box = np.zeros(base.n_faces, dtype=bool)
     has_box[box_faces] = True
     share = 2.0 if has_box.all() else 1.0           # B edges grow by eta_j^2 + eta_l^2
