@@ -5,7 +5,8 @@ Reference behaviour (measured when written; 160-256 quads):
   icosphere, vertices mode:  closed, chi 2, exactly 8 valence-3 vertices (the 8 +1/4 cones of the field)
   sphere cap, ARAP field:    slits mode regular everywhere; vertices mode 4 interior valence-3 vertices
   torus band (an annulus):   watertight annulus and one cut joining its two boundaries; B and CB
-                             solves with the cut converge and close it in M (the one-chart
+                             solves with the cut converge and close it in M (B on R 80 only since
+                             the flap-crossing test of cut_sides is local) (the one-chart
                              extraction of the old generator finds no quad on the thin band at all)
 """
 from __future__ import annotations
@@ -117,7 +118,8 @@ def test_edge_polylines_split_at_branch_points():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("kind, band, faces", [("B", {"R": 300.0, "r": 30.0, "half_angle_deg": 40.0}, 160),
-                                               ("CB", {"R": 80.0, "r": 30.0, "half_angle_deg": 30.0}, 144)])
+                                               ("CB", {"R": 80.0, "r": 30.0, "half_angle_deg": 30.0}, 144),
+                                               ("B", {"R": 80.0, "r": 30.0, "half_angle_deg": 30.0}, 144)])
 def test_generator_cuts_are_closed_in_M_and_open_in_the_unfolding(kind, band, faces):
     from kirigami_fab.solver.solve import solve
 
