@@ -165,11 +165,11 @@ def _shortest_handle_loops(surface, max_roots: int = 400) -> np.ndarray:
         weight = loop[idx].max() + 1.0 - loop[idx]
         D = coo_matrix((weight, (ef[idx, 0], ef[idx, 1])), shape=(m, m)).tocsr()
         C = minimum_spanning_tree(D + D.T).tocoo()
+        # the edge each dual tree link crosses (two quads share at most one edge here)
+        ids = coo_matrix((idx + 1.0, (ef[idx, 0], ef[idx, 1])), shape=(m, m)).tocsr()
+        ids = ids + ids.T
         crossed = np.zeros(len(e), bool)
-        lookup = {}
-        for j in idx:
-            lookup[(min(ef[j]), max(ef[j]))] = j
-        crossed[[lookup[(min(a, b), max(a, b))] for a, b in zip(C.row, C.col)]] = True
+        crossed[(np.asarray(ids[C.row, C.col]).ravel() - 1).astype(np.int64)] = True
         left = np.flatnonzero(~in_tree & ~crossed)
         total = float(loop[left].sum())
         if best is None or total < best[0]:

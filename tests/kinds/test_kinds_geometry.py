@@ -304,3 +304,19 @@ def test_box_height_floor_jacobian():
     assert (block.evaluate(x).r < 0).all()                # all below the floor: active
     _check_jacobian(block, x, unknowns.size)
     assert (box_height_block(unknowns, tops, bases, normals, h_min=-1e3, scale=10.0).evaluate(x).r == 0).all()
+
+
+def test_cut_sides_only_test_feet_near_the_other_flap():
+    from kirigami_fab.solver.energies.cut_sides import REACH, cut_sides_block
+
+    # flap f's foot runs 0 -> 1 along x (its flap on the left, +y); the other flap's foot 2 -> 3
+    unknowns = Unknowns((("Mbar", 4, 2),))
+    block = cut_sides_block(unknowns, np.array([[0, 1, 2, 3]]), 1.0)
+
+    def rows_of_f(offset_x):
+        P = np.array([[0.0, 0.0], [1.0, 0.0], [0.8 + offset_x, 0.5], [0.2 + offset_x, 0.5]])
+        return block.evaluate(unknowns.pack(Mbar=P)).r[[0, 1]]   # line of f against the feet of g
+
+    assert (rows_of_f(0.0) > 0).all()                 # feet of g inside f's flap: crossing
+    # the same side of the line, far along the cut (the other end of a sheet): no crossing
+    assert (rows_of_f(REACH + 2.0) == 0).all()
