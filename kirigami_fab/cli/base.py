@@ -62,6 +62,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--max-distortion", type=float, default=2.5, metavar="X",
                    help="cut the surface open (from its boundary to where the Gauss curvature sits) while its "
                         "ARAP map to the plane expands more than X (default 2.5; 0: never)")
+    p.add_argument("--max-unfolding-expansion", type=float, default=1.5, metavar="X",
+                   help="closed surfaces, handles, rings: more cuts of the quad mesh while the cut-open "
+                        "quad mesh's ARAP map expands more than X (default 1.5; 0: never)")
     p.add_argument("--boundary", choices=("lattice", "rectangle"), default="lattice",
                    help="lattice: every grid cell on the surface (stepped edge); rectangle: the largest "
                         "structured grid (4 corners, smaller coverage)")
@@ -104,6 +107,7 @@ def run(args) -> int:
         surface = read_tri_surface(args.input)
         options = BaseMeshOptions(field=args.field, faces=args.faces, guide=args.guide, target=args.target,
                                   iterations=args.iterations, denoise=args.denoise, max_distortion=args.max_distortion,
+                                  max_unfolding_expansion=args.max_unfolding_expansion or None,
                                   boundary=args.boundary, seams=args.seams, singularities=args.singularities)
         result = generate_base_mesh(surface, options)
     report = result.report()
