@@ -63,7 +63,7 @@ def add_parser(subparsers) -> None:
                    help="cut the surface open (from its boundary to where the Gauss curvature sits) while its "
                         "ARAP map to the plane expands more than X (default 2.5; 0: never)")
     p.add_argument("--max-unfolding-expansion", type=float, default=1.5, metavar="X",
-                   help="closed surfaces, handles, rings: more cuts of the quad mesh while the cut-open "
+                   help="closed genus-0 surfaces and rings: more cuts of the quad mesh while the cut-open "
                         "quad mesh's ARAP map expands more than X (default 1.5; 0: never)")
     p.add_argument("--boundary", choices=("lattice", "rectangle"), default="lattice",
                    help="lattice: every grid cell on the surface (stepped edge); rectangle: the largest "

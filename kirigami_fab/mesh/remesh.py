@@ -53,7 +53,7 @@ class BaseMeshOptions:
     field_weights: str = "cotan"        # smoothing used for the directions: cotan | uniform
     alignment: float = 0.1              # field alignment vs smoothness
     max_distortion: float | None = 2.5  # extra cuts while the ARAP expansion exceeds this (None: never)
-    # seams="close", surfaces the unfolding cuts open (closed, handles, several boundaries): more
+    # seams="close", genus-0 surfaces the unfolding cuts open (closed, several boundaries): more
     # quad-mesh cuts while the cut-open quad mesh's ARAP expansion exceeds this (None: never).
     # Icosphere, 160-250 quads: B converges at 1.5 (expansion 3.0-3.6 -> 1.4-1.5), not at 2.0
     max_unfolding_expansion: float | None = 1.5
@@ -412,8 +412,8 @@ def unfolding_cuts(mesh: QuadMesh, terminals=(), *, odd_vertices: bool = False,
                    max_expansion: float | None = None, max_cuts: int = 4) -> tuple[np.ndarray, ...]:
     """Vertex polylines of ``mesh`` whose cutting makes it a disk reaching every terminal (and,
     with ``odd_vertices``, every interior vertex of odd valence): what the unfolding needs; with
-    ``max_expansion`` (surfaces that are not disks), more cuts while the unfolding expands more
-    (:func:`expansion_cuts`)."""
+    ``max_expansion`` (genus-0 surfaces that are not disks), more cuts while the unfolding
+    expands more (:func:`expansion_cuts`)."""
     from .cut import cut_graph, edge_polylines
 
     terminals = np.asarray(terminals, dtype=np.int64)
@@ -424,8 +424,12 @@ def unfolding_cuts(mesh: QuadMesh, terminals=(), *, odd_vertices: bool = False,
     if not closed_or_handles and len(terminals) == 0:
         return ()
     mask = cut_graph(mesh, terminals, shortest_handles=True)
-    # disks keep the triangle stage's low-distortion cuts (caps converge with them)
-    if max_expansion is not None and closed_or_handles:
+    # disks keep the triangle stage's low-distortion cuts (caps converge with them). Only genus 0:
+    # a sphere's expansion sits at a point that slits relieve (icosphere: B converges at 160-250
+    # quads only with them); the torus cut along its shortest loops expands (R+r)/(R-r) = 2.2 evenly
+    # along the band, slits relieve little, and B converged without them at 160 / 198 / 250 quads
+    # (not 230), with them at 198 / 250 only
+    if max_expansion is not None and closed_or_handles and mesh.genus == 0:
         mask = expansion_cuts(mesh, mask, max_expansion, max_cuts)[0]
     return edge_polylines(mesh.edges, mask)
 

@@ -3,7 +3,8 @@
 Measured when written (B, generator cuts, seams="close"):
   icosphere, 160-250 quads:  quad-mesh ARAP expansion 3.0-3.6 with the one joining cut; extra cuts
                              bring it to 1.4-1.5 and B converges (box heights <= 1.6 edges)
-  closed torus, 198 / 250:   shortest handle loops (meridian + inner equator): B converges
+  closed torus, 160-250:     shortest handle loops (meridian + inner equator), no more cuts (the
+                             band's expansion 2.2 is even): B converges at 160, 198, 250 (not 230)
   closed torus, two sheets:  cut along both equators and a meridian, CB converges (160 quads)
 """
 from __future__ import annotations
@@ -59,9 +60,10 @@ def test_torus_handles_are_cut_along_a_meridian_and_the_inner_equator():
 
 
 @pytest.mark.slow
-def test_torus_B_converges_with_the_generator_cuts():
+@pytest.mark.parametrize("faces", [160, 250])
+def test_torus_B_converges_with_the_generator_cuts(faces):
     s = sample_surfaces.closed_torus()
-    r = generate_base_mesh(s, field="principal", faces=250)
+    r = generate_base_mesh(s, field="principal", faces=faces)
     res = solve(r.mesh, kind="B", reference=_reference(s), cuts=list(r.cuts))
     assert res.converged, res.failed
     assert res.metrics.overlapping_pairs == 0
