@@ -218,7 +218,8 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
     if opt.seams == "close":
         t = time.perf_counter()
         cuts = unfolding_cuts(mesh, _distortion_targets(surface, cut, sing, pre_cut, mesh),
-                              odd_vertices=target == "principal", max_expansion=opt.max_unfolding_expansion)
+                              odd_vertices=target == "principal", max_expansion=opt.max_unfolding_expansion,
+                              notes=notes)
         if cuts:
             notes.append(f"{len(cuts)} cut polyline{'s' if len(cuts) != 1 else ''} ({sum(len(c) - 1 for c in cuts)} "
                          "edges) open the base mesh in the unfolding (closed again in M)")
@@ -409,11 +410,12 @@ def expansion_cuts(mesh: QuadMesh, mask: np.ndarray, max_expansion: float, max_c
 
 
 def unfolding_cuts(mesh: QuadMesh, terminals=(), *, odd_vertices: bool = False,
-                   max_expansion: float | None = None, max_cuts: int = 4) -> tuple[np.ndarray, ...]:
+                   max_expansion: float | None = None, max_cuts: int = 4,
+                   notes: list | None = None) -> tuple[np.ndarray, ...]:
     """Vertex polylines of ``mesh`` whose cutting makes it a disk reaching every terminal (and,
     with ``odd_vertices``, every interior vertex of odd valence): what the unfolding needs; with
     ``max_expansion`` (genus-0 surfaces that are not disks), more cuts while the unfolding
-    expands more (:func:`expansion_cuts`)."""
+    expands more (:func:`expansion_cuts`; what they did is appended to ``notes``)."""
     from .cut import cut_graph, edge_polylines
 
     terminals = np.asarray(terminals, dtype=np.int64)
@@ -430,7 +432,9 @@ def unfolding_cuts(mesh: QuadMesh, terminals=(), *, odd_vertices: bool = False,
     # along the band, slits relieve little, and B converged without them at 160 / 198 / 250 quads
     # (not 230), with them at 198 / 250 only
     if max_expansion is not None and closed_or_handles and mesh.genus == 0:
-        mask = expansion_cuts(mesh, mask, max_expansion, max_cuts)[0]
+        mask, _, _, cut_notes = expansion_cuts(mesh, mask, max_expansion, max_cuts)
+        if notes is not None:
+            notes.extend(cut_notes)
     return edge_polylines(mesh.edges, mask)
 
 

@@ -34,6 +34,7 @@ def test_icosphere_extra_cuts_lower_the_expansion_and_B_converges():
     r = generate_base_mesh(s, field="arap", faces=160)
     before, after = _expansion(plain), _expansion(r)
     assert before[4] > 2.5 and after[4] <= 1.5
+    assert any("expansion of the quad mesh" in note for note in r.notes)     # the user is told why
     cut = after[0]
     assert cut.n_boundary_loops == 1 and cut.euler_characteristic == 1      # still one disk
     # no face hangs by a single edge (its three free flaps overlap)
