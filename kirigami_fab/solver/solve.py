@@ -25,7 +25,7 @@ from .energies.planarity import planarity_block
 from .energies.proximity import proximity_block
 from .initialization import initial_kirigami
 from .lm import LeastSquaresProblem, levenberg_marquardt
-from .unknowns import Unknowns
+from .unknowns import Unknowns, kirigami_unknowns
 from . import kinds as _kinds
 from .verify import closest_points, edge_length_error, face_planarity, surface_distances, verify
 
@@ -145,7 +145,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     np.add.at(M_class0, classes, M0)
     M_class0 /= counts[:, None]
 
-    unknowns = Unknowns((("M", n_classes, 3), ("Mbar", topology.n_vertices, 2)))
+    unknowns = kirigami_unknowns(topology, classes)
     scale = base.mean_edge_length
     rep = topology.base_vertex_class
     nonlinear = [isometry_block(unknowns, topology.faces, classes, scale)]

@@ -40,3 +40,8 @@ class Unknowns:
         for name, value in arrays.items():
             self.view(x, name)[...] = np.asarray(value).reshape(self.view(x, name).shape)
         return x
+
+
+def kirigami_unknowns(topology, classes: np.ndarray) -> Unknowns:
+    """The solver's unknowns: "M" one 3D point per closing class, "Mbar" one 2D point per vertex."""
+    return Unknowns((("M", int(np.max(classes)) + 1, 3), ("Mbar", topology.n_vertices, 2)))

@@ -13,7 +13,7 @@ from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.solver.energies.hexagon import hexagon_block, hexagon_quads
 from kirigami_fab.solver.energies.pyramid_gaps import apex_gaps, pyramid_gap_block
 from kirigami_fab.solver.energies.surface_proximity import surface_proximity_block
-from kirigami_fab.solver.unknowns import Unknowns
+from kirigami_fab.solver.unknowns import Unknowns, kirigami_unknowns
 from kirigami_fab.topology import build_topology
 
 from kinds_helpers import solved
@@ -248,7 +248,7 @@ def test_hexagon_jacobian():
     base = parse_surface("ellipsoid:n=3,size=60").base_mesh()
     t = build_topology(base, "double", hexagons=True)
     classes = t.closing_classes
-    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", t.n_vertices, 2)))
+    unknowns = kirigami_unknowns(t, classes)
     x = np.random.default_rng(3).normal(scale=20.0, size=unknowns.size)
     _check_jacobian(hexagon_block(unknowns, hexagon_quads(t), classes, base.mean_edge_length), x, unknowns.size)
 

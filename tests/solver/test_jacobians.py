@@ -12,7 +12,7 @@ from kirigami_fab.solver.energies.fairness import fairness_block
 from kirigami_fab.solver.energies.isometry import isometry_block
 from kirigami_fab.solver.energies.orthogonality import orthogonality_block
 from kirigami_fab.solver.energies.proximity import proximity_block
-from kirigami_fab.solver.unknowns import Unknowns
+from kirigami_fab.solver.unknowns import Unknowns, kirigami_unknowns
 from kirigami_fab.topology import build_topology
 
 
@@ -48,7 +48,7 @@ def check(block, x, n, rtol=1e-6):
 def test_isometry(base, kind, rng):
     topology = build_topology(base, kind)
     classes = topology.closing_classes
-    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    unknowns = kirigami_unknowns(topology, classes)
     x = rng.normal(scale=10.0, size=unknowns.size)
     check(isometry_block(unknowns, topology.faces, classes, base.mean_edge_length), x, unknowns.size)
 
@@ -101,7 +101,7 @@ def linear_fd(block, x):
 def test_linear_blocks(base, rng):
     topology = build_topology(base, "B")
     classes = topology.closing_classes
-    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    unknowns = kirigami_unknowns(topology, classes)
     x = rng.normal(scale=10.0, size=unknowns.size)
     s = base.mean_edge_length
     rep = topology.base_vertex_class
@@ -132,7 +132,7 @@ def test_planarity_and_orientation(base, rng):
 
     topology = build_topology(base, "B")
     classes = topology.closing_classes
-    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    unknowns = kirigami_unknowns(topology, classes)
     x = rng.normal(scale=10.0, size=unknowns.size)
     s = base.mean_edge_length
     check(planarity_block(unknowns, topology.faces, classes, s), x, unknowns.size)
@@ -170,7 +170,7 @@ def test_fixed_pattern_normal_equations_match_scipy(base, rng, backend):
     topology = build_topology(base, "B")
     # merge some vertices pairwise so rows hold repeated columns (the diagonal-pair case)
     classes = topology.closing_classes
-    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    unknowns = kirigami_unknowns(topology, classes)
     s = base.mean_edge_length
     rep = topology.base_vertex_class
     problem = LeastSquaresProblem(unknowns.size, [isometry_block(unknowns, topology.faces, classes, s)],
@@ -214,7 +214,7 @@ def test_lagged_blocks_enter_the_normal_matrix_by_their_diagonal(base, rng):
 
     topology = build_topology(base, "B")
     classes = topology.closing_classes
-    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    unknowns = kirigami_unknowns(topology, classes)
     block = isometry_block(unknowns, topology.faces, classes, base.mean_edge_length)
     x = rng.normal(scale=10.0, size=unknowns.size)
     full = LeastSquaresProblem(unknowns.size, [block], [])
@@ -238,7 +238,7 @@ def test_c_shape_blocks(rng):
     base = parse_surface("ellipsoid:n=6").base_mesh()
     topology = build_topology(base, "C")
     classes = topology.closing_classes
-    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    unknowns = kirigami_unknowns(topology, classes)
     s, rep, B = base.mean_edge_length, classes[topology.base_vertex_class], np.asarray(base.vertices)
     triples = polyline_triples(base)
     top = top_classes(topology, classes, base)
@@ -269,7 +269,7 @@ def test_flap_gaps(rng):
     classes = topology.closing_classes
     rows, apex = flap_corners(topology, classes)
     assert len(rows) == 2 * 4 * len(topology.box_faces)          # every corner's feet are free
-    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    unknowns = kirigami_unknowns(topology, classes)
     x = rng.normal(scale=20.0, size=unknowns.size)
     s = base.mean_edge_length
     block = flap_gap_block(unknowns, rows, apex, s, margin=1e3)    # every row active

@@ -8,7 +8,7 @@ from kirigami_fab.solver.assembly import FixedPatternAssembly
 from kirigami_fab.solver.energies.isometry import isometry_block
 from kirigami_fab.solver.linalg import available_backends, make_solver, nested_dissection
 from kirigami_fab.solver.lm import LeastSquaresProblem
-from kirigami_fab.solver.unknowns import Unknowns
+from kirigami_fab.solver.unknowns import kirigami_unknowns
 from kirigami_fab.topology import build_topology
 
 
@@ -17,7 +17,7 @@ def assembled():
     base = parse_surface("torus:n=10").base_mesh()
     topology = build_topology(base, "B")
     classes = topology.closing_classes
-    unknowns = Unknowns((("M", int(classes.max()) + 1, 3), ("Mbar", topology.n_vertices, 2)))
+    unknowns = kirigami_unknowns(topology, classes)
     problem = LeastSquaresProblem(unknowns.size, [isometry_block(unknowns, topology.faces, classes, 10.0)], [])
     x = np.random.default_rng(1).normal(size=unknowns.size)
     jacobians, _, _ = problem.evaluate_blocks(x)
