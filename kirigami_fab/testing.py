@@ -57,3 +57,16 @@ def random_rigid_motion(rng) -> tuple[np.ndarray, np.ndarray]:
     if np.linalg.det(q) < 0:
         q[:, 0] *= -1
     return q, rng.normal(scale=50.0, size=3)
+
+
+def assert_matches_golden(data: bytes, path) -> None:
+    """``data`` equals the golden file ``path`` byte for byte; with KIRIGAMI_FAB_UPDATE_GOLDEN=1
+    the file is rewritten first (after a deliberate change: check the diff)."""
+    import os
+    from pathlib import Path
+
+    path = Path(path)
+    if os.environ.get("KIRIGAMI_FAB_UPDATE_GOLDEN") == "1":
+        path.write_bytes(data)
+    assert path.is_file(), f"missing golden file {path.name}; run with KIRIGAMI_FAB_UPDATE_GOLDEN=1"
+    assert data == path.read_bytes(), f"{path.name} differs from the golden file"

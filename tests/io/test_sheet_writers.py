@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import io
-import os
 import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -13,10 +12,9 @@ import pytest
 from kirigami_fab.fabrication.operations import CUT_ORDER, OPERATIONS, Operation
 from kirigami_fab.fabrication.sheets import build_layout
 from kirigami_fab.io.registry import WRITERS
-from kirigami_fab.testing import flat_box_kirigami
+from kirigami_fab.testing import assert_matches_golden, flat_box_kirigami
 
 GOLDEN = Path(__file__).resolve().parents[1] / "golden"
-UPDATE = os.environ.get("KIRIGAMI_FAB_UPDATE_GOLDEN") == "1"
 
 
 @pytest.fixture(scope="module", params=["paper300gsm", "plywood1.5"])
@@ -144,10 +142,7 @@ def test_golden_files(material, fmt):
     sheet = build_layout(flat_box_kirigami(2, 2, kind="B"), material).sheets[0]
     data = WRITERS[fmt].render(sheet, reproducible=True)
     path = GOLDEN / f"box2x2-B-{material}.{WRITERS[fmt].extension}"
-    if UPDATE:
-        path.write_bytes(data)
-    assert path.is_file(), f"missing golden file {path.name}; run with KIRIGAMI_FAB_UPDATE_GOLDEN=1"
-    assert data == path.read_bytes(), f"{path.name} differs from the golden file"
+    assert_matches_golden(data, path)
 
 
 def test_no_orphaned_golden_files():

@@ -4,16 +4,14 @@ Regenerate after a deliberate change with KIRIGAMI_FAB_UPDATE_GOLDEN=1 (and chec
 """
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
 
 from kirigami_fab.io.step import write_step
-from kirigami_fab.testing import flat_box_kirigami
+from kirigami_fab.testing import assert_matches_golden, flat_box_kirigami
 
 GOLDEN = Path(__file__).resolve().parents[1] / "golden"
-UPDATE = os.environ.get("KIRIGAMI_FAB_UPDATE_GOLDEN") == "1"
 
 
 @pytest.fixture(scope="module")
@@ -27,10 +25,7 @@ def written(tmp_path_factory):
 def test_golden_step(written, state):
     data = (written / f"{state}.step").read_bytes()
     path = GOLDEN / f"box1x1-B-t1.5-{state}.step"
-    if UPDATE:
-        path.write_bytes(data)
-    assert path.is_file(), f"missing golden file {path.name}; run with KIRIGAMI_FAB_UPDATE_GOLDEN=1"
-    assert data == path.read_bytes(), f"{path.name} differs from the golden file"
+    assert_matches_golden(data, path)
 
 
 def test_no_orphaned_golden_step_files():
