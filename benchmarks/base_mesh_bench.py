@@ -16,35 +16,10 @@ import time
 
 import numpy as np
 
+from kirigami_fab.geometry.holes import total_hole_area
 from kirigami_fab.mesh import sample_surfaces
-from kirigami_fab.mesh.quality import Reference, midlines, net_quality
+from kirigami_fab.mesh.quality import Reference, net_quality
 from kirigami_fab.mesh.remesh import generate_base_mesh
-
-
-def torus_analytic_misalignment(mesh) -> np.ndarray:
-    """(m,) degrees between the face midlines and the torus's parallels/meridians."""
-    V, F = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    mu, mv = midlines(V, F)
-    c = V[F].mean(axis=1)
-    par = np.column_stack([-c[:, 1], c[:, 0], np.zeros(len(c))])
-    par /= np.linalg.norm(par, axis=1, keepdims=True)
-
-    def angle(m):
-        m = m / np.linalg.norm(m, axis=1, keepdims=True)
-        a = np.degrees(np.arccos(np.clip(np.abs((m * par).sum(1)), 0, 1)))
-        return np.minimum(a, 90 - a)
-
-    return np.maximum(angle(mu), angle(mv))
-
-
-def hole_area(result) -> float:
-    """Total area of the holes of M-bar (shoelace over every hole loop)."""
-    total = 0.0
-    for loop in result.topology.holes:
-        p = np.asarray(result.Mbar)[loop]
-        x, y = p[:, 0], p[:, 1]
-        total += 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
-    return total
 
 
 def sheet_area(result) -> float:
@@ -79,7 +54,7 @@ def main(argv=None) -> int:
                     f"{conj.conjugacy_avg:.2f}/{conj.conjugacy_p95:.2f}"
                 exact = ""
                 if name == "torus_patch":
-                    a = torus_analytic_misalignment(r.mesh)
+                    a = sample_surfaces.torus_misalignment(r.mesh)
                     exact = f"{a.mean():.2f}/{a.max():.2f}"
                 s = r.seconds
                 print(f"{name:12s} {field:9s} {n:5d} {q.n_faces:5d} {q.angle_dev_max:8.3f}/{q.angle_dev_mean:<9.3f} "
@@ -101,9 +76,10 @@ def main(argv=None) -> int:
                 res = solve(r.mesh, kind=kind, height=height)
                 m = res.metrics
                 area = float(r.mesh.face_areas.sum())
+                holes = total_hole_area(res)
                 print(f"{name:12s} {field:9s} {n:5d} {kind:2s} h={height:<4g} converged={res.converged!s:5s} "
                       f"L-Err {m.l_err:.1e} Pl {m.planarity_max:.1e} Pr {m.surface_err_max:.1e} "
-                      f"hole area {hole_area(res):9.1f} per surface {hole_area(res) / area:.4f} "
+                      f"hole area {holes:9.1f} per surface {holes / area:.4f} "
                       f"sheet {sheet_area(res) / area:.3f}  {time.perf_counter() - t:.1f} s")
     return 0
 

@@ -50,3 +50,14 @@ def box_top_corners(result) -> np.ndarray:
     """(boxes, 4) M vertices of every box top (corner k over base corner k)."""
     t = result.topology
     return t.faces[t.face_kind == TOP]
+
+
+def total_hole_area(result) -> float:
+    """Total area of the holes of M-bar (shoelace over every hole loop): the material the boxes
+    take out of the sheet (smaller is better, Fig. 14)."""
+    total = 0.0
+    for loop in result.topology.holes:          # loops, not faces: a few hundred
+        p = np.asarray(result.Mbar)[loop]
+        x, y = p[:, 0], p[:, 1]
+        total += 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+    return total

@@ -101,3 +101,22 @@ def torus_band(R: float = 80.0, r: float = 30.0, half_angle_deg: float = 50.0, n
     d0 = ((j + 1) * n + i).ravel()
     F = np.concatenate([np.column_stack([a0, b0, c0]), np.column_stack([a0, c0, d0])])
     return TriSurface(P, F, name="torus_band", source="sample torus_band")
+
+
+def torus_misalignment(mesh) -> np.ndarray:
+    """(m,) degrees between the face midlines of a quad mesh on a torus about the z axis and the
+    torus's parallels / meridians (its exact principal directions): 0 for a principal net."""
+    from .quality import midlines
+
+    V, F = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    mu, mv = midlines(V, F)
+    c = V[F].mean(axis=1)
+    par = np.column_stack([-c[:, 1], c[:, 0], np.zeros(len(c))])
+    par /= np.linalg.norm(par, axis=1, keepdims=True)
+
+    def angle(m):
+        m = m / np.linalg.norm(m, axis=1, keepdims=True)
+        a = np.degrees(np.arccos(np.clip(np.abs((m * par).sum(1)), 0, 1)))
+        return np.minimum(a, 90 - a)
+
+    return np.maximum(angle(mu), angle(mv))

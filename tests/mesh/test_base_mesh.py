@@ -11,11 +11,11 @@ Bounds (256 requested quads; measured values in benchmarks/base_mesh_bench.py ou
 """
 from __future__ import annotations
 
-import importlib
 
 import numpy as np
 import pytest
 
+from kirigami_fab.geometry.holes import total_hole_area
 from kirigami_fab.mesh import sample_surfaces
 from kirigami_fab.mesh.checks import check_quad_mesh
 from kirigami_fab.mesh.quality import Reference, midlines, net_quality
@@ -23,21 +23,6 @@ from kirigami_fab.topology import build_topology
 
 NAMES = ("sphere_cap", "torus_patch", "noisy_scan")
 FIELDS = ("principal", "arap", "guide")
-
-
-def torus_misalignment(mesh) -> np.ndarray:
-    V, F = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    mu, mv = midlines(V, F)
-    c = V[F].mean(axis=1)
-    par = np.column_stack([-c[:, 1], c[:, 0], np.zeros(len(c))])
-    par /= np.linalg.norm(par, axis=1, keepdims=True)
-
-    def angle(m):
-        m = m / np.linalg.norm(m, axis=1, keepdims=True)
-        a = np.degrees(np.arccos(np.clip(np.abs((m * par).sum(1)), 0, 1)))
-        return np.minimum(a, 90 - a)
-
-    return np.maximum(angle(mu), angle(mv))
 
 
 @pytest.mark.parametrize("field", FIELDS)
@@ -71,10 +56,10 @@ def test_principal_torus_patch(make_base):
     q = r.quality
     assert q.planarity_max <= 5e-3, q.summary()
     assert q.conjugacy_coverage > 0.95 and q.conjugacy_avg <= 2.5, q.summary()
-    a = torus_misalignment(r.mesh)
+    a = sample_surfaces.torus_misalignment(r.mesh)
     assert a.mean() <= 2.0 and a.max() <= 6.0, (a.mean(), a.max())
     # a guide-field mesh on the same torus is orthogonal but not principal
-    g = torus_misalignment(make_base("torus_patch", "guide").mesh)
+    g = sample_surfaces.torus_misalignment(make_base("torus_patch", "guide").mesh)
     assert g.mean() > 3 * a.mean()
 
 
@@ -153,64 +138,29 @@ def test_improve_a_users_quad_mesh():
     k = (j * (n + 1) + i).ravel()
     mesh = QuadMesh(P, np.column_stack([k, k + 1, k + n + 2, k + n + 1]), source="user mesh")
     reference = sample_surfaces.torus_patch(n=80, u_range=(-0.3, 0.5 * np.pi + 0.6), v_range=(-0.8 * np.pi, 0.8 * np.pi))
-    before_angle = torus_misalignment(mesh).mean()
+    before_angle = sample_surfaces.torus_misalignment(mesh).mean()
     out = improve_quad_mesh(mesh, reference, target="principal", iterations=40)
     assert out.initial_quality.angle_dev_mean > 5.0
     assert out.quality.angle_dev_max <= 0.5 and out.quality.planarity_max <= 5e-3, out.quality.summary()
     assert out.quality.surface_err_max <= 1e-3
-    assert torus_misalignment(out.mesh).mean() < 0.5 * before_angle
+    assert sample_surfaces.torus_misalignment(out.mesh).mean() < 0.5 * before_angle
     np.testing.assert_array_equal(out.mesh.faces, mesh.faces)
-
-
-def _solve():
-    kf = importlib.import_module("kirigami_fab")
-    solve = getattr(kf, "solve", None)
-    if solve is None:
-        pytest.skip("kirigami_fab.solve does not exist yet (the solver core lands separately)")
-    return solve
-
-
-def hole_area(result) -> float:
-    total = 0.0
-    for loop in result.topology.holes:
-        p = np.asarray(result.Mbar)[loop]
-        total += 0.5 * abs(float(np.dot(p[:, 0], np.roll(p[:, 1], -1)) - np.dot(p[:, 1], np.roll(p[:, 0], -1))))
-    return total
-
-
-def _accepts_reference(solve) -> bool:
-    import inspect
-
-    return "reference" in inspect.signature(solve).parameters
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["B", "CB"])
 def test_solves_from_generated_base_meshes_converge(kind):
-    solve = _solve()
+    from kirigami_fab import solve
     from kirigami_fab.mesh.remesh import generate_base_mesh
-    from kirigami_fab.mesh.surfaces import parse_surface
 
-    # canary: hold our meshes to what the solver reaches on its own built-in principal net
-    if not solve(parse_surface("torus:n=12"), kind=kind).converged:
-        pytest.skip(f"the solver does not converge {kind} on its built-in torus yet (solver core issue)")
-    with_reference = _accepts_reference(solve)
-    if with_reference:
-        # the input triangles as the reference surface (it extends past the stepped boundary)
-        cases = {"B": (("sphere_cap", "lattice"), ("torus_patch", "lattice"), ("noisy_scan", "lattice")),
-                 "CB": (("sphere_cap", "rectangle"), ("torus_patch", "lattice"), ("torus_patch", "rectangle"))}[kind]
-    else:
-        # reference = the base mesh's own triangulation: B on stepped boundaries, CB where it converges
-        cases = {"B": (("sphere_cap", "lattice"), ("torus_patch", "lattice")),
-                 "CB": (("sphere_cap", "rectangle"), ("torus_patch", "lattice"))}[kind]
+    # the input triangles as the reference surface (it extends past the stepped boundary)
+    cases = {"B": (("sphere_cap", "lattice"), ("torus_patch", "lattice"), ("noisy_scan", "lattice")),
+             "CB": (("sphere_cap", "rectangle"), ("torus_patch", "lattice"), ("torus_patch", "rectangle"))}[kind]
     for name, boundary in cases:
         s = {"sphere_cap": sample_surfaces.sphere_cap, "torus_patch": sample_surfaces.torus_patch,
              "noisy_scan": sample_surfaces.noisy_scan}[name]()
         r = generate_base_mesh(s, field="principal", faces=144, boundary=boundary)
-        if with_reference:
-            res = solve(r.mesh, kind=kind, reference=(np.asarray(s.vertices), np.asarray(s.faces)))
-        else:
-            res = solve(r.mesh, kind=kind)
+        res = solve(r.mesh, kind=kind, reference=(np.asarray(s.vertices), np.asarray(s.faces)))
         assert res.converged, (name, boundary, kind, res.failed)
 
 
@@ -224,7 +174,7 @@ def test_arap_field_gives_smaller_holes_than_a_plain_field():
     reflect the distortion rather than the box height (measured: -12 % total, -9 % per area;
     at height 0.3: -6 % / -2 %). The torus patch is anisotropically distorted; on a sphere cap
     (sigma1/sigma2 ~ 1) the directions do not matter and the areas agree within 1 %."""
-    solve = _solve()
+    from kirigami_fab import solve
     from kirigami_fab.mesh.remesh import generate_base_mesh
 
     s = sample_surfaces.torus_patch()
@@ -232,6 +182,6 @@ def test_arap_field_gives_smaller_holes_than_a_plain_field():
     plain_mesh = generate_base_mesh(s, field="guide", faces=144).mesh
     arap, plain = solve(arap_mesh, kind="B", height=0.15), solve(plain_mesh, kind="B", height=0.15)
     assert arap.converged and plain.converged, (arap.failed, plain.failed)
-    a, p = hole_area(arap), hole_area(plain)
+    a, p = total_hole_area(arap), total_hole_area(plain)
     assert a < 0.95 * p, (a, p)
     assert a / arap_mesh.face_areas.sum() < 0.97 * p / plain_mesh.face_areas.sum()
