@@ -218,16 +218,21 @@ def main():
             self.assert_kind_colors(kirigami_wb_feature.unfolding_of(obj), obj)
             self.assert_kind_colors(obj, obj)
 
-        def test_06_export_sheets_panel(self):
+        def _export_panel(self, command, subfolder, material):
+            """The export task panel of ``command`` on a fresh kirigami, writing to ``subfolder``."""
             obj = self.kirigami()
             Gui.Selection.addSelection(obj)
-            Gui.runCommand("KirigamiFab_ExportSheets")
+            Gui.runCommand(command)
             process_events()
             panel = self._panel()
-            folder = os.path.join(OUT, "gui-sheets")
+            folder = os.path.join(OUT, subfolder)
             panel.folder.setText(folder)
-            panel.material.setCurrentText("paper300gsm")
+            panel.material.setCurrentText(material)
             panel.force.setChecked(True)        # whether enneper:n=4 converges is the solver's business
+            return panel, folder
+
+        def test_06_export_sheets_panel(self):
+            panel, folder = self._export_panel("KirigamiFab_ExportSheets", "gui-sheets", "paper300gsm")
             for name, box in panel.formats.items():
                 box.setChecked(name in ("svg", "dxf"))
             self.assertTrue(panel.accept())
@@ -242,15 +247,7 @@ def main():
                 self.assertIn("paper300gsm", json.dumps(json.load(f)))
 
         def test_07_export_step_panel(self):
-            obj = self.kirigami()
-            Gui.Selection.addSelection(obj)
-            Gui.runCommand("KirigamiFab_ExportStep")
-            process_events()
-            panel = self._panel()
-            folder = os.path.join(OUT, "gui-step")
-            panel.folder.setText(folder)
-            panel.material.setCurrentText("cardboard1")
-            panel.force.setChecked(True)
+            panel, folder = self._export_panel("KirigamiFab_ExportStep", "gui-step", "cardboard1")
             self.assertTrue(panel.accept())
             process_events()
             self.assertFalse(Gui.Control.activeDialog())
