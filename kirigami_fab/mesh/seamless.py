@@ -118,7 +118,7 @@ def find_seams(surface: TriSurface, disk_faces: np.ndarray, X: np.ndarray, Y: np
     canonical = np.minimum(label[0::2], label[1::2])
     backwards = label[0::2] != canonical
     _, arc = np.unique(canonical, return_inverse=True)
-    frm_face, to_face = np.where(backwards, g, f), np.where(backwards, f, g)
+    frm_face = np.where(backwards, g, f)
     s_or = np.where(backwards, np.mod(-s, 4), s)
     rotation = np.zeros(arc.max() + 1 if k else 0, dtype=np.int64)
     rotation[arc] = s_or
@@ -140,7 +140,6 @@ def find_seams(surface: TriSurface, disk_faces: np.ndarray, X: np.ndarray, Y: np
     hit = sk >= 0
     corner_arc[hit] = arc[sk[hit]]
     corner_forward[hit] = frm_face[sk[hit]] == np.nonzero(hit)[0]
-    del to_face
     return Seams(frozen_array(rotation), frozen_array(pairs[:, 1]), frozen_array(pairs[:, 2]),
                  frozen_array(pairs[:, 0]), frozen_array(across), frozen_array(corner_arc),
                  frozen_array(corner_forward), frozen_array(e), frozen_array(arc))

@@ -98,11 +98,16 @@ def linear_fd(block, x):
     np.testing.assert_allclose(block.A.toarray(), J_fd, atol=1e-7 * max(np.abs(J_fd).max(), 1e-12))
 
 
-def test_linear_blocks(base, rng):
+def b_problem(base, rng):
+    """A B kirigami of ``base``: (topology, closing classes, unknowns, a random point x)."""
     topology = build_topology(base, "B")
     classes = topology.closing_classes
     unknowns = kirigami_unknowns(topology, classes)
-    x = rng.normal(scale=10.0, size=unknowns.size)
+    return topology, classes, unknowns, rng.normal(scale=10.0, size=unknowns.size)
+
+
+def test_linear_blocks(base, rng):
+    topology, classes, unknowns, x = b_problem(base, rng)
     s = base.mean_edge_length
     rep = topology.base_vertex_class
     fair = fairness_block(unknowns, polyline_triples(base), classes[rep], topology.base_vertex, base.n_vertices, s, 1e-2)
@@ -130,10 +135,7 @@ def test_planarity_and_orientation(base, rng):
     from kirigami_fab.solver.energies.orientation import orientation_block, signed_areas
     from kirigami_fab.solver.energies.planarity import planarity_block
 
-    topology = build_topology(base, "B")
-    classes = topology.closing_classes
-    unknowns = kirigami_unknowns(topology, classes)
-    x = rng.normal(scale=10.0, size=unknowns.size)
+    topology, classes, unknowns, x = b_problem(base, rng)
     s = base.mean_edge_length
     check(planarity_block(unknowns, topology.faces, classes, s), x, unknowns.size)
     areas = signed_areas(unknowns.view(x, "Mbar"), topology.faces)
