@@ -76,3 +76,44 @@ def face_two_colouring(mesh: QuadMesh) -> np.ndarray:
         k = int(np.flatnonzero(conflict)[0])
         raise ValueError(int(max(a[k], b[k])))
     return colour
+
+
+def vertex_ring(mesh: QuadMesh, v: int) -> np.ndarray:
+    """The neighbours of vertex ``v`` in turning order around it (the faces' orientation).
+
+    A boundary vertex's ring starts at the boundary neighbour its first face leaves from.
+    """
+    faces = mesh.faces
+    f, corner = np.nonzero(faces == v)
+    after = dict(zip(faces[f, (corner + 1) % 4].tolist(), faces[f, (corner - 1) % 4].tolist()))
+    starts = set(after) - set(after.values())
+    current = min(starts) if starts else min(after)
+    ring = [current]
+    while current in after and after[current] != ring[0]:
+        current = after[current]
+        ring.append(current)
+    return np.asarray(ring, dtype=np.int64)
+
+
+def straight_line(mesh: QuadMesh, start: int, towards: int, stop=()) -> tuple[np.ndarray, str]:
+    """The mesh polyline from ``start`` through ``towards``, straight on (the opposite edge) at every
+    inner valence-4 vertex: (vertices, how it ended: "boundary", "stop" (a vertex of ``stop``),
+    "irregular" (an inner vertex of valence != 4) or "loop" (it came back on itself)).
+    """
+    stop = set(int(s) for s in stop)
+    line = [int(start), int(towards)]
+    seen = set(line)
+    while True:
+        u = line[-1]
+        if mesh.boundary_vertices[u]:
+            return np.asarray(line), "boundary"
+        if u in stop:
+            return np.asarray(line), "stop"
+        if mesh.valence[u] != 4:
+            return np.asarray(line), "irregular"
+        ring = vertex_ring(mesh, u).tolist()
+        ahead = ring[(ring.index(line[-2]) + 2) % 4]
+        if ahead in seen:
+            return np.asarray(line), "loop"
+        line.append(ahead)
+        seen.add(ahead)
