@@ -33,23 +33,40 @@ def build_topology(base: QuadMesh, kind: str = "B", *, cb_parity: int = 0, _kind
     kind = kind.upper()
     if kind not in KINDS:
         raise DesignError(f"unknown kirigami type {kind!r}; expected one of {', '.join(KINDS)}")
-    if kind == "B":
-        has_box = np.ones(base.n_faces, dtype=bool)
-    else:
-        odd = np.flatnonzero(~base.boundary_vertices & (base.valence % 2 == 1))
-        if len(odd):
-            v = int(odd[0])
-            raise DesignError(f"{base.source}: vertex {v} has odd valence {int(base.valence[v])}; "
-                              "CB kirigami needs even valences at interior vertices")
-        try:
-            colour = face_two_colouring(base)
-        except ValueError as exc:
-            raise DesignError(f"{base.source}: face {exc.args[0]}: the faces cannot be coloured as a checkerboard "
-                              "(CB kirigami needs a 2-colourable base mesh)") from None
-        if cb_parity not in (0, 1):
-            raise DesignError(f"cb_parity must be 0 or 1, got {cb_parity}")
-        has_box = colour == cb_parity
+    has_box = np.ones(base.n_faces, dtype=bool) if kind == "B" else checkerboard_boxes(base, cb_parity)
     return _box_topology(base, kind, has_box)
+
+
+def uncut_mesh(base: QuadMesh, cut_origin: np.ndarray | None) -> QuadMesh:
+    """The base mesh with the copies of every cut vertex joined again (the mesh M is closed over)."""
+    if cut_origin is None:
+        return base
+    vertices = np.zeros((int(cut_origin.max()) + 1, 3))
+    vertices[cut_origin] = np.asarray(base.vertices)
+    return QuadMesh(vertices, cut_origin[np.asarray(base.faces)], name=base.name, source=base.source)
+
+
+def checkerboard_boxes(base: QuadMesh, cb_parity: int = 0, cut_origin: np.ndarray | None = None) -> np.ndarray:
+    """(m,) bool: the faces of colour ``cb_parity`` carry boxes (CB and its kinds).
+
+    A base mesh cut open (``cut_origin``: original vertex of every vertex) is coloured and
+    checked as the uncut mesh: the cuts are closed in M, so the colours must agree across them
+    (coloured piece by piece, two pieces could meet box to box over a cut).
+    """
+    mesh = uncut_mesh(base, cut_origin)
+    odd = np.flatnonzero(~mesh.boundary_vertices & (mesh.valence % 2 == 1))
+    if len(odd):
+        v = int(odd[0])
+        raise DesignError(f"{base.source}: vertex {v} has odd valence {int(mesh.valence[v])}; "
+                          "CB kirigami needs even valences at interior vertices")
+    try:
+        colour = face_two_colouring(mesh)
+    except ValueError as exc:
+        raise DesignError(f"{base.source}: face {exc.args[0]}: the faces cannot be coloured as a checkerboard "
+                          "(CB kirigami needs a 2-colourable base mesh)") from None
+    if cb_parity not in (0, 1):
+        raise DesignError(f"cb_parity must be 0 or 1, got {cb_parity}")
+    return colour == cb_parity
 
 
 def _box_topology(base: QuadMesh, kind: str, has_box: np.ndarray) -> KirigamiTopology:

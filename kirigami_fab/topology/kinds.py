@@ -65,10 +65,13 @@ def _chain(items: np.ndarray, key: np.ndarray) -> np.ndarray:
     return np.column_stack([items[:-1][same], items[1:][same]]).astype(np.int64)
 
 
-def box_sides(base: QuadMesh, topology: KirigamiTopology) -> np.ndarray:
-    """(boxes,) +1 / -1: the side of the base mesh each box stands on, alternating by colour."""
+def box_sides(base: QuadMesh, topology: KirigamiTopology, cut_origin: np.ndarray | None = None) -> np.ndarray:
+    """(boxes,) +1 / -1: the side of the base mesh each box stands on, alternating by colour
+    (of the uncut mesh: the sides must alternate across a cut too)."""
+    from .boxes import uncut_mesh
+
     try:
-        colour = face_two_colouring(base)
+        colour = face_two_colouring(uncut_mesh(base, cut_origin))
     except ValueError as exc:
         raise DesignError(f"{base.source}: face {exc.args[0]}: double-sided boxes alternate by a checkerboard "
                           "colouring, and this base mesh has none") from None
@@ -101,7 +104,7 @@ def collapse_tops(topology: KirigamiTopology) -> KirigamiTopology:
 def build_kind(base: QuadMesh, kind: str, *, cb_parity: int = 0, pyramid: bool = False, hexagons: bool = False,
                cut_origin=None) -> KirigamiTopology:
     """Topology of any kind (B, CB and the kinds of :data:`EXTRA_KINDS`), see the module docstring."""
-    from .boxes import build_topology
+    from .boxes import _box_topology, build_topology, checkerboard_boxes
 
     key = kind.upper()
     if key in ("B", "CB"):
@@ -124,7 +127,10 @@ def build_kind(base: QuadMesh, kind: str, *, cb_parity: int = 0, pyramid: bool =
         if origin.shape != (base.n_vertices,):
             raise DesignError(f"cut_origin must give one original vertex per base vertex ({base.n_vertices}), "
                               f"got shape {origin.shape}")
-    topology = build_topology(base, underlying, cb_parity=cb_parity, _kind_dispatch=False)
+    if underlying == "CB":
+        topology = _box_topology(base, "CB", checkerboard_boxes(base, cb_parity, origin))
+    else:
+        topology = build_topology(base, underlying, _kind_dispatch=False)
     options: dict = {}
     pairs = [topology.closing_pairs]
     if origin is not None:
@@ -138,7 +144,7 @@ def build_kind(base: QuadMesh, kind: str, *, cb_parity: int = 0, pyramid: bool =
         # (the two side faces over an inner edge already share their foot edge, a fold)
         pairs = pairs[1:]
     if key == "DOUBLE":
-        options["box_side"] = box_sides(base, topology)
+        options["box_side"] = box_sides(base, topology, origin)
         options["hexagons"] = bool(hexagons)
     closing = np.concatenate(pairs) if pairs else np.zeros((0, 2), dtype=np.int64)
     topology = replace(topology, kind=name, closing_pairs=closing, options={**topology.options, **options})
@@ -208,7 +214,7 @@ def cut_base_mesh(base: QuadMesh, polylines) -> tuple[QuadMesh, np.ndarray]:
     _, label = connected_components(graph, directed=False)
     classes, first, new_faces = np.unique(label, return_index=True, return_inverse=True)
     origin = faces.ravel()[first]
-    # keep the original numbering for the first copy of every vertex: sort copies by origin
+    # number the copies in the order of their original vertex (the first copy first)
     order = np.lexsort((first, origin))
     rank = np.empty(len(order), dtype=np.int64)
     rank[order] = np.arange(len(order))

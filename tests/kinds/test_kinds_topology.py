@@ -4,6 +4,7 @@ import pytest
 
 from kirigami_fab.errors import DesignError
 from kirigami_fab.geometry.meshes import star_mesh
+from kirigami_fab.mesh.combinatorics import straight_line, vertex_ring
 from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.topology import KINDS, build_topology
 from kirigami_fab.topology.kinds import cut_base_mesh
@@ -127,6 +128,28 @@ def test_cut_is_invisible_in_M_and_visible_in_Mbar(base):
     assert t.closing_classes.max() == uncut.closing_classes.max()      # the same vertices of M
     assert len(t.edges) > len(uncut.edges)                             # the sheet is cut open in M-bar
     assert sum(len(o) for o in t.outlines) > sum(len(o) for o in uncut.outlines)
+
+
+@pytest.mark.parametrize("kind", ["CB", "C", "double"])
+def test_a_cut_into_two_pieces_keeps_the_checkerboard_of_the_uncut_mesh(base, kind):
+    # the vertex column 1, 6, ..., 21 cuts the 4 x 4 faces into 1 + 3 columns; coloured piece by piece
+    # the second piece would start with a box next to the first piece's box column (box against box in M)
+    cut, origin = cut_base_mesh(base, [[1, 6, 11, 16, 21]])
+    uncut, t = build_topology(base, kind), build_topology(cut, kind, cut_origin=origin)
+    assert np.array_equal(t.box_faces, uncut.box_faces)
+    if kind == "double":
+        assert np.array_equal(t.options["box_side"], uncut.options["box_side"])
+
+
+def test_an_odd_valence_vertex_on_a_cut_is_refused_for_cb():
+    # a cut through the valence-3 centre makes it a boundary vertex of the cut mesh; M closes it again
+    mesh = star_mesh(3, 2)
+    centre = int(np.flatnonzero(mesh.valence == 3)[0])
+    line, end = straight_line(mesh, centre, int(vertex_ring(mesh, centre)[0]))
+    assert end == "boundary"
+    cut, origin = cut_base_mesh(mesh, [line])
+    with pytest.raises(DesignError, match="odd valence 3"):
+        build_topology(cut, "CB", cut_origin=origin)
 
 
 @pytest.mark.parametrize("cuts,message", [
