@@ -19,6 +19,9 @@ def add_design_arguments(parser) -> None:
                         help="double-sided boxes: the two side faces at each base edge form a planar hexagon")
     parser.add_argument("--cut", action="append", type=vertex_polyline, default=None, metavar="I,J,K,...",
                         help="cut the base mesh open along this polyline of base-vertex indices (repeatable)")
+    parser.add_argument("--no-umbilic-cuts", action="store_true",
+                        help="C: keep the unfolding one sheet at inner vertices of valence >= 6 (it does not "
+                             "converge there; by default it is cut along every other mesh line from them)")
     parser.add_argument("--proximity", default="plane", choices=["plane", "surface"],
                         help="reference term: tangent planes re-projected between rounds (plane) or closest points "
                              "on the original surface at every evaluation (surface)")
@@ -131,7 +134,7 @@ def solve_from_args(args):
                    w_fair=args.wfair, iterations=args.iterations, backend=args.backend, progress=progress,
                    pyramid=args.pyramid, hexagons=args.hexagons, cuts=cuts or None, proximity=args.proximity,
                    collisions=not args.no_collisions, w_planarity=args.wplanarity,
-                   reference=reference)
+                   reference=reference, umbilic_cuts=not args.no_umbilic_cuts)
     progress.done()
     return result
 

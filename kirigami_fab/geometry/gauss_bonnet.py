@@ -116,3 +116,34 @@ def mesh_defects(vertices: np.ndarray, faces: np.ndarray, boundary: np.ndarray) 
     angles = corner_angles(vertices, faces)
     total = np.bincount(faces.ravel(), angles.ravel(), minlength=len(vertices))
     return np.where(boundary, np.pi, 2 * np.pi) - total
+
+
+def hole_angle_excess(result) -> np.ndarray:
+    """(n,) for every inner vertex v of the uncut base mesh (NaN on its boundary): the angle the
+    faces of M carry at and over v minus the angle a one-sheet unfolding has there, (h + 2) pi for
+    the h corners of the h-gon hole that v opens to (h = valence for CB and C, twice it for B).
+
+    Zero (to the isometry's precision) wherever M-bar is one sheet around v; a cut through v
+    releases it, and a positive excess (more angle than the plane has) needs v split in M-bar --
+    a slit ending at v would make the sheet overlap itself there.
+    """
+    from ..errors import DesignError
+    from ..topology.boxes import uncut_mesh
+
+    t = result.topology
+    per_hole_corner = {"B": 2, "CB": 1, "C": 1}.get(t.kind)
+    if per_hole_corner is None:
+        raise DesignError(f"the hole angle excess is defined for B, CB and C kirigami, not {t.kind}")
+    cut_origin = t.options.get("cut_origin")
+    origin = np.arange(result.base.n_vertices) if cut_origin is None else np.asarray(cut_origin)
+    base_faces = np.asarray(result.base.faces)
+    owner = np.full(t.n_vertices, -1, dtype=np.int64)       # the base vertex a vertex stands at or over
+    at = t.base_vertex >= 0
+    owner[at] = origin[t.base_vertex[at]]
+    over = t.top_face >= 0
+    owner[over] = origin[base_faces[t.top_face[over], t.top_corner[over]]]
+    uncut = uncut_mesh(result.base, None if cut_origin is None else origin)
+    total = np.bincount(owner[t.faces].ravel(), corner_angles(result.M, t.faces).ravel(),
+                        minlength=uncut.n_vertices)
+    excess = total - (per_hole_corner * np.asarray(uncut.valence) + 2) * np.pi
+    return np.where(np.asarray(uncut.boundary_vertices), np.nan, excess)

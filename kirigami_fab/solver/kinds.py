@@ -101,6 +101,50 @@ def cut_design(base: QuadMesh, reference, cuts):
     return cut, reference, origin
 
 
+#: C kirigami at a star umbilic (inner vertex of valence >= 6), measured on
+#: geometry.meshes.principal_star_mesh (valence 6, k = 3..7, benchmarks/umbilic_bench.py): as one
+#: sheet the solve stalls at L-Err 3e-3..8e-3 (it brings the umbilic's hole angle excess to -1.5 deg
+#: but leaves 1..9 deg at other vertices, where one sheet needs 0); cut once there it overlaps
+#: itself (68 face pairs); cut along 2 opposite mesh lines it converges for k = 3..6 (2.3e-5 at
+#: k = 7), along every other line (3) for k = 3..7, with an excess of +17..+52 deg at the umbilic
+#: (more angle than the plane has: the vertex must be split in M-bar) and 16..22 deg along the cuts.
+#: Boxes need height >= 0.45 there (0.3 stalls at 1.1e-3).
+UMBILIC_CUT_HEIGHT = 0.6
+
+
+def umbilic_cuts(base: QuadMesh, cuts=None) -> list[np.ndarray]:
+    """Cuts that let a C kirigami unfold at its star umbilics: from every inner vertex of valence
+    >= 6 that no given cut touches, every other straight mesh line (3 at valence 6; of the two
+    such sets, the one that reaches the boundary or a cut in fewer edges). A line may end on
+    another umbilic, which gets its own lines. Vertex indices are those of ``base``.
+    """
+    from ..mesh.combinatorics import straight_line, vertex_ring
+
+    valence = np.asarray(base.valence)
+    umbilics = np.flatnonzero(~np.asarray(base.boundary_vertices) & (valence >= 6))
+    given = set(int(v) for line in (cuts or []) for v in line)
+    on_cut = set(given)
+    out: list[np.ndarray] = []
+    for v in umbilics:
+        if int(v) in given:
+            continue
+        ring = vertex_ring(base, int(v))
+        best = None
+        for first in (0, 1):
+            lines = [straight_line(base, int(v), int(w), on_cut - {int(v)}) for w in ring[first::2]]
+            if all(end in ("boundary", "stop", "irregular") for _, end in lines):
+                length = sum(len(line) for line, _ in lines)
+                if best is None or length < best[0]:
+                    best = (length, [line for line, _ in lines])
+        if best is None:
+            raise DesignError(f"{base.source}: vertex {int(v)}: a C kirigami does not unfold as one sheet at a "
+                              f"valence-{int(valence[v])} vertex, and neither set of every other mesh line from it reaches "
+                              "the boundary; give cuts from it to the boundary (--cut)")
+        out.extend(best[1])
+        on_cut.update(int(u) for line in best[1] for u in line)
+    return out
+
+
 def principal_net_measure(base: QuadMesh) -> dict:
     """How far the base mesh is from a principal net: orthogonality (deg) and conjugacy (planarity).
 

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import replace
 from pathlib import Path
 from typing import Callable
@@ -75,7 +76,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
           lag_regularisers: bool | None = None,
           backend: str = "auto", tolerances: Tolerances = DEFAULT_TOLERANCES,
           progress: ProgressCallback | None = None, pyramid: bool = False, hexagons: bool = False, cuts=None,
-          proximity: str = "plane", collisions: bool = True) -> KirigamiResult:
+          proximity: str = "plane", collisions: bool = True, umbilic_cuts: bool = True) -> KirigamiResult:
     """Compute a box kirigami M and its unfolding M-bar from a quad base mesh or a built-in surface.
 
     kind "B" or "CB"; ``sf`` top-size factor (number or one per base face); ``w_fair`` fairness
@@ -92,9 +93,12 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     ``cuts`` base-vertex polylines to cut open (invisible in M, visible in M-bar); ``sf`` may also
     be a callable of the face centroids or a file; ``proximity`` "plane" (tangent planes) or
     "surface" (closest points on the original surface, re-projected at every evaluation);
-    ``collisions`` checks that faces of the folded M do not intersect.
+    ``collisions`` checks that faces of the folded M do not intersect; ``umbilic_cuts`` (C only) cuts
+    the unfolding open at inner vertices of valence >= 6, where it cannot be one sheet
+    (solver.kinds.umbilic_cuts; the cuts are reported, and the boxes default to height 0.6 there).
     """
     start = time.perf_counter()
+    height_given = height
     # None: the kind's default (solver.kinds.KIND_DEFAULTS), else these B / CB values
     w_fair, w_planarity, iterations, prefit_iterations, height, lag_regularisers = _kinds.kind_defaults(
         kind, {"w_fair": 1e-4, "w_planarity": 1e-2, "iterations": 50, "prefit_iterations": 10, "height": 0.3,
@@ -122,11 +126,21 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     if proximity not in ("plane", "surface"):
         raise DesignError(f"proximity must be 'plane' or 'surface', got {proximity!r}")
     original_base = base
+    auto_cuts = _kinds.umbilic_cuts(base, cuts) if umbilic_cuts and kind.upper() == "C" else []
+    if auto_cuts:
+        ends = ", ".join(f"vertex {v} (valence {base.valence[v]})" for v in sorted({int(c[0]) for c in auto_cuts}))
+        warnings.warn(f"{base.source}: a C kirigami does not unfold as one sheet at {ends}: "
+                      f"its unfolding is cut along {len(auto_cuts)} mesh lines "
+                      f"({sum(len(c) - 1 for c in auto_cuts)} edges), closed again in M (umbilic_cuts=False keeps "
+                      "one sheet)", _kinds.KindWarning, stacklevel=2)
+        cuts = list(cuts or []) + auto_cuts
+        if height_given is None:
+            height = max(height, _kinds.UMBILIC_CUT_HEIGHT)
     base, reference, origin = _kinds.cut_design(base, reference, cuts)
     pyramid = bool(pyramid) or kind.lower() == "pyramid"
     sf = _per_face(0.0 if pyramid else _kinds.resolve_sf(sf, base, kind), base.n_faces, "sf")
     topology = build_topology(base, kind, cb_parity=cb_parity, pyramid=pyramid, hexagons=hexagons, cut_origin=origin)
-    principal = _kinds.check_principal(base, topology.kind)
+    principal = _kinds.check_principal(original_base, topology.kind)   # the cuts close in M
 
     def report(stage):
         return None if progress is None else (lambda k, cost, mu: progress(stage, k, cost))
@@ -250,6 +264,8 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         parameters["principal_net"] = principal
     if origin is not None:
         parameters["cuts"] = [np.asarray(c).tolist() for c in cuts]
+        if auto_cuts:
+            parameters["umbilic_cuts"] = [np.asarray(c).tolist() for c in auto_cuts]
         parameters["cut_origin"] = origin.tolist()
     return KirigamiResult(topology=topology, base=base, M=M, Mbar=Mbar, B=M[rep], Bbar=Bbar, metrics=metrics,
                           converged=not failed, failed=failed, iterations=lm.iterations, seconds=seconds,

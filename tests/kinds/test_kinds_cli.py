@@ -1,6 +1,7 @@
 """``kirigami-fab solve --type ...`` for every kind: same outputs as B / CB, clean refusals."""
 import json
 
+import numpy as np
 import pytest
 
 from kirigami_fab.cli.main import main
@@ -52,3 +53,33 @@ def test_bad_kind_options_exit_2_and_write_nothing(tmp_path, capsys, args, messa
         assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and not out.exists()
+
+
+@pytest.mark.parametrize("flag", [[], ["--no-umbilic-cuts"]])
+def test_c_at_a_star_umbilic_from_the_cli_is_cut_into_sheets_and_reads_back(tmp_path, capsys, flag):
+    from kirigami_fab.geometry.meshes import principal_star_mesh
+    from kirigami_fab.io.obj import write_obj
+    from kirigami_fab.io.solved import read_solved
+    from kirigami_fab.topology.boxes import checkerboard_boxes
+
+    star = principal_star_mesh(3)
+    design = tmp_path / "star.obj"
+    write_obj(design, star.vertices, star.faces)
+    out = tmp_path / "c"
+    code = main(["solve", str(design), "--type", "C", "--out", str(out), "--quiet", "--no-preview", *flag])
+    err = capsys.readouterr().err
+    report = json.loads((out / "report.json").read_text())
+    if flag:
+        assert code == 1 and not report["converged"] and "umbilic_cuts" not in report["parameters"]
+        assert "one sheet" not in err
+        return
+    assert code == 0 and report["converged"], err
+    # one clean line for the user, not Python's warning with its source line
+    (line,) = [x for x in err.splitlines() if "one sheet" in x]
+    assert line.startswith("kirigami-fab: warning: ") and "vertex 0" in line and "warnings.warn" not in err
+    assert len(report["parameters"]["umbilic_cuts"]) == 3
+    # read back: the cut topology is rebuilt from the report, boxes coloured as on the uncut star
+    back = read_solved(out)
+    # each line splits its 3 vertices past the centre in two, the centre falls into 3 copies
+    assert back.topology.kind == "C" and back.base.n_vertices == star.n_vertices + 3 * 3 + 2
+    assert np.array_equal(back.topology.box_faces, np.flatnonzero(checkerboard_boxes(star)))

@@ -1,27 +1,37 @@
 """A true principal net with a valence-6 vertex (geometry.meshes.principal_star_mesh: Enneper's
 surface g = z^2 around its umbilic): it is principal, B and CB converge on it, and C -- which
-needs a principal net (paper 3.3.1) -- still does not (see the xfail below)."""
+needs a principal net (paper 3.3.1) -- converges once its unfolding is cut into sheets at the
+umbilic (solver.kinds.umbilic_cuts): as one sheet it does not (the xfail below)."""
 import warnings
 
 import numpy as np
 import pytest
 
 from kirigami_fab import solve
+from kirigami_fab.geometry.gauss_bonnet import hole_angle_excess
 from kirigami_fab.geometry.meshes import (enneper_z2, principal_star_mesh, principal_star_reference, star_mesh)
 from kirigami_fab.mesh.quadmesh import QuadMesh
 from kirigami_fab.mesh.quality import angle_deviation, planarity
-from kirigami_fab.solver.kinds import KindWarning, principal_net_measure
+from kirigami_fab.mesh.combinatorics import straight_line
+from kirigami_fab.solver.kinds import KindWarning, principal_net_measure, umbilic_cuts
 from kirigami_fab.solver.verify import surface_distances
 
 _CACHE: dict = {}
 
 
-def _solved(kind: str):
-    if kind not in _CACHE:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            _CACHE[kind] = solve(principal_star_mesh(3), kind, reference=principal_star_reference(3))
-    return _CACHE[kind]
+def _solved(kind: str, k: int = 3, **options):
+    key = (kind, k, tuple(sorted(options.items())))
+    if key not in _CACHE:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = solve(principal_star_mesh(k), kind, reference=principal_star_reference(k), **options)
+        _CACHE[key] = result, [str(w.message) for w in caught if issubclass(w.category, KindWarning)]
+    return _CACHE[key][0]
+
+
+def _warnings(kind: str, k: int = 3, **options) -> list[str]:
+    _solved(kind, k, **options)
+    return _CACHE[(kind, k, tuple(sorted(options.items())))][1]
 
 
 def _centre_hole(r):
@@ -88,10 +98,11 @@ def test_principal_star_reference_is_the_surface_past_the_patch():
 
 
 def test_the_principal_check_accepts_it_and_still_rejects_the_dome_star():
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", KindWarning)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         r = solve(principal_star_mesh(3), "C", reference=principal_star_reference(3), iterations=1)
     assert r.parameters["principal_net"]["principal"] is True
+    assert not any("principal curvature net" in str(w.message) for w in caught)
     assert principal_net_measure(star_mesh(6, 3))["principal"] is False
 
 
@@ -108,8 +119,8 @@ def test_b_and_cb_converge_at_the_valence_6_vertex(kind, sides):
 
 def test_c_centre_hole_is_an_equilateral_hexagon_to_l_err():
     # all six sides are copies of the one vertical edge over the centre (3 boxes sharing it), so they
-    # agree to the edge-length error even where the solve has not converged
-    r = _solved("C")
+    # agree to the edge-length error even where the solve has not converged (one sheet: uncut)
+    r = _solved("C", umbilic_cuts=False)
     loop, side = _centre_hole(r)
     assert len(loop) == 6
     assert np.ptp(side) <= r.metrics.l_err * r.base.mean_edge_length
@@ -136,15 +147,75 @@ def test_c_converges_on_half_the_star():
     assert m.l_err <= 1e-5 and m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.box_height_min > 0.1
 
 
-@pytest.mark.xfail(strict=True, reason="C stalls at L-Err ~3e-3 on the valence-6 principal net (measured k = 3..6, "
-                   "reach 0.3..0.5, height 0.3..1, 1500 iterations) while a valence-4 grid of the same surface "
-                   "and half the star converge. Not the shared edge over the centre: with the centre's top "
-                   "corners left unmerged (a CB node there) it still stalls (2.9e-3); on 3 / 4 / 5 / 6 sectors "
-                   "L-Err is 2.6e-6 / 2.7e-4 / 2.0e-3 / 3.3e-3 and the lowest box height 0.30 / 0.06 / 0.05 / 0.04. "
-                   "Isometry + planarity alone (no guards) reach |r| 3e-7 from the stall, but with 8 of 27 boxes "
-                   "upside down and 63 flipped faces; open")
-def test_c_converges_at_the_valence_6_vertex():
+def _pieces(r) -> int:
+    """Connected pieces of M-bar (faces joined by shared vertices)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    F = r.topology.faces
+    rows = np.repeat(np.arange(len(F)), 4)
+    graph = coo_matrix((np.ones(rows.size), (rows, F.ravel())), shape=(len(F), r.topology.n_vertices)).tocsr()
+    return connected_components(graph @ graph.T, directed=False)[0]
+
+
+@pytest.mark.parametrize("k", [3, 5])
+def test_c_converges_at_the_valence_6_vertex_cut_into_three_sheets(k):
+    r = _solved("C", k)
+    m = r.metrics
+    assert r.converged, r.failed
+    assert m.l_err <= 1e-5 and m.planarity_max <= 1e-3
+    assert m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.colliding_pairs == 0
+    # every other straight mesh line from the umbilic to the rim, said in a warning and the report
+    lines = r.parameters["umbilic_cuts"]
+    assert len(lines) == 3 and all(line[0] == 0 and len(line) == k + 1 for line in lines)
+    assert any("does not unfold as one sheet" in w and "vertex 0" in w for w in _warnings("C", k))
+    assert _pieces(r) == 3 and r.parameters["height"] == pytest.approx(0.6)
+    # closed in M: the three box tops over the umbilic still share their corner there
+    T = r.topology
+    tops = np.flatnonzero(T.top_face >= 0)
+    over = np.asarray(r.parameters["cut_origin"])[r.base.faces[T.top_face[tops], T.top_corner[tops]]] == 0
+    assert over.sum() == 3 and np.ptp(r.M[tops[over]], axis=0).max() <= 1e-6 * r.base.mean_edge_length
+
+
+def test_umbilic_cuts_are_every_other_straight_line_unless_a_given_cut_touches_the_umbilic():
+    star = principal_star_mesh(3)
+    lines = umbilic_cuts(star)
+    assert all(np.array_equal(line, straight_line(star, 0, int(line[1]))[0]) for line in lines)
+    spokes = [int(line[1]) for line in lines]
+    # no two of the three chosen lines start along one face: they alternate around the umbilic
+    assert not any(((star.faces == a).any(axis=1) & (star.faces == b).any(axis=1)).any()
+                   for i, a in enumerate(spokes) for b in spokes[i + 1:])
+    assert umbilic_cuts(star, [[0, 1, 2, 3]]) == []
+    # a cut along the spoke 4, 5, 6 that stops short of the umbilic: a line from it may end on that cut
+    assert len(umbilic_cuts(star, [[4, 5, 6]])) == 3
+
+
+def test_the_cut_c_has_more_angle_at_the_umbilic_than_one_sheet_could_hold():
     r = _solved("C")
+    excess = np.degrees(hole_angle_excess(r))
+    on_cut = np.zeros(len(excess), dtype=bool)
+    on_cut[[v for line in r.parameters["umbilic_cuts"] for v in line]] = True
+    inner = ~np.isnan(excess)
+    # measured: +52.4 deg at the umbilic, 16..22 deg on the cut lines, <= 9e-4 deg elsewhere
+    assert excess[0] > 10.0
+    assert np.abs(excess[inner & ~on_cut]).max() < 1e-2
+
+
+def test_c_keeps_one_sheet_when_asked_and_says_it_did_not_converge():
+    r = _solved("C", umbilic_cuts=False)
+    assert "umbilic_cuts" not in r.parameters and "cuts" not in r.parameters
+    assert not r.converged and any(f.startswith("L-Err") for f in r.failed)
+    assert not any("one sheet" in w for w in _warnings("C", umbilic_cuts=False))
+
+
+@pytest.mark.xfail(strict=True, reason="C as one sheet at the valence-6 vertex stalls at L-Err 3e-3..8e-3 (measured "
+                   "k = 3..7, reach 0.3..0.5, height 0.3..1, 1500 iterations): it brings the umbilic's hole angle "
+                   "excess (geometry.gauss_bonnet.hole_angle_excess) to -1.5 deg but leaves 1..9 deg elsewhere, "
+                   "where one sheet needs 0; every cut solution found has +17..+52 deg at the umbilic; isometry + "
+                   "planarity alone find one sheet (|r| 3e-7) only with 8 of 27 boxes upside down. Whether an "
+                   "upright one-sheet C exists there is open")
+def test_c_converges_at_the_valence_6_vertex_as_one_sheet():
+    r = _solved("C", umbilic_cuts=False)
     m = r.metrics
     assert r.converged, r.failed
     assert m.l_err <= 1e-5 and m.planarity_max <= 1e-3
