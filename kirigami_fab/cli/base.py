@@ -87,8 +87,8 @@ def run(args) -> int:
     from ..errors import DesignError
     from ..io.atomic import write_text
     from ..io.obj import write_obj
-    from ..io.trimesh_reader import read_polygons, read_tri_surface
-    from ..mesh.load import _all_quads, load_design
+    from ..io.trimesh_reader import read_tri_surface
+    from ..mesh.load import read_quad_design
     from ..mesh.remesh import TARGET_OF_FIELD, BaseMeshOptions, generate_base_mesh, improve_quad_mesh
 
     out = Path(args.out)
@@ -98,8 +98,9 @@ def run(args) -> int:
         raise DesignError(f"--faces {args.faces}: need at least 4 quads")
     if args.field == "guide" and args.guide is not None and not any(args.guide):
         raise DesignError("--guide 0,0,0: the guide vector must not be zero")
-    if _all_quads(Path(args.input), read_polygons):
-        mesh = load_design(args.input)
+    quads = read_quad_design(Path(args.input))
+    if quads is not None:
+        mesh = quads[0]
         reference = read_tri_surface(args.reference) if args.reference else None
         result = improve_quad_mesh(mesh, reference, target=args.target or TARGET_OF_FIELD[args.field],
                                    iterations=args.iterations)

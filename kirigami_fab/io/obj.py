@@ -62,25 +62,36 @@ def parse_obj(text: str, source: str = "<text>"):
     return np.array(vertices, dtype=np.float64).reshape(-1, 3), polygons, np.array(face_lines, dtype=np.int64)
 
 
-def read_quad_obj(path) -> QuadMesh:
-    """Read and validate a quad mesh. Raises DesignError naming file, line or face."""
+def obj_text(path) -> str:
+    """The text of an OBJ file; DesignError (naming the file) when it cannot be read as text."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8", errors="strict")
+        return path.read_text(encoding="utf-8", errors="strict")
     except FileNotFoundError:
         raise DesignError(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise DesignError(f"{path}: is a folder, not a mesh file") from None
     except UnicodeDecodeError:
         raise DesignError(f"{path}: not a text OBJ file") from None
     except OSError as exc:
         raise DesignError(f"{path}: cannot read ({exc.strerror})") from None
-    vertices, polygons, face_lines = parse_obj(text, str(path))
+
+
+def quad_mesh_from_obj(parsed, path) -> QuadMesh:
+    """Validate the output of :func:`parse_obj` as a quad mesh. Raises DesignError naming file, line or face."""
+    vertices, polygons, face_lines = parsed
     if not polygons:
         raise DesignError(f"{path}: no faces (empty or vertex-only file)")
     for face, poly in enumerate(polygons):
         if len(poly) != 4:
             raise DesignError(f"{path}: face {face} (line {face_lines[face]}) has {len(poly)} vertices; a base mesh needs quads")
-    mesh = QuadMesh(vertices, np.array(polygons, dtype=np.int64), name=path.stem, source=str(path))
+    mesh = QuadMesh(vertices, np.array(polygons, dtype=np.int64), name=Path(path).stem, source=str(path))
     return check_quad_mesh(mesh, face_lines=face_lines)
+
+
+def read_quad_obj(path) -> QuadMesh:
+    """Read and validate a quad mesh. Raises DesignError naming file, line or face."""
+    return quad_mesh_from_obj(parse_obj(obj_text(path), str(path)), path)
 
 
 def format_obj(vertices, faces, header: str = "", polylines=()) -> str:
@@ -104,11 +115,15 @@ def write_obj(path, vertices, faces, header: str = "", polylines=()) -> None:
 def read_obj_polylines(path) -> tuple[np.ndarray, ...]:
     """The ``l`` (polyline) statements of an OBJ file, 0-based: a base mesh's cuts.
     Raises DesignError naming the file and line for indices that are not vertices."""
-    path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8", errors="strict")
-    except (OSError, UnicodeDecodeError):
+        text = obj_text(path)
+    except DesignError:
         return ()                      # the mesh reader reports unreadable files
+    return obj_polylines(text, path)
+
+
+def obj_polylines(text: str, path) -> tuple[np.ndarray, ...]:
+    """:func:`read_obj_polylines` of OBJ text already read (``path`` names it in errors)."""
     n_vertices = 0
     out = []
     for lineno, raw in enumerate(text.splitlines(), start=1):

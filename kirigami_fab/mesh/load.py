@@ -23,32 +23,32 @@ def load_design(path, *, field: str = "principal", faces: int = 400, **options) 
     Extra keyword arguments go to :class:`kirigami_fab.mesh.remesh.BaseMeshOptions`.
     Raises :class:`DesignError` (one line naming file and face/line) for unusable input.
     """
-    from ..io.trimesh_reader import SUFFIXES, read_polygons, read_tri_surface
+    return load_design_with_cuts(path, field=field, faces=faces, **options).mesh
 
-    path = Path(path)
+
+def read_quad_design(path: Path):
+    """(quad mesh, cuts) when every face of the file is a quad, else None -- the file read once."""
+    from ..io.trimesh_reader import SUFFIXES, read_polygons
+
     if path.suffix.lower() not in SUFFIXES:
         raise DesignError(f"{path}: unsupported design file {path.suffix!r}; expected .obj (quads or triangles), .stl or .ply")
-    if _all_quads(path, read_polygons):
-        if path.suffix.lower() == ".obj":
-            from ..io.obj import read_quad_obj
+    if path.suffix.lower() == ".obj":
+        from ..io.obj import obj_polylines, obj_text, parse_obj, quad_mesh_from_obj
 
-            return read_quad_obj(path)
-        return _quad_ply(path, read_polygons)
-    from .remesh import generate_base_mesh
-
-    surface = read_tri_surface(path)
-    return generate_base_mesh(surface, field=field, faces=faces, **options).mesh
-
-
-def _all_quads(path, read_polygons) -> bool:
+        text = obj_text(path)
+        parsed = parse_obj(text, str(path))
+        if not (parsed[1] and all(len(p) == 4 for p in parsed[1])):
+            return None
+        return quad_mesh_from_obj(parsed, path), obj_polylines(text, path)
     vertices, polys, _ = read_polygons(path)
-    return bool(polys) and all(len(p) == 4 for p in polys)
+    if not (polys and all(len(p) == 4 for p in polys)):
+        return None
+    return _quad_ply(path, vertices, polys), ()
 
 
-def _quad_ply(path, read_polygons) -> QuadMesh:
+def _quad_ply(path, vertices, polys) -> QuadMesh:
     from .checks import check_quad_mesh
 
-    vertices, polys, _ = read_polygons(path)
     if not np.isfinite(vertices).all():
         v = int(np.flatnonzero(~np.isfinite(vertices).all(axis=1))[0])
         raise DesignError(f"{path}: vertex {v} has a NaN or infinite coordinate")
@@ -68,16 +68,12 @@ class LoadedDesign:
 def load_design_with_cuts(path, *, field: str = "principal", faces: int = 400, **options) -> LoadedDesign:
     """:func:`load_design_and_reference` plus the cuts: ``l`` lines of a quad OBJ (as
     ``kirigami-fab base`` writes them), or the cuts the generator chose for a triangle input."""
-    from ..io.trimesh_reader import read_polygons, read_tri_surface
+    from ..io.trimesh_reader import read_tri_surface
 
     path = Path(path)
-    if _all_quads(path, read_polygons):
-        mesh = load_design(path)
-        cuts = ()
-        if path.suffix.lower() == ".obj":
-            from ..io.obj import read_obj_polylines
-
-            cuts = read_obj_polylines(path)
+    quads = read_quad_design(path)
+    if quads is not None:
+        mesh, cuts = quads
         return LoadedDesign(mesh, (np.asarray(mesh.vertices), mesh.triangles()), cuts)
     from .remesh import generate_base_mesh
 
