@@ -131,7 +131,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         ends = ", ".join(f"vertex {v} (valence {base.valence[v]})" for v in sorted({int(c[0]) for c in auto_cuts}))
         warnings.warn(f"{base.source}: a C kirigami does not unfold as one sheet at {ends}: "
                       f"its unfolding is cut along {len(auto_cuts)} mesh lines "
-                      f"({sum(len(c) - 1 for c in auto_cuts)} edges), closed again in M (umbilic_cuts=False keeps "
+                      f"({sum(len(c) - 1 for c in auto_cuts)} edges), closed again in M (umbilic_cuts=False, --no-umbilic-cuts, keeps "
                       "one sheet)", _kinds.KindWarning, stacklevel=2)
         cuts = list(cuts or []) + auto_cuts
         if height_given is None:
