@@ -69,7 +69,9 @@ def _face_rows(r, grads, F, weight, row0):
     m = len(F)
     rows = np.broadcast_to((row0 + np.arange(m))[:, None, None], grads.shape)
     cols = 3 * F[:, :, None] + np.arange(3)[None, None, :]
-    return rows.ravel(), cols.ravel(), (weight * grads).ravel(), weight * r
+    weight = np.asarray(weight, dtype=float).reshape(-1) if np.ndim(weight) else float(weight)
+    scale = weight[:, None, None] if np.ndim(weight) else weight
+    return rows.ravel(), cols.ravel(), (scale * grads).ravel(), weight * r
 
 
 class _Problem:
@@ -81,6 +83,12 @@ class _Problem:
         self.n = mesh.n_vertices
         self.ell = mesh.mean_edge_length
         self.triples = polyline_triples(mesh)
+        # principal: a face at an inner vertex of valence n != 4 has a corner of about 2 pi / n there
+        # in an exact principal net, its midlines off 90 degrees by a fixed amount (13 deg at n = 6,
+        # solver.kinds.principal_net_measure); made to have equal diagonals too, the faces at a
+        # valence-6 vertex folded (corners down to 1.7 deg), so they are left out
+        irregular = (np.asarray(mesh.valence) != 4) & ~np.asarray(mesh.boundary_vertices)
+        self.regular_face = np.where((target == "principal") & irregular[self.F].any(axis=1), 0.0, 1.0)
         ref_bv = np.asarray(reference.surface.boundary_vertices)
         self.tri_has_boundary = ref_bv[reference.surface.faces].any(axis=1)
 
@@ -90,7 +98,7 @@ class _Problem:
         rows, cols, vals, res, names = [], [], [], [], []
         row = 0
         r, g = _orthogonality_block(X, F)
-        blocks = [("orthogonality", r, g, w.orthogonality)]
+        blocks = [("orthogonality", r, g, w.orthogonality * self.regular_face)]
         if self.target == "principal":
             r, g = _planarity_block(X, F)
             blocks.append(("planarity", r, g, w.planarity))

@@ -219,3 +219,20 @@ def test_c_converges_at_the_valence_6_vertex_as_one_sheet():
     m = r.metrics
     assert r.converged, r.failed
     assert m.l_err <= 1e-5 and m.planarity_max <= 1e-3
+
+
+def test_c_converges_on_the_generators_principal_net_of_the_monkey_saddle():
+    # triangles in, C out: the generator's principal net of the triangulated surface has a
+    # valence-6 vertex on the umbilic; C cuts its unfolding there and converges (measured L-Err 2.9e-6)
+    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.mesh.trisurface import TriSurface
+
+    surface = principal_star_reference(3, refine=10, margin=0.0)
+    base = generate_base_mesh(TriSurface(*surface), field="principal", faces=150, singularities="vertices")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = solve(base.mesh, "C", reference=surface, cuts=list(base.cuts) or None)
+    m = r.metrics
+    assert r.converged, r.failed
+    assert m.l_err <= 1e-5 and m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.colliding_pairs == 0
+    assert len(r.parameters["umbilic_cuts"]) == 3

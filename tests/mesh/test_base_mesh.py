@@ -185,3 +185,24 @@ def test_arap_field_gives_smaller_holes_than_a_plain_field():
     a, p = total_hole_area(arap), total_hole_area(plain)
     assert a < 0.95 * p, (a, p)
     assert a / arap_mesh.face_areas.sum() < 0.97 * p / plain_mesh.face_areas.sum()
+
+
+def test_faces_at_a_valence_6_vertex_keep_their_shape():
+    # the monkey saddle (Enneper g = z^2) as a triangulated curvature-line grid: the principal net
+    # has a valence-6 vertex on its star umbilic, whose faces have ~60 deg corners there; made to have
+    # equal diagonals like the others they folded (measured: corners 1.7..179.5 deg, 20 faces with
+    # a corner under 30 deg); now 59.8..104 deg
+    from kirigami_fab.geometry.gauss_bonnet import corner_angles
+    from kirigami_fab.geometry.meshes import principal_star_reference
+    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.mesh.trisurface import TriSurface
+    from kirigami_fab.solver.kinds import principal_net_measure
+
+    vertices, triangles = principal_star_reference(3, refine=10, margin=0.0)
+    mesh = generate_base_mesh(TriSurface(vertices, triangles), field="principal", faces=150,
+                              singularities="vertices").mesh
+    inner = ~np.asarray(mesh.boundary_vertices)
+    assert sorted(np.asarray(mesh.valence)[inner & (np.asarray(mesh.valence) != 4)]) == [6]
+    corners = np.degrees(corner_angles(mesh.vertices, mesh.faces))
+    assert corners.min() > 45.0 and corners.max() < 135.0
+    assert principal_net_measure(mesh)["principal"]
