@@ -106,6 +106,8 @@ def test_the_principal_check_accepts_it_and_still_rejects_the_dome_star():
     assert principal_net_measure(star_mesh(6, 3))["principal"] is False
 
 
+# measured at k = 5, 7: B converges as here, CB only with lower boxes (height 0.3; its default 0.5
+# stalls at L-Err 3e-3)
 @pytest.mark.parametrize("kind,sides", [("B", 12), ("CB", 6)])
 def test_b_and_cb_converge_at_the_valence_6_vertex(kind, sides):
     r = _solved(kind)
