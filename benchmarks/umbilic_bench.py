@@ -13,20 +13,11 @@ import time
 import warnings
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from kirigami_fab import solve
 from kirigami_fab.geometry.gauss_bonnet import hole_angle_excess
 from kirigami_fab.geometry.meshes import principal_star_mesh, principal_star_reference
-
-
-def sheets(result) -> int:
-    faces = result.topology.faces
-    rows = np.repeat(np.arange(len(faces)), 4)
-    incidence = coo_matrix((np.ones(rows.size), (rows, faces.ravel())),
-                           shape=(len(faces), result.topology.n_vertices)).tocsr()
-    return connected_components(incidence @ incidence.T, directed=False)[0]
+from kirigami_fab.solver.correspondence import vertex_pieces
 
 
 def main() -> None:
@@ -52,9 +43,10 @@ def main() -> None:
             others = excess[~np.isnan(excess) & ~on_cut]
             others = others[1:] if not cut else others          # uncut: the umbilic is vertex 0
             m = r.metrics
+            sheets = np.unique(vertex_pieces(r.topology.faces, len(r.Mbar))).size
             verdict = "converged" if r.converged else "NOT converged: " + "; ".join(r.failed)[:60]
             print(f"{k:2d} {label:10s} {len(r.topology.faces):6d} {seconds:6.1f} {r.iterations:5d} {m.l_err:8.1e} "
-                  f"{m.planarity_max:8.1e} {sheets(r):6d} {excess[0]:+13.2f}d {np.abs(others).max():9.1e}d  {verdict}",
+                  f"{m.planarity_max:8.1e} {sheets:6d} {excess[0]:+13.2f}d {np.abs(others).max():9.1e}d  {verdict}",
                   flush=True)
 
 

@@ -39,7 +39,7 @@ class Correspondence:
     seconds: float
 
 
-def _pieces(faces: np.ndarray, n: int) -> np.ndarray:
+def vertex_pieces(faces: np.ndarray, n: int) -> np.ndarray:
     """(n,) label of the connected piece (faces joined at vertices) every vertex belongs to."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
@@ -52,7 +52,7 @@ def _pieces(faces: np.ndarray, n: int) -> np.ndarray:
 def _flatten(V: np.ndarray, triangles: np.ndarray, faces: np.ndarray, scale: float) -> np.ndarray:
     """ARAP map of every piece (cuts may split the base mesh into several sheets), counter-clockwise,
     the pieces side by side along x with a gap of a few edge lengths (boxes grow into it)."""
-    piece = _pieces(faces, len(V))
+    piece = vertex_pieces(faces, len(V))
     if piece.max() == 0:
         P = arap(V, triangles)
         if signed_areas(P, faces).sum() < 0:

@@ -138,8 +138,8 @@ def umbilic_cuts(base: QuadMesh, cuts=None) -> list[np.ndarray]:
                     best = (length, [line for line, _ in lines])
         if best is None:
             raise DesignError(f"{base.source}: vertex {int(v)}: a C kirigami does not unfold as one sheet at a "
-                              f"valence-{int(valence[v])} vertex, and neither set of every other mesh line from it reaches "
-                              "the boundary; give cuts from it to the boundary (--cut)")
+                              f"valence-{int(valence[v])} vertex, and neither set of every other mesh line from it "
+                              "reaches the boundary; give cuts from it to the boundary (--cut)")
         out.extend(best[1])
         on_cut.update(int(u) for line in best[1] for u in line)
     return out

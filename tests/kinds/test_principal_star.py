@@ -13,6 +13,7 @@ from kirigami_fab.geometry.meshes import (enneper_z2, principal_star_mesh, princ
 from kirigami_fab.mesh.quadmesh import QuadMesh
 from kirigami_fab.mesh.quality import angle_deviation, planarity
 from kirigami_fab.mesh.combinatorics import straight_line
+from kirigami_fab.solver.correspondence import vertex_pieces
 from kirigami_fab.solver.kinds import KindWarning, principal_net_measure, umbilic_cuts
 from kirigami_fab.solver.verify import surface_distances
 
@@ -149,17 +150,6 @@ def test_c_converges_on_half_the_star():
     assert m.l_err <= 1e-5 and m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.box_height_min > 0.1
 
 
-def _pieces(r) -> int:
-    """Connected pieces of M-bar (faces joined by shared vertices)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    F = r.topology.faces
-    rows = np.repeat(np.arange(len(F)), 4)
-    graph = coo_matrix((np.ones(rows.size), (rows, F.ravel())), shape=(len(F), r.topology.n_vertices)).tocsr()
-    return connected_components(graph @ graph.T, directed=False)[0]
-
-
 @pytest.mark.parametrize("k", [3, 5])
 def test_c_converges_at_the_valence_6_vertex_cut_into_three_sheets(k):
     r = _solved("C", k)
@@ -171,7 +161,8 @@ def test_c_converges_at_the_valence_6_vertex_cut_into_three_sheets(k):
     lines = r.parameters["umbilic_cuts"]
     assert len(lines) == 3 and all(line[0] == 0 and len(line) == k + 1 for line in lines)
     assert any("does not unfold as one sheet" in w and "vertex 0" in w for w in _warnings("C", k))
-    assert _pieces(r) == 3 and r.parameters["height"] == pytest.approx(0.6)
+    assert np.unique(vertex_pieces(r.topology.faces, len(r.Mbar))).size == 3
+    assert r.parameters["height"] == pytest.approx(0.6)
     # closed in M: the three box tops over the umbilic still share their corner there
     T = r.topology
     tops = np.flatnonzero(T.top_face >= 0)

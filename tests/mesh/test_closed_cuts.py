@@ -113,7 +113,7 @@ def test_torus_in_two_sheets_CB_converges():
     res = solve(m, kind="CB", reference=_reference(s), cuts=list(cuts))
     assert res.converged, res.failed
     # two sheets in M-bar (the outer and the inner half), apart: no face pair overlaps
-    from kirigami_fab.solver.correspondence import _pieces
+    from kirigami_fab.solver.correspondence import vertex_pieces
 
-    assert np.unique(_pieces(res.topology.faces, len(res.Mbar))).size == 2
+    assert np.unique(vertex_pieces(res.topology.faces, len(res.Mbar))).size == 2
     assert res.metrics.overlapping_pairs == 0
