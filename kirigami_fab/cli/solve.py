@@ -28,7 +28,8 @@ def add_design_arguments(parser) -> None:
     parser.add_argument("--no-collisions", action="store_true", help="skip the collision check of the folded M")
     parser.add_argument("--wplanarity", type=float, default=None, help="planarity weight (default per type)")
     parser.add_argument("--height", type=float, default=None,
-                        help="box height / mean edge length (default 0.3; CB 0.5)")
+                        help="box height / mean edge length (default 0.3; CB 0.5; with an inner vertex of "
+                             "valence >= 6: CB 0.3, cut C 0.6)")
     parser.add_argument("--minimal-height", action="store_true", help="boxes as low as the surface allows (Fig. 15)")
     parser.add_argument("--wfair", type=float, default=None, help="fairness weight w_fair (default 1e-4; C: 1e-3)")
     parser.add_argument("--iterations", type=int, default=None, help="maximum LM iterations (default 50; C: 300)")

@@ -110,6 +110,21 @@ def cut_design(base: QuadMesh, reference, cuts):
 #: (more angle than the plane has: the vertex must be split in M-bar) and 16..22 deg along the cuts.
 #: Boxes need height >= 0.45 there (0.3 stalls at 1.1e-3).
 UMBILIC_CUT_HEIGHT = 0.6
+#: CB over a base mesh with an inner vertex of valence >= 6: its default height 0.5 stalls on the
+#: principal star at k = 5, 7 (L-Err 3e-3) and on the generator's monkey-saddle net (3.7e-4); 0.3
+#: converges on all seven measured (dome stars k = 2..4, principal stars k = 3, 5, 7, the monkey saddle)
+UMBILIC_CB_HEIGHT = 0.3
+
+
+def umbilic_height(kind: str, base: QuadMesh, cut: bool) -> float | None:
+    """The default box height for ``kind`` over ``base`` when an inner vertex has valence >= 6
+    (``cut``: C with its umbilic cuts), else None (the kind's default stands)."""
+    key = kind.upper()
+    if key == "C" and cut:
+        return UMBILIC_CUT_HEIGHT
+    if key == "CB" and (~np.asarray(base.boundary_vertices) & (np.asarray(base.valence) >= 6)).any():
+        return UMBILIC_CB_HEIGHT
+    return None
 
 
 def umbilic_cuts(base: QuadMesh, cuts=None) -> list[np.ndarray]:

@@ -95,7 +95,8 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     "surface" (closest points on the original surface, re-projected at every evaluation);
     ``collisions`` checks that faces of the folded M do not intersect; ``umbilic_cuts`` (C only) cuts
     the unfolding open at inner vertices of valence >= 6, where it cannot be one sheet
-    (solver.kinds.umbilic_cuts; the cuts are reported, and the boxes default to height 0.6 there).
+    (solver.kinds.umbilic_cuts; the cuts are reported). Over an inner vertex of valence >= 6 the
+    default height is 0.6 for C with those cuts and 0.3 for CB (solver.kinds.umbilic_height).
     """
     start = time.perf_counter()
     height_given = height
@@ -134,8 +135,9 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
                       f"({sum(len(c) - 1 for c in auto_cuts)} edges), closed again in M (umbilic_cuts=False, --no-umbilic-cuts, keeps "
                       "one sheet)", _kinds.KindWarning, stacklevel=2)
         cuts = list(cuts or []) + auto_cuts
-        if height_given is None:
-            height = max(height, _kinds.UMBILIC_CUT_HEIGHT)
+    star_height = _kinds.umbilic_height(kind, base, bool(auto_cuts)) if not pyramid else None
+    if height_given is None and star_height is not None:
+        height = star_height
     base, reference, origin = _kinds.cut_design(base, reference, cuts)
     pyramid = bool(pyramid) or kind.lower() == "pyramid"
     sf = _per_face(0.0 if pyramid else _kinds.resolve_sf(sf, base, kind), base.n_faces, "sf")

@@ -107,17 +107,18 @@ def test_the_principal_check_accepts_it_and_still_rejects_the_dome_star():
     assert principal_net_measure(star_mesh(6, 3))["principal"] is False
 
 
-# measured at k = 5, 7: B converges as here, CB only with lower boxes (height 0.3; its default 0.5
-# stalls at L-Err 3e-3)
-@pytest.mark.parametrize("kind,sides", [("B", 12), ("CB", 6)])
-def test_b_and_cb_converge_at_the_valence_6_vertex(kind, sides):
-    r = _solved(kind)
+# CB's height 0.3 at a valence-6 vertex (solver.kinds.umbilic_height): 0.5 stalls at k = 5, 7 (L-Err 3e-3)
+@pytest.mark.parametrize("kind,sides,k", [("B", 12, 3), ("CB", 6, 3), ("B", 12, 5), ("CB", 6, 5)])
+def test_b_and_cb_converge_at_the_valence_6_vertex(kind, sides, k):
+    r = _solved(kind, k)
     m = r.metrics
     assert r.converged, r.failed
     assert m.l_err <= 1e-5 and m.planarity_max <= 1e-3
     assert m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.colliding_pairs == 0
     loop, _ = _centre_hole(r)
     assert len(loop) == sides
+    if kind == "CB":                                    # not CB's usual 0.5
+        assert r.parameters["height"] == pytest.approx(0.3)
 
 
 def test_c_centre_hole_is_an_equilateral_hexagon_to_l_err():
