@@ -93,7 +93,16 @@ class KirigamiResult:
         return (f"{self.kind} kirigami: {self.topology.n_vertices} vertices, {self.topology.n_faces} faces, "
                 f"{self.iterations} iterations, {self.seconds:.2f} s -- {verdict}; "
                 f"L-Err {m.l_err:.2e}, Pl-Err {m.planarity_max:.2e}/{m.planarity_avg:.2e}, "
-                f"Pr-Err {m.surface_err_max:.2e}/{m.surface_err_avg:.2e}, closure {m.closure_max:.2e}")
+                f"Pr-Err {m.surface_err_max:.2e}/{m.surface_err_avg:.2e}, closure {m.closure_max:.2e}"
+                + self._cut_summary())
+
+    def _cut_summary(self) -> str:
+        lines = self.parameters.get("umbilic_cuts")
+        if not lines:
+            return ""
+        vertices = sorted({int(line[0]) for line in lines})
+        return (f"; M-bar cut along {len(lines)} mesh lines at vertex {', '.join(map(str, vertices))} "
+                "(valence >= 6, see solver.kinds.umbilic_cuts)")
 
 
 def face_normals_3d(points: np.ndarray, faces: np.ndarray) -> np.ndarray:

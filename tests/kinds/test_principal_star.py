@@ -163,6 +163,8 @@ def test_c_converges_at_the_valence_6_vertex_cut_into_three_sheets(k):
     assert len(lines) == 3 and all(line[0] == 0 and len(line) == k + 1 for line in lines)
     assert any("does not unfold as one sheet" in w and "vertex 0" in w for w in _warnings("C", k))
     assert np.unique(vertex_pieces(r.topology.faces, len(r.Mbar))).size == 3
+    assert "M-bar cut along 3 mesh lines at vertex 0" in r.summary()
+    assert "cut along" not in _solved("C", umbilic_cuts=False).summary()
     assert r.parameters["height"] == pytest.approx(0.6)
     # closed in M: the three box tops over the umbilic still share their corner there
     T = r.topology
