@@ -1,6 +1,8 @@
 """Base-mesh correspondence B -> B-bar (paper 4.1.3): auxiliary meshes C, C-bar with face centres,
 an expansion eta_l^2 per box face, constraints (4) and (5), solved by the same LM from an ARAP
-initial guess uniformly expanded so that the boxes start with a non-zero height.
+initial guess uniformly expanded so that the boxes start with a non-zero height. When every face
+carries a box, a weak term keeps every face vertex of C-bar at its cell's centre (as in C), which
+(4)-(5) alone do not.
 
 (4)-(5) hold only in the least-squares sense; where that fit shrinks cells of B-bar well below
 their base faces (hemispheres with valence-3 vertices: the cells inside the cones), the fit is redone
@@ -15,7 +17,7 @@ import numpy as np
 from ..mesh.quadmesh import QuadMesh
 from .arap import arap, singular_values
 from .energies.expanding import diagonal_lengths, expanding_block, minimal_growth
-from .energies.expansion import eta_floor_block, eta_target_block, expansion_block
+from .energies.expansion import eta_floor_block, eta_target_block, expansion_block, face_centre_block
 from .energies.orientation import signed_areas
 from .energies.orthogonality import orthogonality_block
 from .initialization import expansion_for_height
@@ -27,6 +29,12 @@ from .unknowns import Unknowns
 # (the side flaps absorb it); hemisphere / 110 degree cap with four valence-3 vertices 0.897 / 0.825,
 # failing (L-Err 7e-3 / 1e-2) without the guard
 SHRINK_ALLOWED = 0.05
+
+# weight of C-bar's face vertices at their B-bar cells' centres. Without it the fit on the generator's
+# monkey-saddle net (150 quads) sheared the cells to 27..153 deg corners in 30 LM steps, its face
+# vertices 2.9 edge lengths (median) off their cells; 1e-5 already holds them (4 steps). Weak, as it
+# only removes that freedom: at 1e-2 the slit of a cut torus 8x8 (B) closes into one overlapping pair
+CENTRE_WEIGHT = 1e-3
 
 
 @dataclass(frozen=True)
@@ -115,6 +123,12 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     floor = (0.02 if minimal_height else 0.1) * target_eta2
     blocks.append(eta_floor_block(unknowns, floor, scale))
     linear = [eta_target_block(unknowns, 0.0 * target_eta2 if minimal_height else target_eta2, scale, target_weight)]
+    # C-bar's face vertices stay at their cells' centres (else the fit shears B-bar, see face_centre_block).
+    # Only where every face carries a box, like the guard below: C on the 16x16 revolution surface
+    # converges without it only just (L-Err 8.7e-6) and stalls with it (5.1e-4; at 14, 18, 20 it fails
+    # either way); CB and C on the monkey-saddle net converge either way
+    if has_box.all():
+        linear.append(face_centre_block(unknowns, faces, scale, CENTRE_WEIGHT))
     problem = LeastSquaresProblem(unknowns.size, blocks, linear)
     x0 = unknowns.pack(Bbar=Bbar0, Cbar=Cbar0, eta2=eta2_0)
     lm_options = dict(max_iterations=iterations, backend=backend, progress=progress,

@@ -102,3 +102,24 @@ def eta_floor_block(unknowns: Unknowns, floor: np.ndarray, scale: float, weight:
         return Jacobian(w * np.where(active, e, 0.0), rows, cols, w * active.astype(float))
 
     return NonlinearBlock("eta_floor", n_eta, evaluate)
+
+
+def face_centre_block(unknowns: Unknowns, faces: np.ndarray, scale: float, weight: float) -> LinearBlock:
+    """r = sqrt(w) (cbar_l - mean of its face's B-bar corners) / s: the face vertex of C-bar stays
+    at its cell's centre, as in C.
+
+    Constraints (4)-(5) alone leave C-bar free of B-bar: a grid of B-bar cells sheared into rhombi,
+    with face vertices moved off their cells so that the centre diagonals stay orthogonal to the
+    sheared edges, fits them as well, and the least-squares fit can drift there (on the generator's
+    monkey-saddle net it did, and no box unfolding fits such a cell).
+    """
+    w = np.sqrt(weight) / scale
+    m = len(faces)
+    rows = np.arange(2 * m).reshape(m, 2)
+    centre_cols = unknowns.columns("Cbar", np.arange(m))                  # (m, 2)
+    corner_cols = unknowns.columns("Bbar", faces)                         # (m, 4, 2)
+    rows_all = np.concatenate([rows[:, None, :], np.repeat(rows[:, None, :], 4, axis=1)], axis=1)
+    cols_all = np.concatenate([centre_cols[:, None, :], corner_cols], axis=1)
+    vals = np.concatenate([np.full((m, 1, 2), w), np.full((m, 4, 2), -0.25 * w)], axis=1)
+    return linear_block("face_centre", rows_all, cols_all, vals, np.zeros(2 * m), 2 * m, unknowns.size,
+                        decays=False)

@@ -1,0 +1,68 @@
+"""Base correspondence B -> B-bar and the initial guess on it (solver.correspondence, solver.initialization)."""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from kirigami_fab import solve
+from kirigami_fab.geometry.meshes import principal_star_reference
+from kirigami_fab.solver.correspondence import base_correspondence
+from kirigami_fab.solver.initialization import initial_kirigami
+from kirigami_fab.topology import build_topology
+from kirigami_fab.topology.model import SIDE
+
+
+@pytest.fixture(scope="module")
+def monkey_net():
+    """The generator's principal net of the monkey saddle: 150 quads, one valence-6 vertex."""
+    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.mesh.trisurface import TriSurface
+
+    surface = principal_star_reference(3, refine=10, margin=0.0)
+    base = generate_base_mesh(TriSurface(*surface), field="principal", faces=150, singularities="vertices").mesh
+    return base, surface
+
+
+def _corner_angles(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    p = points[faces]
+    a, b = np.roll(p, -1, axis=1) - p, np.roll(p, 1, axis=1) - p
+    cos = np.einsum("fki,fki->fk", a, b) / (np.linalg.norm(a, axis=2) * np.linalg.norm(b, axis=2))
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+def test_b_bar_cells_keep_the_shape_of_their_base_faces(monkey_net):
+    # without C-bar's face vertices tied to their cells the fit sheared the cells to 27..153 deg
+    # corners over square faces (median change 57 deg, 30 LM steps); measured now 0.9 deg, 4 steps
+    base, _ = monkey_net
+    topology = build_topology(base, "B")
+    corr = base_correspondence(base, topology.box_faces, np.full(base.n_faces, 0.5))
+    change = np.abs(_corner_angles(corr.Bbar, base.faces) - _corner_angles(np.asarray(base.vertices), base.faces))
+    assert np.median(change) < 3.0 and change.max() < 15.0
+    assert corr.iterations <= 10
+    offset = np.linalg.norm(corr.Cbar - corr.Bbar[base.faces].mean(axis=1), axis=1)
+    assert offset.max() < 0.1 * base.mean_edge_length
+
+
+def test_initial_side_faces_agree_in_m_and_m_bar(monkey_net):
+    # the vertical edges of the side faces: median |M0| - |M-bar0| was 0.15 edge lengths, now 0.008
+    base, _ = monkey_net
+    topology = build_topology(base, "B")
+    sf = np.full(base.n_faces, 0.5)
+    corr = base_correspondence(base, topology.box_faces, sf)
+    M0, Mbar0 = initial_kirigami(topology, base.faces, np.asarray(base.vertices), corr.Bbar, corr.eta2, sf)
+    sides = topology.faces[topology.face_kind == SIDE]
+    ends = np.roll(sides, -1, axis=1)
+    mismatch = np.abs(np.linalg.norm(M0[ends] - M0[sides], axis=2) - np.linalg.norm(Mbar0[ends] - Mbar0[sides], axis=2))
+    assert np.median(mismatch[:, [1, 3]]) < 0.03 * base.mean_edge_length
+
+
+def test_b_converges_on_the_generators_monkey_saddle_net_at_the_defaults(monkey_net):
+    # failed before (L-Err 8.9e-4, Pl-Err 4.7e-2 after 50 iterations); measured now 9 iterations
+    base, surface = monkey_net
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = solve(base, "B", reference=surface)
+    assert r.converged, r.failed
+    assert r.metrics.flipped_faces == 0 and r.metrics.overlapping_pairs == 0 and r.metrics.colliding_pairs == 0
