@@ -7,7 +7,8 @@ from kirigami_fab.mesh.combinatorics import polyline_triples
 from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.solver.energies.closure import closure_block
 from kirigami_fab.solver.energies.expanding import diagonal_lengths, expanding_block, minimal_growth
-from kirigami_fab.solver.energies.expansion import eta_floor_block, eta_target_block, expansion_block
+from kirigami_fab.solver.energies.expansion import (eta_floor_block, eta_target_block, expansion_block,
+                                                    face_centre_block)
 from kirigami_fab.solver.energies.fairness import fairness_block
 from kirigami_fab.solver.energies.isometry import isometry_block
 from kirigami_fab.solver.energies.orthogonality import orthogonality_block
@@ -69,6 +70,11 @@ def test_expansion_and_orthogonality(base, kind, rng):
     y = x.copy()
     unknowns.view(y, "eta2")[:, 0] = rng.uniform(-10, 20, len(topology.box_faces))  # both sides of the hinge
     check(eta_floor_block(unknowns, floor, s), y, unknowns.size)
+    centre = face_centre_block(unknowns, base.faces, s, 1e-3)
+    linear_fd(centre, x)
+    # zero where every face vertex of C-bar is its cell's centroid
+    unknowns.view(y, "Cbar")[:] = unknowns.view(y, "Bbar")[base.faces].mean(axis=1)
+    np.testing.assert_allclose(centre.residual(y), 0.0, atol=1e-12)
 
 
 @pytest.mark.parametrize("kind", ["B", "CB"])
