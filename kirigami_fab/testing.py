@@ -68,5 +68,8 @@ def assert_matches_golden(data: bytes, path) -> None:
     path = Path(path)
     if os.environ.get("KIRIGAMI_FAB_UPDATE_GOLDEN") == "1":
         path.write_bytes(data)
-    assert path.is_file(), f"missing golden file {path.name}; run with KIRIGAMI_FAB_UPDATE_GOLDEN=1"
-    assert data == path.read_bytes(), f"{path.name} differs from the golden file"
+    # raised, not asserted: python -O must not turn the comparison off
+    if not path.is_file():
+        raise AssertionError(f"missing golden file {path.name}; run with KIRIGAMI_FAB_UPDATE_GOLDEN=1")
+    if data != path.read_bytes():
+        raise AssertionError(f"{path.name} differs from the golden file")
