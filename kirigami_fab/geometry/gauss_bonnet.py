@@ -136,12 +136,7 @@ def hole_angle_excess(result) -> np.ndarray:
         raise DesignError(f"the hole angle excess is defined for B, CB and C kirigami, not {t.kind}")
     cut_origin = t.options.get("cut_origin")
     origin = np.arange(result.base.n_vertices) if cut_origin is None else np.asarray(cut_origin)
-    base_faces = np.asarray(result.base.faces)
-    owner = np.full(t.n_vertices, -1, dtype=np.int64)       # the base vertex a vertex stands at or over
-    at = t.base_vertex >= 0
-    owner[at] = origin[t.base_vertex[at]]
-    over = t.top_face >= 0
-    owner[over] = origin[base_faces[t.top_face[over], t.top_corner[over]]]
+    owner = origin[t.standing_vertex(result.base.faces)]     # of the uncut mesh
     uncut = uncut_mesh(result.base, None if cut_origin is None else origin)
     total = np.bincount(owner[t.faces].ravel(), corner_angles(result.M, t.faces).ravel(),
                         minlength=uncut.n_vertices)

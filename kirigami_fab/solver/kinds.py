@@ -116,13 +116,18 @@ UMBILIC_CUT_HEIGHT = 0.6
 UMBILIC_CB_HEIGHT = 0.3
 
 
+def umbilic_vertices(base: QuadMesh) -> np.ndarray:
+    """Inner vertices of valence >= 6 (star umbilics of a principal net)."""
+    return np.flatnonzero(~np.asarray(base.boundary_vertices) & (np.asarray(base.valence) >= 6))
+
+
 def umbilic_height(kind: str, base: QuadMesh, cut: bool) -> float | None:
     """The default box height for ``kind`` over ``base`` when an inner vertex has valence >= 6
     (``cut``: C with its umbilic cuts), else None (the kind's default stands)."""
     key = kind.upper()
     if key == "C" and cut:
         return UMBILIC_CUT_HEIGHT
-    if key == "CB" and (~np.asarray(base.boundary_vertices) & (np.asarray(base.valence) >= 6)).any():
+    if key == "CB" and len(umbilic_vertices(base)):
         return UMBILIC_CB_HEIGHT
     return None
 
@@ -136,11 +141,10 @@ def umbilic_cuts(base: QuadMesh, cuts=None) -> list[np.ndarray]:
     from ..mesh.combinatorics import straight_line, vertex_ring
 
     valence = np.asarray(base.valence)
-    umbilics = np.flatnonzero(~np.asarray(base.boundary_vertices) & (valence >= 6))
     given = set(int(v) for line in (cuts or []) for v in line)
     on_cut = set(given)
     out: list[np.ndarray] = []
-    for v in umbilics:
+    for v in umbilic_vertices(base):
         if int(v) in given:
             continue
         ring = vertex_ring(base, int(v))
@@ -353,9 +357,8 @@ POLISH_ROUNDS, POLISH_ITERATIONS = 10, 10
 def top_classes(topology: KirigamiTopology, classes, base: QuadMesh) -> np.ndarray:
     """(n_base,) class in M of the merged top corner over each base vertex (-1: none)."""
     tops = np.flatnonzero(topology.top_face >= 0)
-    over = base.faces[topology.top_face[tops], topology.top_corner[tops]]
     top_class = np.full(base.n_vertices, -1, dtype=np.int64)
-    top_class[over] = classes[tops]
+    top_class[topology.standing_vertex(base.faces)[tops]] = classes[tops]
     return top_class
 
 
@@ -384,10 +387,7 @@ def top_fairness_block(topology: KirigamiTopology, unknowns, classes, base: Quad
     from .blocks import LinearBlock
     from .energies.fairness import _component_matrix, second_difference_operator
 
-    tops = np.flatnonzero(topology.top_face >= 0)
-    over = base.faces[topology.top_face[tops], topology.top_corner[tops]]
-    top_class = np.full(base.n_vertices, -1, dtype=np.int64)
-    top_class[over] = classes[tops]
+    top_class = top_classes(topology, classes, base)
     triples = polyline_triples(base)
     triples = triples[(top_class[triples] >= 0).all(axis=1)]
     n_classes = int(classes.max()) + 1

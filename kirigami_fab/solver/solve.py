@@ -132,8 +132,8 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         ends = ", ".join(f"vertex {v} (valence {base.valence[v]})" for v in sorted({int(c[0]) for c in auto_cuts}))
         warnings.warn(f"{base.source}: a C kirigami does not unfold as one sheet at {ends}: "
                       f"its unfolding is cut along {len(auto_cuts)} mesh lines "
-                      f"({sum(len(c) - 1 for c in auto_cuts)} edges), closed again in M (umbilic_cuts=False, --no-umbilic-cuts, keeps "
-                      "one sheet)", _kinds.KindWarning, stacklevel=2)
+                      f"({sum(len(c) - 1 for c in auto_cuts)} edges), closed again in M "
+                      "(umbilic_cuts=False, --no-umbilic-cuts, keeps one sheet)", _kinds.KindWarning, stacklevel=2)
         cuts = list(cuts or []) + auto_cuts
     star_height = _kinds.umbilic_height(kind, base, bool(auto_cuts)) if not pyramid else None
     if height_given is None and star_height is not None:
@@ -222,6 +222,12 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         if off <= 0.5 * tolerances.surface_err_max:
             break
     shape = [b for b in problem.linear if b.name in _kinds.SHAPE_BLOCKS]
+
+    def polish(x, iterations):
+        return levenberg_marquardt(problem, x, max_iterations=iterations, backend=backend, progress=report("polish"),
+                                   stop=satisfied, penalty_decay=penalty_decay, penalty_floor=penalty_floor,
+                                   stop_at_start=False)
+
     for _ in range(_kinds.POLISH_ROUNDS if shape else 0):
         if satisfied(x):
             break
@@ -231,9 +237,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         # correction fair and only its size shrinks round by round
         for block in shape:
             problem.replace_linear(replace(block, b=block.A @ x))
-        lm = levenberg_marquardt(problem, x, max_iterations=_kinds.POLISH_ITERATIONS, backend=backend,
-                                 progress=report("polish"), stop=satisfied, penalty_decay=penalty_decay,
-                                 penalty_floor=penalty_floor, stop_at_start=False)
+        lm = polish(x, _kinds.POLISH_ITERATIONS)
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history[1:])
     M_now, Mbar_now = positions(x)
@@ -242,9 +246,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         # last resort, so that C converges where the re-centred rounds stall (torus 6x6: L-Err 5e-5):
         # the shape terms go and K read off M-bar is no longer to be trusted
         problem.set_linear([b for b in problem.linear if b.name not in _kinds.SHAPE_BLOCKS])
-        lm = levenberg_marquardt(problem, x, max_iterations=3 * _kinds.POLISH_ITERATIONS, backend=backend,
-                                 progress=report("polish"), stop=satisfied, penalty_decay=penalty_decay,
-                                 penalty_floor=penalty_floor, stop_at_start=False)
+        lm = polish(x, 3 * _kinds.POLISH_ITERATIONS)
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history[1:])
     lm.iterations, lm.history = total, history

@@ -52,7 +52,7 @@ CANONICAL = {"C": "C", "SUPPORT": "support", "GSUPPORT": "gsupport", "DOUBLE": "
 def merge_top_corners(topology: KirigamiTopology, base: QuadMesh, origin: np.ndarray | None = None) -> np.ndarray:
     """Closing pairs that make the top corners over each base vertex coincide (chained)."""
     tops = np.flatnonzero(topology.top_face >= 0)
-    over = base.faces[topology.top_face[tops], topology.top_corner[tops]]
+    over = topology.standing_vertex(base.faces)[tops]
     if origin is not None:
         over = origin[over]
     return _chain(tops, over)

@@ -58,6 +58,13 @@ class KirigamiTopology:
     def n_faces(self) -> int:
         return len(self.faces)
 
+    def standing_vertex(self, base_faces: np.ndarray) -> np.ndarray:
+        """(V,) the base vertex every vertex copies, or stands over (a box-top corner)."""
+        out = np.array(self.base_vertex)
+        tops = self.top_face >= 0
+        out[tops] = np.asarray(base_faces)[self.top_face[tops], self.top_corner[tops]]
+        return out
+
     @cached_property
     def face_kind_names(self) -> list[str]:
         return [FACE_KINDS[k] for k in self.face_kind]
