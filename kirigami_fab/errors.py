@@ -19,3 +19,12 @@ class SolverError(KirigamiError, RuntimeError):
 
 class ExportError(KirigamiError, OSError):
     """An output could not be written."""
+
+
+class ComputationError(KirigamiError, ArithmeticError):
+    """A computation failed on input the readers accepted (a numerical or geometric step broke).
+
+    Raised by :func:`kirigami_fab.boundary.error_boundary`, which the CLI and the FreeCAD
+    workbench put around every command: the message names the input and the failing step in
+    one line. Seeing one means a validation at the boundary is missing; please report it.
+    """

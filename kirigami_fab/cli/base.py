@@ -11,38 +11,20 @@ from __future__ import annotations
 
 import argparse
 
+from .options import add_units_argument, bounded_float, bounded_int
+
 
 def _guide(text: str):
     parts = text.replace(",", " ").split()
-    try:
-        values = tuple(float(p) for p in parts)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--guide {text!r}: expected three numbers x,y,z") from None
-    if len(values) != 3:
-        raise argparse.ArgumentTypeError(f"--guide {text!r}: expected three numbers x,y,z")
-    return values
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"expected three numbers x,y,z, got {text[:40]!r}")
+    return tuple(bounded_float("--guide", -1e6, 1e6)(p) for p in parts)
 
 
 def _denoise(text: str):
     if text == "auto":
         return "auto"
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--denoise {text!r}: expected 'auto' or a length in mm") from None
-    if not value >= 0:
-        raise argparse.ArgumentTypeError(f"--denoise {text!r}: must be >= 0")
-    return value
-
-
-def _positive_int(text: str):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must not be negative")
-    return value
+    return bounded_float("--denoise", 0.0, 1e9)(text)
 
 
 def add_parser(subparsers) -> None:
@@ -52,17 +34,19 @@ def add_parser(subparsers) -> None:
     p.add_argument("--field", choices=("principal", "arap", "guide"), default="principal",
                    help="direction field: principal curvature (needed for CB), ARAP distortion (smaller holes), "
                         "or a guide vector (default: principal)")
-    p.add_argument("--faces", type=_positive_int, default=400, help="target number of quads (default 400)")
+    p.add_argument("--faces", type=bounded_int("--faces", 4, 200000), default=400, help="target number of quads (default 400)")
     p.add_argument("--guide", type=_guide, default=None, metavar="X,Y,Z", help="guide direction for --field guide")
     p.add_argument("--target", choices=("orthogonal", "principal"), default=None,
                    help="net to optimise towards (default: principal for --field principal, else orthogonal)")
-    p.add_argument("--iterations", type=_positive_int, default=30, help="optimisation iterations (0: none)")
+    p.add_argument("--iterations", type=bounded_int("--iterations", 0, 100000), default=30, help="optimisation iterations (0: none)")
     p.add_argument("--denoise", type=_denoise, default="auto", metavar="auto|MM",
                    help="smooth a noisy (scanned) reference over this length; auto detects noise")
-    p.add_argument("--max-distortion", type=float, default=2.5, metavar="X",
+    p.add_argument("--max-distortion", type=bounded_float("--max-distortion", 1.0, 1e3, zero=True), default=2.5,
+                   metavar="X",
                    help="cut the surface open (from its boundary to where the Gauss curvature sits) while its "
                         "ARAP map to the plane expands more than X (default 2.5; 0: never)")
-    p.add_argument("--max-unfolding-expansion", type=float, default=1.5, metavar="X",
+    p.add_argument("--max-unfolding-expansion", type=bounded_float("--max-unfolding-expansion", 1.0, 1e3, zero=True),
+                   default=1.5, metavar="X",
                    help="closed genus-0 surfaces and rings: more cuts of the quad mesh while the cut-open "
                         "quad mesh's ARAP map expands more than X (default 1.5; 0: never)")
     p.add_argument("--boundary", choices=("lattice", "rectangle"), default="lattice",
@@ -77,6 +61,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--reference", default=None, metavar="REF", help="reference surface when improving a quad mesh")
     p.add_argument("--report", default=None, metavar="JSON", help="write the quality report here")
     p.add_argument("--out", required=True, metavar="B.obj", help="output quad mesh (OBJ)")
+    add_units_argument(p)
     p.set_defaults(run=run)
 
 
@@ -84,28 +69,39 @@ def run(args) -> int:
     import json
     from pathlib import Path
 
-    from ..errors import DesignError
-    from ..io.atomic import write_text
+    from ..errors import DesignError, ExportError
+    from ..io.atomic import check_writable, write_text
     from ..io.obj import write_obj
     from ..io.trimesh_reader import read_tri_surface
-    from ..mesh.load import read_quad_design
+    from ..mesh.load import read_quad_design, read_tri_design, scaled_mesh
     from ..mesh.remesh import TARGET_OF_FIELD, BaseMeshOptions, generate_base_mesh, improve_quad_mesh
+    from ..scale import warn_implausible_size
+    from .options import UNITS
 
     out = Path(args.out)
     if out.suffix.lower() != ".obj":
         raise DesignError(f"--out {out}: the base mesh is written as OBJ; give a .obj path")
+    check_writable(out)                          # before the work, not after it
+    if args.report:
+        check_writable(args.report)
+    for target in filter(None, (args.out, args.report)):
+        if Path(target).resolve() in {Path(p).resolve() for p in filter(None, (args.input, args.reference))}:
+            raise ExportError(f"{target}: would overwrite the input; choose another output file")
+    units = UNITS[args.units]
     if args.faces < 4:
         raise DesignError(f"--faces {args.faces}: need at least 4 quads")
     if args.field == "guide" and args.guide is not None and not any(args.guide):
         raise DesignError("--guide 0,0,0: the guide vector must not be zero")
     quads = read_quad_design(Path(args.input))
     if quads is not None:
-        mesh = quads[0]
-        reference = read_tri_surface(args.reference) if args.reference else None
+        mesh = scaled_mesh(quads[0], units)
+        warn_implausible_size(mesh.vertices, str(args.input))
+        reference = scaled_mesh(read_tri_surface(args.reference), units) if args.reference else None
         result = improve_quad_mesh(mesh, reference, target=args.target or TARGET_OF_FIELD[args.field],
                                    iterations=args.iterations)
     else:
-        surface = read_tri_surface(args.input)
+        surface = read_tri_design(args.input, units)
+        warn_implausible_size(surface.vertices, str(args.input))
         options = BaseMeshOptions(field=args.field, faces=args.faces, guide=args.guide, target=args.target,
                                   iterations=args.iterations, denoise=args.denoise, max_distortion=args.max_distortion,
                                   max_unfolding_expansion=args.max_unfolding_expansion or None,

@@ -12,6 +12,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from .options import add_units_argument
+from .solve import sf_value
+
 
 def add_parser(subparsers):
     p = subparsers.add_parser("export", help="write laser-cutter files (DXF, SVG, LightBurn, G-code) for a kirigami",
@@ -19,7 +22,8 @@ def add_parser(subparsers):
     p.add_argument("source", nargs="?", help="solved folder (from `kirigami-fab solve`) or a quad mesh .obj to solve first")
     p.add_argument("--surface", help="built-in design surface NAME[:params] to solve first (default: the built-in design)")
     p.add_argument("--type", dest="kind", choices=("B", "CB"), default="B", help="kirigami type when solving (default B)")
-    p.add_argument("--sf", type=float, default=None, help="box top-size factor when solving (default: the solver's)")
+    p.add_argument("--sf", type=sf_value, default=None, metavar="SF|FILE",
+                   help="box top-size factor when solving, 0..1 (default: the solver's)")
     p.add_argument("--material", default="plywood1.5",
                    help="preset name or PATH.toml (default plywood1.5; --list-materials shows the presets)")
     p.add_argument("--out", help="output folder (created; files of an earlier export there are replaced)")
@@ -35,23 +39,62 @@ def add_parser(subparsers):
     p.add_argument("--force", action="store_true", help="export even if the solve did not converge")
     p.add_argument("--list-materials", action="store_true", help="list the built-in material presets and exit")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress display")
+    add_units_argument(p)
     p.set_defaults(run=run)
     return p
 
 
-def _parse_bed(text: str):
+#: largest bed side accepted (mm)
+BED_LIMIT_MM = 1e5
+
+
+def _parse_bed(text: str, margin: float):
+    """--bed WxH in mm; each side must leave room inside the material's margin."""
     from .main import CliError
+    from .options import finite_number
+
+    parts = text.lower().split("x")
     try:
-        w, h = (float(v) for v in text.lower().split("x"))
+        w, h = (finite_number(v) for v in parts) if len(parts) == 2 else (None, None)
     except ValueError:
-        raise CliError(f"--bed: expected WIDTHxHEIGHT in mm, got {text!r}") from None
-    if not (w > 0 and h > 0):
-        raise CliError(f"--bed: sizes must be positive, got {text!r}")
+        w = h = None
+    if w is None:
+        raise CliError(f"--bed: expected WIDTHxHEIGHT in mm, got {text[:40]!r}")
+    smallest = 2 * margin + 20
+    if not (smallest < w <= BED_LIMIT_MM and smallest < h <= BED_LIMIT_MM):
+        raise CliError(f"--bed {text[:40]}: each side must be more than {smallest:g} mm (2 x the material's margin "
+                       f"{margin:g} mm + 20) and at most {BED_LIMIT_MM:g} mm")
     return w, h
 
 
-def load_design(args, progress=None):
-    """The KirigamiResult to export: read a solved folder, or solve an OBJ / surface / the default."""
+def load_design(args, progress=None, design=None):
+    """The KirigamiResult to export: read a solved folder, or solve a mesh file / surface / the default.
+    ``design``: (design, reference, cuts) already loaded (see :func:`load_source`)."""
+    from .main import CliError
+
+    if design is None:
+        design = load_source(args)
+    if not isinstance(design, tuple):
+        return design                             # a solved folder
+    try:
+        from .. import solve
+    except ImportError:
+        raise CliError("the solver (kirigami_fab.solve) is not available in this installation") from None
+    from ..scale import solve_at_nominal_scale
+
+    kwargs = {} if args.sf is None else {"sf": args.sf}
+    if progress is not None:
+        kwargs["progress"] = progress
+    mesh, reference, cuts = design
+    if reference is not None:
+        kwargs["reference"] = reference
+    if cuts:
+        kwargs["cuts"] = list(cuts)
+    return solve_at_nominal_scale(solve, mesh, kind=args.kind, **kwargs)
+
+
+def load_source(args):
+    """A solved folder's KirigamiResult, or (design, reference, cuts) to solve (like ``solve``)."""
     from ..errors import DesignError
     from .main import CliError
 
@@ -64,19 +107,10 @@ def load_design(args, progress=None):
     if source is not None:
         if not source.is_file():
             raise DesignError(f"{source}: no such file or folder")
-        from ..io.obj import read_quad_obj
-        design = read_quad_obj(source)
-    else:
-        from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
-        design = parse_surface(args.surface or DEFAULT_SURFACE)
-    try:
-        from .. import solve
-    except ImportError:
-        raise CliError("the solver (kirigami_fab.solve) is not available in this installation") from None
-    kwargs = {} if args.sf is None else {"sf": args.sf}
-    if progress is not None:
-        kwargs["progress"] = progress
-    return solve(design, kind=args.kind, **kwargs)
+        from .solve import load_input
+        return load_input(source, args.units)
+    from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
+    return parse_surface(args.surface or DEFAULT_SURFACE), None, ()
 
 
 def run(args) -> int:
@@ -88,7 +122,7 @@ def run(args) -> int:
             m = load_material(name)
             print(f"{name:18s} {m.description}")
         return 0
-    if not args.out:
+    if args.out is None:
         raise CliError("--out: an output folder is required")
     material = load_material(args.material)
     changes = {}
@@ -98,7 +132,7 @@ def run(args) -> int:
     if args.glue_tabs is not None:
         layout["glue_tabs"] = args.glue_tabs
     if args.bed:
-        layout["bed_width"], layout["bed_height"] = _parse_bed(args.bed)
+        layout["bed_width"], layout["bed_height"] = _parse_bed(args.bed, material.layout.margin)
     if layout:
         changes["layout"] = layout
     if changes:
@@ -113,12 +147,17 @@ def run(args) -> int:
             pct = f" {100 * fraction:3.0f}%" if isinstance(fraction, (int, float)) else ""
             print(f"\rkirigami-fab export:{pct} {stage:40.40s}", end="", file=sys.stderr, flush=True)
 
-    result = load_design(args, progress=None if quiet else progress)
-    if not result.converged and not args.force:
-        failed = ", ".join(result.failed) or "unknown"
-        raise CliError(f"the design did not converge ({failed}); fix it or pass --force to export anyway")
-    manifest = export_sheets(result, material, args.out, formats=formats, reproducible=args.reproducible,
-                             progress=progress, preview=not args.no_preview)
+    from ..fabrication.export import export_output
+    from .solve import input_files
+
+    with export_output(args.out, inputs=input_files(args)) as output:     # refused before the solve
+        design = load_source(args)
+        result = load_design(args, progress=None if quiet else progress, design=design)
+        if not result.converged and not args.force:
+            failed = ", ".join(result.failed) or "unknown"
+            raise CliError(f"the design did not converge ({failed}); fix it or pass --force to export anyway")
+        manifest = export_sheets(result, material, output, formats=formats, reproducible=args.reproducible,
+                                 progress=progress, preview=not args.no_preview)
     if not quiet:
         print(file=sys.stderr)
     n = len(manifest["sheets"])

@@ -7,9 +7,12 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+import threading
 import warnings
 
+from ..boundary import error_boundary, one_line
 from ..errors import KirigamiError
 
 # subcommand name -> module under kirigami_fab.cli
@@ -24,8 +27,19 @@ class CliError(KirigamiError, ValueError):
     """A bad command-line value (the message names the option)."""
 
 
+class Terminated(BaseException):
+    """SIGTERM arrived: unwind (so staging folders and locks are cleaned up) and exit 143."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse that reports a bad command line in one line instead of the usage block."""
+
+    def error(self, message):
+        self.exit(2, f"kirigami-fab: error: {one_line(message)} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="kirigami-fab", description="Freeform quad-based box kirigami: solve, verify, fabricate.")
+    parser = OneLineParser(prog="kirigami-fab", description="Freeform quad-based box kirigami: solve, verify, fabricate.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name, module_name in COMMANDS.items():
@@ -41,22 +55,69 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
     # one line for the user, not the source line Python shows by default
-    print(f"kirigami-fab: warning: {message}", file=sys.stderr if file is None else file)
+    print(f"kirigami-fab: warning: {one_line(message)}", file=sys.stderr if file is None else file)
+
+
+def _report_warnings(caught, failed: bool) -> None:
+    """Our warnings one line each (once); numerical RuntimeWarnings folded into one line, and
+    dropped when the run failed or did not converge (the verdict line says what matters)."""
+    seen, numerical = set(), []
+    for w in caught:
+        text = one_line(w.message)
+        if issubclass(w.category, RuntimeWarning):
+            numerical.append(text)
+        elif text not in seen:
+            seen.add(text)
+            _show_warning(text, w.category, w.filename, w.lineno)
+    if numerical and not failed:
+        more = f" (and {len(numerical) - 1} more)" if len(numerical) > 1 else ""
+        _show_warning(f"numerical: {numerical[0]}{more}", RuntimeWarning, "", 0)
+
+
+def subject_of(args) -> str:
+    """What the command works on, for error messages: the input file, the surface, or the command."""
+    for name in ("input", "source"):
+        value = getattr(args, name, None)
+        if value:
+            return str(value)
+    surface = getattr(args, "surface", None)
+    return f"--surface {surface}" if surface else f"kirigami-fab {getattr(args, 'command', '')}".strip()
+
+
+def _terminate(signum, frame):
+    raise Terminated()
 
 
 def main(argv=None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
-        with warnings.catch_warnings():
-            warnings.showwarning = _show_warning
-            return int(args.run(args) or 0)
+        args = parser.parse_args(argv)
+    except SystemExit as exc:          # --help, or a bad command line already reported in one line
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
+    previous = signal.signal(signal.SIGTERM, _terminate) if threading.current_thread() is threading.main_thread() else None
+    caught = []
+    code = 2
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("default")
+            with error_boundary(subject_of(args)):
+                code = int(args.run(args) or 0)
+                return code
     except KirigamiError as exc:
-        print(f"kirigami-fab: error: {exc}", file=sys.stderr)
+        print(f"kirigami-fab: error: {one_line(exc, 2000)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("kirigami-fab: interrupted", file=sys.stderr)
+        code = 130
         return 130
+    except Terminated:
+        print("kirigami-fab: terminated", file=sys.stderr)
+        code = 143
+        return 143
+    finally:
+        _report_warnings(caught or [], failed=code != 0)
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import sys
 
+from .options import add_units_argument, bounded_float, bounded_int
+
 
 def add_design_arguments(parser) -> None:
     """Design and solver options shared by ``solve`` and ``export``."""
@@ -26,16 +28,20 @@ def add_design_arguments(parser) -> None:
                         help="reference term: tangent planes re-projected between rounds (plane) or closest points "
                              "on the original surface at every evaluation (surface)")
     parser.add_argument("--no-collisions", action="store_true", help="skip the collision check of the folded M")
-    parser.add_argument("--wplanarity", type=float, default=None, help="planarity weight (default per type)")
-    parser.add_argument("--height", type=float, default=None,
+    parser.add_argument("--wplanarity", type=bounded_float("--wplanarity", 0.0, 1e6), default=None,
+                        help="planarity weight, 0..1e6 (default per type)")
+    parser.add_argument("--height", type=bounded_float("--height", 1e-3, 100.0), default=None,
                         help="box height / mean edge length (default 0.3; CB 0.5; with an inner vertex of "
                              "valence >= 6: CB 0.3, cut C 0.6)")
     parser.add_argument("--minimal-height", action="store_true", help="boxes as low as the surface allows (Fig. 15)")
-    parser.add_argument("--wfair", type=float, default=None, help="fairness weight w_fair (default 1e-4; C: 1e-3)")
-    parser.add_argument("--iterations", type=int, default=None, help="maximum LM iterations (default 50; C: 300)")
+    parser.add_argument("--wfair", type=bounded_float("--wfair", 0.0, 1e6), default=None,
+                        help="fairness weight w_fair, 0..1e6 (default 1e-4; C: 1e-3)")
+    parser.add_argument("--iterations", type=bounded_int("--iterations", 0, 100000), default=None,
+                        help="maximum LM iterations (default 50; C: 300)")
     parser.add_argument("--backend", default="auto", choices=["auto", "cholmod", "superlu"],
                         help="sparse linear solver (default: CHOLMOD if installed)")
     parser.add_argument("--quiet", action="store_true", help="no progress display")
+    add_units_argument(parser)
 
 
 def kind_name(text: str) -> str:
@@ -51,20 +57,30 @@ def kind_name(text: str) -> str:
 
 
 def sf_value(text: str):
-    """--sf: a number, or the path of a file with one s_f per base face."""
+    """--sf: a number from 0 to 1, or the path of a file with one s_f per base face."""
+    import argparse
+    from pathlib import Path
+
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
+        if not Path(text).is_file():
+            raise argparse.ArgumentTypeError(f"file {text[:40]!r} not found (expected a number from 0 to 1 "
+                                             "or a file of one value per base face)") from None
         return text
+    if not 0.0 <= value <= 1.0:          # also refuses nan and inf
+        raise argparse.ArgumentTypeError(f"must be from 0 to 1, got {text[:40]}")
+    return value
 
 
 def vertex_polyline(text: str) -> list[int]:
     import argparse
+    import re
 
-    try:
-        return [int(item) for item in text.replace(" ", "").split(",") if item]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--cut {text!r}: expected comma-separated base-vertex indices") from None
+    items = [item for item in text.replace(" ", "").split(",") if item]
+    if not items or not all(re.fullmatch(r"\d{1,9}", item) for item in items):
+        raise argparse.ArgumentTypeError(f"expected comma-separated base-vertex indices, got {text[:40]!r}")
+    return [int(item) for item in items]
 
 
 def add_parser(subparsers) -> None:
@@ -102,49 +118,76 @@ class Progress:
             sys.stderr.write("\n")
 
 
-def load_design(args):
-    """(design, reference, cuts) named by INPUT or --surface (the default surface when neither).
+def load_input(path, units: str = "mm"):
+    """(design, reference, cuts) of a mesh file, in mm, with its degenerate geometry refused.
 
     A triangle or mixed mesh becomes a generated base mesh whose reference is the input surface
     and whose cuts are the generator's; a quad OBJ brings its ``l`` lines as cuts.
     """
+    from ..mesh.load import load_design_with_cuts
+    from ..scale import warn_implausible_size
+    from .options import UNITS
+
+    loaded = load_design_with_cuts(path, units_per_mm=UNITS[units])
+    warn_implausible_size(loaded.mesh.vertices, str(path))
+    return loaded.mesh, loaded.reference, loaded.cuts
+
+
+def load_design(args):
+    """(design, reference, cuts) named by INPUT or --surface (the default surface when neither)."""
     from ..errors import DesignError
     from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
 
     if args.input and args.surface:
         raise DesignError("give either INPUT or --surface, not both")
     if args.input:
-        from ..mesh.load import load_design_with_cuts
-
-        loaded = load_design_with_cuts(args.input)
-        return loaded.mesh, loaded.reference, loaded.cuts
+        return load_input(args.input, getattr(args, "units", "mm"))
     return parse_surface(args.surface or DEFAULT_SURFACE), None, ()
 
 
-def solve_from_args(args):
+def solve_options(args) -> dict:
+    """Keyword arguments of solve() from the design options (defaults where a command lacks one)."""
+    get = lambda name, default=None: getattr(args, name, default)  # noqa: E731
+    return dict(sf=get("sf"), height=get("height"), minimal_height=get("minimal_height", False), w_fair=get("wfair"),
+                iterations=get("iterations"), backend=get("backend", "auto"), pyramid=get("pyramid", False),
+                hexagons=get("hexagons", False), proximity=get("proximity", "plane"),
+                collisions=not get("no_collisions", False), w_planarity=get("wplanarity"),
+                umbilic_cuts=not get("no_umbilic_cuts", False))
+
+
+def solve_from_args(args, design=None, progress=None):
+    """Solve the design the arguments name (``design``: (design, reference, cuts) already loaded)."""
+    from ..scale import solve_at_nominal_scale
     from ..solver.solve import solve
 
-    design, reference, file_cuts = load_design(args)
-    cuts = list(file_cuts) + list(args.cut or [])
-    if file_cuts and not args.quiet:
+    design, reference, file_cuts = design if design is not None else load_design(args)
+    cuts = list(file_cuts) + list(getattr(args, "cut", None) or [])
+    progress = progress if progress is not None else Progress(getattr(args, "quiet", False))
+    kind = getattr(args, "type", None) or getattr(args, "kind", "B")
+    result = solve_at_nominal_scale(solve, design, kind=kind, reference=reference, progress=progress,
+                                    cuts=cuts or None, **solve_options(args))
+    if hasattr(progress, "done"):
+        progress.done()
+    if file_cuts and not getattr(args, "quiet", False):
         n = len(file_cuts)
         print(f"kirigami-fab: {n} cut{'s' if n != 1 else ''} from {args.input} (closed in M, open in M-bar)",
               file=sys.stderr)
-    progress = Progress(args.quiet)
-    result = solve(design, args.type, sf=args.sf, height=args.height, minimal_height=args.minimal_height,
-                   w_fair=args.wfair, iterations=args.iterations, backend=args.backend, progress=progress,
-                   pyramid=args.pyramid, hexagons=args.hexagons, cuts=cuts or None, proximity=args.proximity,
-                   collisions=not args.no_collisions, w_planarity=args.wplanarity,
-                   reference=reference, umbilic_cuts=not args.no_umbilic_cuts)
-    progress.done()
     return result
 
 
-def run(args) -> int:
-    from ..io.solved import write_solved
+def input_files(args) -> list:
+    """The files a command reads (an output folder must not hold them)."""
+    files = [getattr(args, name, None) for name in ("input", "source")]
+    sf = getattr(args, "sf", None)
+    return [f for f in files + [sf if isinstance(sf, str) else None] if f]
 
-    result = solve_from_args(args)
-    write_solved(result, args.out, preview=not args.no_preview)
+
+def run(args) -> int:
+    from ..io.solved import solved_output, write_solved
+
+    with solved_output(args.out, inputs=input_files(args)) as output:   # refused before the solve
+        result = solve_from_args(args)
+        write_solved(result, output, preview=not args.no_preview)
     print(result.summary())
     if not result.converged:
         print(f"kirigami-fab: the result did not converge ({'; '.join(result.failed)}); outputs written to {args.out}"

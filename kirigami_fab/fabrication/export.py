@@ -1,21 +1,19 @@
 """``export_sheets``: solved kirigami -> laser files, manifest and preview, written all-or-nothing.
 
 Every file of the set is first written into a staging folder beside the output folder; only
-when all of them exist are they moved into place (a new output folder is renamed into place in
-one step). Any failure leaves the output folder as it was.
+when all of them exist is the staging folder swapped with the output folder in one step
+(:mod:`kirigami_fab.io.output_set`). Any failure or kill leaves the output folder as it was.
 """
 from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ExportError
+from ..io.output_set import OutputSet, SetKind
 from .materials import Material, load_material
 from .operations import CUT_ORDER, OUTPUT_ORDER, THROUGH_CUTS, Operation
 from .sheets import build_layout
@@ -100,37 +98,78 @@ def render_preview(layout, path: Path, dpi: int = 110) -> None:
     fig.savefig(path, dpi=dpi)
 
 
-def _stage_dir(out: Path) -> Path:
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise ExportError(f"{out}: parent folder {parent} does not exist")
-    if out.exists() and not out.is_dir():
-        raise ExportError(f"{out}: exists and is not a folder")
+def _export_files(folder: Path) -> set:
+    """Names of the export set in ``folder`` (its manifest's file list)."""
     try:
-        return Path(tempfile.mkdtemp(prefix=f".{out.name}.export-", dir=parent))
-    except OSError as exc:
-        raise ExportError(f"{out}: cannot write ({exc.strerror or exc})") from None
+        files = json.loads((folder / MANIFEST).read_text(encoding="utf-8")).get("files", [])
+    except (OSError, ValueError, AttributeError):
+        return set()
+    return {name for name in files if isinstance(name, str) and "/" not in name}
 
 
-def _commit(stage: Path, out: Path, names: list[str]) -> None:
-    """Move the staged files into ``out`` (rename the whole folder when ``out`` is new)."""
-    if not out.exists():
-        os.replace(stage, out)
+EXPORT_SET = SetKind(marker=MANIFEST, files=_export_files)
+
+
+def export_output(out_dir, inputs=()) -> OutputSet:
+    """The :class:`OutputSet` of an export folder (open it before solving, see export_sheets)."""
+    return OutputSet(out_dir, EXPORT_SET, inputs=inputs)
+
+
+#: an unfolding smaller than this (mm across) is far below any sheet: a unit mistake
+SMALLEST_DESIGN_MM = 10.0
+#: an unfolding larger than this many bed diagonals is far above any sheet
+LARGEST_DESIGN_BEDS = 100.0
+
+
+def face_widths(result) -> np.ndarray:
+    """(F,) width of every M-bar face: its area over its longest edge (mm)."""
+    p = np.asarray(result.Mbar)[result.faces]
+    x, y = p[..., 0], p[..., 1]
+    area = 0.5 * np.abs((x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y).sum(axis=1))
+    longest = np.linalg.norm(p - np.roll(p, -1, axis=1), axis=2).max(axis=1)
+    return np.divide(area, longest, out=np.zeros_like(area), where=longest > 0)
+
+
+def check_features(result, material: Material) -> None:
+    """ExportError when the design is far from sheet size (a --units mistake) or when the kerf
+    or the hinge slots would erase faces, naming the narrowest face."""
+    mbar = np.asarray(result.Mbar)
+    extent = float((mbar.max(axis=0) - mbar.min(axis=0)).max()) if len(mbar) else 0.0
+    bed = math.hypot(material.layout.bed_width, material.layout.bed_height)
+    if extent < SMALLEST_DESIGN_MM:
+        raise ExportError(f"the unfolding is {extent:.3g} mm across, far below a sheet of {material.name}; "
+                          "if the design is not in mm, give --units (cm, m, in)")
+    if extent > LARGEST_DESIGN_BEDS * bed:
+        raise ExportError(f"the unfolding is {extent:.3g} mm across, {extent / bed:.0f} times the bed diagonal; "
+                          "if the design is not in mm, give --units (cm, m, in)")
+    widths = face_widths(result)
+    real = widths > 1e-9 * extent                  # pyramid tops and other point faces have no width
+    if not real.any():
         return
-    old = []
-    manifest = out / MANIFEST
-    if manifest.is_file():
-        try:
-            old = json.loads(manifest.read_text(encoding="utf-8")).get("files", [])
-        except (OSError, ValueError):
-            old = []
-    if not os.access(out, os.W_OK):
-        raise ExportError(f"{out}: folder is not writable")
-    for name in names:
-        os.replace(stage / name, out / name)
-    for name in old:  # files of a previous export that this one does not have (e.g. more sheets)
-        if name not in names and "/" not in name and (out / name).is_file():
-            (out / name).unlink()
+    narrowest = int(np.flatnonzero(real)[np.argmin(widths[real])])
+    width = float(widths[narrowest])
+    kerf = material.geometric_kerf
+    if kerf >= width:
+        raise ExportError(f"kerf {kerf:g} mm of {material.name} would erase features: face {narrowest} of the "
+                          f"unfolding is {width:.3g} mm wide; scale the design up (--units) or use kerf_compensation "
+                          "= software / a finer kerf")
+    if material.fold.method == "membrane":
+        from .folds import fold_lines
+        from .hinges import hinge_gap
+
+        folds = fold_lines(result)
+        if len(folds.rho):
+            gaps = hinge_gap(folds.rho, material.thickness, material.fold.membrane_thickness,
+                             np.zeros(len(folds.rho), dtype=bool), material.fold.hinge_model)
+            side = np.where(real[folds.faces], widths[folds.faces], np.inf).min(axis=1)
+            erased = 0.5 * gaps >= side
+            if erased.any():
+                k = int(np.argmax(np.where(erased, 0.5 * gaps - side, -np.inf)))
+                face = int(folds.faces[k][np.argmin(widths[folds.faces[k]])])
+                raise ExportError(f"hinge slots of {material.name} (up to {gaps[k]:.3g} mm at a "
+                                  f"{np.degrees(abs(folds.rho[k])):.0f} deg fold) would erase face {face} of the "
+                                  f"unfolding ({widths[face]:.3g} mm wide); scale the design up or use a thinner "
+                                  "material")
 
 
 def export_sheets(result, material, out_dir, formats=("dxf", "svg", "lbrn2", "gcode"), reproducible: bool = False,
@@ -141,15 +180,19 @@ def export_sheets(result, material, out_dir, formats=("dxf", "svg", "lbrn2", "gc
     ``progress(stage: str, fraction: float)`` is called as work proceeds. Formats: see
     :data:`kirigami_fab.io.registry.WRITERS`; ``"step"`` calls ``kirigami_fab.io.step.write_step``
     (imported only then). Raises ExportError / MaterialError; on error nothing is written.
+    ``out_dir`` is a folder path or an open :class:`OutputSet` (then the caller closes it).
     """
     from ..io.registry import WRITERS
 
     material = material if isinstance(material, Material) else load_material(material)
     formats = parse_formats(formats)
-    out = Path(out_dir)
-    layout = build_layout(result, material, progress=progress)
-    stage = _stage_dir(out)
+    output = out_dir if isinstance(out_dir, OutputSet) else export_output(out_dir)
+    owned = not output.is_open
+    output.open()
     try:
+        check_features(result, material)
+        layout = build_layout(result, material, progress=progress)
+        stage = output.path
         names: list[str] = []
         sheets_info = []
         for sheet in layout.sheets:
@@ -181,12 +224,14 @@ def export_sheets(result, material, out_dir, formats=("dxf", "svg", "lbrn2", "gc
         names.append(MANIFEST)
         manifest["files"] = sorted(names)
         (stage / MANIFEST).write_text(json.dumps(manifest, indent=1, sort_keys=False) + "\n", encoding="utf-8")
-        _commit(stage, out, names)
+        output.commit()
     except OSError as exc:
-        raise ExportError(f"{out}: cannot write ({exc.strerror or exc})") from None
+        if isinstance(exc, ExportError):
+            raise
+        raise ExportError(f"{output.out}: cannot write ({exc.strerror or exc})") from None
     finally:
-        if stage.exists():
-            shutil.rmtree(stage, ignore_errors=True)
+        if owned:
+            output.close()
     if progress:
         progress("done", 1.0)
     return manifest

@@ -17,8 +17,12 @@ def atomic_path(path, suffix: str | None = None):
     """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
+    if not str(path).strip():
+        raise ExportError("output file: the path is empty; give a file name")
     if not folder.is_dir():
         raise ExportError(f"{path}: folder {folder} does not exist")
+    if path.is_dir():
+        raise ExportError(f"{path}: is a folder; give a file name")
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or path.suffix, dir=folder)
     except OSError as exc:
@@ -27,12 +31,37 @@ def atomic_path(path, suffix: str | None = None):
     done = False
     try:
         yield Path(tmp)
-        os.replace(tmp, path)
+        try:
+            os.chmod(tmp, 0o666 & ~current_umask())       # mkstemp makes 0600: follow the umask
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise ExportError(f"{path}: cannot write ({exc.strerror})") from None
         done = True
     finally:
         if not done:                 # any failure, Ctrl-C included: no partial file is left
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
+
+
+def check_writable(path) -> None:
+    """ExportError now (before any work) if ``path`` could not be written atomically later."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not str(path).strip():
+        raise ExportError("output file: the path is empty; give a file name")
+    if not folder.is_dir():
+        raise ExportError(f"{path}: folder {folder} does not exist")
+    if path.is_dir():
+        raise ExportError(f"{path}: is a folder; give a file name")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ExportError(f"{path}: cannot write in {folder} (permission denied)")
+
+
+def current_umask() -> int:
+    """The process umask (os.umask can only be read by setting it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def write_text(path, text: str) -> None:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,33 @@ from ..errors import DesignError
 from ..mesh.checks import check_quad_mesh
 from ..mesh.quadmesh import QuadMesh
 from .atomic import write_text
+
+
+_FLOAT = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+_INDEX = re.compile(r"-?\d{1,18}")
+#: characters of a bad token shown in an error message
+TOKEN_SHOWN = 40
+
+
+def _shown(token: str) -> str:
+    """``token`` for a message: quoted, cut to TOKEN_SHOWN characters."""
+    return repr(token if len(token) <= TOKEN_SHOWN else token[:TOKEN_SHOWN] + "...")
+
+
+def obj_lines(text: str):
+    """(line number, line) of OBJ text: a leading UTF-8 BOM dropped, lines split at ``\n`` only
+    (so form feeds, U+2028 or U+0085 inside a line do not shift the numbers), ``\r`` stripped."""
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    for lineno, raw in enumerate(text.split("\n"), start=1):
+        yield lineno, raw.rstrip("\r")
+
+
+def _index(token: str) -> int | None:
+    """An OBJ index token (``i``, ``i/t``, ``i/t/n``, ``i//n``) as int, or None when malformed
+    (``+1``, ``1_0``, ``0x1`` and 19+ digit numbers are refused, unlike Python's int())."""
+    head = token.split("/", 1)[0]
+    return int(head) if _INDEX.fullmatch(head) else None
 
 
 def parse_obj(text: str, source: str = "<text>"):
@@ -22,7 +50,7 @@ def parse_obj(text: str, source: str = "<text>"):
     polygons: list[list[int]] = []
     face_lines: list[int] = []
     ignored = {"vt", "vn", "vp", "o", "g", "s", "usemtl", "mtllib", "l", "cstype", "deg", "curv", "parm", "end"}
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    for lineno, raw in obj_lines(text):
         line = raw.split("#", 1)[0].strip()
         if not line:
             continue
@@ -30,10 +58,12 @@ def parse_obj(text: str, source: str = "<text>"):
         if tag == "v":
             if len(rest) < 3:
                 raise DesignError(f"{source}: line {lineno}: a vertex needs 3 coordinates")
-            try:
-                xyz = tuple(float(t) for t in rest[:3])
-            except ValueError:
-                raise DesignError(f"{source}: line {lineno}: cannot parse vertex coordinates {' '.join(rest[:3])!r}") from None
+            bad = [t for t in rest[:3] if not _FLOAT.fullmatch(t)]
+            if any(t.lower().lstrip("+-") in ("nan", "inf", "infinity") for t in bad):
+                raise DesignError(f"{source}: line {lineno}: vertex has a NaN or infinite coordinate")
+            if bad:
+                raise DesignError(f"{source}: line {lineno}: cannot parse vertex coordinate {_shown(bad[0])}")
+            xyz = tuple(float(t) for t in rest[:3])
             if not all(math.isfinite(c) for c in xyz):
                 raise DesignError(f"{source}: line {lineno}: vertex has a NaN or infinite coordinate")
             vertices.append(xyz)
@@ -42,23 +72,23 @@ def parse_obj(text: str, source: str = "<text>"):
                 raise DesignError(f"{source}: line {lineno}: a face needs at least 3 vertices")
             poly = []
             for token in rest:
-                head = token.split("/", 1)[0]
-                try:
-                    index = int(head)
-                except ValueError:
-                    raise DesignError(f"{source}: line {lineno}: cannot parse face index {token!r}") from None
+                index = _index(token)
+                if index is None:
+                    raise DesignError(f"{source}: line {lineno}: cannot parse face index {_shown(token)}")
                 if index == 0:
                     raise DesignError(f"{source}: line {lineno}: OBJ indices start at 1, got 0")
+                given = index
                 index = index - 1 if index > 0 else len(vertices) + index
                 if not 0 <= index < len(vertices):
-                    raise DesignError(f"{source}: line {lineno}: face index {head} out of range (only {len(vertices)} vertices so far)")
+                    raise DesignError(f"{source}: line {lineno}: face index {given} out of range (only {len(vertices)} vertices so far)")
                 poly.append(index)
             polygons.append(poly)
             face_lines.append(lineno)
         elif tag in ignored:
             continue
         else:
-            raise DesignError(f"{source}: line {lineno}: unknown OBJ statement {tag!r}")
+            hint = " (this is an STL file; name it .stl)" if lineno == 1 and tag.lower() == "solid" else ""
+            raise DesignError(f"{source}: line {lineno}: unknown OBJ statement {_shown(tag)}{hint}")
     return np.array(vertices, dtype=np.float64).reshape(-1, 3), polygons, np.array(face_lines, dtype=np.int64)
 
 
@@ -71,8 +101,8 @@ def obj_text(path) -> str:
         raise DesignError(f"{path}: file not found") from None
     except IsADirectoryError:
         raise DesignError(f"{path}: is a folder, not a mesh file") from None
-    except UnicodeDecodeError:
-        raise DesignError(f"{path}: not a text OBJ file") from None
+    except UnicodeDecodeError as exc:
+        raise DesignError(f"{path}: not a text OBJ file (byte {exc.start} is not UTF-8)") from None
     except OSError as exc:
         raise DesignError(f"{path}: cannot read ({exc.strerror})") from None
 
@@ -126,17 +156,16 @@ def obj_polylines(text: str, path) -> tuple[np.ndarray, ...]:
     """:func:`read_obj_polylines` of OBJ text already read (``path`` names it in errors)."""
     n_vertices = 0
     out = []
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    for lineno, raw in obj_lines(text):
         line = raw.split("#", 1)[0].split()
         if not line:
             continue
         if line[0] == "v":
             n_vertices += 1
         elif line[0] == "l":
-            try:
-                idx = [int(token.split("/", 1)[0]) for token in line[1:]]
-            except ValueError:
-                raise DesignError(f"{path}: line {lineno}: cannot parse polyline indices {' '.join(line[1:])!r}") from None
+            idx = [_index(token) for token in line[1:]]
+            if None in idx or 0 in idx:
+                raise DesignError(f"{path}: line {lineno}: cannot parse polyline indices {_shown(' '.join(line[1:]))}")
             idx = [i - 1 if i > 0 else n_vertices + i for i in idx]
             if len(idx) < 2:
                 raise DesignError(f"{path}: line {lineno}: a polyline needs at least 2 vertices")

@@ -7,13 +7,15 @@ from ..errors import DesignError
 from ..tolerances import DEFAULT_TOLERANCES
 from .polygon_arrays import check_edges
 from .quadmesh import QuadMesh
+from .validate import check_coordinate_range, check_single_vertex_contacts, check_unreferenced, check_zero_length_edges
 
 
 def check_quad_mesh(mesh: QuadMesh, *, face_lines: np.ndarray | None = None) -> QuadMesh:
     """Raise :class:`DesignError` for the first problem found, naming the face (and line).
 
-    Checks: finite coordinates, repeated corners, zero-area faces, non-manifold edges
-    (more than two faces, or a face pair using an edge twice), inconsistent orientation.
+    Checks: finite and computable coordinates, unused vertices, repeated corners (by index and by
+    position), zero-area faces, non-manifold edges (more than two faces, or a face pair using an
+    edge twice), inconsistent orientation, faces meeting in a single vertex only.
     ``face_lines`` maps face index -> source line for messages.
     """
     where = mesh.source
@@ -22,14 +24,13 @@ def check_quad_mesh(mesh: QuadMesh, *, face_lines: np.ndarray | None = None) -> 
         line = f" (line {int(face_lines[face])})" if face_lines is not None else ""
         return f"{where}: face {face}{line}"
 
-    finite = np.isfinite(mesh.vertices).all(axis=1)
-    if not finite.all():
-        v = int(np.flatnonzero(~finite)[0])
-        raise DesignError(f"{where}: vertex {v} has a NaN or infinite coordinate")
+    check_coordinate_range(mesh.vertices, where)
     f = mesh.faces
     repeated = (np.sort(f, axis=1)[:, 1:] == np.sort(f, axis=1)[:, :-1]).any(axis=1)
     if repeated.any():
         raise DesignError(f"{at(int(np.flatnonzero(repeated)[0]))} uses a vertex twice")
+    check_unreferenced(mesh.n_vertices, f, where)
+    check_zero_length_edges(mesh.vertices, f, at)
     scale = max(mesh.bbox_diagonal, 1e-300)
     p = mesh.vertices[f]
     # area of both triangulations: a bow-tie or a collapsed quad has a tiny one
@@ -42,4 +43,5 @@ def check_quad_mesh(mesh: QuadMesh, *, face_lines: np.ndarray | None = None) -> 
         raise DesignError(f"{at(int(np.flatnonzero(degenerate)[0]))} is degenerate (zero area)")
 
     check_edges(mesh.halfedges, mesh.halfedge_edge, mesh.edges, 4, at)
+    check_single_vertex_contacts(mesh, where)
     return mesh

@@ -65,19 +65,44 @@ class LoadedDesign:
     cuts: tuple = ()                       # vertex polylines of ``mesh``
 
 
-def load_design_with_cuts(path, *, field: str = "principal", faces: int = 400, **options) -> LoadedDesign:
-    """:func:`load_design_and_reference` plus the cuts: ``l`` lines of a quad OBJ (as
-    ``kirigami-fab base`` writes them), or the cuts the generator chose for a triangle input."""
-    from ..io.trimesh_reader import read_tri_surface
+def scaled_mesh(mesh, units_per_mm: float):
+    """``mesh`` (QuadMesh or TriSurface) with its coordinates multiplied by ``units_per_mm``
+    (mm per unit of the file), checked again (a scale can push coordinates out of range)."""
+    if units_per_mm == 1.0:
+        return mesh
+    import dataclasses
 
+    from .validate import check_coordinate_range
+
+    vertices = np.asarray(mesh.vertices, dtype=np.float64) * units_per_mm
+    check_coordinate_range(vertices, mesh.source)
+    return dataclasses.replace(mesh, vertices=vertices)
+
+
+def read_tri_design(path, units_per_mm: float = 1.0):
+    """A triangle surface to generate a base mesh on: validated, in mm, with enough faces."""
+    from ..io.trimesh_reader import read_tri_surface
+    from .validate import check_enough_faces
+
+    surface = scaled_mesh(read_tri_surface(path), units_per_mm)
+    check_enough_faces(surface.n_faces, str(path), minimum=2, what="triangles to make a base mesh on")
+    return surface
+
+
+def load_design_with_cuts(path, *, field: str = "principal", faces: int = 400, units_per_mm: float = 1.0,
+                          **options) -> LoadedDesign:
+    """:func:`load_design_and_reference` plus the cuts: ``l`` lines of a quad OBJ (as
+    ``kirigami-fab base`` writes them), or the cuts the generator chose for a triangle input.
+    ``units_per_mm``: millimetres per unit of the file's coordinates."""
     path = Path(path)
     quads = read_quad_design(path)
     if quads is not None:
         mesh, cuts = quads
+        mesh = scaled_mesh(mesh, units_per_mm)
         return LoadedDesign(mesh, (np.asarray(mesh.vertices), mesh.triangles()), cuts)
     from .remesh import generate_base_mesh
 
-    surface = read_tri_surface(path)
+    surface = read_tri_design(path, units_per_mm)
     result = generate_base_mesh(surface, field=field, faces=faces, **options)
     return LoadedDesign(result.mesh, (np.asarray(surface.vertices), np.asarray(surface.faces)), result.cuts)
 

@@ -6,6 +6,8 @@ Formulas: ../shared/notes/solver-anchors.md section 4.
 """
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Callable
@@ -167,6 +169,24 @@ class DesignSurface:
         return u.ravel(), v.ravel()
 
 
+#: bounds of the ``NAME:key=value`` options
+SURFACE_MAX_FACES = 2000
+SURFACE_SIZE_RANGE = (1e-3, 1e9)          # mm
+SURFACE_PARAMETER_LIMIT = 1e6
+_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+
+
+def _option_number(key: str, value: str) -> float:
+    """A finite decimal number (no nan, inf, underscores or hex), else DesignError naming the option."""
+    text = value.strip()
+    if not _NUMBER.fullmatch(text):
+        raise DesignError(f"surface option {key}: {text[:40]!r} is not a finite number")
+    number = float(text)
+    if not math.isfinite(number):
+        raise DesignError(f"surface option {key}: {text[:40]!r} is out of range")
+    return number
+
+
 def parse_surface(text: str) -> DesignSurface:
     """Parse ``NAME[:key=value,...]`` (keys: n, nu, nv, size, and the surface's own)."""
     name, _, rest = text.partition(":")
@@ -175,27 +195,33 @@ def parse_surface(text: str) -> DesignSurface:
         raise DesignError(f"unknown surface {name!r}; built-in surfaces are {', '.join(SURFACES)}")
     kwargs: dict = {"name": name}
     params: dict = {}
+    given: set = set()
     for item in filter(None, (s.strip() for s in rest.split(","))):
         key, eq, value = item.partition("=")
         if not eq:
             raise DesignError(f"surface option {item!r} must be key=value")
         key = key.strip()
-        try:
-            number = float(value)
-        except ValueError:
-            raise DesignError(f"surface option {key}: {value!r} is not a number") from None
+        if key in given or (key in ("nu", "nv") and "n" in given) or (key == "n" and given & {"nu", "nv"}):
+            raise DesignError(f"surface option {key} is given twice in {text!r}")
+        given.add(key)
+        number = _option_number(key, value)
         if key in ("n", "nu", "nv"):
-            if number != int(number) or not 1 <= number <= 2000:
-                raise DesignError(f"surface option {key}={value}: expected a whole number of faces from 1 to 2000")
+            if number != int(number) or not 1 <= number <= SURFACE_MAX_FACES:
+                raise DesignError(f"surface option {key}={value.strip()}: expected a whole number of faces "
+                                  f"from 1 to {SURFACE_MAX_FACES}")
             if key == "n":
                 kwargs["nu"] = kwargs["nv"] = int(number)
             else:
                 kwargs[key] = int(number)
         elif key == "size":
-            if not number > 0:
-                raise DesignError(f"surface option size={value}: must be positive (mm)")
+            if not SURFACE_SIZE_RANGE[0] <= number <= SURFACE_SIZE_RANGE[1]:
+                raise DesignError(f"surface option size={value.strip()}: must be from {SURFACE_SIZE_RANGE[0]:g} "
+                                  f"to {SURFACE_SIZE_RANGE[1]:g} (mm)")
             kwargs["size"] = number
         elif key in SURFACES[name].defaults:
+            if abs(number) > SURFACE_PARAMETER_LIMIT:
+                raise DesignError(f"surface option {key}={value.strip()}: must be from {-SURFACE_PARAMETER_LIMIT:g} "
+                                  f"to {SURFACE_PARAMETER_LIMIT:g}")
             params[key] = number
         else:
             known = ", ".join(["n", "nu", "nv", "size", *SURFACES[name].defaults])

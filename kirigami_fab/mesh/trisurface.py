@@ -191,14 +191,15 @@ def check_tri_surface(surface: TriSurface, *, face_name=None) -> TriSurface:
     def at(face: int) -> str:
         return f"{where}: {face_name(face) if face_name is not None else f'face {face}'}"
 
-    finite = np.isfinite(surface.vertices).all(axis=1)
-    if not finite.all():
-        raise DesignError(f"{where}: vertex {int(np.flatnonzero(~finite)[0])} has a NaN or infinite coordinate")
+    from .validate import check_coordinate_range, check_zero_length_edges
+
+    check_coordinate_range(surface.vertices, where)
     f = surface.faces
     s = np.sort(f, axis=1)
     repeated = (s[:, 1:] == s[:, :-1]).any(axis=1)
     if repeated.any():
         raise DesignError(f"{at(int(np.flatnonzero(repeated)[0]))} uses a vertex twice")
+    check_zero_length_edges(surface.vertices, f, at)
     scale = max(surface.bbox_diagonal, 1e-300)
     degenerate = surface.face_areas <= DEFAULT_TOLERANCES.zero_area * scale**2
     if degenerate.any():

@@ -10,6 +10,10 @@ import scipy.sparse.linalg as spla
 from ..errors import SolverError
 
 
+#: below this many connected rows the AMD ordering is used (METIS gains nothing there)
+METIS_MIN_ROWS = 64
+
+
 def nested_dissection(lower: sp.csc_matrix) -> np.ndarray | None:
     """METIS nested-dissection fill-reducing ordering of a symmetric pattern (None without pymetis).
 
@@ -27,9 +31,17 @@ def nested_dissection(lower: sp.csc_matrix) -> np.ndarray | None:
     graph.setdiag(0)
     graph.eliminate_zeros()
     graph.sort_indices()
+    # METIS dies of SIGFPE on a graph without edges (an unused mesh vertex gives one in LSCM):
+    # isolated rows are eliminated first, METIS orders the rest, tiny graphs need no ordering
+    isolated = np.diff(graph.indptr) == 0
+    connected = np.flatnonzero(~isolated)
+    if len(connected) < METIS_MIN_ROWS:
+        return None
+    graph = graph[connected][:, connected].tocsr()
+    graph.sort_indices()
     adjacency = pymetis.CSRAdjacency(adj_starts=graph.indptr.astype(np.int64), adjacent=graph.indices.astype(np.int64))
     perm, _ = pymetis.nested_dissection(adjacency=adjacency)   # perm[k]: the original row eliminated k-th
-    return np.asarray(perm, dtype=np.int64)
+    return np.concatenate([np.flatnonzero(isolated), connected[np.asarray(perm, dtype=np.int64)]])
 
 
 class CholmodSolver:

@@ -75,8 +75,10 @@ def test_bad_options(tmp_path, torus_stl, capsys):
     assert main(["base", str(torus_stl), "--out", str(tmp_path / "B.stl")]) == 2
     assert "give a .obj path" in capsys.readouterr().err
     assert main(["base", str(torus_stl), "--faces", "2", "--out", str(out)]) == 2
-    with pytest.raises(SystemExit):
-        main(["base", str(torus_stl), "--guide", "1,2", "--out", str(out)])
+    capsys.readouterr()
+    assert main(["base", str(torus_stl), "--guide", "1,2", "--out", str(out)]) == 2   # one line, no usage block
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--guide" in err and "usage:" not in err
     assert not out.exists()
 
 

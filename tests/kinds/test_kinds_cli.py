@@ -45,14 +45,9 @@ def test_cut_and_sf_file_from_the_cli(tmp_path, capsys):
 def test_bad_kind_options_exit_2_and_write_nothing(tmp_path, capsys, args, message):
     out = tmp_path / "never"
     argv = ["solve", "--surface", "ellipsoid:n=4", "--out", str(out), "--quiet", *args]
-    if args[1] == "hexagonal":                     # argparse refuses the value itself (exit 2)
-        with pytest.raises(SystemExit) as stop:
-            main(argv)
-        assert stop.value.code == 2
-    else:
-        assert main(argv) == 2
+    assert main(argv) == 2                         # argparse refusals too: one line, exit 2
     err = capsys.readouterr().err
-    assert message in err and not out.exists()
+    assert message in err and err.count("\n") == 1 and not out.exists()
 
 
 @pytest.mark.parametrize("flag", [[], ["--no-umbilic-cuts"]])
