@@ -78,7 +78,7 @@ def vertex_polyline(text: str) -> list[int]:
     import re
 
     items = [item for item in text.replace(" ", "").split(",") if item]
-    if not items or not all(re.fullmatch(r"\d{1,9}", item) for item in items):
+    if not items or not all(re.fullmatch(r"[0-9]{1,9}", item) for item in items):
         raise argparse.ArgumentTypeError(f"expected comma-separated base-vertex indices, got {text[:40]!r}")
     return [int(item) for item in items]
 

@@ -144,6 +144,13 @@ def check_features(result, material: Material) -> None:
                           "if the design is not in mm, give --units (cm, m, in)")
     widths = face_widths(result)
     real = widths > 1e-9 * extent                  # pyramid tops and other point faces have no width
+    pyramid = result.kind == "pyramid" or bool(result.parameters.get("pyramid", False))
+    if not real.all() and not pyramid:
+        face = int(np.flatnonzero(~real)[0])
+        sf = result.parameters.get("sf")
+        because = f" (sf = {sf:g} collapses the box tops)" if isinstance(sf, (int, float)) and sf <= 1e-9 else ""
+        raise ExportError(f"face {face} of the unfolding has no area{because}; the outline cannot be cut: "
+                          "solve with --sf > 0 (or pyramid boxes)")
     if not real.any():
         return
     narrowest = int(np.flatnonzero(real)[np.argmin(widths[real])])

@@ -21,6 +21,11 @@ PRESET_DIRS: tuple[Path, ...] = (
 )
 
 FOLD_METHODS = ("perforate", "score", "membrane", "bend")
+#: upper bounds of the preset keys (the messages state the valid range)
+MAX_LENGTH_MM = 1000.0       # fold cuts, bridges, label heights, margins
+MAX_BED_MM = 1e5
+MAX_SPEED = 1e5              # mm/s
+MAX_PASSES = 100
 LASER_KEYS = ("engrave", "fold_mountain", "fold_valley", "hinge_slot", "cut_inner", "cut_outer")
 
 
@@ -236,7 +241,7 @@ def material_from_dict(data: dict, source: str = "<material>") -> Material:
     thickness = m.number("thickness", required=True, high=50.0)
     kerf = m.number("kerf", required=True, low=0.0, strict=False, high=5.0)
     kerf_mode = m.choice("kerf_compensation", ("geometry", "software"), "geometry")
-    min_feature = m.number("min_feature", 0.5)
+    min_feature = m.number("min_feature", 0.5, high=MAX_LENGTH_MM)
     m.finish()
 
     f = root.table("fold")
@@ -244,24 +249,25 @@ def material_from_dict(data: dict, source: str = "<material>") -> Material:
     allowed = _FOLD_KEYS[method] | {"method"}
     fold_args = {"method": method}
     if method in ("perforate", "bend"):
-        fold_args["cut"] = f.number("cut", required=True)
-        fold_args["bridge"] = f.number("bridge", required=True)
-        fold_args["end_bridge"] = f.number("end_bridge", fold_args["bridge"])
+        fold_args["cut"] = f.number("cut", required=True, high=MAX_LENGTH_MM)
+        fold_args["bridge"] = f.number("bridge", required=True, high=MAX_LENGTH_MM)
+        fold_args["end_bridge"] = f.number("end_bridge", fold_args["bridge"], high=MAX_LENGTH_MM)
     if method == "membrane":
-        fold_args["membrane_thickness"] = f.number("membrane_thickness", 0.0, low=0.0, strict=False)
+        fold_args["membrane_thickness"] = f.number("membrane_thickness", 0.0, low=0.0, strict=False, high=50.0)
         fold_args["membrane_side"] = f.choice("membrane_side", ("top", "bottom", "auto"), "auto")
         fold_args["hinge_model"] = f.choice("hinge_model", ("arc", "pivot"), "arc")
     if method == "bend":
         fold_args["k_factor"] = f.number("k_factor", 0.44, low=0.0, strict=False, high=1.0)
-        fold_args["inner_radius"] = f.number("inner_radius", thickness, low=0.0, strict=False)
+        fold_args["inner_radius"] = f.number("inner_radius", thickness, low=0.0, strict=False, high=MAX_LENGTH_MM)
     unknown = sorted(set(f.data) - allowed)
     if unknown:
         raise MaterialError(f"{source}: key fold.{unknown[0]} is unknown or does not apply to fold.method = {method!r}")
     fold = FoldSpec(**fold_args)
 
     lab = root.table("labels", required=False)
-    labels = LabelSpec(font=lab.get("font", str, "futural"), height_min=lab.number("height_min", 1.5),
-                       height_max=lab.number("height_max", 6.0), clearance=lab.number("clearance", 0.5, strict=False))
+    labels = LabelSpec(font=lab.get("font", str, "futural"), height_min=lab.number("height_min", 1.5, high=MAX_LENGTH_MM),
+                       height_max=lab.number("height_max", 6.0, high=MAX_LENGTH_MM),
+                       clearance=lab.number("clearance", 0.5, strict=False, high=MAX_LENGTH_MM))
     if labels.height_max < labels.height_min:
         raise MaterialError(f"{source}: labels.height_max ({labels.height_max:g}) is below labels.height_min ({labels.height_min:g})")
     from .labels import available_fonts
@@ -270,9 +276,11 @@ def material_from_dict(data: dict, source: str = "<material>") -> Material:
     lab.finish()
 
     lay = root.table("layout", required=False)
-    layout = LayoutSpec(bed_width=lay.number("bed_width", 600.0), bed_height=lay.number("bed_height", 400.0),
-                        margin=lay.number("margin", 5.0, strict=False), spacing=lay.number("spacing", 3.0, strict=False),
-                        glue_tabs=lay.get("glue_tabs", bool, False), tab_height=lay.number("tab_height", 5.0))
+    layout = LayoutSpec(bed_width=lay.number("bed_width", 600.0, high=MAX_BED_MM),
+                        bed_height=lay.number("bed_height", 400.0, high=MAX_BED_MM),
+                        margin=lay.number("margin", 5.0, strict=False, high=MAX_LENGTH_MM),
+                        spacing=lay.number("spacing", 3.0, strict=False, high=MAX_LENGTH_MM),
+                        glue_tabs=lay.get("glue_tabs", bool, False), tab_height=lay.number("tab_height", 5.0, high=100.0))
     if min(layout.bed_width, layout.bed_height) <= 2 * layout.margin + 20:
         raise MaterialError(f"{source}: layout.bed_width/bed_height leave no room inside layout.margin")
     lay.finish()
@@ -280,18 +288,18 @@ def material_from_dict(data: dict, source: str = "<material>") -> Material:
     las = root.table("laser")
     machine = las.get("machine", str, "")
     s_max = las.get("s_max", int, 1000)
-    if s_max <= 0:
-        raise MaterialError(f"{source}: laser.s_max must be > 0, got {s_max}")
-    travel = las.number("travel_speed", 150.0)
+    if not 1 <= s_max <= 1_000_000:
+        raise MaterialError(f"{source}: laser.s_max must be from 1 to 1000000, got {s_max}")
+    travel = las.number("travel_speed", 150.0, high=MAX_SPEED)
     settings = {}
     for key in LASER_KEYS:
         t = las.table(key)
         power = t.number("power", required=True, high=100.0)
-        settings[key] = LaserSetting(speed=t.number("speed", required=True), power=power,
+        settings[key] = LaserSetting(speed=t.number("speed", required=True, high=MAX_SPEED), power=power,
                                      min_power=t.number("min_power", min(power, 10.0), low=0.0, strict=False, high=power),
                                      passes=t.get("passes", int, 1))
-        if settings[key].passes < 1:
-            raise MaterialError(f"{source}: laser.{key}.passes must be >= 1, got {settings[key].passes}")
+        if not 1 <= settings[key].passes <= MAX_PASSES:
+            raise MaterialError(f"{source}: laser.{key}.passes must be from 1 to {MAX_PASSES}, got {settings[key].passes}")
         t.finish()
     las.finish()
     root.finish()

@@ -13,8 +13,8 @@ from ..mesh.quadmesh import QuadMesh
 from .atomic import write_text
 
 
-_FLOAT = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
-_INDEX = re.compile(r"-?\d{1,18}")
+_FLOAT = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?")
+_INDEX = re.compile(r"-?[0-9]{1,18}")
 #: characters of a bad token shown in an error message
 TOKEN_SHOWN = 40
 

@@ -7,7 +7,8 @@ from ..errors import DesignError
 from ..tolerances import DEFAULT_TOLERANCES
 from .polygon_arrays import check_edges
 from .quadmesh import QuadMesh
-from .validate import check_coordinate_range, check_single_vertex_contacts, check_unreferenced, check_zero_length_edges
+from .validate import (check_coordinate_range, check_single_vertex_contacts, check_unreferenced,
+                       check_zero_length_edges, safe_norm)
 
 
 def check_quad_mesh(mesh: QuadMesh, *, face_lines: np.ndarray | None = None) -> QuadMesh:
@@ -31,14 +32,16 @@ def check_quad_mesh(mesh: QuadMesh, *, face_lines: np.ndarray | None = None) -> 
         raise DesignError(f"{at(int(np.flatnonzero(repeated)[0]))} uses a vertex twice")
     check_unreferenced(mesh.n_vertices, f, where)
     check_zero_length_edges(mesh.vertices, f, at)
-    scale = max(mesh.bbox_diagonal, 1e-300)
-    p = mesh.vertices[f]
+    # areas of the design scaled to a unit diagonal: coordinates up to 1e150 would overflow squared
+    lowest = mesh.vertices.min(axis=0)
+    scale = max(safe_norm(mesh.vertices.max(axis=0) - lowest), 1e-300)
+    p = (mesh.vertices[f] - lowest) / scale
     # area of both triangulations: a bow-tie or a collapsed quad has a tiny one
     tri_a = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1) + \
         0.5 * np.linalg.norm(np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]), axis=1)
     tri_b = 0.5 * np.linalg.norm(np.cross(p[:, 2] - p[:, 1], p[:, 3] - p[:, 1]), axis=1) + \
         0.5 * np.linalg.norm(np.cross(p[:, 0] - p[:, 1], p[:, 3] - p[:, 1]), axis=1)
-    degenerate = np.minimum(tri_a, tri_b) <= DEFAULT_TOLERANCES.zero_area * scale**2
+    degenerate = np.minimum(tri_a, tri_b) <= DEFAULT_TOLERANCES.zero_area
     if degenerate.any():
         raise DesignError(f"{at(int(np.flatnonzero(degenerate)[0]))} is degenerate (zero area)")
 

@@ -173,7 +173,7 @@ class DesignSurface:
 SURFACE_MAX_FACES = 2000
 SURFACE_SIZE_RANGE = (1e-3, 1e9)          # mm
 SURFACE_PARAMETER_LIMIT = 1e6
-_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+_NUMBER = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?")
 
 
 def _option_number(key: str, value: str) -> float:

@@ -191,7 +191,7 @@ def check_tri_surface(surface: TriSurface, *, face_name=None) -> TriSurface:
     def at(face: int) -> str:
         return f"{where}: {face_name(face) if face_name is not None else f'face {face}'}"
 
-    from .validate import check_coordinate_range, check_zero_length_edges
+    from .validate import check_coordinate_range, check_zero_length_edges, safe_norm
 
     check_coordinate_range(surface.vertices, where)
     f = surface.faces
@@ -200,8 +200,12 @@ def check_tri_surface(surface: TriSurface, *, face_name=None) -> TriSurface:
     if repeated.any():
         raise DesignError(f"{at(int(np.flatnonzero(repeated)[0]))} uses a vertex twice")
     check_zero_length_edges(surface.vertices, f, at)
-    scale = max(surface.bbox_diagonal, 1e-300)
-    degenerate = surface.face_areas <= DEFAULT_TOLERANCES.zero_area * scale**2
+    # areas at a unit diagonal: coordinates up to 1e150 would overflow squared
+    lowest = surface.vertices.min(axis=0)
+    scale = max(safe_norm(surface.vertices.max(axis=0) - lowest), 1e-300)
+    p = (surface.vertices[f] - lowest) / scale
+    areas = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    degenerate = areas <= DEFAULT_TOLERANCES.zero_area
     if degenerate.any():
         raise DesignError(f"{at(int(np.flatnonzero(degenerate)[0]))} is degenerate (zero area)")
     check_edges(surface.halfedges, surface.halfedge_edge, surface.edges, 3, at)

@@ -18,6 +18,13 @@ COORDINATE_LIMIT = 1e150
 ZERO_EDGE = 1e-9
 
 
+def safe_norm(vector: np.ndarray) -> float:
+    """Euclidean norm of a vector without overflow or underflow of the squares."""
+    vector = np.asarray(vector, dtype=np.float64)
+    largest = float(np.abs(vector).max()) if vector.size else 0.0
+    return largest * float(np.linalg.norm(vector / largest)) if largest > 0 else 0.0
+
+
 def check_coordinate_range(vertices: np.ndarray, where: str) -> None:
     """DesignError for a non-finite coordinate or one float64 cannot square (beyond 1e150)."""
     vertices = np.asarray(vertices, dtype=np.float64)
@@ -47,8 +54,7 @@ def check_zero_length_edges(vertices: np.ndarray, faces: np.ndarray, at) -> None
     """DesignError for a face with two corners at one point (edge shorter than 1e-9 of the diagonal)."""
     vertices = np.asarray(vertices, dtype=np.float64)
     faces = np.asarray(faces, dtype=np.int64)
-    span = vertices.max(axis=0) - vertices.min(axis=0)
-    scale = float(np.linalg.norm(span))
+    scale = safe_norm(vertices.max(axis=0) - vertices.min(axis=0))
     if scale == 0.0:
         raise DesignError(f"{at(0)}: all vertices are at one point")
     p = vertices[faces]
