@@ -34,6 +34,7 @@ from ..errors import ExportError
 from .atomic import current_umask
 
 STAGING = "staging"
+LEGACY_STAGING = "export"        # the staging folders of earlier versions' export
 ASIDE = "old"
 
 
@@ -96,17 +97,23 @@ class OutputSet:
         resolved = out.resolve()
         if resolved == Path(resolved.anchor) or resolved == Path.home().resolve():
             raise ExportError(f"{out}: refusing to replace {resolved}; give a new folder")
-        with contextlib.suppress(OSError):
-            if resolved == Path.cwd().resolve() or resolved in Path.cwd().resolve().parents:
-                raise ExportError(f"{out}: is (or holds) the working folder; give a new folder")
+        try:
+            cwd = Path.cwd().resolve()
+        except OSError:
+            cwd = None
+        if cwd is not None and (resolved == cwd or resolved in cwd.parents):
+            raise ExportError(f"{out}: is (or holds) the working folder; give a new folder")
         for path in self.inputs:
             source = path.resolve()
             if source == resolved or resolved in source.parents:
                 raise ExportError(f"{out}: would overwrite the input {path}; choose another output folder")
         if out.is_dir() and not (out / self.kind.marker).is_file():
-            with contextlib.suppress(OSError):
-                if any(out.iterdir()):
-                    raise ExportError(f"{out}: holds files kirigami-fab did not write (no {self.kind.marker}); "
+            try:
+                foreign = any(out.iterdir())
+            except OSError as exc:
+                raise ExportError(f"{out}: cannot read the folder ({exc.strerror})") from None
+            if foreign:
+                raise ExportError(f"{out}: holds files kirigami-fab did not write (no {self.kind.marker}); "
                                       "give a new or empty folder")
         if not os.access(parent, os.W_OK | os.X_OK):
             raise ExportError(f"{out}: cannot write in {parent} (permission denied)")
@@ -149,8 +156,9 @@ class OutputSet:
 
     def _clean_stale(self) -> None:
         """Under the lock: remove stages of killed runs, put back a folder left aside."""
-        for leftover in self.parent.glob(self._prefix(STAGING) + "*"):
-            shutil.rmtree(leftover, ignore_errors=True)
+        for prefix in (STAGING, LEGACY_STAGING):
+            for leftover in self.parent.glob(self._prefix(prefix) + "*"):
+                shutil.rmtree(leftover, ignore_errors=True)
         asides = sorted(self.parent.glob(self._prefix(ASIDE) + "*"))
         for aside in asides:
             if not self.out.exists():

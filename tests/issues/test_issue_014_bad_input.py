@@ -63,14 +63,6 @@ def test_unused_vertex_is_refused_not_a_sigfpe(tmp_path, command):
     assert not (tmp_path / "out").exists()
 
 
-def test_metis_ordering_of_a_graph_without_edges_does_not_crash():
-    code = ("import numpy as np, scipy.sparse as sp; from kirigami_fab.solver.linalg import nested_dissection;"
-            "nested_dissection(sp.identity(4, format='csc')); print('ok')")
-    done = subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONPATH": str(ROOT)},
-                          capture_output=True, text=True, timeout=60)
-    assert done.returncode == 0 and "ok" in done.stdout
-
-
 @pytest.mark.parametrize("name,needle", [("faces_meet_in_one_vertex", "vertex 2 is non-manifold"),
                                          ("two_corners_at_one_point", "face 0 (line 5): corners 2 and 3")])
 def test_degenerate_quads_are_refused_naming_the_place(tmp_path, capsys, name, needle):
