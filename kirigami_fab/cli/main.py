@@ -55,15 +55,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
     # one line for the user, not the source line Python shows by default
-    print(f"kirigami-fab: warning: {one_line(message)}", file=sys.stderr if file is None else file)
+    print(f"kirigami-fab: warning: {one_line(message, 400)}", file=sys.stderr if file is None else file)
 
 
-def _report_warnings(caught, failed: bool) -> None:
-    """Our warnings one line each (once); numerical RuntimeWarnings folded into one line, and
-    dropped when the run failed or did not converge (the verdict line says what matters)."""
+def _report_warnings(caught, code: int) -> None:
+    """Our warnings one line each (once), numerical RuntimeWarnings folded into one line. A run
+    that failed (exit 2) shows only its error line; one that did not converge (exit 1) drops the
+    numerical warnings (its verdict line says what matters)."""
+    if code not in (0, 1):
+        return
+    failed = code != 0
     seen, numerical = set(), []
     for w in caught:
-        text = one_line(w.message)
+        text = one_line(w.message, 400)
         if issubclass(w.category, RuntimeWarning):
             numerical.append(text)
         elif text not in seen:
@@ -115,7 +119,7 @@ def main(argv=None) -> int:
         code = 143
         return 143
     finally:
-        _report_warnings(caught or [], failed=code != 0)
+        _report_warnings(caught or [], code)
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
 
