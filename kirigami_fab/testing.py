@@ -73,3 +73,77 @@ def assert_matches_golden(data: bytes, path) -> None:
         raise AssertionError(f"missing golden file {path.name}; run with KIRIGAMI_FAB_UPDATE_GOLDEN=1")
     if data != path.read_bytes():
         raise AssertionError(f"{path.name} differs from the golden file")
+
+
+# ---- fault inputs: mesh files the readers accept, and degenerate ones (issue 14 fuzz tests) ----
+#: defects :func:`fault_mesh_file` can put into a small grid
+FAULT_DEFECTS = ("none", "unused_vertex", "coincident_corner", "vertex_contact", "single_triangle",
+                 "collinear_face", "flipped_face", "shared_edge_3", "cut_polyline", "bad_polyline")
+FAULT_FORMATS = ("obj", "stl-ascii", "stl-binary", "obj-triangles")
+
+
+def fault_mesh_file(nu: int, nv: int, *, bumps: float = 0.0, scale: float = 1.0, defect: str = "none",
+                    fmt: str = "obj", seed: int = 0) -> tuple[str, bytes]:
+    """(file name, bytes) of a small wavy (nu x nv) grid of ``scale`` mm edges with one ``defect``,
+    written as ``fmt`` (quads as OBJ, or triangles as OBJ / ASCII STL / binary STL)."""
+    import struct
+
+    rng = np.random.default_rng(seed)
+    grid = flat_grid(nu, nv, edge=1.0)
+    vertices = np.asarray(grid.vertices, dtype=np.float64).copy()
+    vertices[:, 2] = bumps * rng.standard_normal(len(vertices))
+    faces = np.asarray(grid.faces).tolist()
+    polylines: list[list[int]] = []
+    if defect == "unused_vertex":
+        vertices = np.vstack([vertices, [[0.5, 0.5, 3.0]]])
+    elif defect == "coincident_corner":
+        f = faces[int(rng.integers(len(faces)))]
+        vertices[f[1]] = vertices[f[0]]
+    elif defect == "vertex_contact":
+        n = len(vertices)
+        corner = vertices[faces[-1][2]]
+        vertices = np.vstack([vertices, corner + [1, 0, 0], corner + [1, 1, 0], corner + [0, 1, 0]])
+        faces.append([faces[-1][2], n, n + 1, n + 2])
+    elif defect == "single_triangle":
+        vertices, faces = vertices[:3].copy(), [[0, 1, 2]]
+        vertices[2] = [0.0, 1.0, 0.0]
+    elif defect == "collinear_face":
+        f = faces[0]
+        vertices[f[2]] = 2 * vertices[f[1]] - vertices[f[0]]
+        vertices[f[3]] = 3 * vertices[f[1]] - 2 * vertices[f[0]]
+    elif defect == "flipped_face":
+        faces[-1] = faces[-1][::-1]
+    elif defect == "shared_edge_3":
+        n = len(vertices)
+        a, b = faces[0][0], faces[0][1]
+        vertices = np.vstack([vertices, vertices[a] + [0, 0, 1], vertices[b] + [0, 0, 1]])
+        faces.append([a, b, n + 1, n])
+    elif defect == "cut_polyline":
+        polylines.append(list(range(min(nu, 2) + 1)))
+    elif defect == "bad_polyline":
+        polylines.append([0, len(vertices) + 5])
+    vertices = vertices * scale
+    name = f"fault-{defect}-{nu}x{nv}"
+    if fmt == "obj":
+        text = format_fault_obj(vertices, faces, polylines)
+        return name + ".obj", text.encode()
+    triangles = [t for f in faces for t in ([f] if len(f) == 3 else [[f[0], f[1], f[2]], [f[0], f[2], f[3]]])]
+    if fmt == "obj-triangles":
+        return name + ".obj", format_fault_obj(vertices, triangles, polylines).encode()
+    if fmt == "stl-ascii":
+        lines = ["solid fault"]
+        for t in triangles:
+            lines += ["facet normal 0 0 0", "outer loop", *(f"vertex {x!r} {y!r} {z!r}" for x, y, z in vertices[t]),
+                      "endloop", "endfacet"]
+        return name + ".stl", ("\n".join(lines + ["endsolid fault"]) + "\n").encode()
+    data = bytearray(b"fault".ljust(80, b" ") + struct.pack("<I", len(triangles)))
+    for t in triangles:
+        data += struct.pack("<12fH", 0, 0, 0, *vertices[t].astype(np.float32).ravel(), 0)
+    return name + ".stl", bytes(data)
+
+
+def format_fault_obj(vertices, faces, polylines=()) -> str:
+    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in np.asarray(vertices, dtype=float).tolist()]
+    lines += ["f " + " ".join(str(i + 1) for i in f) for f in faces]
+    lines += ["l " + " ".join(str(i + 1) for i in p) for p in polylines]
+    return "\n".join(lines) + "\n"

@@ -205,10 +205,12 @@ class OutputSet:
             raise ExportError(f"{self.out}: output set is not open")
         try:
             self._carry_over()
+            _fault_pause()
             if not self.out.exists():
                 os.rename(self.path, self.out)
                 self.path = None
             elif _exchange(self.path, self.out):
+                _fault_pause()
                 shutil.rmtree(self.path, ignore_errors=True)      # now the old set
                 self.path = None
             else:
@@ -239,6 +241,18 @@ class OutputSet:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+#: seconds to sleep just before and just after the swap, so fault tests can kill a run there
+FAULT_PAUSE_VARIABLE = "KIRIGAMI_FAB_FAULT_PAUSE"
+
+
+def _fault_pause() -> None:
+    text = os.environ.get(FAULT_PAUSE_VARIABLE)
+    if text:
+        import time
+
+        time.sleep(min(float(text), 10.0))
 
 
 _RENAME_EXCHANGE = 2
