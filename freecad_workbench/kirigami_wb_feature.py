@@ -194,11 +194,14 @@ class KirigamiFeature:
 
     def _solve(self, obj, design, key):
         from kirigami_fab import solve
+        from kirigami_fab.boundary import error_boundary
+        from kirigami_fab.scale import solve_at_nominal_scale
 
         options = self.solve_options(obj)
         if FreeCAD.GuiUp:
             options["progress"] = _status_bar_progress(obj.Label)
-        result = solve(design, obj.KirigamiType, **options)
+        with error_boundary(obj.Label):           # one line in the report view, never a traceback
+            result = solve_at_nominal_scale(solve, design, kind=obj.KirigamiType, **options)
         self.solve_count += 1
         self._result, self._key, self._path = result, key, None
         self._store(obj, result, key)

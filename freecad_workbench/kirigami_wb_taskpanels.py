@@ -325,11 +325,13 @@ class _ExportPanel:
         raise NotImplementedError
 
     def accept(self):
+        from kirigami_fab.boundary import error_boundary
         from kirigami_fab.errors import KirigamiError
 
         QtGui.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
         try:
-            self.written = self.export()
+            with error_boundary(self.obj.Label):  # any failure: one line, the panel stays open
+                self.written = self.export()
         except KirigamiError as exc:
             QtGui.QApplication.restoreOverrideCursor()
             FreeCAD.Console.PrintError(f"{self.obj.Label}: {exc}\n")

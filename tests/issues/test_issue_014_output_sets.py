@@ -161,3 +161,13 @@ def test_a_failed_export_leaves_the_old_set(tmp_path, solved, monkeypatch, capsy
     assert "No space left" in one_error_line(capsys.readouterr().err)
     assert snapshot(out) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["e", "solved"]
+
+
+def test_non_convergence_still_exits_1_naming_the_tolerance_and_writes_the_set(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["solve", "--surface", "enneper:n=4", "--iterations", "0", "--out", str(out), "--quiet",
+                 "--no-preview"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "did not converge (L-Err" in err[0] and "> 1e-05" in err[0]
+    assert sorted(p.name for p in out.iterdir()) == ["B.obj", "Bbar.obj", "M.obj", "Mbar.obj", "report.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]
