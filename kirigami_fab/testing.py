@@ -137,8 +137,10 @@ def fault_mesh_file(nu: int, nv: int, *, bumps: float = 0.0, scale: float = 1.0,
                       "endloop", "endfacet"]
         return name + ".stl", ("\n".join(lines + ["endsolid fault"]) + "\n").encode()
     data = bytearray(b"fault".ljust(80, b" ") + struct.pack("<I", len(triangles)))
+    with np.errstate(over="ignore"):                 # float32 STL: huge scales become inf, on purpose
+        single = vertices.astype(np.float32)
     for t in triangles:
-        data += struct.pack("<12fH", 0, 0, 0, *vertices[t].astype(np.float32).ravel(), 0)
+        data += struct.pack("<12fH", 0, 0, 0, *single[t].ravel(), 0)
     return name + ".stl", bytes(data)
 
 
