@@ -23,6 +23,7 @@ import contextlib
 import ctypes
 import ctypes.util
 import errno
+import glob
 import os
 import shutil
 import tempfile
@@ -67,7 +68,7 @@ class OutputSet:
         text = os.fspath(out)
         if not text.strip():
             raise ExportError("output folder: the path is empty; give a folder name")
-        self.out = Path(text)
+        self.out = Path(os.path.realpath(text)) if Path(text).is_symlink() else Path(text)   # swap the target
         self.kind = kind
         self.inputs = tuple(Path(os.fspath(p)) for p in inputs if p)
         self.path: Path | None = None
@@ -86,6 +87,9 @@ class OutputSet:
 
     def _prefix(self, what: str) -> str:
         return f".{self.out.name}.{what}-"
+
+    def _leftovers(self, what: str) -> list:
+        return sorted(self.parent.glob(glob.escape(self._prefix(what)) + "*"))
 
     def check(self) -> None:
         """Refuse an output folder that cannot or must not be replaced (ExportError, one line)."""
@@ -157,10 +161,9 @@ class OutputSet:
     def _clean_stale(self) -> None:
         """Under the lock: remove stages of killed runs, put back a folder left aside."""
         for prefix in (STAGING, LEGACY_STAGING):
-            for leftover in self.parent.glob(self._prefix(prefix) + "*"):
+            for leftover in self._leftovers(prefix):
                 shutil.rmtree(leftover, ignore_errors=True)
-        asides = sorted(self.parent.glob(self._prefix(ASIDE) + "*"))
-        for aside in asides:
+        for aside in self._leftovers(ASIDE):
             if not self.out.exists():
                 os.rename(aside, self.out)
             else:
