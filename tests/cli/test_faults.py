@@ -206,3 +206,31 @@ def test_two_writers_one_is_refused_in_one_line(tmp_path, solved):
         "another output folder"]
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["formats"] == ["dxf"] and sorted(manifest["files"]) == sorted(p.name for p in out.iterdir())
+
+
+@pytest.mark.slow
+def test_killed_solve_leaves_the_old_or_the_new_folder(tmp_path):
+    """A solve killed in its swap: export of the folder must then see one whole design, not a mix."""
+    def solve(surface, out, pause=0.0):
+        env = {**ENV, FAULT_PAUSE_VARIABLE: str(pause)} if pause else ENV
+        return subprocess.Popen([*CLI, "solve", "--surface", surface, "--out", str(out), "--quiet", "--no-preview"],
+                                env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def folder_set(folder):
+        return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.name != "report.json"}
+
+    refs = {}
+    for surface in ("enneper:n=3", "enneper:n=4"):
+        solve(surface, tmp_path / surface).communicate(timeout=300)
+        refs[surface] = folder_set(tmp_path / surface)
+    out = tmp_path / "out"
+    for delay in (0.3, 2.5):                       # just before and just after the exchange (pause 2 s)
+        solve("enneper:n=3", out).communicate(timeout=300)
+        proc = solve("enneper:n=4", out, pause=2.0)
+        deadline = time.monotonic() + 300
+        while not list(tmp_path.glob(".out.staging-*/report.json")) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        time.sleep(delay)
+        proc.kill()
+        proc.communicate(timeout=60)
+        assert folder_set(out) == (refs["enneper:n=3"] if delay < 2.0 else refs["enneper:n=4"])
