@@ -104,6 +104,8 @@ def main(argv=None) -> int:
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("default")
+            for category in (DeprecationWarning, PendingDeprecationWarning, FutureWarning):
+                warnings.simplefilter("ignore", category)     # libraries' notes to developers, not users
             with error_boundary(subject_of(args)):
                 code = int(args.run(args) or 0)
                 return code
