@@ -43,6 +43,9 @@ def as_kirigami_error(exc: Exception, subject: str) -> KirigamiError:
     where = f" (in {step})" if step else ""
     if isinstance(exc, MemoryError):
         return ComputationError(f"{subject}: ran out of memory{where}; the design or an option is too large")
+    if isinstance(exc, ImportError):
+        return ComputationError(f"{subject}: a required package is missing{where}: {one_line(exc)}; install it "
+                                "into the Python that runs kirigami_fab")
     if isinstance(exc, OSError):
         name = f" {exc.filename}" if getattr(exc, "filename", None) else ""
         return ExportError(f"{subject}: cannot write{name} ({one_line(exc.strerror or exc)})")
