@@ -206,7 +206,7 @@ def test_face_indices_are_plain_integers(tmp_path, capsys, token):
 def test_bad_cut_prints_no_info_line_first(tmp_path, capsys):
     path = grid_obj(tmp_path / "g.obj", n=3)
     path.write_text(path.read_text() + "l 1 2 3\n")
-    assert main(["solve", str(path), "--cut", "0,999", "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    assert main(["solve", str(path), "--cut", "0,999", "--out", str(tmp_path / "o")]) == 2    # not --quiet
     one_error_line(capsys.readouterr().err)
 
 
