@@ -94,8 +94,8 @@ def render_preview(layout, path: Path, dpi: int = 110) -> None:
         ax.set_aspect("equal")
         ax.set_title(f"sheet {sheet.index}: {', '.join(sheet.part_names)}", fontsize=8)
         ax.tick_params(labelsize=6)
-    fig.suptitle(f"{layout.material.name}: {n} sheet(s) {W:g} x {H:g} mm  (red outer, blue inner, "
-                 f"magenta mountain, cyan valley, yellow hinge, green engrave)", fontsize=8)
+    fig.suptitle(f"{layout.material.name}: {n} sheet(s) {W:g} x {H:g} mm  (red outer C02, blue inner C01, "
+                 f"magenta mountain C07, cyan valley C06, yellow hinge C04, green engrave C03, orange T1 reference)", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=dpi)
 

@@ -55,7 +55,7 @@ def test_svg_true_mm_scale_and_renders(sheet, tmp_path):
     assert svg.width == pytest.approx(sheet.width) and svg.height == pytest.approx(sheet.height)
     paths = [e for e in svg.elements() if isinstance(e, SPath)]
     assert len(paths) == len(sheet.items)
-    ref = [p for p in paths if p.stroke is not None and p.stroke.hex == "#000000"]
+    ref = [p for p in paths if p.stroke is not None and p.stroke.hex == OPERATIONS[Operation.REFERENCE].hex]
     bar = ref[0].bbox()
     assert bar[2] - bar[0] == pytest.approx(100.0, abs=1e-3)      # the 100 mm reference bar is 100 mm
     root = ET.fromstring(data)
