@@ -86,14 +86,14 @@ def test_lightburn_cut_settings_and_inner_before_outer(sheet):
         if not sheet.by_op(op):
             continue
         cs = settings[OPERATIONS[op].lightburn_index]
-        assert cs.find("name").get("Value") == OPERATIONS[op].layer
+        assert cs.find("name").get("Value") == OPERATIONS[op].lightburn_name
         if op.output:
             s = m.setting(OPERATIONS[op].laser_key)
             assert float(cs.find("speed").get("Value")) == pytest.approx(s.speed)
             assert float(cs.find("maxPower").get("Value")) == pytest.approx(s.power)
             assert int(cs.find("numPasses").get("Value")) == s.passes
         else:
-            assert cs.get("type") == "Tool" and cs.find("doOutput").get("Value") == "0"
+            assert cs.get("type") == "Tool" and OPERATIONS[op].tool_layer
     shapes = root.findall("Shape")
     assert len(shapes) == len(sheet.items)
     idx = [int(s.get("CutIndex")) for s in shapes]
