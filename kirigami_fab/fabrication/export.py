@@ -11,6 +11,7 @@ import math
 import os
 import shutil
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -148,6 +149,9 @@ def export_sheets(result, material, out_dir, formats=("dxf", "svg", "lbrn2", "gc
     formats = parse_formats(formats)
     out = Path(out_dir)
     layout = build_layout(result, material, progress=progress)
+    if "dxf-r12" in formats:   # once per export, not per sheet
+        warnings.warn("DXF R12 has no units variable ($INSUNITS): the .r12.dxf files are in millimetres "
+                      "(their first line says so); check the unit on import", stacklevel=2)
     stage = _stage_dir(out)
     try:
         names: list[str] = []
