@@ -125,5 +125,5 @@ def run(args) -> int:
     minutes = manifest["estimated_job_seconds"] / 60
     print(f"{args.out}: {n} sheet(s), {len(manifest['parts'])} part(s), {material.name}, "
           f"cut {manifest['through_cut_length_mm'] / 1000:.2f} m, total path {manifest['total_cut_length_mm'] / 1000:.2f} m, "
-          f"about {minutes:.1f} min of laser time")
+          f"about {minutes:.1f} min of laser time (at least {manifest['estimated_job_seconds_lower_bound'] / 60:.1f} min at constant speed)")
     return 0

@@ -44,29 +44,37 @@ def parse_formats(formats) -> tuple[str, ...]:
 
 
 def job_estimate(sheet) -> dict:
-    """Cut length per operation (mm) and estimated time (s): path length x passes / speed plus
-    travel between paths (in cutting order, from the origin) at the preset's travel speed."""
+    """Cut length per operation (mm, as drawn in the files) and the laser time (s) of the G-code's
+    tool path (:mod:`kirigami_fab.fabrication.toolpath`): ``seconds`` with acceleration (trapezoidal
+    moves, the preset's acceleration and junction deviation), ``seconds_lower_bound`` at constant
+    speed. ``toolpath_lengths_mm`` is what the laser runs (kerf-offset in software kerf mode)."""
+    from ..io.gcode import grbl_requirements
+    from .toolpath import constant_speed_time, motion_time, path_length, toolpaths
+
     m = sheet.material
-    lengths, seconds = {}, 0.0
-    pos = np.zeros(2)
-    travel = 0.0
+    lengths, tool_lengths = {}, {}
     for op in OUTPUT_ORDER:
         items = sheet.by_op(op)
-        if not items:
-            continue
-        s = m.setting(op.style.laser_key)
-        total = sum(it.length for it in items)
-        lengths[op.style.layer] = round(total, 3)
-        seconds += total * s.passes / s.speed
-        for it in items:
-            travel += float(np.linalg.norm(it.points[0] - pos)) * s.passes
-            end = it.points[0] if it.closed else it.points[-1]
-            pos = end
-    travel += float(np.linalg.norm(pos))
-    seconds += travel / m.travel_speed
+        if items:
+            lengths[op.style.layer] = round(sum(it.length for it in items), 3)
+    paths = toolpaths(sheet)
+    for p in paths:
+        key = p.op.style.layer
+        tool_lengths[key] = tool_lengths.get(key, 0.0) + path_length(p.points) * p.passes
+    travel_mm = 0.0
+    pos = np.zeros(2)
+    for p in paths:
+        for _ in range(p.passes):
+            travel_mm += float(np.linalg.norm(p.points[0] - pos))
+            pos = p.points[-1]
+    travel_mm += float(np.linalg.norm(pos))
     through = sum(v for k, v in lengths.items() if Operation(k) in THROUGH_CUTS)
-    return {"lengths_mm": lengths, "through_cut_mm": round(through, 3), "travel_mm": round(travel, 3),
-            "seconds": round(seconds, 1)}
+    return {"lengths_mm": lengths, "through_cut_mm": round(through, 3),
+            "toolpath_lengths_mm": {k: round(v, 3) for k, v in tool_lengths.items()},
+            "travel_mm": round(travel_mm, 3),
+            "seconds": round(motion_time(paths, m.travel_speed, m.acceleration, m.junction_deviation), 1),
+            "seconds_lower_bound": round(constant_speed_time(paths, m.travel_speed), 1),
+            "grbl_settings": grbl_requirements(sheet, paths)}
 
 
 def render_preview(layout, path: Path, dpi: int = 110) -> None:
@@ -225,6 +233,12 @@ def make_manifest(result, layout, sheets_info, formats, reproducible) -> dict:
         "cut_length_by_layer_mm": total_len,
         "through_cut_length_mm": round(sum(s["through_cut_mm"] for s in sheets_info), 3),
         "estimated_job_seconds": round(sum(s["seconds"] for s in sheets_info), 1),
+        "estimated_job_seconds_lower_bound": round(sum(s["seconds_lower_bound"] for s in sheets_info), 1),
+        "time_estimate": {"model": "GRBL planner: trapezoidal moves with acceleration, corner speeds by junction "
+                                   "deviation, at rest at every start and end of a cut or travel; the lower bound "
+                                   "runs every move at full speed",
+                          "acceleration_mm_s2": m.acceleration, "junction_deviation_mm": m.junction_deviation,
+                          "travel_speed_mm_s": m.travel_speed},
     }
     if m.fold.method == "bend":
         from .folds import fold_lines

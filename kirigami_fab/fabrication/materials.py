@@ -83,6 +83,8 @@ class Material:
     machine: str = ""
     s_max: int = 1000
     travel_speed: float = 150.0
+    acceleration: float = 1000.0      # mm/s^2, GRBL $120/$121 (time estimate)
+    junction_deviation: float = 0.01  # mm, GRBL $11 (time estimate: speed through corners)
     source: str = ""
 
     @property
@@ -115,6 +117,7 @@ class Material:
             "labels": asdict(self.labels),
             "layout": asdict(self.layout),
             "laser": {"machine": self.machine, "s_max": self.s_max, "travel_speed": self.travel_speed,
+                      "acceleration": self.acceleration, "junction_deviation": self.junction_deviation,
                       **{k: asdict(v) for k, v in self.laser.items()}},
         }
 
@@ -283,6 +286,8 @@ def material_from_dict(data: dict, source: str = "<material>") -> Material:
     if s_max <= 0:
         raise MaterialError(f"{source}: laser.s_max must be > 0, got {s_max}")
     travel = las.number("travel_speed", 150.0)
+    acceleration = las.number("acceleration", 1000.0)
+    junction_deviation = las.number("junction_deviation", 0.01, high=1.0)
     settings = {}
     for key in LASER_KEYS:
         t = las.table(key)
@@ -297,4 +302,5 @@ def material_from_dict(data: dict, source: str = "<material>") -> Material:
     root.finish()
     return Material(name=name, description=description, thickness=thickness, kerf=kerf, kerf_compensation=kerf_mode,
                     min_feature=min_feature, fold=fold, labels=labels, layout=layout,
-                    laser=MappingProxyType(settings), machine=machine, s_max=s_max, travel_speed=travel, source=source)
+                    laser=MappingProxyType(settings), machine=machine, s_max=s_max, travel_speed=travel, acceleration=acceleration,
+                    junction_deviation=junction_deviation, source=source)

@@ -1,7 +1,13 @@
 ; kirigami_fab sheet 1 of 1, plywood1.5
-; material plywood1.5, thickness 1.5 mm, kerf 0.15 mm (geometry)
+; material plywood1.5, thickness 1.5 mm
+; kerf 0.15 mm, mode geometry: the drawn cuts are already offset by kerf/2
 ; sheet 600 x 400 mm, origin bottom-left
-; requires GRBL laser mode ($32=1); S scale 0..1000 ($30)
+; GRBL 1.1 settings this job needs (check with $$; this file does not change them):
+;   $32=1 laser mode (M4 power follows speed, off when stopped)
+;   $30=1000 spindle max = the S value of full power in this file
+;   $110>=9000 $111>=9000 X/Y max rate, mm/min (fastest feed or travel here; lower and GRBL runs the job slower without a message)
+;   $120/$121 = 1000 mm/s^2 X/Y acceleration and $11 = 0.01 mm junction deviation are what the time estimate assumes
+; estimated time 77.6 s with acceleration (trapezoidal moves); lower bound 54.0 s at constant speed
 G21
 G90
 G17
