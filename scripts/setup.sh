@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Set up kirigami_fab in ./.venv (idempotent). With --freecad also install Debian's FreeCAD
-# and Xvfb for the workbench tests (needs root / apt-get).
+# Set up kirigami_fab in ./.venv (idempotent). With --freecad also install Debian's FreeCAD,
+# Xvfb for the workbench tests and librsvg2-bin (rsvg-convert) for the SVG read-back (needs root / apt-get).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 want_freecad=0
@@ -16,6 +16,14 @@ if [ "$want_freecad" = 1 ] && ! command -v freecadcmd >/dev/null 2>&1; then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends freecad-python3 xvfb xauth >/dev/null
+fi
+
+# librsvg's rsvg-convert renders the SVG output in tests/io/test_second_readers.py
+if [ "$want_freecad" = 1 ] && ! command -v rsvg-convert >/dev/null 2>&1; then
+  echo "== installing rsvg-convert (Debian librsvg2-bin)"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends librsvg2-bin >/dev/null
 fi
 
 PY=${PYTHON:-python3}
