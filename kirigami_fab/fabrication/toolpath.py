@@ -7,10 +7,10 @@ drawn geometry and the .lbrn2 asks LightBurn to offset it, but G-code is run as 
 the closed cut loops are offset by kerf/2 (outlines outward, holes inward: the same offsets the
 geometry mode draws; :mod:`kirigami_fab.fabrication.kerf`).
 
-:func:`motion_time` plans the moves as GRBL does: straight segments at the feed, trapezoidal
-speed profiles with the machine's acceleration, corner speeds from GRBL's junction-deviation
-rule, at rest where a cut run starts or ends (each G0 travel starts and ends at rest too).
-:func:`constant_speed_time` ignores acceleration: a lower bound.
+:func:`motion_time` plans the job as GRBL 1.1's planner does: the G0 and G1 moves as one chain,
+trapezoidal speed profiles with the machine's acceleration, junction speeds from GRBL's
+junction-deviation rule (at most the slower move's speed), a look-ahead of 15 blocks, at rest
+only at the start and the end. :func:`constant_speed_time` ignores acceleration: a lower bound.
 """
 from __future__ import annotations
 
@@ -65,32 +65,46 @@ def toolpaths(sheet) -> list[ToolPath]:
     return out
 
 
-def _junction_speeds(points: np.ndarray, feed: float, accel: float, deviation: float) -> np.ndarray:
-    """Speed allowed at each vertex of a polyline (0 at both ends), GRBL's junction deviation."""
+#: GRBL 1.1 plans this many blocks ahead (BLOCK_BUFFER_SIZE 16, one of them in execution)
+PLANNER_BLOCKS = 15
+
+
+def _plan(points: np.ndarray, nominal: np.ndarray, accel: float, deviation: float):
+    """GRBL's planner over a chain of straight moves from rest to rest.
+
+    ``points`` (n+1, 2), ``nominal`` (n,) the speed each move is asked for (mm/s). Returns the
+    speed at every vertex (n'+1,), the move lengths (n',) and nominal speeds (n',) with zero-length
+    moves dropped. A junction's speed is GRBL's junction-deviation limit, at most the slower of
+    its two moves; no block may be entered faster than it can stop within the planner's look-ahead
+    (GRBL assumes the last planned block ends at rest)."""
     d = np.diff(points, axis=0)
     length = np.linalg.norm(d, axis=1)
     keep = length > 1e-9
-    d, length = d[keep], length[keep]
+    d, length, nominal = d[keep], length[keep], np.asarray(nominal, dtype=float)[keep]
     n = len(length)
     v = np.zeros(n + 1)
     if n == 0:
-        return v, length
+        return v, length, nominal
     u = d / length[:, None]
     cos_theta = np.clip(-(u[:-1] * u[1:]).sum(axis=1), -1.0, 1.0)   # 1: reversal, -1: straight on
     sin_half = np.sqrt(np.maximum(0.5 * (1.0 - cos_theta), 0.0))
     with np.errstate(divide="ignore", invalid="ignore"):
         vj = np.sqrt(accel * deviation * sin_half / (1.0 - sin_half))
-    vj = np.where(sin_half > 1 - 1e-9, feed, vj)                 # straight on: no limit
-    v[1:-1] = np.minimum(np.nan_to_num(vj, nan=0.0), feed)
-    # forward (accelerate) and backward (decelerate) passes
-    for i in range(n):
+    vj = np.where(sin_half > 1 - 1e-9, np.inf, np.nan_to_num(vj, nan=0.0))
+    v[1:-1] = np.minimum(vj, np.minimum(nominal[:-1], nominal[1:]))
+    # look-ahead: from each vertex at most PLANNER_BLOCKS moves are planned, the last one to rest
+    csum = np.concatenate([[0.0], np.cumsum(length)])
+    ahead = csum[np.minimum(np.arange(n + 1) + PLANNER_BLOCKS, n)] - csum
+    v = np.minimum(v, np.sqrt(2 * accel * ahead))
+    for i in range(n):                       # forward: what acceleration allows
         v[i + 1] = min(v[i + 1], np.sqrt(v[i] ** 2 + 2 * accel * length[i]))
-    for i in range(n - 1, -1, -1):
+    for i in range(n - 1, -1, -1):           # backward: what deceleration allows
         v[i] = min(v[i], np.sqrt(v[i + 1] ** 2 + 2 * accel * length[i]))
-    return v, length
+    return v, length, nominal
 
 
-def _trapezoid_time(length: np.ndarray, v0: np.ndarray, v1: np.ndarray, vmax: float, accel: float) -> float:
+def _trapezoid_time(length: np.ndarray, v0: np.ndarray, v1: np.ndarray, vmax, accel: float) -> float:
+    vmax = np.broadcast_to(np.asarray(vmax, dtype=float), np.shape(length))
     peak = np.sqrt((2 * accel * length + v0 ** 2 + v1 ** 2) / 2)
     cruise = peak > vmax
     t_tri = (2 * peak - v0 - v1) / accel
@@ -99,33 +113,44 @@ def _trapezoid_time(length: np.ndarray, v0: np.ndarray, v1: np.ndarray, vmax: fl
     return float(np.where(cruise, t_trap, t_tri).sum())
 
 
+def plan_time(points: np.ndarray, nominal: np.ndarray, accel: float, deviation: float) -> float:
+    """Seconds to run a chain of moves from rest to rest (trapezoidal profiles, GRBL's planner)."""
+    v, length, nominal = _plan(np.asarray(points, dtype=float), nominal, accel, deviation)
+    return _trapezoid_time(length, v[:-1], v[1:], nominal, accel) if len(length) else 0.0
+
+
 def polyline_time(points: np.ndarray, feed: float, accel: float, deviation: float) -> float:
-    """Seconds to run one polyline from rest to rest (trapezoidal moves, junction deviation)."""
-    v, length = _junction_speeds(points, feed, accel, deviation)
-    return _trapezoid_time(length, v[:-1], v[1:], feed, accel) if len(length) else 0.0
+    """One polyline at ``feed`` from rest to rest."""
+    points = np.asarray(points, dtype=float)
+    return plan_time(points, np.full(len(points) - 1, float(feed)), accel, deviation)
 
 
-def _travel_moves(paths: list[ToolPath]) -> list[float]:
-    """Lengths of the G0 moves: origin -> each path start (each pass), ... -> back to the origin."""
-    pos, moves = np.zeros(2), []
+def program_moves(paths: list[ToolPath], travel_speed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The whole job as one chain: vertices (n+1, 2) from the origin back to it, each move's
+    nominal speed (n,) and whether it cuts (n,): G0 travel to each path (each pass), its G1 cuts."""
+    pts, speed, cuts = [np.zeros((1, 2))], [], []
     for p in paths:
         for _ in range(p.passes):
-            moves.append(float(np.linalg.norm(p.points[0] - pos)))
-            pos = p.points[-1]
-    moves.append(float(np.linalg.norm(pos)))
-    return moves
+            pts.append(p.points)
+            speed += [travel_speed] + [p.feed] * (len(p.points) - 1)
+            cuts += [False] + [True] * (len(p.points) - 1)
+    pts.append(np.zeros((1, 2)))
+    speed.append(travel_speed)
+    cuts.append(False)
+    return np.vstack(pts), np.array(speed, dtype=float), np.array(cuts, dtype=bool)
 
 
 def motion_time(paths: list[ToolPath], travel_speed: float, accel: float, deviation: float) -> float:
-    cut = sum(p.passes * polyline_time(p.points, p.feed, accel, deviation) for p in paths)
-    travel = _trapezoid_time(np.array(_travel_moves(paths)), 0.0, 0.0, travel_speed, accel)
-    return cut + travel
+    """Seconds for the whole job as GRBL plans it: one chain of G0 and G1 moves, at rest only at
+    the start and the end, corners and feed changes slowed as the planner slows them."""
+    points, speed, _ = program_moves(paths, travel_speed)
+    return plan_time(points, speed, accel, deviation)
 
 
 def constant_speed_time(paths: list[ToolPath], travel_speed: float) -> float:
-    """Every move at full speed from its first millimetre: a lower bound of the real time."""
-    cut = sum(p.passes * float(np.linalg.norm(np.diff(p.points, axis=0), axis=1).sum()) / p.feed for p in paths)
-    return cut + sum(_travel_moves(paths)) / travel_speed
+    """Every move at its full speed from its first millimetre: a lower bound of the real time."""
+    points, speed, _ = program_moves(paths, travel_speed)
+    return float((np.linalg.norm(np.diff(points, axis=0), axis=1) / speed).sum())
 
 
 def path_length(points: np.ndarray) -> float:

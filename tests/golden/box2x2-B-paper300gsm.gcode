@@ -7,7 +7,7 @@
 ;   $30=1000 spindle max = the S value of full power in this file
 ;   $110>=12000 $111>=12000 X/Y max rate, mm/min (fastest feed or travel here; lower and GRBL runs the job slower without a message)
 ;   $120/$121 = 1000 mm/s^2 X/Y acceleration and $11 = 0.01 mm junction deviation are what the time estimate assumes
-; estimated time 58.7 s with acceleration (trapezoidal moves); lower bound 22.5 s at constant speed
+; estimated time 51.9 s with acceleration (trapezoidal moves); lower bound 22.5 s at constant speed
 G21
 G90
 G17
