@@ -17,8 +17,9 @@ import enum
 import functools
 from dataclasses import dataclass
 
-#: LightBurn's layer palette, index -> RGB (LightBurn documentation, "Color Palette", RGB and hex
-#: codes); 30 and 31 are the tool layers T1 and T2, never output
+#: LightBurn's layer palette, index -> RGB (LightBurn 2.0 documentation, Reference > UI > Color
+#: Palette, "RGB and hex codes", as transcribed in boxes.py's LightBurnColor table); 30 and 31 are
+#: the tool layers T1 and T2, never output
 LIGHTBURN_PALETTE: dict[int, tuple[int, int, int]] = {
     0: (0x00, 0x00, 0x00), 1: (0x00, 0x00, 0xFF), 2: (0xFF, 0x00, 0x00), 3: (0x00, 0xE0, 0x00),
     4: (0xD0, 0xD0, 0x00), 5: (0xFF, 0x80, 0x00), 6: (0x00, 0xE0, 0xE0), 7: (0xFF, 0x00, 0xFF),
