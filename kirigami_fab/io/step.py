@@ -10,11 +10,17 @@ kernel cadquery ships: ``pip install kirigami_fab[step]``) builds TopoDS solids,
 what the fused solid and the read-back checks (:func:`read_step`, :func:`solid_report`) use.
 This is the only module that touches OpenCascade, and only inside functions, so importing it,
 or anything of the 2D export, stays fast and works without cadquery.
+
+Both writers put every number on a fixed grid (:data:`LENGTH_DECIMALS`, :data:`DIRECTION_DECIMALS`),
+so with ``reproducible=True`` (fixed time stamp, empty author) the bytes do not depend on the
+machine's numpy, BLAS or OpenCascade build.
 """
 from __future__ import annotations
 
 import os
+import re
 import time
+from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -25,6 +31,12 @@ from .atomic import atomic_path
 
 FILES = {"folded": "folded.step", "flat": "flat.step", "fused": "fused.step"}
 _TIMESTAMP = "2000-01-01T00:00:00"
+# Every number written lies on a fixed decimal grid, so the last-ulp differences of the
+# arithmetic before it (numpy/BLAS builds, OpenCascade's own) do not reach the file and
+# reproducible output is the same bytes on every machine. Lengths to 1e-9 mm; unit vectors to
+# 1e-12, so a direction moves a point 1e-9 mm at 1 m, far inside the 1e-7 mm model tolerance.
+LENGTH_DECIMALS = 9
+DIRECTION_DECIMALS = 12
 
 # hexahedron of a plate (see thicken.Plates): 12 edges, 6 faces as loops of (edge, forward)
 _EDGES = ((0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7))
@@ -43,6 +55,21 @@ def _loop_edges(loops):
 
 
 _FACE_EDGES = {1: _loop_edges(_LOOPS_POS), -1: _loop_edges(tuple(loop[::-1] for loop in _LOOPS_POS))}
+
+
+def _on_grid(x, decimals: int) -> np.ndarray:
+    """``x`` rounded to ``decimals`` decimal places, with -0.0 made 0.0."""
+    return np.round(np.asarray(x, dtype=np.float64), decimals) + 0.0
+
+
+def _unit_on_grid(x, axis: int = -1) -> np.ndarray:
+    return _on_grid(x / np.linalg.norm(x, axis=axis, keepdims=True), DIRECTION_DECIMALS)
+
+
+def plates_on_grid(plates):
+    """``plates`` with corners on the length grid and plane normals on the direction grid."""
+    return replace(plates, vertices=_on_grid(plates.vertices, LENGTH_DECIMALS),
+                   normals=_on_grid(plates.normals, DIRECTION_DECIMALS))
 
 
 def _occ():
@@ -72,6 +99,7 @@ def plate_solids(plates, tolerance: float = 1e-7) -> list:
     gp, Geom, TopoDS, TopAbs = occ.gp, occ.Geom, occ.TopoDS, occ.TopAbs
     builder = occ.BRep.BRep_Builder()
     forward, reversed_ = TopAbs.TopAbs_FORWARD, TopAbs.TopAbs_REVERSED
+    plates = plates_on_grid(plates)
     v = np.asarray(plates.vertices)
     a = v[:, [e[0] for e in _EDGES]]
     d = v[:, [e[1] for e in _EDGES]] - a
@@ -145,8 +173,7 @@ def _generic_solid(occ, builder, points, loops, tolerance):
             builder.Add(wire, edges[key] if s < e else edges[key].Reversed())
         wire.Closed(True)
         p = points[loop]
-        normal = np.cross(p - p.mean(axis=0), np.roll(p, -1, axis=0) - p.mean(axis=0)).sum(axis=0)
-        normal /= np.linalg.norm(normal)
+        normal = _unit_on_grid(np.cross(p - p.mean(axis=0), np.roll(p, -1, axis=0) - p.mean(axis=0)).sum(axis=0))
         face = TopoDS.TopoDS_Face()
         builder.MakeFace(face, Geom.Geom_Plane(gp.gp_Pnt(*p[0].tolist()), gp.gp_Dir(*normal.tolist())), tolerance)
         builder.Add(face, wire)
@@ -222,10 +249,41 @@ def write_step_file(path, solids, names=None, *, product: str = "kirigami", repr
         header.SetTimeStamp(text(_TIMESTAMP))
         header.SetAuthorValue(1, text(""))
         header.SetOrganizationValue(1, text(""))
+        header.SetPreprocessorVersion(text("Open CASCADE STEP processor"))    # no version number
     with atomic_path(path) as tmp:
         if writer.Write(str(tmp)) != occ.IFSelect.IFSelect_RetDone:
             raise ExportError(f"{path}: cannot write the STEP file")
+        data = tmp.read_bytes().decode("latin-1")
+        tmp.write_bytes(reals_on_grid(data).encode("latin-1"))
     return path
+
+
+# a quoted string, the start of an entity instance (with its type name, none for a complex one),
+# or a REAL (digits, a point, an optional exponent; never part of an #id or a name)
+_STEP_TOKEN = re.compile(r"'(?:[^']|'')*'|#\d+\s*=\s*([A-Z_][A-Z0-9_]*)?|(?<![#\w.])[+-]?\d+\.\d*(?:E[+-]?\d+)?")
+
+
+def reals_on_grid(text: str) -> str:
+    """STEP text with every REAL of its DATA section rounded to the grid (the components of a
+    DIRECTION to the direction grid, every other REAL to the length grid), as OpenCascade
+    computes some values itself (plane axes, normalised directions) in build-dependent ulps."""
+    start = text.find("\nDATA;")
+    if start < 0:
+        return text
+    entity = ""
+
+    def token(match):
+        nonlocal entity
+        value = match.group(0)
+        if value[0] == "'":
+            return value
+        if value[0] == "#":
+            entity = match.group(1) or ""
+            return value
+        decimals = DIRECTION_DECIMALS if entity == "DIRECTION" else LENGTH_DECIMALS
+        return _real(round(float(value), decimals) + 0.0)
+
+    return text[:start] + _STEP_TOKEN.sub(token, text[start:])
 
 
 # ------------------------------------------------------------------------------------------------
@@ -303,15 +361,13 @@ def _hex_strings(plates, index: np.ndarray):
     """Pre-formatted corners, edge directions and planes of the regular (uncollapsed) plates."""
     v = np.asarray(plates.vertices)[index]
     keys = np.array(_HEX_KEYS)
-    d = v[:, keys[:, 1]] - v[:, keys[:, 0]]
-    d /= np.linalg.norm(d, axis=2, keepdims=True)
+    d = _unit_on_grid(v[:, keys[:, 1]] - v[:, keys[:, 0]])
     loops = [list(loop) if plates.sign > 0 else list(loop[::-1]) for loop in _LOOPS_POS]
     normal = np.asarray(plates.normals)[index]                   # rows 0..5 match _LOOPS_POS
     first = np.array([loop[0] for loop in loops])
     second = np.array([loop[1] for loop in loops])
     edge = v[:, second] - v[:, first]
-    ref = edge - np.einsum("pfj,pfj->pf", edge, normal)[..., None] * normal
-    ref /= np.linalg.norm(ref, axis=2, keepdims=True)
+    ref = _unit_on_grid(edge - np.einsum("pfj,pfj->pf", edge, normal)[..., None] * normal)
     return loops, _triples(v), _triples(d), _triples(normal), _triples(ref)
 
 
@@ -319,12 +375,10 @@ def _generic_strings(plates, i):
     points, loops, rows = plates.faces_of(i)
     keys = sorted({(min(a, b), max(a, b)) for loop in loops for a, b in zip(loop, loop[1:] + loop[:1])})
     k = np.array(keys)
-    d = points[k[:, 1]] - points[k[:, 0]]
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    d = _unit_on_grid(points[k[:, 1]] - points[k[:, 0]])
     normal = np.asarray(plates.normals)[i, rows]
     edge = np.array([points[loop[1]] - points[loop[0]] for loop in loops])
-    ref = edge - np.einsum("fj,fj->f", edge, normal)[:, None] * normal
-    ref /= np.linalg.norm(ref, axis=1, keepdims=True)
+    ref = _unit_on_grid(edge - np.einsum("fj,fj->f", edge, normal)[:, None] * normal)
     return (_triples(points), loops, dict(zip(keys, _triples(d))), list(zip(_triples(normal), _triples(ref))))
 
 
@@ -336,6 +390,7 @@ def write_plates_step(path, plates, *, product: str = "kirigami", reproducible: 
     planes, one LINE per edge), about ten times faster for large designs.
     """
     path = Path(path)
+    plates = plates_on_grid(plates)
     stamp = _TIMESTAMP if reproducible else time.strftime("%Y-%m-%dT%H:%M:%S")
     head = (
         "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION(('kirigami_fab thick plates'),'2;1');\n"
