@@ -218,7 +218,7 @@ class KirigamiFeature:
         with tempfile.TemporaryDirectory(prefix="kirigami-") as tmp:
             folder = os.path.join(tmp, "solved")
             os.mkdir(folder)
-            write_solved(result, folder, preview=False)
+            write_solved(result, folder, preview=False, report=False)
             archive = os.path.join(tmp, "solved.zip")
             with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as z:
                 for name in sorted(os.listdir(folder)):

@@ -172,6 +172,18 @@ class FoldPath:
             d[level] = np.einsum("fij,fj->fi", rot[p], step_d[level]) + d[p]
         return rot, d
 
+    @property
+    def spanning_tree(self) -> tuple[np.ndarray, list[np.ndarray]]:
+        """(parent (F,) int, -1 at a root; levels: face index arrays by depth, roots first)."""
+        return self._tree
+
+    @cached_property
+    def screws(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each face's motion relative to its tree parent as screw parameters (rotvec, centre,
+        advance), each (F, 3) (:func:`screw_axes`); composing them root first gives the path."""
+        rel_rot, rel_d = self._relative_motion
+        return tuple(frozen_array(a) for a in screw_axes(rel_rot, rel_d))
+
     @cached_property
     def fit_residual(self) -> np.ndarray:
         """(F,) RMS distance of a face's corners from its rigidly moved flat corners at t = 1."""
@@ -224,6 +236,22 @@ def screw_fraction(rot: np.ndarray, shift: np.ndarray, t: float) -> tuple[np.nda
     it, so a pure rotation about a line (a fold) keeps that line fixed for every t; t = 1
     gives the motion itself.
     """
+    rotvec, centre, advance = screw_axes(rot, shift)
+    partial = rotation_exp(t * rotvec)
+    # x -> R_t (x - c) + c + t * advance
+    moved = centre - np.einsum("nij,nj->ni", partial, centre) + advance * t
+    if t == 1.0:             # exactly the motion itself at the end (no round-off of log/exp)
+        return np.array(rot, dtype=np.float64), np.array(shift, dtype=np.float64)
+    return partial, moved
+
+
+def screw_axes(rot: np.ndarray, shift: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Screw parameters of rigid motions x -> R x + d, batched: (rotvec, centre, advance), each (n, 3).
+
+    The fraction t of a motion (:func:`screw_fraction`) is x -> R(t rotvec) (x - centre) + centre
+    + t advance: ``centre`` is a point on the screw axis and ``advance`` the slide along it (for a
+    motion with (almost) no rotation: centre 0 and advance the whole shift).
+    """
     rotvec = rotation_log(rot)
     theta = np.linalg.norm(rotvec, axis=-1)
     turning = theta > 1e-6
@@ -234,10 +262,5 @@ def screw_fraction(rot: np.ndarray, shift: np.ndarray, t: float) -> tuple[np.nda
     cot = np.where(turning, 1.0 / np.tan(np.where(turning, theta, 1.0) / 2), 0.0)
     centre = 0.5 * (perp + cot[:, None] * np.cross(axis, perp))
     centre[~turning] = 0.0   # (almost) no rotation: turn about the origin, then translate
-    partial = rotation_exp(t * rotvec)
-    # x -> R_t (x - c) + c + t * slide
-    moved = centre - np.einsum("nij,nj->ni", partial, centre)
-    moved += np.where(turning[:, None], slide, shift) * t
-    if t == 1.0:             # exactly the motion itself at the end (no round-off of log/exp)
-        return np.array(rot, dtype=np.float64), np.array(shift, dtype=np.float64)
-    return partial, moved
+    advance = np.where(turning[:, None], slide, shift)
+    return rotvec, centre, advance

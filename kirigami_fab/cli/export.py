@@ -4,7 +4,7 @@
                         [--formats dxf,svg,lbrn2,gcode]
 
 With no design it exports the built-in default design (kirigami_fab.mesh.surfaces.DEFAULT_SURFACE)
-solved with default settings. Writes OUT/sheet-NN.<ext>, OUT/manifest.json and OUT/sheets.png,
+solved with default settings. Writes OUT/sheet-NN.<ext>, OUT/manifest.json, OUT/sheets.png and OUT/report.html,
 all or nothing.
 """
 from __future__ import annotations
@@ -32,6 +32,7 @@ def add_parser(subparsers):
     p.add_argument("--bed", metavar="WxH", help="bed size in mm, overriding the preset (e.g. 300x200)")
     p.add_argument("--reproducible", action="store_true", help="byte-identical output for identical input (no dates)")
     p.add_argument("--no-preview", action="store_true", help="do not write sheets.png")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html")
     p.add_argument("--force", action="store_true", help="export even if the solve did not converge")
     p.add_argument("--list-materials", action="store_true", help="list the built-in material presets and exit")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress display")
@@ -118,7 +119,7 @@ def run(args) -> int:
         failed = ", ".join(result.failed) or "unknown"
         raise CliError(f"the design did not converge ({failed}); fix it or pass --force to export anyway")
     manifest = export_sheets(result, material, args.out, formats=formats, reproducible=args.reproducible,
-                             progress=progress, preview=not args.no_preview)
+                             progress=progress, preview=not args.no_preview, report=not args.no_report)
     if not quiet:
         print(file=sys.stderr)
     n = len(manifest["sheets"])

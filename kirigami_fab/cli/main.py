@@ -17,6 +17,7 @@ COMMANDS = {
     "solve": "solve",
     "export": "export",
     "base": "base",
+    "report": "report",
 }
 
 

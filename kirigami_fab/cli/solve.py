@@ -74,6 +74,7 @@ def add_parser(subparsers) -> None:
     add_design_arguments(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--no-preview", action="store_true", help="skip preview.png")
+    p.add_argument("--no-report", action="store_true", help="skip report.html (the page to open in a browser)")
     p.set_defaults(run=run)
 
 
@@ -144,7 +145,7 @@ def run(args) -> int:
     from ..io.solved import write_solved
 
     result = solve_from_args(args)
-    write_solved(result, args.out, preview=not args.no_preview)
+    write_solved(result, args.out, preview=not args.no_preview, report=not args.no_report)
     print(result.summary())
     if not result.converged:
         print(f"kirigami-fab: the result did not converge ({'; '.join(result.failed)}); outputs written to {args.out}"

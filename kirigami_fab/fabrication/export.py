@@ -134,13 +134,14 @@ def _commit(stage: Path, out: Path, names: list[str]) -> None:
 
 
 def export_sheets(result, material, out_dir, formats=("dxf", "svg", "lbrn2", "gcode"), reproducible: bool = False,
-                  progress=None, *, preview: bool = True, step_options: dict | None = None) -> dict:
+                  progress=None, *, preview: bool = True, step_options: dict | None = None, report: bool = True) -> dict:
     """Write ``out_dir/sheet-NN.<ext>`` for every format, ``manifest.json`` and ``sheets.png``.
 
     ``material`` is a :class:`Material` or a preset name / path. Returns the manifest dict.
     ``progress(stage: str, fraction: float)`` is called as work proceeds. Formats: see
     :data:`kirigami_fab.io.registry.WRITERS`; ``"step"`` calls ``kirigami_fab.io.step.write_step``
-    (imported only then). Raises ExportError / MaterialError; on error nothing is written.
+    (imported only then). ``report``: also ``report.html`` (:mod:`kirigami_fab.io.report_html`)
+    with these sheets. Raises ExportError / MaterialError; on error nothing is written.
     """
     from ..io.registry import WRITERS
 
@@ -178,6 +179,11 @@ def export_sheets(result, material, out_dir, formats=("dxf", "svg", "lbrn2", "gc
         if preview:
             render_preview(layout, stage / PREVIEW)
             names.append(PREVIEW)
+        if report:
+            from ..io.report_html import REPORT_HTML, render_report_html
+            (stage / REPORT_HTML).write_text(render_report_html(result, layout=layout, manifest=manifest),
+                                             encoding="utf-8", newline="\n")
+            names.append(REPORT_HTML)
         names.append(MANIFEST)
         manifest["files"] = sorted(names)
         (stage / MANIFEST).write_text(json.dumps(manifest, indent=1, sort_keys=False) + "\n", encoding="utf-8")

@@ -43,8 +43,9 @@ def _kind_fields(result: KirigamiResult) -> dict:
     return {} if curvature is None else {"gauss_curvature": curvature}
 
 
-def write_solved(result: KirigamiResult, out_dir, *, preview: bool = True) -> list[Path]:
-    """Write the solve outputs into ``out_dir`` (created), each file atomically."""
+def write_solved(result: KirigamiResult, out_dir, *, preview: bool = True, report: bool = True) -> list[Path]:
+    """Write the solve outputs into ``out_dir`` (created), each file atomically (``report``:
+    also report.html, :mod:`kirigami_fab.io.report_html`)."""
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -73,6 +74,10 @@ def write_solved(result: KirigamiResult, out_dir, *, preview: bool = True) -> li
 
             save_curvature_preview(result, out / "curvature.png")
             written.append(out / "curvature.png")
+    if report:
+        from .report_html import REPORT_HTML, write_report_html
+
+        written.append(write_report_html(out / REPORT_HTML, result))
     return written
 
 

@@ -31,7 +31,8 @@ def test_export_default_design_writes_every_file(tmp_path, fake_solve, capsys):
     from kirigami_fab.mesh.surfaces import DEFAULT_SURFACE
     assert fake_solve and fake_solve[0][0].name.startswith(DEFAULT_SURFACE.split(":")[0])
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["manifest.json", "sheet-01.dxf", "sheet-01.gcode", "sheet-01.lbrn2", "sheet-01.svg", "sheets.png"]
+    assert names == ["manifest.json", "report.html", "sheet-01.dxf", "sheet-01.gcode", "sheet-01.lbrn2", "sheet-01.svg",
+                     "sheets.png"]
     m = json.loads((out / "manifest.json").read_text())
     assert m["material"]["name"] == "paper300gsm" and m["files"] == names
     assert m["total_cut_length_mm"] > m["through_cut_length_mm"] > 0 and m["estimated_job_seconds"] > 0
@@ -57,7 +58,7 @@ def test_split_across_sheets_and_stale_files_removed(tmp_path, fake_solve):
     assert len(m["sheets"]) >= 2 and len(m["parts"]) >= 2
     assert any(v["kind"] == "joint" for v in m["labels"].values())
     assert main(["export", "--material", "paper300gsm", "--out", str(out), "--formats", "svg"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "sheet-01.svg", "sheets.png"]
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "report.html", "sheet-01.svg", "sheets.png"]
 
 
 def test_solved_folder_source(tmp_path):
@@ -65,7 +66,7 @@ def test_solved_folder_source(tmp_path):
     write_solved(flat_box_kirigami(2, 2, kind="CB"), tmp_path / "solved", preview=False)
     assert main(["export", str(tmp_path / "solved"), "--material", "cardboard1", "--out", str(tmp_path / "o"),
                  "--formats", "dxf", "--no-preview"]) == 0
-    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["manifest.json", "sheet-01.dxf"]
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["manifest.json", "report.html", "sheet-01.dxf"]
 
 
 @pytest.mark.parametrize("args,needle", [

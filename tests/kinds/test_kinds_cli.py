@@ -16,7 +16,8 @@ def test_every_kind_from_the_cli(tmp_path, capsys, kind, extra):
     code = main(["solve", "--surface", surface, "--type", kind.lower(), "--out", str(out), "--quiet",
                  "--no-preview", *extra])
     assert code == 0, capsys.readouterr()
-    assert sorted(p.name for p in out.iterdir()) == ["B.obj", "Bbar.obj", "M.obj", "Mbar.obj", "report.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["B.obj", "Bbar.obj", "M.obj", "Mbar.obj", "report.html",
+                                                           "report.json"]
     report = json.loads((out / "report.json").read_text())
     assert report["type"] == kind and report["converged"]
     assert report["metrics"]["colliding_pairs"] == 0
