@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Set up kirigami_fab in ./.venv (idempotent). With --freecad also install Debian's FreeCAD
-# and Xvfb for the workbench tests (needs root / apt-get).
+# and Xvfb for the workbench tests and Chromium for the report.html tests (needs root / apt-get).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 want_freecad=0
@@ -11,11 +11,12 @@ for arg in "$@"; do
   esac
 done
 
-if [ "$want_freecad" = 1 ] && ! command -v freecadcmd >/dev/null 2>&1; then
-  echo "== installing FreeCAD (Debian) and Xvfb"
+if [ "$want_freecad" = 1 ] && ! { command -v freecadcmd && command -v chromium; } >/dev/null 2>&1; then
+  # chromium: the report.html tests render the page headless (WebGL in software, SwiftShader)
+  echo "== installing FreeCAD (Debian), Xvfb and Chromium"
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
-  apt-get install -y -qq --no-install-recommends freecad-python3 xvfb xauth >/dev/null
+  apt-get install -y -qq --no-install-recommends freecad-python3 xvfb xauth chromium >/dev/null
 fi
 
 PY=${PYTHON:-python3}

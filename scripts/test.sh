@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The test command of the README: sets up (including FreeCAD) and runs every test.
+# The test command of the README: sets up (including FreeCAD and Chromium) and runs every test.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh --freecad

@@ -166,9 +166,10 @@ function fillTables() {
     ["overlapping pairs (M-bar)", m.overlapping_pairs, "metrics.overlapping_pairs"],
     ["colliding pairs (M)", m.colliding_pairs, "metrics.colliding_pairs"],
     ["collision depth max", m.collision_depth_max, "metrics.collision_depth_max"],
-    ["box height min / max", `${fmt(m.box_height_min)} / ${fmt(m.box_height_max)}`, null],
+    ["box height min (/ mean edge)", m.box_height_min, "metrics.box_height_min"],
+    ["box height max (/ mean edge)", m.box_height_max, "metrics.box_height_max"],
   ];
-  for (const k of Object.keys(m)) if (!rows.some(r => r[2] === "metrics." + k) && !k.startsWith("box_height")) rows.push([k, m[k], "metrics." + k]);
+  for (const k of Object.keys(m)) if (!rows.some(r => r[2] === "metrics." + k)) rows.push([k, m[k], "metrics." + k]);
   const table = document.getElementById("metrics-table");
   for (const [label, value, key] of rows) {
     const td = el("td", key ? { "data-key": key, "data-value": JSON.stringify(value) } : {}, fmt(value));
@@ -398,7 +399,8 @@ function main() {
   const select = document.getElementById("field");
   for (const [name, f] of Object.entries(fields)) select.append(el("option", { value: name }, f.label.split(" (")[0]));
   select.append(el("option", { value: "kind" }, "face kind (top, side, flat)"));
-  const params = new URLSearchParams(location.hash.slice(1));
+  const params = new URLSearchParams(location.hash.slice(1));   // e.g. #t=0.5&field=isometry&view=3d
+  if (params.get("view") === "3d") body.classList.add("solo");   // the 3D view alone, filling the window
   if (params.get("field") && (fields[params.get("field")] || params.get("field") === "kind")) select.value = params.get("field");
   const t0 = params.has("t") ? Math.min(1, Math.max(0, Number(params.get("t")) || 0)) : 1;
   const drawn = init3D();
