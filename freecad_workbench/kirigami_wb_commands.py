@@ -6,6 +6,7 @@ KirigamiFab_ShowUnfolding the flat unfolding of the selected Kirigami (created o
 KirigamiFab_Fold          slider and animation from flat to folded
 KirigamiFab_ExportSheets  laser sheets (DXF, SVG, LightBurn, G-code) like `kirigami-fab export`
 KirigamiFab_ExportStep    thick plates as STEP (folded.step, flat.step)
+KirigamiFab_OpenReport    report.html of the selected kirigami, opened in the system browser
 """
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ import kirigami_wb_feature
 import kirigami_wb_locator
 
 COMMANDS = ("KirigamiFab_Create", "KirigamiFab_ShowUnfolding", "KirigamiFab_Fold",
-            "KirigamiFab_ExportSheets", "KirigamiFab_ExportStep")
+            "KirigamiFab_ExportSheets", "KirigamiFab_ExportStep", "KirigamiFab_OpenReport")
 
 
 def selected_kirigami():
@@ -139,5 +140,36 @@ class ExportStep(_Command):
         kirigami_wb_taskpanels.show(kirigami_wb_taskpanels.ExportStepTaskPanel(selected_kirigami()))
 
 
-for _name, _command in zip(COMMANDS, (CreateKirigami(), ShowUnfolding(), Fold(), ExportSheets(), ExportStep())):
+def open_in_browser(path: str) -> bool:
+    """Open a local file with the system's browser (Qt's QDesktopServices)."""
+    from PySide import QtCore, QtGui
+
+    return bool(QtGui.QDesktopServices.openUrl(QtCore.QUrl.fromLocalFile(path)))
+
+
+class OpenReport(_Command):
+    ICON, MENU = "OpenReport", "Open report"
+    TIP = ("Write report.html of the selected kirigami (3D fold slider, errors, faces at fault, sheets for its "
+           "material, assembly guide) and open it in the browser")
+
+    def IsActive(self):
+        return selected_kirigami() is not None
+
+    def Activated(self):
+        import kirigami_wb_export
+        from kirigami_fab.errors import KirigamiError
+
+        obj = selected_kirigami()
+        try:
+            path = kirigami_wb_export.write_report(obj)
+        except KirigamiError as exc:
+            FreeCAD.Console.PrintError(f"{obj.Label}: {exc}\n")
+            return
+        FreeCAD.Console.PrintMessage(f"{obj.Label}: report written to {path}\n")
+        if not open_in_browser(path):
+            FreeCAD.Console.PrintWarning(f"no browser could open {path}; open it by hand\n")
+
+
+for _name, _command in zip(COMMANDS, (CreateKirigami(), ShowUnfolding(), Fold(), ExportSheets(), ExportStep(),
+                                      OpenReport())):
     FreeCADGui.addCommand(_name, _command)

@@ -5,7 +5,11 @@
 * :func:`export_step`   -- thick plates of the material: folded.step and flat.step, through
   :func:`kirigami_fab.io.step.write_step`.
 
-Like the CLI, both refuse a kirigami that did not converge unless ``force`` is given.
+* :func:`write_report`  -- report.html (3D fold slider, metrics, faults, sheets, assembly guide),
+  through :func:`kirigami_fab.io.report_html.write_report_html`.
+
+Like the CLI, both exports refuse a kirigami that did not converge unless ``force`` is given; the
+report does not (it is where a failed design shows where it failed).
 """
 from __future__ import annotations
 
@@ -63,3 +67,40 @@ def export_step(obj, out_dir: str, material=None, *, fused: bool = False, reprod
     files = entry["files"]                      # {"folded": "folded.step", "flat": ...}
     names = files.values() if isinstance(files, dict) else files
     return [os.path.join(folder, str(name)) for name in names]
+
+
+def report_folder(obj) -> str:
+    """Default folder of an object's report: ``<document name>-<Label>-report`` beside the saved
+    document, in the temporary folder for an unsaved one."""
+    import tempfile
+
+    doc = obj.Document
+    parent = os.path.dirname(doc.FileName) if doc.FileName else tempfile.gettempdir()
+    return os.path.join(parent, f"{doc.Name}-{obj.Label}-report")
+
+
+def write_report(obj, out_dir: str | None = None, material=None, *, sheets: bool = True) -> str:
+    """Write report.html of a Kirigami object into ``out_dir`` (default :func:`report_folder`),
+    with its sheets laid out for ``material`` (default: the object's Material) unless
+    ``sheets`` is False or they cannot be laid out. Returns the page's path."""
+    import kirigami_wb_feature
+    from kirigami_fab.cli.report import sheets_for
+    from kirigami_fab.errors import KirigamiError
+    from kirigami_fab.fabrication import load_material
+    from kirigami_fab.io.report_html import REPORT_HTML, write_report_html
+
+    if not kirigami_wb_feature.is_kirigami(obj):
+        raise TypeError(f"{getattr(obj, 'Label', obj)!r} is not a Kirigami object")
+    result = obj.Proxy.result(obj)
+    layout = manifest = None
+    if sheets:
+        try:
+            layout, manifest = sheets_for(result, load_material(material or obj.Material))
+        except KirigamiError as exc:   # e.g. a design that did not converge cannot be laid out
+            import FreeCAD
+
+            FreeCAD.Console.PrintWarning(f"{obj.Label}: report without sheets ({exc})\n")
+    folder = _folder(out_dir or report_folder(obj))
+    path = os.path.join(folder, REPORT_HTML)
+    write_report_html(path, result, layout=layout, manifest=manifest, title=f"{obj.Label}: {result.kind} kirigami")
+    return path

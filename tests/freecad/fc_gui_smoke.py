@@ -253,6 +253,27 @@ def main():
             self.assertFalse(Gui.Control.activeDialog())
             self.assertTrue({"folded.step", "flat.step"} <= set(os.listdir(folder)))
 
+        def test_07b_open_report_writes_the_page_and_opens_it(self):
+            import kirigami_wb_commands
+
+            obj = self.kirigami()
+            obj.Material = "paper300gsm"
+            Gui.Selection.addSelection(obj)
+            opened = []
+            real = kirigami_wb_commands.open_in_browser
+            kirigami_wb_commands.open_in_browser = lambda path: opened.append(path) or True   # no browser in CI
+            try:
+                Gui.runCommand("KirigamiFab_OpenReport")
+                process_events()
+            finally:
+                kirigami_wb_commands.open_in_browser = real
+            self.assertEqual(len(opened), 1)
+            self.assertTrue(opened[0].endswith("report.html") and os.path.isfile(opened[0]), opened)
+            with open(opened[0], encoding="utf-8") as f:
+                page = f.read()
+            self.assertIn('id="report-data"', page)
+            self.assertIn("paper300gsm", page)
+
         def test_08_create_from_a_selected_mesh(self):
             import Mesh
             from kirigami_fab.io.obj import write_obj

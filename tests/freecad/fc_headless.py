@@ -100,7 +100,8 @@ def main():
         def test_every_icon_exists(self):
             import kirigami_wb_locator
 
-            for name in ("KirigamiWorkbench", "Kirigami", "Unfolding", "Create", "Fold", "ExportSheets", "ExportStep"):
+            for name in ("KirigamiWorkbench", "Kirigami", "Unfolding", "Create", "Fold", "ExportSheets", "ExportStep",
+                         "OpenReport"):
                 self.assertTrue(os.path.isfile(kirigami_wb_locator.icon(name)), name)
 
     class TestKirigamiObject(Base):
@@ -380,6 +381,25 @@ def main():
                 if name.endswith((".svg", ".dxf", ".json")):
                     with open(os.path.join(out, name), "rb") as a, open(os.path.join(cli, name), "rb") as b:
                         self.assertEqual(a.read(), b.read(), name)
+
+        def test_report_holds_the_objects_result_and_sheets(self):
+            import json
+
+            import kirigami_wb_export
+            from kirigami_fab.io.report_html import decode_array, read_report_data
+
+            obj = self.kirigami(Material="paper300gsm")
+            result = obj.Proxy.result(obj)
+            path = kirigami_wb_export.write_report(obj, os.path.join(OUT, "report-wb"))
+            self.assertEqual(os.path.basename(path), "report.html")
+            with open(path, encoding="utf-8") as f:
+                data = read_report_data(f.read())
+            self.assertEqual(data["report"]["metrics"], json.loads(json.dumps(result.metrics.as_dict())))
+            self.assertEqual(data["report"]["converged"], bool(result.converged))
+            np.testing.assert_array_equal(decode_array(data["mesh"]["folded"], "f8", 3), result.M)
+            self.assertEqual(data["sheets"]["material"]["name"], "paper300gsm")
+            self.assertTrue(data["sheets"]["bill"])
+            self.assertEqual(obj.Proxy.solve_count, 1)      # the report reuses the object's solve
 
         def test_export_step_writes_one_solid_per_face(self):
             import kirigami_wb_export
