@@ -284,6 +284,14 @@ def sheets_section(result: KirigamiResult, layout, manifest: dict, faults: dict[
 
 
 # ---- the page -----------------------------------------------------------------------------------
+def _field_label(name: str, result: KirigamiResult, reference) -> str:
+    if name != "reference" or reference is not None:
+        return FIELDS[name][0]
+    source = str(getattr(result.base, "source", "") or "")
+    name = Path(source).name if source and not source.startswith("<") else "as given to the solver"
+    return f"distance to the base mesh ({name}) / its bbox diagonal"
+
+
 def _probe_vertices(n: int) -> list[int]:
     return sorted({0, n // 3, n // 2, (2 * n) // 3, n - 1})
 
@@ -319,8 +327,8 @@ def report_data(result: KirigamiResult, *, layout=None, manifest: dict | None = 
                  "probe_t": PROBE_T, "probe_vertices": _probe_vertices(topo.n_vertices)},
         "edges": {"mountain": _b64(edges[folds.mountain], "u4"), "valley": _b64(edges[~folds.mountain], "u4"),
                   "cut": _b64(cut, "u4")},
-        "fields": {name: {"label": FIELDS[name][0], "scale": FIELDS[name][1], "values": _b64(values, "f4"),
-                          "min": float(values.min()), "max": float(values.max())}
+        "fields": {name: {"label": _field_label(name, result, reference), "scale": FIELDS[name][1],
+                          "values": _b64(values, "f4"), "min": float(values.min()), "max": float(values.max())}
                    for name, values in fields.items()},
         "faults": {name: {"label": FAULTS[name], "faces": [int(f) for f in faces]} for name, faces in faults.items()},
         "assembly": {"steps": guide["steps"], "step_of_face": _b64(guide["step_of_face"], "u2"),

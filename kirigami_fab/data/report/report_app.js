@@ -314,7 +314,9 @@ function init3D() {
   try {
     renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
   } catch (err) {
-    document.getElementById("viewer-message").textContent = "This browser cannot draw WebGL, so the 3D view is off. The tables below are complete.";
+    document.getElementById("viewer-message").textContent = "This browser cannot draw WebGL, so the 3D view is off. " +
+      "The tables below are complete. (" + String(err && err.message || err) + ")";
+    body.dataset.webglError = String(err && err.message || err);
     return false;
   }
   document.getElementById("viewer-message").remove();
