@@ -232,8 +232,15 @@ def _path_d(items, height: float) -> str:
     return "".join(parts)
 
 
-def sheets_section(result: KirigamiResult, layout, manifest: dict, faults: dict[str, np.ndarray]) -> dict:
-    """Inline SVG of every sheet (mm, true proportions, one group per layer, faults overlaid) and tables."""
+def _faces_d(P: np.ndarray, faces: np.ndarray, transform: np.ndarray, height: float) -> str:
+    q = P[faces] @ transform[:, :2].T + transform[:, 2]
+    return "".join("M" + " ".join(f"{x:.2f},{height - y:.2f}" for x, y in poly) + "Z" for poly in q)
+
+
+def sheets_section(result: KirigamiResult, layout, manifest: dict, faults: dict[str, np.ndarray],
+                   step_of_face: np.ndarray | None = None) -> dict:
+    """Inline SVG of every sheet (mm, true proportions, one group per layer, faults overlaid, the
+    faces of each assembly step as a hidden path the page shows when the step is picked) and tables."""
     from ..fabrication.operations import CUT_ORDER, hex_colour
 
     faulty = np.unique(np.concatenate([f for f in faults.values()])) if faults else np.zeros(0, dtype=np.int64)
@@ -253,14 +260,19 @@ def sheets_section(result: KirigamiResult, layout, manifest: dict, faults: dict[
             layer = op.style.layer
             groups.append(f'<path class="layer layer-{layer}" data-layer="{layer}" stroke="{hex_colour(op)}" '
                           f'd="{_path_d(items, H)}"/>')
+        on_sheet = [k for k, pl in enumerate(layout.placements) if pl.sheet == sheet.index]
+        if step_of_face is not None:
+            for step in np.unique(step_of_face):
+                d = "".join(_faces_d(P, result.faces[np.asarray(layout.parts[k].faces)[
+                    step_of_face[layout.parts[k].faces] == step]], np.asarray(layout.placements[k].transform), H)
+                    for k in on_sheet)
+                if d:
+                    groups.insert(1, f'<path class="step" data-step="{int(step)}" d="{d}"/>')
         polys = []
-        for f in faulty:
-            k = part_of_face.get(int(f))
-            if k is None or layout.placements[k].sheet != sheet.index:
-                continue
-            A = np.asarray(layout.placements[k].transform)
-            q = P[result.faces[f]] @ A[:, :2].T + A[:, 2]
-            polys.append("M" + " ".join(f"{x:.2f},{H - y:.2f}" for x, y in q) + "Z")
+        for k in on_sheet:
+            mine = [f for f in faulty if part_of_face.get(int(f)) == k]
+            if mine:
+                polys.append(_faces_d(P, result.faces[mine], np.asarray(layout.placements[k].transform), H))
         if polys:
             groups.append(f'<path class="layer layer-FAULTS" data-layer="FAULTS" d="{"".join(polys)}"/>')
         svgs.append({"index": sheet.index, "width": W, "height": H, "parts": sheet.part_names,
@@ -333,7 +345,8 @@ def report_data(result: KirigamiResult, *, layout=None, manifest: dict | None = 
         "faults": {name: {"label": FAULTS[name], "faces": [int(f) for f in faces]} for name, faces in faults.items()},
         "assembly": {"steps": guide["steps"], "step_of_face": _b64(guide["step_of_face"], "u2"),
                      "side_up": guide["side_up"], "joints": guide["joints"]},
-        "sheets": None if layout is None else sheets_section(result, layout, manifest, faults),
+        "sheets": None if layout is None else sheets_section(result, layout, manifest, faults,
+                                                             guide["step_of_face"]),
     }
     return data
 

@@ -119,6 +119,13 @@ def test_faulty_faces_are_listed_and_marked_on_the_sheet():
     assert 'data-layer="FAULTS"' in page
 
 
+def test_page_is_compact(solved):
+    """Meshes are stored as binary: beyond three.js (~1 MB) a few hundred bytes per vertex of M."""
+    result, folder = solved
+    size = (folder / "report.html").stat().st_size
+    assert size < 1.1e6 + 300 * result.topology.n_vertices, size
+
+
 def test_page_loads_nothing(solved):
     _, folder = solved
     page = (folder / "report.html").read_text(encoding="utf-8")
@@ -157,6 +164,9 @@ def test_cli_report_of_a_solved_and_exported_folder(tmp_path, capsys):
     # the sheets are at true proportions: one <svg> per sheet with the bed's viewBox in mm
     w, h = manifest["material"]["bed_mm"]
     assert exported.count(f'viewBox="0 0 {w:g} {h:g}"') == len(manifest["sheets"])
+    # every folding step can be shown on the sheets
+    steps = set(decode_array(again["assembly"]["step_of_face"], "u2").tolist())
+    assert {int(k) for k in re.findall(r'<path class="step" data-step="(\d+)"', exported)} == steps
 
 
 def test_cli_report_refuses_another_designs_sheets(tmp_path, capsys):

@@ -374,6 +374,7 @@ function init3D() {
 function selectStep(i) {
   activeStep = i;
   document.querySelectorAll("#steps li").forEach(li => li.classList.toggle("active", Number(li.dataset.step) === i));
+  document.querySelectorAll("svg.sheet .step").forEach(p => p.classList.toggle("active", Number(p.dataset.step) === i));
   if (meshGeometry) faceColours();
 }
 
@@ -401,7 +402,7 @@ function main() {
   const select = document.getElementById("field");
   for (const [name, f] of Object.entries(fields)) select.append(el("option", { value: name }, f.label.split(" (")[0]));
   select.append(el("option", { value: "kind" }, "face kind (top, side, flat)"));
-  const params = new URLSearchParams(location.hash.slice(1));   // e.g. #t=0.5&field=isometry&view=3d
+  const params = new URLSearchParams(location.hash.slice(1));   // e.g. #t=0.5&field=isometry&view=3d&step=2
   if (params.get("view") === "3d") body.classList.add("solo");   // the 3D view alone, filling the window
   if (params.get("field") && (fields[params.get("field")] || params.get("field") === "kind")) select.value = params.get("field");
   const t0 = params.has("t") ? Math.min(1, Math.max(0, Number(params.get("t")) || 0)) : 1;
@@ -417,6 +418,7 @@ function main() {
     setT(t0);
     faceColours();
   }
+  if (params.has("step")) selectStep(Number(params.get("step")));   // e.g. #step=2: that folding step shown
   body.dataset.faces = String(NF);
   body.dataset.loadMs = performance.now().toFixed(0);   // navigation start to drawn (the note's load time)
   body.dataset.status = drawn ? "drawn" : "no-webgl";
