@@ -24,9 +24,8 @@ def add_parser(subparsers) -> None:
 
 
 def _material_of_manifest(manifest: dict, where: Path):
-    from ..errors import DesignError
+    from ..errors import DesignError, KirigamiError
     from ..fabrication import load_material
-    from ..errors import KirigamiError
 
     entry = manifest.get("material") or {}
     try:

@@ -68,6 +68,14 @@ def test_script_ran_and_drew_the_model(page, tmp_path):
     np.testing.assert_allclose(test["probe"], expected, rtol=0, atol=1e-9 * size)
 
 
+def test_play_folds_from_flat_to_folded(page, tmp_path):
+    _, folder = page
+    dom = run_chromium((folder / "report.html").as_uri() + "#t=0&play=1", tmp_path, budget_ms=12000)
+    body = body_attributes(dom)
+    assert body.get("data-played") == "1" and float(body["data-t"]) == 1.0, body
+    assert re.search(r'<span id="t-value">1.00</span>', dom)
+
+
 def test_metrics_shown_equal_report_json(page, tmp_path):
     _, folder = page
     dom = run_chromium((folder / "report.html").as_uri(), tmp_path)

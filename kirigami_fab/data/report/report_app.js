@@ -391,7 +391,7 @@ function play() {
     slider.value = String(Math.round(1000 * t));
     setT(t);
     if (t < 1) playing = requestAnimationFrame(step);
-    else { playing = null; button.textContent = "Play"; }
+    else { playing = null; button.textContent = "Play"; body.dataset.played = "1"; }
   };
   playing = requestAnimationFrame(step);
 }
@@ -419,6 +419,7 @@ function main() {
     faceColours();
   }
   if (params.has("step")) selectStep(Number(params.get("step")));   // e.g. #step=2: that folding step shown
+  if (drawn && params.has("play")) play();
   body.dataset.faces = String(NF);
   body.dataset.loadMs = performance.now().toFixed(0);   // navigation start to drawn (the note's load time)
   body.dataset.status = drawn ? "drawn" : "no-webgl";
