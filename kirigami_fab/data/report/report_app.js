@@ -335,7 +335,7 @@ function init3D() {
   radius = radius || 1;
   camera = new THREE.PerspectiveCamera(35, holder.clientWidth / holder.clientHeight, radius / 100, radius * 100);
   camera.up.set(0, 0, 1);
-  camera.position.set(radius * 1.05, -radius * 1.45, radius * 1.15);
+  camera.position.set(radius * 1.42, -radius * 1.95, radius * 1.58);
   camera.lookAt(0, 0, 0);
   scene.add(new THREE.HemisphereLight(0xffffff, 0x667788, 1.6));
   const sun = new THREE.DirectionalLight(0xffffff, 1.6);
