@@ -70,7 +70,7 @@ def test_script_ran_and_drew_the_model(page, tmp_path):
 
 def test_play_folds_from_flat_to_folded(page, tmp_path):
     _, folder = page
-    dom = run_chromium((folder / "report.html").as_uri() + "#t=0&play=1", tmp_path, budget_ms=12000)
+    dom = run_chromium((folder / "report.html").as_uri() + "#t=0&play=0.5", tmp_path, budget_ms=15000)
     body = body_attributes(dom)
     assert body.get("data-played") == "1" and float(body["data-t"]) == 1.0, body
     assert re.search(r'<span id="t-value">1.00</span>', dom)

@@ -379,7 +379,7 @@ function selectStep(i) {
 }
 
 let playing = null;
-function play() {
+function play(seconds = 4) {
   const button = document.getElementById("play"), slider = document.getElementById("fold");
   if (playing) { cancelAnimationFrame(playing); playing = null; button.textContent = "Play"; return; }
   button.textContent = "Pause";
@@ -387,7 +387,7 @@ function play() {
   const from = currentT >= 1 ? 0 : currentT;
   const step = now => {
     if (start === null) start = now;
-    const t = Math.min(1, from + (now - start) / 4000);
+    const t = Math.min(1, from + (now - start) / (1000 * seconds));
     slider.value = String(Math.round(1000 * t));
     setT(t);
     if (t < 1) playing = requestAnimationFrame(step);
@@ -414,12 +414,12 @@ function main() {
     const slider = document.getElementById("fold");
     slider.value = String(Math.round(1000 * t0));
     slider.addEventListener("input", () => setT(Number(slider.value) / 1000));
-    document.getElementById("play").addEventListener("click", play);
+    document.getElementById("play").addEventListener("click", () => play());
     setT(t0);
     faceColours();
   }
   if (params.has("step")) selectStep(Number(params.get("step")));   // e.g. #step=2: that folding step shown
-  if (drawn && params.has("play")) play();
+  if (drawn && params.has("play")) play(Number(params.get("play")) || 4);   // #play=SECONDS
   body.dataset.faces = String(NF);
   body.dataset.loadMs = performance.now().toFixed(0);   // navigation start to drawn (the note's load time)
   body.dataset.status = drawn ? "drawn" : "no-webgl";
