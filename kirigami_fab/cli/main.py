@@ -20,6 +20,7 @@ COMMANDS = {
     "solve": "solve",
     "export": "export",
     "base": "base",
+    "report": "report",
 }
 
 

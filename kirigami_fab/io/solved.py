@@ -47,7 +47,7 @@ def _kind_fields(result: KirigamiResult) -> dict:
 
 
 #: the files of a solve output folder (report.json marks the folder as one)
-SOLVED_FILES = ("M.obj", "Mbar.obj", "B.obj", "Bbar.obj", "report.json", "preview.png", "curvature.png")
+SOLVED_FILES = ("M.obj", "Mbar.obj", "B.obj", "Bbar.obj", "report.json", "preview.png", "curvature.png", "report.html")
 SOLVED_SET = SetKind(marker="report.json", files=lambda folder: set(SOLVED_FILES))
 #: keys a report.json may have (report_dict's, plus those of further kinds)
 REPORT_KEYS = frozenset({"type", "converged", "failed", "iterations", "seconds", "metrics", "counts", "closing_pairs",
@@ -59,8 +59,9 @@ def solved_output(out_dir, inputs=()) -> OutputSet:
     return OutputSet(out_dir, SOLVED_SET, inputs=inputs)
 
 
-def write_solved(result: KirigamiResult, out_dir, *, preview: bool = True) -> list[Path]:
-    """Write the solve outputs into ``out_dir`` all-or-nothing (a staged set swapped in whole).
+def write_solved(result: KirigamiResult, out_dir, *, preview: bool = True, report: bool = True) -> list[Path]:
+    """Write the solve outputs into ``out_dir`` all-or-nothing (a staged set swapped in whole;
+    ``report``: also report.html, :mod:`kirigami_fab.io.report_html`).
 
     ``out_dir`` is a folder path or an open :class:`OutputSet` (then the caller closes it).
     Returns the paths of the files in the output folder.
@@ -69,7 +70,7 @@ def write_solved(result: KirigamiResult, out_dir, *, preview: bool = True) -> li
     owned = not output.is_open
     output.open()
     try:
-        names = _write_solved_files(result, output.path, preview=preview)
+        names = _write_solved_files(result, output.path, preview=preview, report=report)
         output.commit()
     finally:
         if owned:
@@ -77,7 +78,7 @@ def write_solved(result: KirigamiResult, out_dir, *, preview: bool = True) -> li
     return [output.out / name for name in names]
 
 
-def _write_solved_files(result: KirigamiResult, stage: Path, *, preview: bool) -> list[str]:
+def _write_solved_files(result: KirigamiResult, stage: Path, *, preview: bool, report: bool) -> list[str]:
     faces = result.faces
     header = f"kirigami_fab {result.kind} kirigami"
     files = {
@@ -101,6 +102,11 @@ def _write_solved_files(result: KirigamiResult, stage: Path, *, preview: bool) -
 
             save_curvature_preview(result, stage / "curvature.png")
             written.append("curvature.png")
+    if report:
+        from .report_html import REPORT_HTML, write_report_html
+
+        write_report_html(stage / REPORT_HTML, result)
+        written.append(REPORT_HTML)
     return written
 
 
