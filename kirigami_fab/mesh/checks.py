@@ -32,7 +32,7 @@ def check_quad_mesh(mesh: QuadMesh, *, face_lines: np.ndarray | None = None) -> 
         raise DesignError(f"{at(int(np.flatnonzero(repeated)[0]))} uses a vertex twice")
     check_unreferenced(mesh.n_vertices, f, where)
     check_zero_length_edges(mesh.vertices, f, at)
-    # areas of the design scaled to a unit diagonal: coordinates up to 1e150 would overflow squared
+    # areas of the design scaled to a unit diagonal: large coordinates would overflow squared
     lowest = mesh.vertices.min(axis=0)
     scale = max(safe_norm(mesh.vertices.max(axis=0) - lowest), 1e-300)
     p = (mesh.vertices[f] - lowest) / scale

@@ -200,7 +200,7 @@ def check_tri_surface(surface: TriSurface, *, face_name=None) -> TriSurface:
     if repeated.any():
         raise DesignError(f"{at(int(np.flatnonzero(repeated)[0]))} uses a vertex twice")
     check_zero_length_edges(surface.vertices, f, at)
-    # areas at a unit diagonal: coordinates up to 1e150 would overflow squared
+    # areas at a unit diagonal: large coordinates would overflow squared
     lowest = surface.vertices.min(axis=0)
     scale = max(safe_norm(surface.vertices.max(axis=0) - lowest), 1e-300)
     p = (surface.vertices[f] - lowest) / scale

@@ -4,7 +4,7 @@ Each check raises a one-line :class:`~kirigami_fab.errors.DesignError` naming th
 vertex or face. They guard the numerical stages after the readers: an unused vertex gives an
 empty row in the LSCM / Laplacian systems (METIS divides by zero on it), two faces meeting in a
 single vertex make the normal equations singular, coincident corners break the SVDs, and
-coordinates beyond :data:`COORDINATE_LIMIT` overflow when squared.
+coordinates beyond :data:`COORDINATE_LIMIT` overflow in the squared areas.
 """
 from __future__ import annotations
 
@@ -12,8 +12,9 @@ import numpy as np
 
 from ..errors import DesignError
 
-#: largest coordinate magnitude accepted (mm): its square, times the mesh size, stays finite
-COORDINATE_LIMIT = 1e150
+#: largest coordinate magnitude accepted (mm): the 4th powers the verification and the report
+#: form (squared norms of cross products) stay finite in float64 (1e308)
+COORDINATE_LIMIT = 1e75
 #: an edge shorter than this fraction of the bounding-box diagonal has coincident corners
 ZERO_EDGE = 1e-9
 
@@ -26,7 +27,7 @@ def safe_norm(vector: np.ndarray) -> float:
 
 
 def check_coordinate_range(vertices: np.ndarray, where: str) -> None:
-    """DesignError for a non-finite coordinate or one float64 cannot square (beyond 1e150)."""
+    """DesignError for a non-finite coordinate or one beyond COORDINATE_LIMIT (float64 overflows)."""
     vertices = np.asarray(vertices, dtype=np.float64)
     finite = np.isfinite(vertices).all(axis=1)
     if not finite.all():

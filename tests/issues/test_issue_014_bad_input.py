@@ -83,8 +83,10 @@ def test_single_triangle_is_refused(tmp_path, capsys, command):
     assert not out.exists()
 
 
-def test_grid_at_1e100_solves_without_overflow(tmp_path):
-    code, out, err = run_cli("solve", grid_obj(tmp_path / "g.obj", 1e100), "--out", tmp_path / "o", "--quiet",
+def test_grid_at_1e100_is_refused_naming_the_range_and_1e70_solves_without_overflow(tmp_path):
+    code, out, err = run_cli("solve", grid_obj(tmp_path / "g100.obj", 1e100), "--out", tmp_path / "o100", "--quiet")
+    assert code == 2 and "beyond the computable range (|x| <= 1e+75)" in one_error_line(err)
+    code, out, err = run_cli("solve", grid_obj(tmp_path / "g70.obj", 1e70), "--out", tmp_path / "o70", "--quiet",
                              "--no-preview")
     assert code == 0 and "converged" in out
     assert "overflow" not in err and "Traceback" not in err

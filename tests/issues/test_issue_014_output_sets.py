@@ -105,7 +105,7 @@ def test_files_the_user_added_to_an_output_folder_are_kept(tmp_path, solved):
     assert main(["export", str(solved), "--out", str(out), "--quiet", "--formats", "svg,dxf", "--no-preview"]) == 0
     (out / "notes.txt").write_text("mine")
     assert main(["export", str(solved), "--out", str(out), "--quiet", "--formats", "svg", "--no-preview"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "notes.txt", "sheet-01.svg"]
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "notes.txt", "report.html", "sheet-01.svg"]
 
 
 def test_stale_staging_folders_are_removed(tmp_path, solved):
@@ -169,5 +169,6 @@ def test_non_convergence_still_exits_1_naming_the_tolerance_and_writes_the_set(t
                  "--no-preview"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "did not converge (L-Err" in err[0] and "> 1e-05" in err[0]
-    assert sorted(p.name for p in out.iterdir()) == ["B.obj", "Bbar.obj", "M.obj", "Mbar.obj", "report.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["B.obj", "Bbar.obj", "M.obj", "Mbar.obj", "report.html",
+                                                     "report.json"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]
