@@ -213,11 +213,14 @@ def test_killed_solve_leaves_the_old_or_the_new_folder(tmp_path):
     """A solve killed in its swap: export of the folder must then see one whole design, not a mix."""
     def solve(surface, out, pause=0.0):
         env = {**ENV, FAULT_PAUSE_VARIABLE: str(pause)} if pause else ENV
-        return subprocess.Popen([*CLI, "solve", "--surface", surface, "--out", str(out), "--quiet", "--no-preview"],
+        return subprocess.Popen([*CLI, "solve", "--surface", surface, "--out", str(out), "--quiet", "--no-preview",
+                                 "--no-report"],       # report.json holds the run's timings: compared by its counts
                                 env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
     def folder_set(folder):
-        return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.name != "report.json"}
+        files = {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.name != "report.json"}
+        report = json.loads((folder / "report.json").read_text())
+        return files, report["counts"], report["type"]
 
     refs = {}
     for surface in ("enneper:n=3", "enneper:n=4"):
