@@ -10,8 +10,6 @@ import scipy.sparse.linalg as spla
 from ..errors import SolverError
 
 
-#: below this many connected rows the AMD ordering is used (METIS gains nothing there)
-METIS_MIN_ROWS = 64
 
 
 def nested_dissection(lower: sp.csc_matrix) -> np.ndarray | None:
@@ -32,13 +30,14 @@ def nested_dissection(lower: sp.csc_matrix) -> np.ndarray | None:
     graph.eliminate_zeros()
     graph.sort_indices()
     # METIS dies of SIGFPE on a graph without edges (an unused mesh vertex gives one in LSCM):
-    # isolated rows are eliminated first, METIS orders the rest, tiny graphs need no ordering
+    # isolated rows are eliminated first and METIS orders the rest (AMD when nothing is left)
     isolated = np.diff(graph.indptr) == 0
     connected = np.flatnonzero(~isolated)
-    if len(connected) < METIS_MIN_ROWS:
+    if len(connected) == 0:
         return None
-    graph = graph[connected][:, connected].tocsr()
-    graph.sort_indices()
+    if isolated.any():
+        graph = graph[connected][:, connected].tocsr()
+        graph.sort_indices()
     adjacency = pymetis.CSRAdjacency(adj_starts=graph.indptr.astype(np.int64), adjacent=graph.indices.astype(np.int64))
     perm, _ = pymetis.nested_dissection(adjacency=adjacency)   # perm[k]: the original row eliminated k-th
     return np.concatenate([np.flatnonzero(isolated), connected[np.asarray(perm, dtype=np.int64)]])
