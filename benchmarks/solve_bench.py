@@ -31,7 +31,7 @@ def scipy_reference(surface: str, n: int, kind: str):
     from kirigami_fab.solver.lm import LeastSquaresProblem
     from kirigami_fab.solver.unknowns import Unknowns
     from kirigami_fab.solver.verify import edge_length_error, face_planarity
-    from kirigami_fab.topology import build_topology
+    from kirigami_fab.kinds import build_topology
     import scipy.sparse as sp
 
     base = parse_surface(f"{surface}:n={n}").base_mesh()

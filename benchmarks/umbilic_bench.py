@@ -1,5 +1,5 @@
 """C kirigami at a star umbilic (a valence-6 vertex of a principal net): one sheet against the
-unfolding cut at the umbilic (solver.kinds.umbilic_cuts), on geometry.meshes.principal_star_mesh.
+unfolding cut at the umbilic (kinds.needs.umbilic_cuts), on geometry.meshes.principal_star_mesh.
 
     .venv/bin/python benchmarks/umbilic_bench.py [--k 3,5,7] [--reach 0.5]
 

@@ -27,8 +27,6 @@ import zipfile
 import FreeCAD
 
 GROUP_INPUT, GROUP_FOLD, GROUP_METRICS = "Kirigami", "Fold", "Metrics"
-SF_KINDS = ("B", "CB", "double")                # kinds whose box-top size TopSize sets
-CHECKERBOARD_KINDS = ("CB", "C")                # kinds with boxes on one colour of a checkerboard
 DEFAULT_SURFACE = "enneper:n=8"
 DEFAULT_MATERIAL = "plywood1.5"
 
@@ -112,12 +110,11 @@ class KirigamiFeature:
              "faces along u when Base is one curved face", (8, 1, 500, 1))
         _add(obj, "App::PropertyIntegerConstraint", "SamplesV", GROUP_INPUT,
              "faces along v when Base is one curved face", (8, 1, 500, 1))
-        _add(obj, "App::PropertyEnumeration", "KirigamiType", GROUP_INPUT,
-             "B: a box on every face; CB: boxes on a checkerboard, the other faces stay flat; C: CB with "
-             "adjacent boxes sharing an edge; support / gsupport: box tops (or side faces) shared; "
-             "double: boxes on alternating sides; pyramid: tops shrunk to a point")
-        from kirigami_fab.topology import KINDS
+        from kirigami_fab.kinds import all_kinds, defaults_help, kind_names
 
+        KINDS = kind_names()
+        _add(obj, "App::PropertyEnumeration", "KirigamiType", GROUP_INPUT,
+             "; ".join(f"{spec.name}: {spec.description}" for spec in all_kinds()))
         if list(obj.getEnumerationsOfProperty("KirigamiType")) != list(KINDS):
             current = obj.KirigamiType if obj.getEnumerationsOfProperty("KirigamiType") else "B"
             obj.KirigamiType = list(KINDS)            # documents saved with fewer kinds keep their choice
@@ -126,7 +123,8 @@ class KirigamiFeature:
              "CB only: which colour of the checkerboard carries the boxes (0 or 1)", (0, 0, 1, 1))
         _add(obj, "App::PropertyFloatConstraint", "TopSize", GROUP_INPUT,
              "box-top size factor s_f (top edge / face edge)", (0.5, 0.05, 0.95, 0.05))
-        _add(obj, "App::PropertyFloat", "FairnessWeight", GROUP_INPUT, "fairness weight w_fair", 1e-4)
+        _add(obj, "App::PropertyFloat", "FairnessWeight", GROUP_INPUT,
+             f"fairness weight w_fair (0: the type's default, {defaults_help('w_fair')})", 0.0)
         _add(obj, "App::PropertyIntegerConstraint", "Iterations", GROUP_INPUT,
              "maximum solver iterations (0: the solver's default)", (0, 0, 100000, 10))
         _add(obj, "App::PropertyEnumeration", "Material", GROUP_INPUT,
@@ -155,10 +153,16 @@ class KirigamiFeature:
         return kirigami_wb_shapes.design_from_inputs(base, subs, obj.Surface, (obj.SamplesU, obj.SamplesV))
 
     def solve_options(self, obj) -> dict:
-        options = {"w_fair": float(obj.FairnessWeight)}
-        if obj.KirigamiType in SF_KINDS:               # the others have their own top size (C, support: 1; pyramid: 0)
+        """The solve() options the properties set; the type's defaults (kirigami_fab.kinds) for the rest."""
+        from kirigami_fab.kinds import get_kind
+
+        spec = get_kind(obj.KirigamiType)
+        options = {}
+        if obj.FairnessWeight > 0:
+            options["w_fair"] = float(obj.FairnessWeight)
+        if spec.user_top_size:                          # the others fix their own top size
             options["sf"] = float(obj.TopSize)
-        if obj.KirigamiType in CHECKERBOARD_KINDS:
+        if spec.checkerboard:
             options["cb_parity"] = int(obj.CheckerboardParity)
         if obj.Iterations > 0:
             options["iterations"] = int(obj.Iterations)

@@ -10,6 +10,7 @@ import os
 
 import FreeCAD
 import FreeCADGui
+from kirigami_fab.kinds import get_kind
 from PySide import QtCore, QtGui
 
 import kirigami_wb_feature
@@ -99,8 +100,8 @@ class KirigamiTaskPanel:
         self.parity.setRange(0, 1)
         self.parity.setValue(obj.CheckerboardParity)
         self.parity.setToolTip("which colour of the checkerboard carries the boxes")
-        self.parity.setEnabled(obj.KirigamiType in ("CB", "C"))
-        self.kind.currentTextChanged.connect(lambda text: self.parity.setEnabled(text in ("CB", "C")))
+        self.parity.setEnabled(get_kind(obj.KirigamiType).checkerboard)
+        self.kind.currentTextChanged.connect(lambda text: self.parity.setEnabled(get_kind(text).checkerboard))
         layout.addRow("CB boxes on colour", self.parity)
         self.top_size = QtGui.QDoubleSpinBox()
         self.top_size.setRange(0.05, 0.95)
@@ -109,6 +110,7 @@ class KirigamiTaskPanel:
         self.top_size.setValue(obj.TopSize)
         layout.addRow("Top size s_f", self.top_size)
         self.fairness = QtGui.QLineEdit(repr(float(obj.FairnessWeight)))
+        self.fairness.setToolTip("0: the type's default")
         self.fairness.setValidator(QtGui.QDoubleValidator(0.0, 1e6, 12))
         layout.addRow("Fairness w_fair", self.fairness)
         self.iterations = QtGui.QSpinBox()

@@ -6,7 +6,8 @@ from .mesh.surfaces import DEFAULT_SURFACE, DesignSurface, parse_surface
 from .result import KirigamiResult, Metrics
 from .solver.solve import solve
 from .tolerances import DEFAULT_TOLERANCES, Tolerances
-from .topology import KirigamiTopology, build_topology
+from .kinds import build_topology
+from .topology import KirigamiTopology
 
 __all__ = [
     "DEFAULT_SURFACE", "DEFAULT_TOLERANCES", "DesignError", "DesignSurface", "ExportError", "KirigamiError",

@@ -102,7 +102,7 @@ class KirigamiResult:
             return ""
         vertices = sorted({int(line[0]) for line in lines})
         return (f"; M-bar cut along {len(lines)} mesh lines at vertex {', '.join(map(str, vertices))} "
-                "(valence >= 6, see solver.kinds.umbilic_cuts)")
+                "(valence >= 6, see kinds.needs.umbilic_cuts)")
 
 
 def face_normals_3d(points: np.ndarray, faces: np.ndarray) -> np.ndarray:

@@ -6,7 +6,7 @@ import numpy as np
 from .mesh.quadmesh import QuadMesh
 from .result import KirigamiResult, Metrics
 from .solver.initialization import initial_kirigami
-from .topology import build_topology
+from .kinds import build_topology, get_kind
 
 
 def flat_grid(nu: int, nv: int, edge: float = 20.0) -> QuadMesh:
@@ -23,11 +23,12 @@ def flat_box_kirigami(nu: int = 3, nv: int = 3, kind: str = "B", sf: float = 0.5
                       height: float | None = None) -> KirigamiResult:
     """Boxes of height ``height`` (default edge/3) on a flat grid: M and M-bar exactly isometric."""
     base = flat_grid(nu, nv, edge)
-    topology = build_topology(base, kind)
+    spec = get_kind(kind)
+    topology = build_topology(base, spec)
     h = edge / 3 if height is None else height
     d = 0.5 * edge * (1 - sf)
     eta2 = np.hypot(h, d) - d
-    growth = 2 * eta2 if kind.upper() == "B" else eta2   # B-bar edge = a + eta_j^2 + eta_l^2
+    growth = eta2 if spec.checkerboard else 2 * eta2    # B-bar edge = a + eta_j^2 + eta_l^2
     Bbar = base.vertices[:, :2] * (edge + growth) / edge
     eta2_faces = np.where(np.isin(np.arange(base.n_faces), topology.box_faces), eta2, 0.0)
     M, Mbar = initial_kirigami(topology, base.faces, base.vertices, Bbar, eta2_faces, np.full(base.n_faces, sf))
@@ -36,7 +37,7 @@ def flat_box_kirigami(nu: int = 3, nv: int = 3, kind: str = "B", sf: float = 0.5
                       box_height_max=h / edge)
     return KirigamiResult(topology=topology, base=base, M=M, Mbar=Mbar, B=base.vertices, Bbar=Bbar, metrics=metrics,
                           converged=True, failed=(), iterations=0, seconds=0.0,
-                          parameters={"type": kind.upper(), "sf": sf, "edge": edge, "height": h})
+                          parameters={"type": spec.name, "sf": sf, "edge": edge, "height": h})
 
 
 def fan_mesh(n: int, radius: float = 30.0, bend: float = 0.002) -> QuadMesh:

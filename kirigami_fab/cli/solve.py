@@ -1,20 +1,33 @@
-"""``kirigami-fab solve (INPUT.obj | --surface NAME) --type B|CB|C|support|gsupport|double|pyramid --out DIR``."""
+"""``kirigami-fab solve (INPUT.obj | --surface NAME) --type KIND --out DIR`` (kinds: :mod:`kirigami_fab.kinds`)."""
 from __future__ import annotations
 
+import argparse
 import sys
+
+from ..kinds import all_kinds, defaults_help, get_kind, kind_names
+
+
+def kinds_help() -> str:
+    return "kirigami type (default B, any case): " + "; ".join(f"{spec.name}: {spec.description}"
+                                                                for spec in all_kinds())
+
+
+def sf_help() -> str:
+    differ = sorted({spec.defaults.sf for spec in all_kinds() if spec.defaults.sf not in (None, 0.5)}, reverse=True)
+    named = "; ".join(f"{', '.join(s.name for s in all_kinds() if s.defaults.sf == v)}: {v:g}" for v in differ)
+    return f"default 0.5; {named}"
 
 
 def add_design_arguments(parser) -> None:
     """Design and solver options shared by ``solve`` and ``export``."""
     parser.add_argument("--surface", metavar="NAME[:k=v,...]",
                         help="built-in design surface, e.g. enneper:n=16,size=200 (default when no INPUT)")
-    parser.add_argument("--type", default="B", type=kind_name, metavar="TYPE",
-                        help="kirigami type: B, CB, C (checkerboard), support, gsupport (generalized support "
-                             "structure), double (double-sided boxes), pyramid (default B)")
+    parser.add_argument("--type", default="B", type=kind_name, metavar="TYPE", help=kinds_help())
     parser.add_argument("--sf", type=sf_value, default=None, metavar="SF|FILE",
                         help="top-size factor s_f of the boxes, 0..1, or a file with one value per base face "
-                             "(default 1 for C and support structures, else 0.5)")
-    parser.add_argument("--pyramid", action="store_true", help="pyramid boxes (top shrunk to a point; B, CB, double)")
+                             f"({sf_help()})")
+    pyramid_kinds = ", ".join(spec.name for spec in all_kinds() if spec.allows_pyramid and not spec.pyramid)
+    parser.add_argument("--pyramid", action="store_true", help=f"pyramid boxes (top shrunk to a point; {pyramid_kinds})")
     parser.add_argument("--hexagons", action="store_true",
                         help="double-sided boxes: the two side faces at each base edge form a planar hexagon")
     parser.add_argument("--cut", action="append", type=vertex_polyline, default=None, metavar="I,J,K,...",
@@ -26,28 +39,30 @@ def add_design_arguments(parser) -> None:
                         help="reference term: tangent planes re-projected between rounds (plane) or closest points "
                              "on the original surface at every evaluation (surface)")
     parser.add_argument("--no-collisions", action="store_true", help="skip the collision check of the folded M")
-    parser.add_argument("--wplanarity", type=float, default=None, help="planarity weight (default per type)")
+    parser.add_argument("--wplanarity", type=float, default=None,
+                        help=f"planarity weight (default {defaults_help('w_planarity')})")
+    umbilic = ", ".join(f"{spec.name} {spec.umbilic_height:g}" for spec in all_kinds() if spec.umbilic_height)
     parser.add_argument("--height", type=float, default=None,
-                        help="box height / mean edge length (default 0.3; CB 0.5; with an inner vertex of "
-                             "valence >= 6: CB 0.3, cut C 0.6)")
+                        help=f"box height / mean edge length (default {defaults_help('height')}; with an inner "
+                             f"vertex of valence >= 6: {umbilic})")
     parser.add_argument("--minimal-height", action="store_true", help="boxes as low as the surface allows (Fig. 15)")
-    parser.add_argument("--wfair", type=float, default=None, help="fairness weight w_fair (default 1e-4; C: 1e-3)")
-    parser.add_argument("--iterations", type=int, default=None, help="maximum LM iterations (default 50; C: 300)")
+    parser.add_argument("--wfair", type=float, default=None,
+                        help=f"fairness weight w_fair (default {defaults_help('w_fair')})")
+    parser.add_argument("--iterations", type=int, default=None,
+                        help=f"maximum LM iterations (default {defaults_help('iterations')})")
     parser.add_argument("--backend", default="auto", choices=["auto", "cholmod", "superlu"],
                         help="sparse linear solver (default: CHOLMOD if installed)")
     parser.add_argument("--quiet", action="store_true", help="no progress display")
 
 
 def kind_name(text: str) -> str:
-    """--type value, case-insensitive, as the topology spells it."""
-    import argparse
+    """--type value (a name or alias, any case), as the registry spells the kind."""
+    from ..errors import DesignError
 
-    from ..topology import KINDS
-
-    for kind in KINDS:
-        if text.lower() == kind.lower():
-            return kind
-    raise argparse.ArgumentTypeError(f"unknown type {text!r}; choose from {', '.join(KINDS)}")
+    try:
+        return get_kind(text).name
+    except DesignError:
+        raise argparse.ArgumentTypeError(f"unknown type {text!r}; choose from {', '.join(kind_names())}") from None
 
 
 def sf_value(text: str):
@@ -59,8 +74,6 @@ def sf_value(text: str):
 
 
 def vertex_polyline(text: str) -> list[int]:
-    import argparse
-
     try:
         return [int(item) for item in text.replace(" ", "").split(",") if item]
     except ValueError:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..kinds import get_kind
 from ..topology.model import TOP
 
 
@@ -129,7 +130,7 @@ def save_curvature_preview(result, path, K: np.ndarray | None = None) -> np.ndar
 def curvature_report(result) -> dict | None:
     """Per-base-face K read off the unfolding, for the report (None where it cannot be read:
     kinds without a seamless top mesh, base meshes that are not grids)."""
-    if result.kind not in ("C", "support", "gsupport") or result.base.grid_shape is None:
+    if not get_kind(result.kind).seamless_tops or result.base.grid_shape is None:
         return None
     try:
         K = unfolding_curvature(result)

@@ -128,12 +128,14 @@ def hole_angle_excess(result) -> np.ndarray:
     a slit ending at v would make the sheet overlap itself there.
     """
     from ..errors import DesignError
+    from ..kinds import all_kinds, get_kind
     from ..topology.boxes import uncut_mesh
 
     t = result.topology
-    per_hole_corner = {"B": 2, "CB": 1, "C": 1}.get(t.kind)
+    per_hole_corner = get_kind(t.kind).hole_corners
     if per_hole_corner is None:
-        raise DesignError(f"the hole angle excess is defined for B, CB and C kirigami, not {t.kind}")
+        defined = ", ".join(spec.name for spec in all_kinds() if spec.hole_corners is not None)
+        raise DesignError(f"the hole angle excess is defined for {defined} kirigami, not {t.kind}")
     cut_origin = t.options.get("cut_origin")
     origin = np.arange(result.base.n_vertices) if cut_origin is None else np.asarray(cut_origin)
     owner = origin[t.standing_vertex(result.base.faces)]     # of the uncut mesh

@@ -9,7 +9,7 @@ import numpy as np
 from ..errors import DesignError, ExportError
 from ..mesh.quadmesh import QuadMesh
 from ..result import KirigamiResult, Metrics
-from ..topology import build_topology
+from ..kinds import build_topology
 from .atomic import write_text
 from .obj import format_obj, parse_obj
 

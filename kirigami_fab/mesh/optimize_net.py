@@ -85,7 +85,7 @@ class _Problem:
         self.triples = polyline_triples(mesh)
         # principal: a face at an inner vertex of valence n != 4 has a corner of about 2 pi / n there
         # in an exact principal net, its midlines off 90 degrees by a fixed amount (13 deg at n = 6,
-        # solver.kinds.principal_net_measure); made to have equal diagonals too, the faces at a
+        # kinds.needs.principal_net_measure); made to have equal diagonals too, the faces at a
         # valence-6 vertex folded (corners down to 1.7 deg), so they are left out
         irregular = (np.asarray(mesh.valence) != 4) & ~np.asarray(mesh.boundary_vertices)
         self.regular_face = np.where((target == "principal") & irregular[self.F].any(axis=1), 0.0, 1.0)

@@ -343,7 +343,7 @@ def quad_expansion(mesh: QuadMesh, mask: np.ndarray):
     quad, as the base correspondence): (cut mesh, origin, triangles, per-triangle singular values,
     expansion p99(sigma1) / p1(sigma2), the ratio the boxes must absorb)."""
     from ..solver.arap import arap, singular_values
-    from ..topology.kinds import cut_base_mesh
+    from .quad_cuts import cut_base_mesh
     from .cut import edge_polylines
 
     cut, origin = cut_base_mesh(mesh, edge_polylines(mesh.edges, mask))

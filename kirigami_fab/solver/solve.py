@@ -15,7 +15,8 @@ from ..mesh.quadmesh import QuadMesh
 from ..mesh.surfaces import DesignSurface
 from ..result import KirigamiResult
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
-from ..topology import build_topology
+from ..kinds import BlockInputs, KindWarning, build_topology, get_kind
+from ..kinds.needs import check_principal, umbilic_cuts as find_umbilic_cuts, umbilic_vertices
 from ..mesh.combinatorics import polyline_triples
 from .correspondence import base_correspondence
 from .energies.closure import closure_block
@@ -27,10 +28,12 @@ from .energies.proximity import proximity_block
 from .initialization import initial_kirigami
 from .lm import LeastSquaresProblem, levenberg_marquardt
 from .unknowns import Unknowns, kirigami_unknowns
-from . import kinds as _kinds
+from . import extras
 from .verify import closest_points, edge_length_error, face_planarity, surface_distances, verify
 
 ProgressCallback = Callable[[str, int, float], None]
+#: the polish of kinds with shape terms (KindSpec.shape_blocks): its rounds and iterations per round
+POLISH_ROUNDS, POLISH_ITERATIONS = 10, 10
 
 
 def _as_base(design) -> tuple[QuadMesh, tuple]:
@@ -99,14 +102,16 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     default height is 0.6 for C with those cuts and 0.3 for CB (solver.kinds.umbilic_height).
     """
     start = time.perf_counter()
+    spec = get_kind(kind)
     height_given = height
-    # None: the kind's default (solver.kinds.KIND_DEFAULTS), else these B / CB values
-    w_fair, w_planarity, iterations, prefit_iterations, height, lag_regularisers = _kinds.kind_defaults(
-        kind, {"w_fair": 1e-4, "w_planarity": 1e-2, "iterations": 50, "prefit_iterations": 10, "height": 0.3,
-               "lag_regularisers": True},
-        pyramid=bool(pyramid) or kind.lower() == "pyramid",
-        w_fair=w_fair, w_planarity=w_planarity, iterations=iterations, prefit_iterations=prefit_iterations,
-        height=height, lag_regularisers=lag_regularisers)
+    # None: the kind's setting (kirigami_fab.kinds), with pyramid boxes those of pyramids over it
+    defaults = spec.solver_defaults(pyramid=bool(pyramid))
+    w_fair = defaults.w_fair if w_fair is None else w_fair
+    w_planarity = defaults.w_planarity if w_planarity is None else w_planarity
+    iterations = defaults.iterations if iterations is None else iterations
+    prefit_iterations = defaults.prefit_iterations if prefit_iterations is None else prefit_iterations
+    height = defaults.height if height is None else height
+    lag_regularisers = defaults.lag_regularisers if lag_regularisers is None else lag_regularisers
     for name, value, low in (("w_fair", w_fair, 0.0), ("w_prox", w_prox, 0.0)):
         if not (np.isfinite(value) and value >= low):
             raise DesignError(f"{name} must be a non-negative number, got {value}")
@@ -127,22 +132,25 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     if proximity not in ("plane", "surface"):
         raise DesignError(f"proximity must be 'plane' or 'surface', got {proximity!r}")
     original_base = base
-    auto_cuts = _kinds.umbilic_cuts(base, cuts) if umbilic_cuts and kind.upper() == "C" else []
+    auto_cuts = find_umbilic_cuts(base, cuts) if umbilic_cuts and spec.umbilic_cuts else []
     if auto_cuts:
         ends = ", ".join(f"vertex {v} (valence {base.valence[v]})" for v in sorted({int(c[0]) for c in auto_cuts}))
         warnings.warn(f"{base.source}: a C kirigami does not unfold as one sheet at {ends}: "
                       f"its unfolding is cut along {len(auto_cuts)} mesh lines "
                       f"({sum(len(c) - 1 for c in auto_cuts)} edges), closed again in M "
-                      "(umbilic_cuts=False, --no-umbilic-cuts, keeps one sheet)", _kinds.KindWarning, stacklevel=2)
+                      "(umbilic_cuts=False, --no-umbilic-cuts, keeps one sheet)", KindWarning, stacklevel=2)
         cuts = list(cuts or []) + auto_cuts
-    star_height = _kinds.umbilic_height(kind, base, bool(auto_cuts)) if not pyramid else None
-    if height_given is None and star_height is not None:
-        height = star_height
-    base, reference, origin = _kinds.cut_design(base, reference, cuts)
-    pyramid = bool(pyramid) or kind.lower() == "pyramid"
-    sf = _per_face(0.0 if pyramid else _kinds.resolve_sf(sf, base, kind), base.n_faces, "sf")
-    topology = build_topology(base, kind, cb_parity=cb_parity, pyramid=pyramid, hexagons=hexagons, cut_origin=origin)
-    principal = _kinds.check_principal(original_base, topology.kind)   # the cuts close in M
+    at_umbilic = bool(auto_cuts) if spec.umbilic_cuts else len(umbilic_vertices(base)) > 0
+    if height_given is None and spec.umbilic_height is not None and at_umbilic and not pyramid:
+        height = spec.umbilic_height
+    if isinstance(sf, (str, Path)):
+        from ..io.sf_map import read_sf_file
+        sf = read_sf_file(sf)
+    base, origin = extras.cut_design(base, cuts)
+    pyramid = bool(pyramid) or spec.pyramid
+    sf = _per_face(0.0 if pyramid else extras.resolve_sf(sf, base, defaults.sf), base.n_faces, "sf")
+    topology = build_topology(base, spec, cb_parity=cb_parity, pyramid=pyramid, hexagons=hexagons, cut_origin=origin)
+    principal = check_principal(original_base, topology.kind) if spec.needs.principal else None  # the cuts close in M
 
     def report(stage):
         return None if progress is None else (lambda k, cost, mu: progress(stage, k, cost))
@@ -152,7 +160,9 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
                                progress=report("correspondence"))
     B = np.asarray(base.vertices)
     M0, Mbar0 = initial_kirigami(topology, base.faces, B, corr.Bbar, corr.eta2, sf)
-    M0, Mbar0 = _kinds.adjust_initial(topology, base.faces, B, M0, Mbar0, corr.Bbar)
+    if spec.adjust_initial is not None:
+        M0 = spec.adjust_initial(topology, base.faces, B, M0)
+    Mbar0 = extras.pyramid_flaps(topology, base.faces, M0, Mbar0, corr.Bbar)
 
     classes = topology.closing_classes if merge_closing else np.arange(topology.n_vertices)
     n_classes = int(classes.max()) + 1
@@ -183,9 +193,12 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         # a given reference is the surface to stay on, not the design's own (analytic or base mesh)
         reference_object = MeshReference(*reference) if explicit_reference else reference_for(design, base, origin)
         reprojection_rounds = 1
-    nonlinear, linear = _kinds.customise_blocks(topology, unknowns, classes, base, scale, nonlinear, linear,
-                                                w_fair=w_fair, w_prox=w_prox, reference_object=reference_object,
-                                                original_base=original_base)
+    inputs = BlockInputs(topology, unknowns, classes, base, scale, w_fair, w_prox)
+    nonlinear, linear = extras.option_blocks(inputs, nonlinear, linear, reference_object=reference_object,
+                                             original_base=original_base)
+    if spec.extra_blocks is not None:
+        more_nonlinear, more_linear = spec.extra_blocks(inputs)
+        nonlinear, linear = nonlinear + list(more_nonlinear), linear + list(more_linear)
     problem = LeastSquaresProblem(unknowns.size, nonlinear, linear, lag_regularisers=lag_regularisers)
     reference = as_proximity(reference)          # closest-point tree built once for the whole solve
     reference_diagonal = reference.bbox_diagonal
@@ -221,14 +234,14 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         off = float(surface_distances(unknowns.view(x, "M")[classes[rep]], reference).max()) / reference_diagonal
         if off <= 0.5 * tolerances.surface_err_max:
             break
-    shape = [b for b in problem.linear if b.name in _kinds.SHAPE_BLOCKS]
+    shape = [b for b in problem.linear if b.name in spec.shape_blocks]
 
     def polish(x, iterations):
         return levenberg_marquardt(problem, x, max_iterations=iterations, backend=backend, progress=report("polish"),
                                    stop=satisfied, penalty_decay=penalty_decay, penalty_floor=penalty_floor,
                                    stop_at_start=False)
 
-    for _ in range(_kinds.POLISH_ROUNDS if shape else 0):
+    for _ in range(POLISH_ROUNDS if shape else 0):
         if satisfied(x):
             break
         # polish (iterated Tikhonov): the kept shape terms of C kirigami hold the constraints at
@@ -237,7 +250,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         # correction fair and only its size shrinks round by round
         for block in shape:
             problem.replace_linear(replace(block, b=block.A @ x))
-        lm = polish(x, _kinds.POLISH_ITERATIONS)
+        lm = polish(x, POLISH_ITERATIONS)
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history[1:])
     M_now, Mbar_now = positions(x)
@@ -245,16 +258,19 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
                   or float(face_planarity(M_now, topology.faces, scale).max()) > tolerances.planarity_max):
         # last resort, so that C converges where the re-centred rounds stall (torus 6x6: L-Err 5e-5):
         # the shape terms go and K read off M-bar is no longer to be trusted
-        problem.set_linear([b for b in problem.linear if b.name not in _kinds.SHAPE_BLOCKS])
-        lm = polish(x, 3 * _kinds.POLISH_ITERATIONS)
+        problem.set_linear([b for b in problem.linear if b.name not in spec.shape_blocks])
+        lm = polish(x, 3 * POLISH_ITERATIONS)
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history[1:])
     lm.iterations, lm.history = total, history
     M, Mbar = positions(lm.x)
     M, Mbar = np.array(M), np.array(Mbar)
     metrics, failed, planarity = verify(M, Mbar, topology, base.faces, reference, tolerances)
-    metrics, failed, kind_report = _kinds.post_verify(M, topology, base.faces, metrics, failed, tolerances,
-                                                      collisions=collisions)
+    if spec.post_check is not None:
+        metrics, failed = spec.post_check(M, topology, base.faces, metrics, failed, tolerances)
+    failed, kind_report = tuple(failed), {}
+    if collisions:
+        metrics, failed, kind_report = extras.collision_check(M, topology, metrics, failed)
     Bbar = hole_centre_operator(topology.base_vertex, base.n_vertices) @ Mbar
     seconds = time.perf_counter() - start
     parameters = {"type": topology.kind, "sf": float(sf.mean()) if np.ptp(sf) == 0 else sf.tolist(),

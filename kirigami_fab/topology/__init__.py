@@ -1,5 +1,8 @@
-"""Kirigami topology: the faces of M / M-bar, closing pairs G, fold and cut edges."""
-from .model import FACE_KINDS, KirigamiTopology
-from .boxes import KINDS, build_topology
+"""Kirigami topology: the faces of M / M-bar, closing pairs G, fold and cut edges.
 
-__all__ = ["FACE_KINDS", "KINDS", "KirigamiTopology", "build_topology"]
+Any kind by name: :func:`kirigami_fab.kinds.build_topology`.
+"""
+from .boxes import box_topology, checkerboard_boxes
+from .model import FACE_KINDS, KirigamiTopology
+
+__all__ = ["FACE_KINDS", "KirigamiTopology", "box_topology", "checkerboard_boxes"]

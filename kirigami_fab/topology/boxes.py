@@ -3,38 +3,20 @@
 Vertices of M are built from *slots*: one slot per (base edge, endpoint) -- the copy of the
 base vertex at the foot of the side face over that edge -- plus four box-top corners per box.
 For CB, the two slots of a flat face's corner are one vertex (the flat face's corner).
+
+The kinds built on these (:mod:`kirigami_fab.kinds`) choose the boxed faces and add closing
+pairs (:mod:`.closing`); :func:`kirigami_fab.kinds.build_topology` builds any kind by name.
 """
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from ..errors import DesignError
 from ..mesh.combinatorics import face_two_colouring
 from ..mesh.quadmesh import QuadMesh
 from .model import FLAT, SIDE, TOP, KirigamiTopology
-
-KINDS = ("B", "CB", "C", "support", "gsupport", "double", "pyramid")
-
-
-def build_topology(base: QuadMesh, kind: str = "B", *, cb_parity: int = 0, _kind_dispatch: bool = True,
-                   **options) -> KirigamiTopology:
-    """Topology of a box kirigami of ``kind`` over ``base``.
-
-    B: a box (top + 4 sides) on every face; a valence-n interior vertex opens to a 2n-gon hole.
-    CB: boxes on the faces of colour ``cb_parity`` of a checkerboard colouring, other faces flat;
-    needs a 2-colourable mesh with even interior valences (each hole is a kite).
-    The other kinds and ``options`` (pyramid, hexagons, cut_origin): see :mod:`.kinds`.
-    """
-    if _kind_dispatch and (kind.upper() not in ("B", "CB") or any(v is not None and v is not False
-                                                                  for v in options.values())):
-        from .kinds import build_kind
-
-        return build_kind(base, kind, cb_parity=cb_parity, **options)
-    kind = kind.upper()
-    if kind not in KINDS:
-        raise DesignError(f"unknown kirigami type {kind!r}; expected one of {', '.join(KINDS)}")
-    has_box = np.ones(base.n_faces, dtype=bool) if kind == "B" else checkerboard_boxes(base, cb_parity)
-    return _box_topology(base, kind, has_box)
 
 
 def uncut_mesh(base: QuadMesh, cut_origin: np.ndarray | None) -> QuadMesh:
@@ -69,7 +51,12 @@ def checkerboard_boxes(base: QuadMesh, cb_parity: int = 0, cut_origin: np.ndarra
     return colour == cb_parity
 
 
-def _box_topology(base: QuadMesh, kind: str, has_box: np.ndarray) -> KirigamiTopology:
+def box_topology(base: QuadMesh, kind: str, has_box: np.ndarray) -> KirigamiTopology:
+    """Boxes (a top and 4 sides) on the faces ``has_box`` (m,) bool, the other faces flat.
+
+    All faces boxed: a valence-n interior vertex opens to a 2n-gon hole (B). Boxes on one colour
+    of a checkerboard (:func:`checkerboard_boxes`): each hole is a kite (CB).
+    """
     faces = base.faces
     m = base.n_faces
     corner_edge = base.halfedge_edge.reshape(m, 4)           # edge k runs corner k -> k+1
@@ -85,9 +72,6 @@ def _box_topology(base: QuadMesh, kind: str, has_box: np.ndarray) -> KirigamiTop
     parent = np.arange(n_slots)
     flat = ~has_box
     if flat.any():
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-
         a = start_slot[flat].ravel()
         b = prev_edge_slot[flat].ravel()
         graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(n_slots, n_slots))

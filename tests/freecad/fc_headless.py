@@ -129,16 +129,31 @@ def main():
             self.assertTrue(all(f.isValid() for f in obj.Shape.Faces))
 
         def test_every_kind_of_the_library_is_offered_and_solves(self):
-            from kirigami_fab.topology import KINDS
+            from kirigami_fab.kinds import kind_names
 
             obj = self.kirigami()
-            self.assertEqual(list(obj.getEnumerationsOfProperty("KirigamiType")), list(KINDS))
+            self.assertEqual(list(obj.getEnumerationsOfProperty("KirigamiType")), list(kind_names()))
             obj.KirigamiType = "support"                  # B with the box tops shared: seamless tops
             self.doc.recompute()
             result = obj.Proxy.result(obj)
             self.assertEqual(result.kind.lower(), "support")
             self.assertNotIn("sf", obj.Proxy.solve_options(obj))   # the kind's own top size (1)
             self.assertEqual(len(obj.Shape.Faces), result.topology.n_faces)
+
+        def test_each_type_solves_with_its_own_defaults(self):
+            """A C made in FreeCAD gets C's fairness weight (the workbench used to pass B's 1e-4)."""
+            from kirigami_fab.kinds import get_kind
+
+            obj = self.kirigami()
+            obj.KirigamiType = "C"
+            obj.Iterations = 1                            # the settings, not the convergence, are under test
+            self.doc.recompute()
+            self.assertNotIn("w_fair", obj.Proxy.solve_options(obj))
+            result = obj.Proxy.result(obj)
+            self.assertEqual(result.parameters["w_fair"], get_kind("C").defaults.w_fair)
+            obj.FairnessWeight = 2e-3                     # a weight given is passed on
+            self.doc.recompute()
+            self.assertEqual(obj.Proxy.result(obj).parameters["w_fair"], 2e-3)
 
         def test_property_change_recomputes_and_resolves(self):
             obj = self.kirigami()

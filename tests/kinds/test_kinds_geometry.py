@@ -14,7 +14,7 @@ from kirigami_fab.solver.energies.hexagon import hexagon_block, hexagon_quads
 from kirigami_fab.solver.energies.pyramid_gaps import apex_gaps, pyramid_gap_block
 from kirigami_fab.solver.energies.surface_proximity import surface_proximity_block
 from kirigami_fab.solver.unknowns import Unknowns, kirigami_unknowns
-from kirigami_fab.topology import build_topology
+from kirigami_fab.kinds import build_topology
 
 from kinds_helpers import solved
 
@@ -276,7 +276,7 @@ def test_surface_proximity_jacobian_is_the_distance_gradient():
 
 def test_cut_sides_jacobian():
     from kirigami_fab.solver.energies.cut_sides import cut_flap_pairs, cut_sides_block
-    from kirigami_fab.topology.kinds import cut_base_mesh
+    from kirigami_fab.mesh.quad_cuts import cut_base_mesh
 
     base = parse_surface("ellipsoid:n=4,size=60").base_mesh()
     cut, origin = cut_base_mesh(base, [[2, 7, 12]])

@@ -13,7 +13,7 @@ from kirigami_fab.mesh.quadmesh import QuadMesh
 from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.solver.collision import find_collisions
 from kirigami_fab.solver.energies.hexagon import hexagon_quads
-from kirigami_fab.solver.kinds import KindWarning
+from kirigami_fab.kinds import KindWarning
 from kirigami_fab.testing import flat_box_kirigami, flat_grid
 from kirigami_fab.topology.model import SIDE, TOP
 
@@ -81,7 +81,7 @@ def test_support_tops_form_one_quad_mesh():
 
 @pytest.mark.parametrize("surface", ["ellipsoid:n=6", "torus:n=6"])
 def test_gsupport_flaps_meet_only_at_their_top_corner(surface):
-    from kirigami_fab.solver.kinds import FLAP_GAP
+    from kirigami_fab.kinds.gsupport import FLAP_GAP
 
     r = solved(surface, "gsupport")
     t = r.topology

@@ -6,8 +6,8 @@ from kirigami_fab.errors import DesignError
 from kirigami_fab.geometry.meshes import star_mesh
 from kirigami_fab.mesh.combinatorics import straight_line, vertex_ring
 from kirigami_fab.mesh.surfaces import parse_surface
-from kirigami_fab.topology import KINDS, build_topology
-from kirigami_fab.topology.kinds import cut_base_mesh
+from kirigami_fab.kinds import build_topology, kind_names
+from kirigami_fab.mesh.quad_cuts import cut_base_mesh
 from kirigami_fab.topology.model import SIDE, TOP
 
 
@@ -27,8 +27,8 @@ def top_classes_over(t, base):
 
 
 def test_every_kind_is_listed_and_builds(base):
-    assert set(KINDS) == {"B", "CB", "C", "support", "gsupport", "double", "pyramid"}
-    for kind in KINDS:
+    assert set(kind_names()) == {"B", "CB", "C", "support", "gsupport", "double", "pyramid"}
+    for kind in kind_names():
         t = build_topology(base, kind)
         assert t.kind == kind
         per_box = 5 if kind not in ("CB", "C") else 3

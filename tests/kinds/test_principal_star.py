@@ -1,7 +1,7 @@
 """A true principal net with a valence-6 vertex (geometry.meshes.principal_star_mesh: Enneper's
 surface g = z^2 around its umbilic): it is principal, B and CB converge on it, and C -- which
 needs a principal net (paper 3.3.1) -- converges once its unfolding is cut into sheets at the
-umbilic (solver.kinds.umbilic_cuts): as one sheet it does not (the xfail below)."""
+umbilic (kinds.needs.umbilic_cuts): as one sheet it does not (the xfail below)."""
 import warnings
 
 import numpy as np
@@ -14,7 +14,7 @@ from kirigami_fab.mesh.quadmesh import QuadMesh
 from kirigami_fab.mesh.quality import angle_deviation, planarity
 from kirigami_fab.mesh.combinatorics import straight_line
 from kirigami_fab.solver.correspondence import vertex_pieces
-from kirigami_fab.solver.kinds import KindWarning, principal_net_measure, umbilic_cuts
+from kirigami_fab.kinds.needs import KindWarning, principal_net_measure, umbilic_cuts
 from kirigami_fab.solver.verify import surface_distances
 
 _CACHE: dict = {}
@@ -107,7 +107,7 @@ def test_the_principal_check_accepts_it_and_still_rejects_the_dome_star():
     assert principal_net_measure(star_mesh(6, 3))["principal"] is False
 
 
-# CB's height 0.3 at a valence-6 vertex (solver.kinds.umbilic_height): 0.5 stalls at k = 5, 7 (L-Err 3e-3)
+# CB's height 0.3 at a valence-6 vertex (KindSpec.umbilic_height): 0.5 stalls at k = 5, 7 (L-Err 3e-3)
 @pytest.mark.parametrize("kind,sides,k", [("B", 12, 3), ("CB", 6, 3), ("B", 12, 5), ("CB", 6, 5)])
 def test_b_and_cb_converge_at_the_valence_6_vertex(kind, sides, k):
     r = _solved(kind, k)

@@ -19,7 +19,7 @@ from kirigami_fab.geometry.holes import total_hole_area
 from kirigami_fab.mesh import sample_surfaces
 from kirigami_fab.mesh.checks import check_quad_mesh
 from kirigami_fab.mesh.quality import Reference, midlines, net_quality
-from kirigami_fab.topology import build_topology
+from kirigami_fab.kinds import build_topology
 
 NAMES = ("sphere_cap", "torus_patch", "noisy_scan")
 FIELDS = ("principal", "arap", "guide")
@@ -196,7 +196,7 @@ def test_faces_at_a_valence_6_vertex_keep_their_shape():
     from kirigami_fab.geometry.meshes import principal_star_reference
     from kirigami_fab.mesh.remesh import generate_base_mesh
     from kirigami_fab.mesh.trisurface import TriSurface
-    from kirigami_fab.solver.kinds import principal_net_measure
+    from kirigami_fab.kinds.needs import principal_net_measure
 
     vertices, triangles = principal_star_reference(3, refine=10, margin=0.0)
     mesh = generate_base_mesh(TriSurface(vertices, triangles), field="principal", faces=150,

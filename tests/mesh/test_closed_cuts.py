@@ -16,7 +16,7 @@ from kirigami_fab.mesh import sample_surfaces
 from kirigami_fab.mesh.cut import edge_polylines
 from kirigami_fab.mesh.remesh import generate_base_mesh, quad_expansion
 from kirigami_fab.solver.solve import solve
-from kirigami_fab.topology.kinds import cut_edges_from_polylines
+from kirigami_fab.mesh.quad_cuts import cut_edges_from_polylines
 
 
 def _reference(surface):

@@ -21,7 +21,7 @@ from kirigami_fab.mesh.cut import cut_to_disk, edge_polylines
 from kirigami_fab.mesh.remesh import generate_base_mesh
 from kirigami_fab.mesh.seamless import ROTATIONS, find_seams, seamless_parametrization
 from kirigami_fab.mesh.trisurface import TriSurface
-from kirigami_fab.topology.kinds import cut_base_mesh
+from kirigami_fab.mesh.quad_cuts import cut_base_mesh
 
 
 def _cut_open(result):

@@ -10,7 +10,7 @@ from kirigami_fab import solve
 from kirigami_fab.geometry.meshes import principal_star_reference
 from kirigami_fab.solver.correspondence import base_correspondence
 from kirigami_fab.solver.initialization import initial_kirigami
-from kirigami_fab.topology import build_topology
+from kirigami_fab.kinds import build_topology
 from kirigami_fab.topology.model import SIDE
 
 

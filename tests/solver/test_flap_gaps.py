@@ -4,7 +4,7 @@ import numpy as np
 from kirigami_fab.mesh.quadmesh import QuadMesh
 from kirigami_fab.solver.energies.flap_gaps import flap_corners, flap_gap_block
 from kirigami_fab.solver.unknowns import Unknowns
-from kirigami_fab.topology import build_topology
+from kirigami_fab.kinds import build_topology
 from kirigami_fab.topology.model import SIDE
 
 

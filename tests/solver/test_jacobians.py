@@ -14,7 +14,7 @@ from kirigami_fab.solver.energies.isometry import isometry_block
 from kirigami_fab.solver.energies.orthogonality import orthogonality_block
 from kirigami_fab.solver.energies.proximity import proximity_block
 from kirigami_fab.solver.unknowns import Unknowns, kirigami_unknowns
-from kirigami_fab.topology import build_topology
+from kirigami_fab.kinds import build_topology
 
 
 def dense_jacobian(block, x, n):
@@ -241,7 +241,7 @@ def test_c_shape_blocks(rng):
     on a rough B; vertical-edge fairness vanishes when the tops are B offset by one constant vector."""
     from kirigami_fab.solver.energies.displacement_fairness import displacement_fairness_block
     from kirigami_fab.solver.energies.vertical_fairness import vertical_fairness_block
-    from kirigami_fab.solver.kinds import top_classes
+    from kirigami_fab.kinds.support import top_classes
 
     base = parse_surface("ellipsoid:n=6").base_mesh()
     topology = build_topology(base, "C")

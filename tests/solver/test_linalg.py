@@ -9,7 +9,7 @@ from kirigami_fab.solver.energies.isometry import isometry_block
 from kirigami_fab.solver.linalg import available_backends, make_solver, nested_dissection
 from kirigami_fab.solver.lm import LeastSquaresProblem
 from kirigami_fab.solver.unknowns import kirigami_unknowns
-from kirigami_fab.topology import build_topology
+from kirigami_fab.kinds import build_topology
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,19 @@
+"""B: a box (top and four sides) on every base face; a valence-n inner vertex opens to a 2n-gon hole."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..topology.boxes import box_topology
+from ..topology.closing import close_kind, copy_pairs
+from .registry import KindSpec, register
+
+
+def build(base, cb_parity, origin, hexagons):
+    topology = box_topology(base, "B", np.ones(base.n_faces, dtype=bool))
+    return close_kind(topology, "B", [copy_pairs(topology, origin)], origin)
+
+
+SPEC = register(KindSpec(
+    name="B", position=0, build=build, aliases=("boxes",),
+    description="a box on every face",
+    user_top_size=True, hole_corners=2))

@@ -1,0 +1,24 @@
+"""CB: boxes on one colour of a checkerboard colouring of the base faces, the others stay flat;
+each hole is a kite."""
+from __future__ import annotations
+
+from ..topology.boxes import box_topology, checkerboard_boxes
+from ..topology.closing import close_kind, copy_pairs
+from .registry import BaseNeeds, KindSpec, SolverDefaults, register
+
+
+def build(base, cb_parity, origin, hexagons):
+    topology = box_topology(base, "CB", checkerboard_boxes(base, cb_parity, origin))
+    return close_kind(topology, "CB", [copy_pairs(topology, origin)], origin)
+
+
+SPEC = register(KindSpec(
+    name="CB", position=1, build=build, aliases=("checkerboard-boxes",),
+    description="boxes on a checkerboard, the other faces stay flat",
+    # half the faces stay flat, so the boxes take all the distortion: taller boxes give them room;
+    # the fairness term needs its exact Hessian (docs/decisions.md, CB settings)
+    defaults=SolverDefaults(height=0.5, iterations=100, lag_regularisers=False),
+    needs=BaseNeeds(two_colourable=True, even_valence=True), checkerboard=True,
+    user_top_size=True, hole_corners=1,
+    # lower boxes over an inner vertex of valence >= 6 (docs/decisions.md, umbilics)
+    umbilic_height=0.3))

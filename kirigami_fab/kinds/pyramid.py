@@ -1,0 +1,23 @@
+"""pyramid (Fig. 20): B boxes whose top is shrunk to one apex vertex (s_f = 0). The ``pyramid``
+option does the same for the other kinds whose box tops are not shared (CB, double); their
+settings are then this kind's over their own (:meth:`KindSpec.solver_defaults`)."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..topology.boxes import box_topology
+from ..topology.closing import close_kind, copy_pairs
+from .registry import KindSpec, SolverDefaults, register
+
+
+def build(base, cb_parity, origin, hexagons):
+    topology = box_topology(base, "B", np.ones(base.n_faces, dtype=bool))
+    return close_kind(topology, "pyramid", [copy_pairs(topology, origin)], origin)
+
+
+SPEC = register(KindSpec(
+    name="pyramid", position=6, build=build, aliases=("pyramids",),
+    description="pyramid boxes: the top shrunk to a point (s_f = 0)",
+    # the prefit of M-bar to M turns the apex-hinged triangles of pyramids into each other
+    defaults=SolverDefaults(sf=0.0, prefit_iterations=0),
+    pyramid=True))
