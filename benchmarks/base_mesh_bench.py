@@ -6,7 +6,7 @@ Prints, for the sample surfaces of the tests (sphere cap, torus patch, noisy sca
 field, the orthogonality (midline angle deviation), planarity, conjugacy (angle to the
 principal directions; for the noisy scan measured against the noise-free surface; for the
 torus also against the analytic directions), distance to the input and the time per stage.
-With --solve (needs kirigami_fab.solve) it also solves B and CB kirigami on the base meshes
+With --solve it also solves B and CB kirigami on the base meshes
 and prints the total hole area of M-bar (ARAP field vs a plain guide field, Fig. 14).
 """
 from __future__ import annotations
@@ -62,18 +62,14 @@ def main(argv=None) -> int:
                       f"{r.singularities:4d} {r.cut_edges:4d} {s['field']:7.2f} {s['parametrise']:7.2f} "
                       f"{s['optimise']:6.2f} {s['total']:7.2f}")
     if args.solve:
-        import kirigami_fab
+        from kirigami_fab import SolveOptions, solve
 
-        solve = getattr(kirigami_fab, "solve", None)
-        if solve is None:
-            print("kirigami_fab.solve is not available: skipping the solves")
-            return 0
         print("\nsolves (hole area = total area of the M-bar holes, mm^2; per surface = / area of B; "
               "sheet = M-bar face area / area of B)")
         for (name, field, n), r in meshes.items():
             for kind, height in ((k, h) for k in ("B", "CB") for h in args.height):
                 t = time.perf_counter()
-                res = solve(r.mesh, kind=kind, height=height)
+                res = solve(r.mesh, kind, SolveOptions(height=height))
                 m = res.metrics
                 area = float(r.mesh.face_areas.sum())
                 holes = total_hole_area(res)

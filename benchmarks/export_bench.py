@@ -26,7 +26,7 @@ def main():
     from kirigami_fab.fabrication.sheets import build_layout
 
     t = time.perf_counter()
-    result = solve(parse_surface(args.surface), kind=args.type)
+    result = solve(parse_surface(args.surface), args.type)
     t_solve = time.perf_counter() - t
     print(f"{args.surface} {args.type}: {result.topology.n_faces} faces, solve {t_solve:.2f} s, converged={result.converged}")
     print(f"{'material':18s} {'sheets':>6s} {'parts':>5s} {'cut m':>7s} {'path m':>7s} {'job min':>7s} "

@@ -17,7 +17,7 @@ import warnings
 
 import numpy as np
 
-from kirigami_fab import parse_surface, solve
+from kirigami_fab import SolveOptions, parse_surface, solve
 
 KINDS = [("B", {}), ("CB", {}), ("C", {}), ("support", {}), ("gsupport", {}), ("double", {}),
          ("double", {"hexagons": True}), ("pyramid", {}), ("CB", {"pyramid": True})]
@@ -60,7 +60,7 @@ def main() -> None:
             start = time.perf_counter()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                r = solve(design, kind, proximity=args.proximity, **options)
+                r = solve(design, kind, SolveOptions(proximity=args.proximity, **options))
             seconds = time.perf_counter() - start
             m, t = r.metrics, r.topology
             verdict = "converged" if r.converged else "FAILED: " + "; ".join(f.split(" (")[0] for f in r.failed)

@@ -18,7 +18,7 @@ import numpy as np
 from kirigami_fab.errors import DesignError
 from kirigami_fab.mesh import sample_surfaces as S
 from kirigami_fab.mesh.remesh import generate_base_mesh
-from kirigami_fab.solver.solve import solve
+from kirigami_fab import SolveOptions, solve
 
 CASES = {
     "closed torus (principal)": (S.closed_torus, "principal"),
@@ -56,7 +56,7 @@ def main(argv=None) -> int:
             outcome = []
             for kind in ("B", "CB"):
                 try:
-                    res = solve(m, kind=kind, reference=reference, cuts=list(r.cuts) or None)
+                    res = solve(m, kind, SolveOptions(reference=reference, cuts=list(r.cuts) or None))
                     outcome.append("ok" if res.converged else res.failed[0])
                 except DesignError as exc:
                     outcome.append(f"refused: {str(exc)[:40]}")

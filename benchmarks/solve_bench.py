@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from kirigami_fab import parse_surface, solve
+from kirigami_fab import build_problem, parse_surface, solve
 
 # |V_M|: grid faces per side for a B kirigami (|V_M| = 2|E| + 4|F|, about 8 n^2)
 SIZES = {"4k": 22, "10k": 35, "50k": 79}
@@ -19,54 +19,31 @@ PAPER = {"4k": ("Fig. 2", 3.9e3, 3.7, 5.9e-6, 9.2e-4), "10k": ("Fig. 1", 10e3, 1
 
 
 def scipy_reference(surface: str, n: int, kind: str):
-    """The same E_iso + fairness + proximity problem solved by scipy.optimize.least_squares (trf, lsmr)."""
+    """The problem the solver's LM solves (build_problem: every energy block of the kind, at its
+    initial guess) solved by scipy.optimize.least_squares (trf, lsmr, sparse J)."""
+    import scipy.sparse as sp
     from scipy.optimize import least_squares
 
-    from kirigami_fab.mesh.combinatorics import polyline_triples
-    from kirigami_fab.solver.correspondence import base_correspondence
-    from kirigami_fab.solver.energies.fairness import fairness_block
-    from kirigami_fab.solver.energies.isometry import isometry_block
-    from kirigami_fab.solver.energies.proximity import proximity_block
-    from kirigami_fab.solver.initialization import initial_kirigami
-    from kirigami_fab.solver.lm import LeastSquaresProblem
-    from kirigami_fab.solver.unknowns import Unknowns
     from kirigami_fab.solver.verify import edge_length_error, face_planarity
-    from kirigami_fab.kinds import build_topology
-    import scipy.sparse as sp
 
-    base = parse_surface(f"{surface}:n={n}").base_mesh()
-    topology = build_topology(base, kind)
-    sf = np.full(base.n_faces, 0.5)
-    corr = base_correspondence(base, topology.box_faces, sf)
-    M0, Mbar0 = initial_kirigami(topology, base.faces, np.asarray(base.vertices), corr.Bbar, corr.eta2, sf)
-    classes = topology.closing_classes
-    nc = int(classes.max()) + 1
-    Mc = np.zeros((nc, 3))
-    np.add.at(Mc, classes, M0)
-    Mc /= np.bincount(classes)[:, None]
-    unknowns = Unknowns((("M", nc, 3), ("Mbar", topology.n_vertices, 2)))
-    s = base.mean_edge_length
-    rep = topology.base_vertex_class
-    iso = isometry_block(unknowns, topology.faces, classes, s)
-    fair = fairness_block(unknowns, polyline_triples(base), classes[rep], topology.base_vertex, base.n_vertices, s, 1e-10)
-    prox = proximity_block(unknowns, classes[rep], np.asarray(base.vertices), np.asarray(base.vertex_normals), s, 1e-2)
-    problem = LeastSquaresProblem(unknowns.size, [iso], [fair, prox])
+    problem = build_problem(parse_surface(f"{surface}:n={n}"), kind)
+    least_squares_problem = problem.least_squares
 
     def fun(x):
-        r, rl, _ = problem.evaluate(x)
+        r, rl, _ = least_squares_problem.evaluate(x)
         return np.concatenate([r, rl])
 
     def jac(x):
-        _, _, J = problem.evaluate(x)
-        return sp.vstack([J, problem.A_eff]).tocsr()
+        _, _, J = least_squares_problem.evaluate(x)
+        return sp.vstack([J, least_squares_problem.A_eff]).tocsr()
 
-    x0 = unknowns.pack(M=Mc, Mbar=Mbar0)
     t = time.perf_counter()
-    out = least_squares(fun, x0, jac=jac, method="trf", tr_solver="lsmr", max_nfev=50, xtol=1e-14, ftol=1e-14)
+    out = least_squares(fun, problem.x0, jac=jac, method="trf", tr_solver="lsmr", max_nfev=50, xtol=1e-14,
+                        ftol=1e-14)
     elapsed = time.perf_counter() - t
-    M = unknowns.view(out.x, "M")[classes]
-    Mbar = unknowns.view(out.x, "Mbar")
-    return elapsed, out.nfev, edge_length_error(M, Mbar, topology.edges), float(face_planarity(M, topology.faces, s).max())
+    M, Mbar = problem.positions(out.x)
+    return (elapsed, out.nfev, edge_length_error(M, Mbar, problem.topology.edges),
+            float(face_planarity(M, problem.topology.faces, problem.scale).max()))
 
 
 def main() -> None:

@@ -39,7 +39,7 @@ def main(argv=None) -> int:
     if args.surface:
         from kirigami_fab import parse_surface, solve
 
-        result = solve(parse_surface(args.surface), kind=args.kind)
+        result = solve(parse_surface(args.surface), args.kind)
         print(f"solve: {time.perf_counter() - t0:.1f} s -- {result.summary()}")
     else:
         from kirigami_fab.testing import flat_box_kirigami

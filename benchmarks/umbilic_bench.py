@@ -14,7 +14,7 @@ import warnings
 
 import numpy as np
 
-from kirigami_fab import solve
+from kirigami_fab import SolveOptions, solve
 from kirigami_fab.geometry.gauss_bonnet import hole_angle_excess
 from kirigami_fab.geometry.meshes import principal_star_mesh, principal_star_reference
 from kirigami_fab.solver.correspondence import vertex_pieces
@@ -35,7 +35,7 @@ def main() -> None:
             start = time.perf_counter()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                r = solve(mesh, "C", reference=reference, umbilic_cuts=cut)
+                r = solve(mesh, "C", SolveOptions(reference=reference, umbilic_cuts=cut))
             seconds = time.perf_counter() - start
             excess = np.degrees(hole_angle_excess(r))
             on_cut = np.zeros(len(excess), dtype=bool)

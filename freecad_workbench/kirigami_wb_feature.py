@@ -197,12 +197,11 @@ class KirigamiFeature:
         return self._solve(obj, design, key)
 
     def _solve(self, obj, design, key):
-        from kirigami_fab import solve
+        from kirigami_fab import SolveOptions, solve
 
-        options = self.solve_options(obj)
-        if FreeCAD.GuiUp:
-            options["progress"] = _status_bar_progress(obj.Label)
-        result = solve(design, obj.KirigamiType, **options)
+        progress = _status_bar_progress(obj.Label) if FreeCAD.GuiUp else None
+        result = solve(design, obj.KirigamiType, SolveOptions.from_settings(**self.solve_options(obj)),
+                       progress=progress)
         self.solve_count += 1
         self._result, self._key, self._path = result, key, None
         self._store(obj, result, key)

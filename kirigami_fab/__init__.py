@@ -4,14 +4,16 @@ from .io.obj import read_quad_obj, write_obj
 from .mesh.quadmesh import QuadMesh
 from .mesh.surfaces import DEFAULT_SURFACE, DesignSurface, parse_surface
 from .result import KirigamiResult, Metrics
-from .solver.solve import solve
+from .pipeline import build_problem, solve
+from .solver.options import LMOptions, SolveOptions
 from .tolerances import DEFAULT_TOLERANCES, Tolerances
 from .kinds import build_topology
 from .topology import KirigamiTopology
 
 __all__ = [
     "DEFAULT_SURFACE", "DEFAULT_TOLERANCES", "DesignError", "DesignSurface", "ExportError", "KirigamiError",
-    "KirigamiResult", "KirigamiTopology", "MaterialError", "Metrics", "QuadMesh", "SolverError", "Tolerances",
-    "build_topology", "parse_surface", "read_quad_obj", "solve", "write_obj",
+    "KirigamiResult", "KirigamiTopology", "LMOptions", "MaterialError", "Metrics", "QuadMesh", "SolveOptions",
+    "SolverError", "Tolerances", "build_problem", "build_topology", "parse_surface", "read_quad_obj", "solve",
+    "write_obj",
 ]
 __version__ = "0.1.0"

@@ -69,14 +69,9 @@ def load_design(args, progress=None):
     else:
         from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
         design = parse_surface(args.surface or DEFAULT_SURFACE)
-    try:
-        from .. import solve
-    except ImportError:
-        raise CliError("the solver (kirigami_fab.solve) is not available in this installation") from None
-    kwargs = {} if args.sf is None else {"sf": args.sf}
-    if progress is not None:
-        kwargs["progress"] = progress
-    return solve(design, kind=args.kind, **kwargs)
+    from .. import SolveOptions, solve      # looked up on the package at call time (tests replace solve)
+
+    return solve(design, args.kind, SolveOptions(sf=args.sf), progress=progress)
 
 
 def run(args) -> int:

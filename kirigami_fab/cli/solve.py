@@ -134,8 +134,24 @@ def load_design(args):
     return parse_surface(args.surface or DEFAULT_SURFACE), None, ()
 
 
+def solve_options(args, reference=None, cuts=()):
+    """The SolveOptions of the design arguments (an s_f file is read here)."""
+    from ..solver.options import LMOptions, SolveOptions
+
+    sf = args.sf
+    if isinstance(sf, str):
+        from ..io.sf_map import read_sf_file
+
+        sf = read_sf_file(sf)
+    return SolveOptions(sf=sf, height=args.height, minimal_height=args.minimal_height, w_fair=args.wfair,
+                        w_planarity=args.wplanarity, pyramid=args.pyramid, hexagons=args.hexagons,
+                        cuts=tuple(cuts) or None, reference=reference, proximity=args.proximity,
+                        collisions=not args.no_collisions, umbilic_cuts=not args.no_umbilic_cuts,
+                        lm=LMOptions(iterations=args.iterations, backend=args.backend))
+
+
 def solve_from_args(args):
-    from ..solver.solve import solve
+    from ..pipeline import solve
 
     design, reference, file_cuts = load_design(args)
     cuts = list(file_cuts) + list(args.cut or [])
@@ -143,12 +159,9 @@ def solve_from_args(args):
         n = len(file_cuts)
         print(f"kirigami-fab: {n} cut{'s' if n != 1 else ''} from {args.input} (closed in M, open in M-bar)",
               file=sys.stderr)
+    options = solve_options(args, reference, cuts)
     progress = Progress(args.quiet)
-    result = solve(design, args.type, sf=args.sf, height=args.height, minimal_height=args.minimal_height,
-                   w_fair=args.wfair, iterations=args.iterations, backend=args.backend, progress=progress,
-                   pyramid=args.pyramid, hexagons=args.hexagons, cuts=cuts or None, proximity=args.proximity,
-                   collisions=not args.no_collisions, w_planarity=args.wplanarity,
-                   reference=reference, umbilic_cuts=not args.no_umbilic_cuts)
+    result = solve(design, args.type, options, progress=progress)
     progress.done()
     return result
 

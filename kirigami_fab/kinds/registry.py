@@ -74,7 +74,7 @@ class KindSpec:
 
     The hooks are called by the solve pipeline (:mod:`kirigami_fab.pipeline`) at its stages:
     ``extra_blocks(inputs) -> (nonlinear, linear)`` energy blocks appended to the common ones
-    (:class:`kirigami_fab.pipeline.BlockInputs`); ``adjust_initial(topology, base_faces, B, M0) -> M0``
+    (:class:`BlockInputs`); ``adjust_initial(topology, base_faces, B, M0) -> M0``
     the initial guess's fix-up; ``post_check(M, topology, base_faces, metrics, failed, tolerances)
     -> (metrics, failed)`` checks after the verification. ``shape_blocks`` names linear blocks
     that the polish stage re-centres and, as a last resort, drops.

@@ -18,7 +18,7 @@ Pipeline (each step its own module):
 4. guided-projection optimisation (optimize_net.py) towards an orthogonal net (B) or a
    principal net (CB / C: orthogonal + planar) staying on the reference surface;
 5. the cuts the unfolding needs (seams="close"), as polylines of base-mesh edges for
-   ``solve(cuts=...)``: closed surfaces and handles opened to a disk, the low-distortion cuts of
+   ``SolveOptions(cuts=...)``: closed surfaces and handles opened to a disk, the low-distortion cuts of
    step 2 followed on the quad mesh, and -- for a principal target (CB / C need even valences)
    -- every odd-valence vertex joined to the boundary. In M they are closed again (closing
    pairs across the cut), in M-bar they open.
@@ -78,7 +78,7 @@ class BaseMeshResult:
     seconds: dict = field(default_factory=dict)
     history: tuple = ()
     notes: tuple = ()
-    cuts: tuple = ()                     # vertex polylines of ``mesh`` to open in M-bar (solve(cuts=...))
+    cuts: tuple = ()                     # vertex polylines of ``mesh`` to open in M-bar (SolveOptions(cuts=...))
     seam_residual: float = 0.0           # seamless map: max transition error (lattice units)
 
     def report(self) -> dict:

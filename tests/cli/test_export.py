@@ -18,8 +18,8 @@ def fake_solve(monkeypatch):
     """Replace the solver by the exact flat-grid kirigami (the CLI path, not the solver, is tested here)."""
     calls = []
 
-    def solve(design, kind="B", **kwargs):
-        calls.append((design, kind, kwargs))
+    def solve(design, kind="B", options=None, *, progress=None):
+        calls.append((design, kind, options))
         return flat_box_kirigami(3, 2, kind=kind)
     monkeypatch.setattr(kirigami_fab, "solve", solve, raising=False)
     return calls
@@ -130,7 +130,6 @@ def test_step_export_through_the_cli(tmp_path):
 
 def test_real_solver_default_export(tmp_path):
     """The README's first command: the built-in design, solved with defaults, exported for plywood."""
-    pytest.importorskip("kirigami_fab.solver.solve")
     out = tmp_path / "out"
     assert main(["export", "--material", "plywood1.5", "--out", str(out), "--quiet"]) == 0
     m = json.loads((out / "manifest.json").read_text())

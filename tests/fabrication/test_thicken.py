@@ -73,7 +73,7 @@ def _solved(spec, kind):
     from kirigami_fab import parse_surface, solve
 
     if (spec, kind) not in _SOLVED:
-        _SOLVED[spec, kind] = solve(parse_surface(spec), kind=kind)
+        _SOLVED[spec, kind] = solve(parse_surface(spec), kind)
     result = _SOLVED[spec, kind]
     if not result.converged:
         pytest.skip(f"the solver did not converge on {spec} {kind} ({', '.join(result.failed)})")

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import warnings
 
-from kirigami_fab import solve
+from kirigami_fab import SolveOptions, solve
 from kirigami_fab.mesh.surfaces import parse_surface
 
 _CACHE: dict = {}
@@ -14,6 +14,6 @@ def solved(surface: str, kind: str, **options):
     if key not in _CACHE:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            _CACHE[key] = solve(parse_surface(surface), kind, **options)
+            _CACHE[key] = solve(parse_surface(surface), kind, SolveOptions.from_settings(**options))
     return _CACHE[key]
 

@@ -7,7 +7,7 @@ import warnings
 
 import pytest
 
-from kirigami_fab import DesignError, parse_surface, solve
+from kirigami_fab import DesignError, LMOptions, SolveOptions, parse_surface, solve
 from kirigami_fab.cli.main import build_parser
 from kirigami_fab.cli.solve import add_design_arguments
 from kirigami_fab.kinds import COMMON_DEFAULTS, all_kinds, build_topology, get_kind, kind_names
@@ -45,14 +45,14 @@ def test_pyramid_option_keeps_the_kinds_own_settings():
     assert resolved.prefit_iterations == pyramid.defaults.prefit_iterations == 0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = solve(parse_surface("torus:n=4"), "CB", pyramid=True)
+        result = solve(parse_surface("torus:n=4"), "CB", SolveOptions(pyramid=True))
     assert result.parameters["height"] == cb.defaults.height == 0.5
     assert result.parameters["iterations_max"] == cb.defaults.iterations == 100
     assert result.parameters["pyramid"] is True
 
 
 def test_kind_settings_reach_the_solve():
-    result = solve(parse_surface("torus:n=4"), "c", iterations=1, collisions=False)
+    result = solve(parse_surface("torus:n=4"), "c", SolveOptions(collisions=False, lm=LMOptions(iterations=1)))
     c = get_kind("C")
     assert result.kind == "C"
     assert result.parameters["w_fair"] == c.defaults.w_fair != COMMON_DEFAULTS.w_fair

@@ -4,7 +4,8 @@ import json
 import numpy as np
 import pytest
 
-from kirigami_fab import DEFAULT_TOLERANCES, solve
+from kirigami_fab import DEFAULT_TOLERANCES, LMOptions, SolveOptions, solve
+from kirigami_fab.io.sf_map import read_sf_file
 from kirigami_fab.errors import DesignError
 from kirigami_fab.geometry.holes import kite_errors, rhombus_errors
 from kirigami_fab.geometry.meshes import star_mesh, star_reference
@@ -148,7 +149,7 @@ def test_sf_map_from_function_and_file(tmp_path):
     def sf(centroids):
         return np.where(centroids[:, 0] > np.median(centroids[:, 0]), 0.8, 0.3)
 
-    r = solve(design, "B", sf=sf)
+    r = solve(design, "B", SolveOptions(sf=sf))
     assert r.converged, r.failed
     t = r.topology
     tops = t.faces[t.face_kind == TOP]
@@ -160,20 +161,22 @@ def test_sf_map_from_function_and_file(tmp_path):
     assert ratio[want == 0.8].min() > ratio[want == 0.3].max()
     path = tmp_path / "sf.txt"
     path.write_text("# one s_f per face\n" + "\n".join(f"{v:.3f}" for v in sf(np.asarray(r.base.face_centroids))))
-    r2 = solve(design, "B", sf=str(path))
+    r2 = solve(design, "B", SolveOptions(sf=read_sf_file(path)))
     assert r2.parameters["sf"] == r.parameters["sf"]
+    with pytest.raises(DesignError, match="read an s_f file with kirigami_fab.io.sf_map.read_sf_file"):
+        SolveOptions(sf=str(path))                      # paths are read by io (and the CLI), not the solver
     path.write_text("0.5\nhalf\n")
     with pytest.raises(DesignError, match="line 2"):
-        solve(design, "B", sf=str(path))
+        read_sf_file(path)
     path.write_text("0.5 0.5\n")
     with pytest.raises(DesignError, match="one value per base face"):
-        solve(design, "B", sf=str(path))
+        solve(design, "B", SolveOptions(sf=read_sf_file(path)))
 
 
 def test_minimal_height_gives_lower_boxes():
     design = parse_surface("ellipsoid:n=6")
     normal = solve(design, "B")
-    low = solve(design, "B", minimal_height=True)
+    low = solve(design, "B", SolveOptions(minimal_height=True))
     assert normal.converged and low.converged, (normal.failed, low.failed)
     assert low.metrics.box_height_max < 0.7 * normal.metrics.box_height_min
     # the unfolding of low boxes is smaller (Fig. 15: less material)
@@ -185,7 +188,7 @@ def test_cut_is_closed_in_M_and_open_in_Mbar():
     design = parse_surface("torus:n=8")
     # vertex grid 9 x 9: from the middle of the lower boundary (4) up to the centre (40)
     cut = [4, 13, 22, 31, 40]
-    r = solve(design, "B", cuts=[cut])
+    r = solve(design, "B", SolveOptions(cuts=[cut]))
     assert r.converged, r.failed
     origin = np.asarray(r.parameters["cut_origin"])
     assert r.parameters["cuts"] == [cut]
@@ -211,7 +214,7 @@ def test_cut_is_closed_in_M_and_open_in_Mbar():
 def test_cut_sides_stay_apart_in_Mbar():
     from kirigami_fab.solver.energies.cut_sides import cut_flap_pairs
 
-    r = solve(parse_surface("revolution:n=8"), "B", cuts=[[4, 13, 22, 31, 40]])
+    r = solve(parse_surface("revolution:n=8"), "B", SolveOptions(cuts=[[4, 13, 22, 31, 40]]))
     assert r.converged, r.failed
     pairs = cut_flap_pairs(r.topology, r.base)
     assert len(pairs) == 4
@@ -222,7 +225,7 @@ def test_cut_sides_stay_apart_in_Mbar():
 
 
 def test_reference_proximity_on_the_original_surface():
-    r = solve(parse_surface("ellipsoid:n=6"), "B", proximity="surface")
+    r = solve(parse_surface("ellipsoid:n=6"), "B", SolveOptions(proximity="surface"))
     assert r.converged, r.failed
     assert r.parameters["proximity"] == "surface" and r.metrics.surface_err_max < 2e-3
 
@@ -249,7 +252,7 @@ STARS = [("B", 3), ("B", 5), ("CB", 6)]
 @pytest.mark.parametrize("proximity", ["plane", "surface"])
 @pytest.mark.parametrize("kind,n", STARS, ids=[f"{k}{n}" for k, n in STARS])
 def test_extraordinary_vertices_meet_the_bounds_against_the_smooth_surface(kind, n, proximity):
-    r = solve(star_mesh(n, 3), kind, proximity=proximity, reference=star_reference(n, 3))
+    r = solve(star_mesh(n, 3), kind, SolveOptions(proximity=proximity, reference=star_reference(n, 3)))
     m = r.metrics
     assert r.converged, r.failed
     assert m.l_err <= 1e-5 and m.planarity_max <= 1e-3 and m.surface_err_max <= DEFAULT_TOLERANCES.surface_err_max
@@ -258,7 +261,7 @@ def test_extraordinary_vertices_meet_the_bounds_against_the_smooth_surface(kind,
 
 @pytest.mark.parametrize("n", [3, 5])
 def test_b_at_extraordinary_vertices(n):
-    r = solve(star_mesh(n, 3), "B", reference=star_reference(n, 3))
+    r = solve(star_mesh(n, 3), "B", SolveOptions(reference=star_reference(n, 3)))
     assert r.converged, r.failed
     (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex) if v == 0]
     assert len(loop) == 2 * n
@@ -268,7 +271,7 @@ def test_b_at_extraordinary_vertices(n):
 
 
 def test_cb_at_a_valence_6_vertex_has_a_hexagonal_kite_like_hole():
-    r = solve(star_mesh(6, 3), "CB", reference=star_reference(6, 3))
+    r = solve(star_mesh(6, 3), "CB", SolveOptions(reference=star_reference(6, 3)))
     assert r.converged, r.failed
     (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex) if v == 0]
     assert len(loop) == 6
@@ -282,7 +285,7 @@ def test_cb_at_a_valence_6_vertex_has_a_hexagonal_kite_like_hole():
 
 def test_c_warns_on_a_net_far_from_principal():
     with pytest.warns(KindWarning, match="principal"):
-        r = solve(parse_surface("heightfield:n=6"), "C", iterations=2)
+        r = solve(parse_surface("heightfield:n=6"), "C", SolveOptions(lm=LMOptions(iterations=2)))
     assert r.parameters["principal_net"]["principal"] is False
     assert solved("ellipsoid:n=6", "C").parameters["principal_net"]["principal"] is True
 
@@ -292,12 +295,12 @@ def test_collisions_of_a_sharp_valley_are_reported():
     V = np.array(g.vertices)
     V[:, 2] = 1.5 * np.abs(V[:, 0] - 80.0)
     valley = QuadMesh(V, g.faces, grid_shape=g.grid_shape, name="valley", source="valley")
-    r = solve(valley, "B", height=0.5)
+    r = solve(valley, "B", SolveOptions(height=0.5))
     assert r.metrics.colliding_pairs > 0 and not r.converged
     assert any("intersecting" in f for f in r.failed)
     gentle = V.copy()
     gentle[:, 2] = 0.3 * np.abs(V[:, 0] - 80.0)
-    r = solve(QuadMesh(gentle, g.faces, grid_shape=g.grid_shape), "B", height=0.5)
+    r = solve(QuadMesh(gentle, g.faces, grid_shape=g.grid_shape), "B", SolveOptions(height=0.5))
     assert r.converged and r.metrics.colliding_pairs == 0
 
 
@@ -317,7 +320,7 @@ def test_c_at_a_valence_6_vertex_is_reported_as_far_from_a_principal_net():
     # reference behaviour: the star mesh's spokes meet at 60 deg and its sector grids are skew, so it
     # is no principal net; C needs one (3.3.1) and the solve warns instead of claiming convergence
     with pytest.warns(KindWarning, match="principal"):
-        r = solve(star_mesh(6, 3), "C", proximity="surface", iterations=2, umbilic_cuts=False)
+        r = solve(star_mesh(6, 3), "C", SolveOptions(proximity="surface", umbilic_cuts=False, lm=LMOptions(iterations=2)))
     net = r.parameters["principal_net"]
     assert net["principal"] is False and net["angle_dev_max_deg"] > 20.0
     (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex) if v == 0]

@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
-from kirigami_fab import solve
+from kirigami_fab import LMOptions, SolveOptions, solve
 from kirigami_fab.geometry.gauss_bonnet import hole_angle_excess
 from kirigami_fab.geometry.meshes import (enneper_z2, principal_star_mesh, principal_star_reference, star_mesh)
 from kirigami_fab.mesh.quadmesh import QuadMesh
@@ -25,7 +25,7 @@ def _solved(kind: str, k: int = 3, **options):
     if key not in _CACHE:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            result = solve(principal_star_mesh(k), kind, reference=principal_star_reference(k), **options)
+            result = solve(principal_star_mesh(k), kind, SolveOptions.from_settings(reference=principal_star_reference(k), **options))
         _CACHE[key] = result, [str(w.message) for w in caught if issubclass(w.category, KindWarning)]
     return _CACHE[key][0]
 
@@ -101,7 +101,7 @@ def test_principal_star_reference_is_the_surface_past_the_patch():
 def test_the_principal_check_accepts_it_and_still_rejects_the_dome_star():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        r = solve(principal_star_mesh(3), "C", reference=principal_star_reference(3), iterations=1)
+        r = solve(principal_star_mesh(3), "C", SolveOptions(reference=principal_star_reference(3), lm=LMOptions(iterations=1)))
     assert r.parameters["principal_net"]["principal"] is True
     assert not any("principal curvature net" in str(w.message) for w in caught)
     assert principal_net_measure(star_mesh(6, 3))["principal"] is False
@@ -145,7 +145,7 @@ def test_c_converges_on_half_the_star():
     assert (np.asarray(half.faces) == 0).any(axis=1).sum() == 3 and half.boundary_vertices[0]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = solve(half, "C", reference=principal_star_reference(3))
+        r = solve(half, "C", SolveOptions(reference=principal_star_reference(3)))
     m = r.metrics
     assert r.converged, r.failed
     assert m.l_err <= 1e-5 and m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.box_height_min > 0.1
@@ -227,7 +227,7 @@ def test_c_converges_on_the_generators_principal_net_of_the_monkey_saddle():
     base = generate_base_mesh(TriSurface(*surface), field="principal", faces=150, singularities="vertices")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = solve(base.mesh, "C", reference=surface, cuts=list(base.cuts) or None)
+        r = solve(base.mesh, "C", SolveOptions(reference=surface, cuts=list(base.cuts) or None))
     m = r.metrics
     assert r.converged, r.failed
     assert m.l_err <= 1e-5 and m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.colliding_pairs == 0

@@ -150,7 +150,7 @@ def test_improve_a_users_quad_mesh():
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["B", "CB"])
 def test_solves_from_generated_base_meshes_converge(kind):
-    from kirigami_fab import solve
+    from kirigami_fab import SolveOptions, solve
     from kirigami_fab.mesh.remesh import generate_base_mesh
 
     # the input triangles as the reference surface (it extends past the stepped boundary)
@@ -160,7 +160,7 @@ def test_solves_from_generated_base_meshes_converge(kind):
         s = {"sphere_cap": sample_surfaces.sphere_cap, "torus_patch": sample_surfaces.torus_patch,
              "noisy_scan": sample_surfaces.noisy_scan}[name]()
         r = generate_base_mesh(s, field="principal", faces=144, boundary=boundary)
-        res = solve(r.mesh, kind=kind, reference=(np.asarray(s.vertices), np.asarray(s.faces)))
+        res = solve(r.mesh, kind, SolveOptions(reference=(np.asarray(s.vertices), np.asarray(s.faces))))
         assert res.converged, (name, boundary, kind, res.failed)
 
 
@@ -174,13 +174,13 @@ def test_arap_field_gives_smaller_holes_than_a_plain_field():
     reflect the distortion rather than the box height (measured: -12 % total, -9 % per area;
     at height 0.3: -6 % / -2 %). The torus patch is anisotropically distorted; on a sphere cap
     (sigma1/sigma2 ~ 1) the directions do not matter and the areas agree within 1 %."""
-    from kirigami_fab import solve
+    from kirigami_fab import SolveOptions, solve
     from kirigami_fab.mesh.remesh import generate_base_mesh
 
     s = sample_surfaces.torus_patch()
     arap_mesh = generate_base_mesh(s, field="arap", faces=144).mesh
     plain_mesh = generate_base_mesh(s, field="guide", faces=144).mesh
-    arap, plain = solve(arap_mesh, kind="B", height=0.15), solve(plain_mesh, kind="B", height=0.15)
+    arap, plain = solve(arap_mesh, "B", SolveOptions(height=0.15)), solve(plain_mesh, "B", SolveOptions(height=0.15))
     assert arap.converged and plain.converged, (arap.failed, plain.failed)
     a, p = total_hole_area(arap), total_hole_area(plain)
     assert a < 0.95 * p, (a, p)

@@ -15,7 +15,7 @@ import pytest
 from kirigami_fab.mesh import sample_surfaces
 from kirigami_fab.mesh.cut import edge_polylines
 from kirigami_fab.mesh.remesh import generate_base_mesh, quad_expansion
-from kirigami_fab.solver.solve import solve
+from kirigami_fab import SolveOptions, solve
 from kirigami_fab.mesh.quad_cuts import cut_edges_from_polylines
 
 
@@ -40,7 +40,7 @@ def test_icosphere_extra_cuts_lower_the_expansion_and_B_converges():
     # no face hangs by a single edge (its three free flaps overlap)
     free = np.bincount(cut.edge_faces[cut.boundary_edges].max(axis=1), minlength=cut.n_faces)
     assert free.max() <= 2
-    res = solve(r.mesh, kind="B", reference=_reference(s), cuts=list(r.cuts))
+    res = solve(r.mesh, "B", SolveOptions(reference=_reference(s), cuts=list(r.cuts)))
     assert res.converged, res.failed
     assert res.metrics.overlapping_pairs == 0 and res.metrics.flipped_faces == 0
 
@@ -65,7 +65,7 @@ def test_torus_handles_are_cut_along_a_meridian_and_the_inner_equator():
 def test_torus_B_converges_with_the_generator_cuts(faces):
     s = sample_surfaces.closed_torus()
     r = generate_base_mesh(s, field="principal", faces=faces)
-    res = solve(r.mesh, kind="B", reference=_reference(s), cuts=list(r.cuts))
+    res = solve(r.mesh, "B", SolveOptions(reference=_reference(s), cuts=list(r.cuts)))
     assert res.converged, res.failed
     assert res.metrics.overlapping_pairs == 0
 
@@ -110,7 +110,7 @@ def test_torus_in_two_sheets_CB_converges():
     e = m.edges
     mask = outer | inner | meridians[0]
     cuts = edge_polylines(e, mask)
-    res = solve(m, kind="CB", reference=_reference(s), cuts=list(cuts))
+    res = solve(m, "CB", SolveOptions(reference=_reference(s), cuts=list(cuts)))
     assert res.converged, res.failed
     # two sheets in M-bar (the outer and the inner half), apart: no face pair overlaps
     from kirigami_fab.solver.correspondence import vertex_pieces

@@ -121,14 +121,14 @@ def test_edge_polylines_split_at_branch_points():
                                                ("CB", {"R": 80.0, "r": 30.0, "half_angle_deg": 30.0}, 144),
                                                ("B", {"R": 80.0, "r": 30.0, "half_angle_deg": 30.0}, 144)])
 def test_generator_cuts_are_closed_in_M_and_open_in_the_unfolding(kind, band, faces):
-    from kirigami_fab.solver.solve import solve
+    from kirigami_fab import SolveOptions, solve
 
     s = sample_surfaces.torus_band(**band)
     r = generate_base_mesh(s, field="principal", faces=faces)
     m = r.mesh
     assert m.n_boundary_loops == 2 and m.euler_characteristic == 0      # watertight around the ring
     assert len(r.cuts) == 1
-    res = solve(m, kind=kind, reference=(np.asarray(s.vertices), np.asarray(s.faces)), cuts=list(r.cuts))
+    res = solve(m, kind, SolveOptions(reference=(np.asarray(s.vertices), np.asarray(s.faces)), cuts=list(r.cuts)))
     assert res.converged, res.failed
     # M closes the cut: all corners over the copies of a cut vertex meet in one point
     origin = np.asarray(res.topology.options["cut_origin"])
@@ -149,7 +149,7 @@ def test_B_converges_at_valence_3_vertices_of_a_hemisphere(opening):
     shrinks the cells inside the cones, the refit with the expanding guard must not."""
     from kirigami_fab.solver.correspondence import base_correspondence
     from kirigami_fab.solver.energies.expanding import diagonal_lengths
-    from kirigami_fab.solver.solve import solve
+    from kirigami_fab import SolveOptions, solve
 
     s = sample_surfaces.sphere_cap(opening_deg=opening, n=36)
     m = generate_base_mesh(s, field="arap", faces=160, singularities="vertices").mesh
@@ -160,7 +160,7 @@ def test_B_converges_at_valence_3_vertices_of_a_hemisphere(opening):
     ratio = (diagonal_lengths(corr.Bbar, corr.Cbar, m.edges, m.edge_faces)
              / diagonal_lengths(V, C, m.edges, m.edge_faces))
     assert ratio.min() >= 1.0              # B -> B-bar expanding (paper 4.1.2)
-    res = solve(m, kind="B", reference=(np.asarray(s.vertices), np.asarray(s.faces)))
+    res = solve(m, "B", SolveOptions(reference=(np.asarray(s.vertices), np.asarray(s.faces))))
     assert res.converged, res.failed
     assert res.metrics.l_err <= 1e-5 and res.metrics.planarity_max <= 1e-3
     assert res.metrics.flipped_faces == 0 and res.metrics.overlapping_pairs == 0

@@ -6,7 +6,7 @@ import warnings
 import numpy as np
 import pytest
 
-from kirigami_fab import solve
+from kirigami_fab import SolveOptions, solve
 from kirigami_fab.geometry.meshes import principal_star_reference
 from kirigami_fab.solver.correspondence import base_correspondence
 from kirigami_fab.solver.initialization import initial_kirigami
@@ -63,6 +63,6 @@ def test_b_converges_on_the_generators_monkey_saddle_net_at_the_defaults(monkey_
     base, surface = monkey_net
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = solve(base, "B", reference=surface)
+        r = solve(base, "B", SolveOptions(reference=surface))
     assert r.converged, r.failed
     assert r.metrics.flipped_faces == 0 and r.metrics.overlapping_pairs == 0 and r.metrics.colliding_pairs == 0

@@ -1,9 +1,13 @@
 """End-to-end properties of solve(): exactness, convergence on the built-in surfaces, kites,
 invariance under rigid motions, and a verification that can fail."""
+import inspect
+
 import numpy as np
 import pytest
 
-from kirigami_fab import DesignError, QuadMesh, parse_surface, solve
+from kirigami_fab import (DesignError, LMOptions, QuadMesh, SolveOptions, build_problem, parse_surface, read_quad_obj,
+                          solve, write_obj)
+from kirigami_fab.pipeline import optimise, polish, verified_result
 from kirigami_fab import DEFAULT_TOLERANCES
 from kirigami_fab.solver.verify import flipped_faces, overlapping_pairs, verify
 from kirigami_fab.testing import flat_box_kirigami, flat_grid
@@ -112,7 +116,7 @@ def test_verification_catches_a_flipped_and_overlapping_unfolding():
 
 
 def test_non_convergence_is_reported():
-    result = solve(parse_surface("enneper:n=8"), "B", iterations=1)
+    result = solve(parse_surface("enneper:n=8"), "B", SolveOptions(lm=LMOptions(iterations=1)))
     assert not result.converged
     assert result.failed and all(isinstance(reason, str) for reason in result.failed)
     assert "NOT converged" in result.summary()
@@ -127,7 +131,7 @@ def test_non_convergence_is_reported():
 ])
 def test_bad_parameters(kwargs, fragment):
     with pytest.raises(DesignError, match=fragment):
-        solve(flat_grid(2, 2), "B", **kwargs)
+        solve(flat_grid(2, 2), "B", SolveOptions.from_settings(**kwargs))
 
 
 @pytest.mark.parametrize("kind", ["B", "CB"])
@@ -153,5 +157,28 @@ def test_cb_on_the_heightfield_through_a_principal_base_mesh():
     vertices, triangles = surface.reference_triangles(refine=4, margin=0.0)
     base = generate_base_mesh(TriSurface(vertices, triangles), field="principal", faces=256,
                               boundary="rectangle").mesh
-    result = solve(base, "CB", reference=(vertices, triangles))
+    result = solve(base, "CB", SolveOptions(reference=(vertices, triangles)))
     assert_meets_issue_bounds(result)
+
+
+def test_solve_takes_at_most_five_parameters():
+    assert list(inspect.signature(solve).parameters) == ["design", "kind", "options", "progress"]
+
+
+def test_paths_are_read_by_io_not_by_the_solver(tmp_path):
+    path = tmp_path / "grid.obj"
+    write_obj(path, flat_grid(2, 2).vertices, flat_grid(2, 2).faces)
+    with pytest.raises(DesignError, match="read a file with kirigami_fab.io.obj.read_quad_obj"):
+        solve(str(path), "B")
+    assert solve(read_quad_obj(path), "B").converged
+
+
+def test_the_stages_of_build_problem_give_the_result_of_solve():
+    """build_problem -> optimise -> polish -> verified_result is solve(), bit for bit (C has a polish)."""
+    design = parse_surface("torus:n=4")
+    options = SolveOptions(lm=LMOptions(iterations=5))
+    problem = build_problem(design, "C", options)
+    staged = verified_result(problem, polish(problem, optimise(problem)), seconds=0.0)
+    whole = solve(design, "C", options)
+    assert np.array_equal(staged.M, whole.M) and np.array_equal(staged.Mbar, whole.Mbar)
+    assert staged.iterations == whole.iterations and staged.failed == whole.failed

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .surfaces import DesignSurface
+
 
 def _unit(v):
     n = np.linalg.norm(v, axis=-1, keepdims=True)
@@ -106,8 +108,6 @@ class MeshReference:
 
 def reference_for(design, base, origin: np.ndarray | None = None):
     """The reference of a design: analytic for built-in surfaces, else the triangulated base mesh."""
-    from ..mesh.surfaces import DesignSurface
-
     if isinstance(design, DesignSurface):
         u, v = design.parameters()
         uv = np.column_stack([u, v])

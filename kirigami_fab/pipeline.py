@@ -1,0 +1,367 @@
+"""solve(): design -> :func:`build_problem` (topology, correspondence, initial M and M-bar, energy
+blocks) -> :func:`optimise` -> :func:`polish` -> :func:`verified_result`.
+
+The kind (:mod:`kirigami_fab.kinds`) gives the defaults, the topology and its own blocks, initial
+fix-ups, checks and polish; the options any kind takes add theirs (:mod:`.solver.extras`).
+"""
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, replace
+from typing import Callable
+
+import numpy as np
+
+from .errors import DesignError
+from .kinds import BlockInputs, KindSpec, KindWarning, build_topology, get_kind
+from .kinds.needs import check_principal, umbilic_cuts, umbilic_vertices
+from .mesh.combinatorics import polyline_triples
+from .mesh.proximity import as_proximity
+from .mesh.quadmesh import QuadMesh
+from .mesh.reference import MeshReference, reference_for
+from .mesh.surfaces import DesignSurface
+from .result import KirigamiResult
+from .solver import extras
+from .solver.correspondence import Correspondence, base_correspondence
+from .solver.energies.closure import closure_block
+from .solver.energies.fairness import fairness_block, hole_centre_operator
+from .solver.energies.isometry import isometry_block, unfolding_fit_block
+from .solver.energies.orientation import orientation_block, signed_areas
+from .solver.energies.planarity import planarity_block
+from .solver.energies.proximity import proximity_block
+from .solver.initialization import initial_kirigami
+from .solver.lm import LeastSquaresProblem, levenberg_marquardt
+from .solver.options import LMOptions, SolveOptions
+from .solver.unknowns import Unknowns, kirigami_unknowns
+from .solver.verify import closest_points, edge_length_error, face_planarity, surface_distances, verify
+from .topology.model import KirigamiTopology
+
+ProgressCallback = Callable[[str, int, float], None]
+#: the polish of kinds with shape terms (KindSpec.shape_blocks): its rounds and iterations per round
+POLISH_ROUNDS, POLISH_ITERATIONS = 10, 10
+
+__all__ = ["LMOptions", "Problem", "SolveOptions", "build_problem", "optimise", "polish", "solve", "verified_result"]
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A design made ready to optimise: the kind, the resolved options (no None left), the base mesh
+    (cut open along ``cuts``), the topology, the unknowns and the least-squares problem at ``x0``."""
+
+    spec: KindSpec
+    options: SolveOptions
+    design: object
+    original_base: QuadMesh
+    base: QuadMesh
+    topology: KirigamiTopology
+    sf: np.ndarray                       # (m,) per base face
+    cuts: tuple                          # all cuts (given and automatic), vertex indices of original_base
+    auto_cuts: tuple                     # the automatic ones (umbilics)
+    origin: np.ndarray | None            # original vertex of every vertex of the cut base mesh
+    principal: dict | None               # how far the base mesh is from a principal net, if the kind asks
+    correspondence: Correspondence
+    classes: np.ndarray                  # (V,) unknown of M of every vertex (closing classes)
+    unknowns: Unknowns
+    scale: float                         # mean edge length of the base mesh
+    least_squares: LeastSquaresProblem   # its linear blocks are replaced by the later stages
+    reference: object                    # closest points on the reference surface (mesh.proximity)
+    x0: np.ndarray
+
+    def positions(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(M (V, 3), M-bar (V, 2)) of the unknowns ``x``."""
+        return self.unknowns.view(x, "M")[self.classes], self.unknowns.view(x, "Mbar")
+
+    def satisfied(self, x: np.ndarray) -> bool:
+        """The LM may stop: well inside the tolerances of L-Err and planarity."""
+        M, Mbar = self.positions(x)
+        tolerances = self.options.tolerances
+        if edge_length_error(M, Mbar, self.topology.edges) > 0.1 * tolerances.l_err:
+            return False
+        return float(face_planarity(M, self.topology.faces, self.scale).max()) <= 0.5 * tolerances.planarity_max
+
+    def outside_tolerances(self, x: np.ndarray) -> bool:
+        """L-Err or planarity beyond its tolerance."""
+        M, Mbar = self.positions(x)
+        tolerances = self.options.tolerances
+        return (edge_length_error(M, Mbar, self.topology.edges) > tolerances.l_err
+                or float(face_planarity(M, self.topology.faces, self.scale).max()) > tolerances.planarity_max)
+
+
+@dataclass(frozen=True, eq=False)
+class Iterate:
+    """Where the optimisation stands: the unknowns, the LM iterations so far, the cost history and
+    the last LM run's result."""
+
+    x: np.ndarray
+    iterations: int
+    history: tuple
+    lm: object
+
+
+def solve(design, kind: str = "B", options: SolveOptions | None = None, *,
+          progress: ProgressCallback | None = None) -> KirigamiResult:
+    """Compute a box kirigami M and its unfolding M-bar from a quad base mesh or a built-in surface.
+
+    ``design`` a :class:`QuadMesh` or a :class:`DesignSurface` (files are read by
+    :mod:`kirigami_fab.io`); ``kind`` a registered kind (:func:`kirigami_fab.kinds.kind_names`,
+    any case); ``options`` :class:`SolveOptions` (None: every setting the kind's);
+    ``progress(stage, iteration, cost)`` is called as the stages run. The result is verified a
+    posteriori: ``result.converged`` is true only when every tolerance holds (``result.failed``
+    says which not).
+    """
+    start = time.perf_counter()
+    problem = build_problem(design, kind, options, progress=progress)
+    state = optimise(problem, progress=progress)
+    state = polish(problem, state, progress=progress)
+    return verified_result(problem, state, time.perf_counter() - start)
+
+
+# ---- the problem -----------------------------------------------------------------------------------
+def _as_base(design) -> tuple[QuadMesh, tuple]:
+    """The base mesh and the reference surface (vertices, triangles) for Pr-Err."""
+    if isinstance(design, DesignSurface):
+        return design.base_mesh(), design.reference_triangles()
+    if isinstance(design, QuadMesh):
+        return design, (np.asarray(design.vertices), design.triangles())
+    raise DesignError(f"cannot solve a {type(design).__name__}; give a QuadMesh or a DesignSurface "
+                      "(read a file with kirigami_fab.io.obj.read_quad_obj)")
+
+
+def _per_face(value, n_faces: int, name: str) -> np.ndarray:
+    array = np.broadcast_to(np.asarray(value, dtype=np.float64), (n_faces,)) if np.ndim(value) == 0 \
+        else np.asarray(value, dtype=np.float64)
+    if array.shape != (n_faces,):
+        raise DesignError(f"{name} must be a number or one value per base face ({n_faces}), got shape {array.shape}")
+    bad = np.flatnonzero(~np.isfinite(array) | (array < 0) | (array > 1))
+    if len(bad):
+        raise DesignError(f"{name} of face {bad[0]} is {array[bad[0]]}; expected 0 <= {name} <= 1")
+    return np.array(array)
+
+
+def resolve_options(spec: KindSpec, options: SolveOptions, base: QuadMesh, at_umbilic: bool) -> SolveOptions:
+    """``options`` with every None replaced by the kind's setting (with pyramid boxes, pyramids' over
+    the kind's), the height by the kind's umbilic height over a star umbilic."""
+    defaults = spec.solver_defaults(pyramid=options.pyramid)
+    height = options.height
+    if height is None:
+        umbilic = spec.umbilic_height is not None and at_umbilic and not options.pyramid
+        height = spec.umbilic_height if umbilic else defaults.height
+    lm = options.lm
+    lm = replace(lm, iterations=defaults.iterations if lm.iterations is None else lm.iterations,
+                 lag_regularisers=defaults.lag_regularisers if lm.lag_regularisers is None else lm.lag_regularisers)
+    return replace(options, height=height, lm=lm, pyramid=options.pyramid or spec.pyramid,
+                   w_fair=defaults.w_fair if options.w_fair is None else options.w_fair,
+                   w_planarity=defaults.w_planarity if options.w_planarity is None else options.w_planarity,
+                   prefit_iterations=defaults.prefit_iterations if options.prefit_iterations is None
+                   else options.prefit_iterations,
+                   reprojection_rounds=1 if options.proximity == "surface" else options.reprojection_rounds)
+
+
+def _stage_progress(progress: ProgressCallback | None, stage: str):
+    return None if progress is None else (lambda k, cost, mu: progress(stage, k, cost))
+
+
+def build_problem(design, kind: str = "B", options: SolveOptions | None = None, *,
+                  progress: ProgressCallback | None = None) -> Problem:
+    """The kind's topology over the design's base mesh (cut open where asked or needed), the base
+    correspondence, the initial M and M-bar (prefitted) and the energy blocks, at ``x0``."""
+    spec = get_kind(kind)
+    options = SolveOptions() if options is None else options
+    if not isinstance(options, SolveOptions):
+        raise DesignError(f"options must be SolveOptions, got {type(options).__name__}")
+    original_base, default_reference = _as_base(design)
+    reference = default_reference if options.reference is None else options.reference
+    given_cuts = tuple(options.cuts or ())
+    auto_cuts = tuple(umbilic_cuts(original_base, given_cuts)) if options.umbilic_cuts and spec.umbilic_cuts else ()
+    if auto_cuts:
+        ends = ", ".join(f"vertex {v} (valence {original_base.valence[v]})"
+                         for v in sorted({int(c[0]) for c in auto_cuts}))
+        warnings.warn(f"{original_base.source}: a {spec.name} kirigami does not unfold as one sheet at {ends}: "
+                      f"its unfolding is cut along {len(auto_cuts)} mesh lines "
+                      f"({sum(len(c) - 1 for c in auto_cuts)} edges), closed again in M "
+                      "(umbilic_cuts=False, --no-umbilic-cuts, keeps one sheet)", KindWarning, stacklevel=3)
+    cuts = given_cuts + auto_cuts
+    at_umbilic = bool(auto_cuts) if spec.umbilic_cuts else len(umbilic_vertices(original_base)) > 0
+    options = resolve_options(spec, options, original_base, at_umbilic)
+    base, origin = extras.cut_design(original_base, list(cuts))
+    defaults = spec.solver_defaults(pyramid=options.pyramid)
+    sf = _per_face(0.0 if options.pyramid else extras.resolve_sf(options.sf, base, defaults.sf), base.n_faces, "sf")
+    topology = build_topology(base, spec, cb_parity=options.cb_parity, pyramid=options.pyramid,
+                              hexagons=options.hexagons, cut_origin=origin)
+    # the principal net is that of the uncut mesh: the cuts close in M
+    principal = check_principal(original_base, topology.kind) if spec.needs.principal else None
+
+    lm = options.lm
+    corr = base_correspondence(base, topology.box_faces, sf, height=options.height,
+                               minimal_height=options.minimal_height, backend=lm.backend,
+                               progress=_stage_progress(progress, "correspondence"))
+    B = np.asarray(base.vertices)
+    M0, Mbar0 = initial_kirigami(topology, base.faces, B, corr.Bbar, corr.eta2, sf)
+    if spec.adjust_initial is not None:
+        M0 = spec.adjust_initial(topology, base.faces, B, M0)
+    Mbar0 = extras.pyramid_flaps(topology, base.faces, M0, Mbar0, corr.Bbar)
+
+    classes = topology.closing_classes if options.merge_closing else np.arange(topology.n_vertices)
+    M_class0 = _class_means(M0, classes)
+    unknowns = kirigami_unknowns(topology, classes)
+    scale = base.mean_edge_length
+    # faces of M-bar may not flip: pushed back when they lose most of their initial area
+    min_area = 0.25 * np.maximum(signed_areas(Mbar0, topology.faces), 0.0)
+    inputs = BlockInputs(topology, unknowns, classes, base, scale, options.w_fair, options.w_prox)
+    nonlinear, linear = common_blocks(inputs, options, M_class0, min_area)
+    reference_object = None
+    if options.proximity == "surface":
+        # a given reference is the surface to stay on, not the design's own (analytic or base mesh)
+        reference_object = MeshReference(*reference) if options.reference is not None \
+            else reference_for(design, base, origin)
+    nonlinear, linear = extras.option_blocks(inputs, nonlinear, linear, reference_object=reference_object,
+                                             original_base=original_base)
+    if spec.extra_blocks is not None:
+        more_nonlinear, more_linear = spec.extra_blocks(inputs)
+        nonlinear, linear = nonlinear + list(more_nonlinear), linear + list(more_linear)
+    least_squares = LeastSquaresProblem(unknowns.size, nonlinear, linear, lag_regularisers=lm.lag_regularisers)
+    reference = as_proximity(reference)          # closest-point tree built once for the whole solve
+    if options.prefit_iterations > 0:
+        Mbar0 = prefit_unfolding(topology, M_class0[classes], Mbar0, min_area, scale, options.prefit_iterations,
+                                 lm.backend, _stage_progress(progress, "unfolding"))
+    return Problem(spec=spec, options=options, design=design, original_base=original_base, base=base,
+                   topology=topology, sf=sf, cuts=cuts, auto_cuts=auto_cuts, origin=origin, principal=principal,
+                   correspondence=corr, classes=classes, unknowns=unknowns, scale=scale,
+                   least_squares=least_squares, reference=reference, x0=unknowns.pack(M=M_class0, Mbar=Mbar0))
+
+
+def _class_means(M0: np.ndarray, classes: np.ndarray) -> np.ndarray:
+    """(classes, 3) the mean position of every closing class."""
+    n_classes = int(classes.max()) + 1
+    counts = np.bincount(classes, minlength=n_classes)
+    M_class0 = np.zeros((n_classes, 3))
+    np.add.at(M_class0, classes, M0)
+    M_class0 /= counts[:, None]
+    return M_class0
+
+
+def common_blocks(inputs: BlockInputs, options: SolveOptions, M_class0: np.ndarray,
+                  min_area: np.ndarray) -> tuple[list, list]:
+    """The energies of every kind: isometry, planarity, orientation (nonlinear); closure, fairness
+    and tangent-plane proximity (linear)."""
+    topology, unknowns, classes, base, scale = inputs.topology, inputs.unknowns, inputs.classes, inputs.base, \
+        inputs.scale
+    rep = topology.base_vertex_class
+    nonlinear = [isometry_block(unknowns, topology.faces, classes, scale)]
+    if options.w_planarity > 0:
+        nonlinear.append(planarity_block(unknowns, topology.faces, classes, scale, options.w_planarity,
+                                         M_initial=M_class0))
+    nonlinear.append(orientation_block(unknowns, topology.faces, min_area, scale, options.orientation_weight))
+    linear = [
+        closure_block(unknowns, topology.closing_pairs, classes, scale),
+        fairness_block(unknowns, polyline_triples(base), classes[rep], topology.base_vertex, base.n_vertices,
+                       scale, options.w_fair),
+        proximity_block(unknowns, classes[rep], np.asarray(base.vertices), np.asarray(base.vertex_normals), scale,
+                        options.w_prox),
+    ]
+    return nonlinear, linear
+
+
+def prefit_unfolding(topology, M0, Mbar0, min_area, scale, iterations, backend, progress):
+    """Fit M-bar to the initial M with M held: the fitted regular unfoldings of Fig. 13 disagree
+    where B-bar is strongly distorted; a few LM steps on M-bar alone (isometry to the faces of M,
+    orientation kept) give the joint optimisation a sheet whose faces already match M's."""
+    unknowns = Unknowns((("Mbar", topology.n_vertices, 2),))
+    blocks = [unfolding_fit_block(unknowns, topology.faces, M0, scale),
+              orientation_block(unknowns, topology.faces, min_area, scale)]
+    problem = LeastSquaresProblem(unknowns.size, blocks, [])
+    lm = levenberg_marquardt(problem, unknowns.pack(Mbar=Mbar0), max_iterations=iterations, backend=backend,
+                             progress=progress, relative_decrease_tol=1e-2)
+    return unknowns.view(lm.x, "Mbar").copy()
+
+
+# ---- the stages ------------------------------------------------------------------------------------
+def _run_lm(problem: Problem, x, iterations: int, stage: str, progress, *, stop_at_start: bool):
+    lm = problem.options.lm
+    return levenberg_marquardt(problem.least_squares, x, max_iterations=iterations, backend=lm.backend,
+                               progress=_stage_progress(progress, stage), stop=problem.satisfied,
+                               penalty_decay=lm.penalty_decay, penalty_floor=lm.penalty_floor,
+                               stop_at_start=stop_at_start)
+
+
+def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> Iterate:
+    """The joint optimisation in rounds: when base vertices have slid off the reference along the
+    fixed tangent planes, the proximity foot points are re-projected onto it and the LM goes on."""
+    options, unknowns, classes = problem.options, problem.unknowns, problem.classes
+    rep = problem.topology.base_vertex_class
+    x, total, history, lm = problem.x0, 0, [], None
+    for round_index in range(max(1, options.reprojection_rounds)):
+        if round_index:
+            feet, normals = closest_points(unknowns.view(x, "M")[classes[rep]], problem.reference)
+            problem.least_squares.replace_linear(proximity_block(unknowns, classes[rep], feet, normals, problem.scale,
+                                                                 options.w_prox))
+        budget = options.lm.iterations if round_index == 0 else max(1, options.lm.iterations // 2)
+        lm = _run_lm(problem, x, budget, "optimisation", progress, stop_at_start=round_index == 0)
+        x, total = lm.x, total + lm.iterations
+        history.extend(lm.history if not history else lm.history[1:])
+        off = float(surface_distances(unknowns.view(x, "M")[classes[rep]], problem.reference).max())
+        if off / problem.reference.bbox_diagonal <= 0.5 * options.tolerances.surface_err_max:
+            break
+    return Iterate(x=x, iterations=total, history=tuple(history), lm=lm)
+
+
+def polish(problem: Problem, state: Iterate, *, progress: ProgressCallback | None = None) -> Iterate:
+    """Kinds with shape terms (``KindSpec.shape_blocks``, C): iterated Tikhonov. The kept shape terms
+    hold the constraints at ~1e-5; re-centred on the current x they keep the correction fair and
+    only its size shrinks round by round. Where that stalls, the last resort drops them (and K read
+    off M-bar is no longer to be trusted). See docs/decisions.md, the polish of C."""
+    least_squares = problem.least_squares
+    shape = [b for b in least_squares.linear if b.name in problem.spec.shape_blocks]
+    if not shape:
+        return state
+    x, total, history, lm = state.x, state.iterations, list(state.history), state.lm
+    for _ in range(POLISH_ROUNDS):
+        if problem.satisfied(x):
+            break
+        for block in shape:
+            least_squares.replace_linear(replace(block, b=block.A @ x))
+        lm = _run_lm(problem, x, POLISH_ITERATIONS, "polish", progress, stop_at_start=False)
+        x, total = lm.x, total + lm.iterations
+        history.extend(lm.history[1:])
+    if problem.outside_tolerances(x):
+        least_squares.set_linear([b for b in least_squares.linear if b.name not in problem.spec.shape_blocks])
+        lm = _run_lm(problem, x, 3 * POLISH_ITERATIONS, "polish", progress, stop_at_start=False)
+        x, total = lm.x, total + lm.iterations
+        history.extend(lm.history[1:])
+    return Iterate(x=x, iterations=total, history=tuple(history), lm=lm)
+
+
+def verified_result(problem: Problem, state: Iterate, seconds: float) -> KirigamiResult:
+    """Verify M and M-bar a posteriori (verify, the kind's checks, collisions) and report."""
+    options, topology, base, spec = problem.options, problem.topology, problem.base, problem.spec
+    M, Mbar = (np.array(a) for a in problem.positions(state.x))
+    metrics, failed, planarity = verify(M, Mbar, topology, base.faces, problem.reference, options.tolerances)
+    if spec.post_check is not None:
+        metrics, failed = spec.post_check(M, topology, base.faces, metrics, failed, options.tolerances)
+    failed, kind_report = tuple(failed), {}
+    if options.collisions:
+        metrics, failed, kind_report = extras.collision_check(M, topology, metrics, failed)
+    Bbar = hole_centre_operator(topology.base_vertex, base.n_vertices) @ Mbar
+    lm, corr, sf = state.lm, problem.correspondence, problem.sf
+    parameters = {"type": topology.kind, "sf": float(sf.mean()) if np.ptp(sf) == 0 else sf.tolist(),
+                  "w_fair": options.w_fair, "w_prox": options.w_prox, "w_planarity": options.w_planarity,
+                  "height": options.height, "minimal_height": options.minimal_height, "cb_parity": options.cb_parity,
+                  "iterations_max": options.lm.iterations, "penalty_decay": options.lm.penalty_decay,
+                  "penalty_floor": options.lm.penalty_floor, "backend": lm.backend, "lm_message": lm.message,
+                  "correspondence_iterations": corr.iterations, "correspondence_residual": corr.residual,
+                  "timings": {k: round(v, 4) for k, v in lm.seconds.items()},
+                  "residual_by_block": lm.residual_by_block}
+    parameters.update(pyramid=options.pyramid, hexagons=bool(options.hexagons), proximity=options.proximity,
+                      **kind_report)
+    if problem.principal is not None:
+        parameters["principal_net"] = problem.principal
+    if problem.origin is not None:
+        parameters["cuts"] = [np.asarray(c).tolist() for c in problem.cuts]
+        if problem.auto_cuts:
+            parameters["umbilic_cuts"] = [np.asarray(c).tolist() for c in problem.auto_cuts]
+        parameters["cut_origin"] = problem.origin.tolist()
+    rep = topology.base_vertex_class
+    return KirigamiResult(topology=topology, base=base, M=M, Mbar=Mbar, B=M[rep], Bbar=Bbar, metrics=metrics,
+                          converged=not failed, failed=failed, iterations=state.iterations, seconds=seconds,
+                          parameters=parameters, history=tuple(state.history), face_planarity=planarity)
