@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .geometry.curvature import face_field_on_M, unfolding_curvature
 from .io.atomic import atomic_path
 from .result import KirigamiResult
 
@@ -66,3 +67,11 @@ def save_preview(result: KirigamiResult, path, *, field: np.ndarray | None = Non
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi, format="png")
     plt.close(fig)
+
+
+def save_curvature_preview(result, path, K: np.ndarray | None = None) -> np.ndarray:
+    """Write a preview coloured by K read off the unfolding (Fig. 9); returns the per-face K of M."""
+    K = unfolding_curvature(result) if K is None else np.asarray(K)
+    field = face_field_on_M(result, np.nan_to_num(K, nan=0.0))
+    save_preview(result, path, field=field, label="Gauss curvature K (1/mm^2) read off M-bar (0 on the border ring)")
+    return field

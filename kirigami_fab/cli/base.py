@@ -88,7 +88,7 @@ def run(args) -> int:
     from ..io.atomic import write_text
     from ..io.obj import write_obj
     from ..io.trimesh_reader import read_tri_surface
-    from ..mesh.load import read_quad_design
+    from ..io.load import read_quad_design
     from ..mesh.remesh import TARGET_OF_FIELD, BaseMeshOptions, generate_base_mesh, improve_quad_mesh
 
     out = Path(args.out)

@@ -27,7 +27,8 @@ def add_design_arguments(parser) -> None:
                         help="top-size factor s_f of the boxes, 0..1, or a file with one value per base face "
                              f"({sf_help()})")
     pyramid_kinds = ", ".join(spec.name for spec in all_kinds() if spec.allows_pyramid and not spec.pyramid)
-    parser.add_argument("--pyramid", action="store_true", help=f"pyramid boxes (top shrunk to a point; {pyramid_kinds})")
+    parser.add_argument("--pyramid", action="store_true",
+                        help=f"pyramid boxes (top shrunk to a point; {pyramid_kinds})")
     parser.add_argument("--hexagons", action="store_true",
                         help="double-sided boxes: the two side faces at each base edge form a planar hexagon")
     parser.add_argument("--cut", action="append", type=vertex_polyline, default=None, metavar="I,J,K,...",
@@ -127,7 +128,7 @@ def load_design(args):
     if args.input and args.surface:
         raise DesignError("give either INPUT or --surface, not both")
     if args.input:
-        from ..mesh.load import load_design_with_cuts
+        from ..io.load import load_design_with_cuts
 
         loaded = load_design_with_cuts(args.input)
         return loaded.mesh, loaded.reference, loaded.cuts

@@ -18,6 +18,12 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from ..solver.blocks import Jacobian, NonlinearBlock, linear_block
+from ..solver.energies.isometry import isometry_pairs
+from ..solver.lm import LeastSquaresProblem, levenberg_marquardt
+from ..solver.unknowns import Unknowns
+from ..solver.verify import edge_length_error
+
 
 @dataclass(frozen=True)
 class CombescureDirection:
@@ -93,12 +99,6 @@ def parallelism_error(result, M_new: np.ndarray) -> float:
 
 def unfold(M: np.ndarray, faces: np.ndarray, Mbar0: np.ndarray, *, iterations: int = 50) -> tuple[np.ndarray, float]:
     """The unfolding of a fixed M: M-bar minimising E_iso from ``Mbar0``; returns (M-bar, L-Err)."""
-    from ..solver.blocks import Jacobian, NonlinearBlock, linear_block
-    from ..solver.energies.isometry import isometry_pairs
-    from ..solver.lm import LeastSquaresProblem, levenberg_marquardt
-    from ..solver.unknowns import Unknowns
-    from ..solver.verify import edge_length_error
-
     M = np.asarray(M, dtype=np.float64)
     V = len(M)
     unknowns = Unknowns((("Mbar", V, 2),))

@@ -117,16 +117,6 @@ def face_field_on_M(result, per_base_face: np.ndarray) -> np.ndarray:
     return np.asarray(per_base_face)[result.topology.face_base]
 
 
-def save_curvature_preview(result, path, K: np.ndarray | None = None) -> np.ndarray:
-    """Write a preview coloured by K read off the unfolding (Fig. 9); returns the per-face K of M."""
-    from ..preview import save_preview
-
-    K = unfolding_curvature(result) if K is None else np.asarray(K)
-    field = face_field_on_M(result, np.nan_to_num(K, nan=0.0))
-    save_preview(result, path, field=field, label="Gauss curvature K (1/mm^2) read off M-bar (0 on the border ring)")
-    return field
-
-
 def curvature_report(result) -> dict | None:
     """Per-base-face K read off the unfolding, for the report (None where it cannot be read:
     kinds without a seamless top mesh, base meshes that are not grids)."""

@@ -69,7 +69,7 @@ def write_solved(result: KirigamiResult, out_dir, *, preview: bool = True) -> li
         save_preview(result, out / "preview.png")
         written.append(out / "preview.png")
         if "gauss_curvature" in _kind_fields(result):
-            from ..geometry.curvature import save_curvature_preview
+            from ..preview import save_curvature_preview
 
             save_curvature_preview(result, out / "curvature.png")
             written.append(out / "curvature.png")

@@ -60,8 +60,8 @@ def principal_net_measure(base: QuadMesh) -> dict:
 
     The orthogonality criterion leaves out the faces at inner vertices of valence n != 4: a
     principal net has corner angles of about 2 pi / n there, so the midlines of those faces are
-    off 90 degrees by a fixed amount however fine the net (13.1 deg at valence 6, measured on
-    geometry.meshes.principal_star_mesh). ``angle_dev_max_deg`` still reports every face,
+    off 90 degrees by a fixed amount however fine the net (docs/decisions.md, principal nets).
+    ``angle_dev_max_deg`` still reports every face,
     ``angle_dev_regular_max_deg`` the faces the criterion uses.
     """
     V, F = np.asarray(base.vertices), np.asarray(base.faces)

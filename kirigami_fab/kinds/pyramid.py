@@ -18,6 +18,7 @@ def build(base, cb_parity, origin, hexagons):
 SPEC = register(KindSpec(
     name="pyramid", position=6, build=build, aliases=("pyramids",),
     description="pyramid boxes: the top shrunk to a point (s_f = 0)",
-    # the prefit of M-bar to M turns the apex-hinged triangles of pyramids into each other
-    defaults=SolverDefaults(sf=0.0, prefit_iterations=0),
+    # the prefit of M-bar to M turns the apex-hinged triangles of pyramids into each other; taller
+    # pyramids (CB's 0.5) overlap in M-bar (docs/decisions.md, pyramid boxes)
+    defaults=SolverDefaults(sf=0.0, prefit_iterations=0, height=0.3),
     pyramid=True))

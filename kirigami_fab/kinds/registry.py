@@ -30,7 +30,7 @@ class SolverDefaults:
 
     def over(self, under: SolverDefaults) -> SolverDefaults:
         """These settings where given, else those of ``under``."""
-        return replace(under, **{f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None})
+        return replace(under, **dict(self.items()))
 
     def items(self) -> tuple[tuple[str, object], ...]:
         """(name, value) of the settings given here."""

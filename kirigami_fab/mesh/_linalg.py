@@ -34,7 +34,7 @@ def spd_factor(A):
         return lu.solve
     from scipy.sparse import tril
 
-    from ..solver.linalg import make_solver
+    from ..linalg import make_solver
 
     lower = tril(A, format="csc")
     lower.sort_indices()

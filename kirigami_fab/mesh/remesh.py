@@ -342,7 +342,7 @@ def quad_expansion(mesh: QuadMesh, mask: np.ndarray):
     """ARAP flattening of ``mesh`` cut open along the edge ``mask`` (both diagonal splits of every
     quad, as the base correspondence): (cut mesh, origin, triangles, per-triangle singular values,
     expansion p99(sigma1) / p1(sigma2), the ratio the boxes must absorb)."""
-    from ..solver.arap import arap, singular_values
+    from .soup_arap import arap, singular_values
     from .quad_cuts import cut_base_mesh
     from .cut import edge_polylines
 

@@ -14,7 +14,7 @@ import scipy.sparse as sp
 
 from .blocks import LinearBlock, NonlinearBlock
 from .assembly import FixedPatternAssembly
-from .linalg import make_solver
+from ..linalg import make_solver
 
 
 

@@ -10,7 +10,7 @@ import trimesh
 from kirigami_fab.cli.main import main
 from kirigami_fab.io.obj import read_quad_obj, write_obj
 from kirigami_fab.mesh import sample_surfaces
-from kirigami_fab.mesh.load import load_design
+from kirigami_fab.io.load import load_design
 
 
 @pytest.fixture(scope="module")

@@ -36,18 +36,18 @@ def test_topology_kind_is_the_registered_name():
 
 
 def test_pyramid_option_keeps_the_kinds_own_settings():
-    """CB with pyramid boxes solves with CB's settings (its height and iterations), and pyramid's
-    prefit setting over them -- the pyramid option used to replace CB's whole row."""
+    """CB with pyramid boxes solves with CB's settings (iterations, exact fairness Hessian) and
+    pyramid's over them (height, no prefit) -- the pyramid option used to replace CB's whole row."""
     cb, pyramid = get_kind("CB"), get_kind("pyramid")
     resolved = cb.solver_defaults(pyramid=True)
-    assert (resolved.height, resolved.iterations, resolved.lag_regularisers) == \
-        (cb.defaults.height, cb.defaults.iterations, cb.defaults.lag_regularisers)
-    assert resolved.prefit_iterations == pyramid.defaults.prefit_iterations == 0
+    assert (resolved.iterations, resolved.lag_regularisers) == (cb.defaults.iterations, cb.defaults.lag_regularisers)
+    assert resolved.height == pyramid.defaults.height
+    assert resolved.prefit_iterations == pyramid.defaults.prefit_iterations
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         result = solve(parse_surface("torus:n=4"), "CB", SolveOptions(pyramid=True))
-    assert result.parameters["height"] == cb.defaults.height == 0.5
-    assert result.parameters["iterations_max"] == cb.defaults.iterations == 100
+    assert result.parameters["iterations_max"] == cb.defaults.iterations == 100      # B's is 50
+    assert result.parameters["height"] == pyramid.defaults.height
     assert result.parameters["pyramid"] is True
 
 

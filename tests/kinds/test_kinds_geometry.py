@@ -5,7 +5,8 @@ import scipy.sparse as sp
 
 from kirigami_fab.geometry import combescure as cs
 from kirigami_fab.geometry.curvature import (exact_face_curvature, face_field_on_M, liouville_curvature,
-                                             mesh_curvature, save_curvature_preview, unfolding_curvature)
+                                             mesh_curvature, unfolding_curvature)
+from kirigami_fab.preview import save_curvature_preview
 from kirigami_fab.geometry.gauss_bonnet import class_defects, mesh_defects, top_gap_angles, top_mesh
 from kirigami_fab.geometry.node import cb_node, is_box, node_closing_error
 from kirigami_fab.mesh.reference import AnalyticReference, MeshReference

@@ -320,7 +320,8 @@ def test_c_at_a_valence_6_vertex_is_reported_as_far_from_a_principal_net():
     # reference behaviour: the star mesh's spokes meet at 60 deg and its sector grids are skew, so it
     # is no principal net; C needs one (3.3.1) and the solve warns instead of claiming convergence
     with pytest.warns(KindWarning, match="principal"):
-        r = solve(star_mesh(6, 3), "C", SolveOptions(proximity="surface", umbilic_cuts=False, lm=LMOptions(iterations=2)))
+        r = solve(star_mesh(6, 3), "C",
+                  SolveOptions(proximity="surface", umbilic_cuts=False, lm=LMOptions(iterations=2)))
     net = r.parameters["principal_net"]
     assert net["principal"] is False and net["angle_dev_max_deg"] > 20.0
     (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex) if v == 0]

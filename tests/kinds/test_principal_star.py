@@ -25,7 +25,8 @@ def _solved(kind: str, k: int = 3, **options):
     if key not in _CACHE:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            result = solve(principal_star_mesh(k), kind, SolveOptions.from_settings(reference=principal_star_reference(k), **options))
+            options = SolveOptions.from_settings(reference=principal_star_reference(k), **options)
+            result = solve(principal_star_mesh(k), kind, options)
         _CACHE[key] = result, [str(w.message) for w in caught if issubclass(w.category, KindWarning)]
     return _CACHE[key][0]
 
@@ -101,7 +102,8 @@ def test_principal_star_reference_is_the_surface_past_the_patch():
 def test_the_principal_check_accepts_it_and_still_rejects_the_dome_star():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        r = solve(principal_star_mesh(3), "C", SolveOptions(reference=principal_star_reference(3), lm=LMOptions(iterations=1)))
+        r = solve(principal_star_mesh(3), "C",
+                  SolveOptions(reference=principal_star_reference(3), lm=LMOptions(iterations=1)))
     assert r.parameters["principal_net"]["principal"] is True
     assert not any("principal curvature net" in str(w.message) for w in caught)
     assert principal_net_measure(star_mesh(6, 3))["principal"] is False

@@ -170,7 +170,7 @@ def test_planarity_vanishes_on_planar_faces_only(rng):
 def test_fixed_pattern_normal_equations_match_scipy(base, rng, backend):
     """The assembled J^T J + A^T A and gradient equal SciPy's products, and the solvers solve them."""
     from kirigami_fab.solver.assembly import FixedPatternAssembly
-    from kirigami_fab.solver.linalg import available_backends, make_solver
+    from kirigami_fab.linalg import available_backends, make_solver
     from kirigami_fab.solver.lm import LeastSquaresProblem
 
     if backend not in available_backends():

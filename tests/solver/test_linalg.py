@@ -6,7 +6,7 @@ import scipy.sparse as sp
 from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.solver.assembly import FixedPatternAssembly
 from kirigami_fab.solver.energies.isometry import isometry_block
-from kirigami_fab.solver.linalg import available_backends, make_solver, nested_dissection
+from kirigami_fab.linalg import available_backends, make_solver, nested_dissection
 from kirigami_fab.solver.lm import LeastSquaresProblem
 from kirigami_fab.solver.unknowns import kirigami_unknowns
 from kirigami_fab.kinds import build_topology

@@ -182,3 +182,17 @@ def test_the_stages_of_build_problem_give_the_result_of_solve():
     whole = solve(design, "C", options)
     assert np.array_equal(staged.M, whole.M) and np.array_equal(staged.Mbar, whole.Mbar)
     assert staged.iterations == whole.iterations and staged.failed == whole.failed
+
+
+def test_options_are_frozen_and_checked_when_made():
+    import dataclasses
+
+    options = SolveOptions(w_fair=1e-3)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        options.w_fair = 1.0
+    with pytest.raises(DesignError, match="backend must be one of auto, cholmod, superlu"):
+        LMOptions(backend="umfpack")
+    with pytest.raises(TypeError, match="unknown solve setting 'w_fiar'"):
+        SolveOptions.from_settings(w_fiar=1e-3)
+    flat = SolveOptions.from_settings(w_fair=1e-3, iterations=7)
+    assert (flat.w_fair, flat.lm.iterations) == (1e-3, 7)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..mesh.arap import arap_arrays, array_singular_values, lscm_arrays
+from .arap import arap_arrays, array_singular_values, lscm_arrays
 
 
 def lscm(V: np.ndarray, T: np.ndarray) -> np.ndarray:

@@ -7,7 +7,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..errors import SolverError
+from .errors import SolverError
 
 
 def nested_dissection(lower: sp.csc_matrix) -> np.ndarray | None:

@@ -14,7 +14,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DesignError
-from .quadmesh import QuadMesh
+from ..mesh.checks import check_quad_mesh
+from ..mesh.quadmesh import QuadMesh
+from ..mesh.remesh import generate_base_mesh
+from .obj import obj_polylines, obj_text, parse_obj, quad_mesh_from_obj
+from .trimesh_reader import SUFFIXES, read_polygons, read_tri_surface
 
 
 def load_design(path, *, field: str = "principal", faces: int = 400, **options) -> QuadMesh:
@@ -28,13 +32,9 @@ def load_design(path, *, field: str = "principal", faces: int = 400, **options) 
 
 def read_quad_design(path: Path):
     """(quad mesh, cuts) when every face of the file is a quad, else None -- the file read once."""
-    from ..io.trimesh_reader import SUFFIXES, read_polygons
-
     if path.suffix.lower() not in SUFFIXES:
         raise DesignError(f"{path}: unsupported design file {path.suffix!r}; expected .obj (quads or triangles), .stl or .ply")
     if path.suffix.lower() == ".obj":
-        from ..io.obj import obj_polylines, obj_text, parse_obj, quad_mesh_from_obj
-
         text = obj_text(path)
         parsed = parse_obj(text, str(path))
         if not (parsed[1] and all(len(p) == 4 for p in parsed[1])):
@@ -47,8 +47,6 @@ def read_quad_design(path: Path):
 
 
 def _quad_ply(path, vertices, polys) -> QuadMesh:
-    from .checks import check_quad_mesh
-
     if not np.isfinite(vertices).all():
         v = int(np.flatnonzero(~np.isfinite(vertices).all(axis=1))[0])
         raise DesignError(f"{path}: vertex {v} has a NaN or infinite coordinate")
@@ -68,15 +66,11 @@ class LoadedDesign:
 def load_design_with_cuts(path, *, field: str = "principal", faces: int = 400, **options) -> LoadedDesign:
     """:func:`load_design_and_reference` plus the cuts: ``l`` lines of a quad OBJ (as
     ``kirigami-fab base`` writes them), or the cuts the generator chose for a triangle input."""
-    from ..io.trimesh_reader import read_tri_surface
-
     path = Path(path)
     quads = read_quad_design(path)
     if quads is not None:
         mesh, cuts = quads
         return LoadedDesign(mesh, (np.asarray(mesh.vertices), mesh.triangles()), cuts)
-    from .remesh import generate_base_mesh
-
     surface = read_tri_surface(path)
     result = generate_base_mesh(surface, field=field, faces=faces, **options)
     return LoadedDesign(result.mesh, (np.asarray(surface.vertices), np.asarray(surface.faces)), result.cuts)
@@ -87,8 +81,7 @@ def load_design_and_reference(path, *, field: str = "principal", faces: int = 40
 
     For a triangle/mixed input the reference is the input surface itself, which extends past the
     generated base mesh's stepped boundary; pass it to the solver as the surface the base
-    vertices must stay on (measured: with it, B converges on all six sample cases of the tests
-    and CB on four; with the base mesh's own triangulation as reference, CB fails on Pr-Err).
+    vertices must stay on (docs/decisions.md, the reference of a generated base mesh).
     For a quad input it is the quad mesh's own triangulation.
     """
     loaded = load_design_with_cuts(path, field=field, faces=faces, **options)
