@@ -18,9 +18,12 @@ import warnings
 import numpy as np
 
 from kirigami_fab import SolveOptions, parse_surface, solve
+from kirigami_fab.kinds import kind_names
 
-KINDS = [("B", {}), ("CB", {}), ("C", {}), ("support", {}), ("gsupport", {}), ("double", {}),
-         ("double", {"hexagons": True}), ("pyramid", {}), ("CB", {"pyramid": True})]
+#: every registered kind, each followed by its variants of the table; then CB with pyramid boxes
+VARIANTS = {"double": [{"hexagons": True}]}
+KINDS = [row for name in kind_names() for row in [(name, {})] + [(name, v) for v in VARIANTS.get(name, [])]] \
+    + [("CB", {"pyramid": True})]
 
 
 def label(kind: str, options: dict) -> str:
