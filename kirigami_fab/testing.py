@@ -5,8 +5,9 @@ import numpy as np
 
 from .mesh.quadmesh import QuadMesh
 from .result import KirigamiResult, Metrics
-from .solver.initialization import initial_kirigami
 from .kinds import build_topology, get_kind
+from .solver.initialization import initial_kirigami
+from .tolerances import DEFAULT_TOLERANCES, Tolerances
 
 
 def flat_grid(nu: int, nv: int, edge: float = 20.0) -> QuadMesh:
@@ -74,3 +75,24 @@ def assert_matches_golden(data: bytes, path) -> None:
         raise AssertionError(f"missing golden file {path.name}; run with KIRIGAMI_FAB_UPDATE_GOLDEN=1")
     if data != path.read_bytes():
         raise AssertionError(f"{path.name} differs from the golden file")
+
+
+def assert_converged(result: KirigamiResult, tolerances: Tolerances = DEFAULT_TOLERANCES) -> None:
+    """The verdict is "converged" and the metrics agree with it: L-Err, Pl-Err, Pr-Err and closure
+    within ``tolerances``, no flipped or overlapping faces of M-bar, no colliding faces of M, boxes
+    standing. Raises AssertionError naming every check that does not hold."""
+    m = result.metrics
+    problems = [f"not converged: {'; '.join(result.failed)}"] if not result.converged else []
+    for name, value, bound in (("L-Err", m.l_err, tolerances.l_err),
+                               ("Pl-Err", m.planarity_max, tolerances.planarity_max),
+                               ("Pr-Err", m.surface_err_max, tolerances.surface_err_max),
+                               ("closure", m.closure_max, tolerances.closure)):
+        if not value <= bound:
+            problems.append(f"{name} {value:.2e} > {bound:.0e}")
+    for name in ("flipped_faces", "overlapping_pairs", "colliding_pairs"):
+        if getattr(m, name):
+            problems.append(f"{getattr(m, name)} {name.replace('_', ' ')}")
+    if not m.box_height_min > tolerances.min_box_height:
+        problems.append(f"box height {m.box_height_min:.2e} <= {tolerances.min_box_height:.0e}")
+    if problems:
+        raise AssertionError("; ".join(problems))

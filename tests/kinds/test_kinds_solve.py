@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from kirigami_fab import DEFAULT_TOLERANCES, LMOptions, SolveOptions, solve
+from kirigami_fab import LMOptions, SolveOptions, solve
 from kirigami_fab.io.sf_map import read_sf_file
 from kirigami_fab.errors import DesignError
 from kirigami_fab.geometry.holes import kite_errors, rhombus_errors
@@ -15,7 +15,7 @@ from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.solver.collision import find_collisions
 from kirigami_fab.solver.energies.hexagon import hexagon_quads
 from kirigami_fab.kinds import KindWarning
-from kirigami_fab.testing import flat_box_kirigami, flat_grid
+from kirigami_fab.testing import assert_converged, flat_box_kirigami, flat_grid
 from kirigami_fab.topology.model import SIDE, TOP
 
 from kinds_helpers import solved
@@ -40,11 +40,7 @@ def _case_id(case):
 @pytest.mark.parametrize("kind,options,surface", CASES, ids=[_case_id(c) for c in CASES])
 def test_kind_converges(kind, options, surface):
     r = solved(surface, kind, **options)
-    m = r.metrics
-    assert r.converged, r.failed
-    assert m.l_err <= 1e-5 and m.planarity_max <= 1e-3
-    assert m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.colliding_pairs == 0
-    assert m.box_height_min > 1e-3
+    assert_converged(r)
 
 
 def test_c_holes_are_rhombi_and_cb_holes_kites():
@@ -253,10 +249,7 @@ STARS = [("B", 3), ("B", 5), ("CB", 6)]
 @pytest.mark.parametrize("kind,n", STARS, ids=[f"{k}{n}" for k, n in STARS])
 def test_extraordinary_vertices_meet_the_bounds_against_the_smooth_surface(kind, n, proximity):
     r = solve(star_mesh(n, 3), kind, SolveOptions(proximity=proximity, reference=star_reference(n, 3)))
-    m = r.metrics
-    assert r.converged, r.failed
-    assert m.l_err <= 1e-5 and m.planarity_max <= 1e-3 and m.surface_err_max <= DEFAULT_TOLERANCES.surface_err_max
-    assert m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.colliding_pairs == 0
+    assert_converged(r)
 
 
 @pytest.mark.parametrize("n", [3, 5])

@@ -16,6 +16,7 @@ from kirigami_fab.mesh.combinatorics import straight_line
 from kirigami_fab.solver.correspondence import vertex_pieces
 from kirigami_fab.kinds.needs import KindWarning, principal_net_measure, umbilic_cuts
 from kirigami_fab.solver.verify import surface_distances
+from kirigami_fab.testing import assert_converged
 
 _CACHE: dict = {}
 
@@ -113,10 +114,7 @@ def test_the_principal_check_accepts_it_and_still_rejects_the_dome_star():
 @pytest.mark.parametrize("kind,sides,k", [("B", 12, 3), ("CB", 6, 3), ("B", 12, 5), ("CB", 6, 5)])
 def test_b_and_cb_converge_at_the_valence_6_vertex(kind, sides, k):
     r = _solved(kind, k)
-    m = r.metrics
-    assert r.converged, r.failed
-    assert m.l_err <= 1e-5 and m.planarity_max <= 1e-3
-    assert m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.colliding_pairs == 0
+    assert_converged(r)
     loop, _ = _centre_hole(r)
     assert len(loop) == sides
     if kind == "CB":                                    # not CB's usual 0.5
@@ -148,18 +146,14 @@ def test_c_converges_on_half_the_star():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r = solve(half, "C", SolveOptions(reference=principal_star_reference(3)))
-    m = r.metrics
-    assert r.converged, r.failed
-    assert m.l_err <= 1e-5 and m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.box_height_min > 0.1
+    assert_converged(r)
+    assert r.metrics.box_height_min > 0.1
 
 
 @pytest.mark.parametrize("k", [3, 5])
 def test_c_converges_at_the_valence_6_vertex_cut_into_three_sheets(k):
     r = _solved("C", k)
-    m = r.metrics
-    assert r.converged, r.failed
-    assert m.l_err <= 1e-5 and m.planarity_max <= 1e-3
-    assert m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.colliding_pairs == 0
+    assert_converged(r)
     # every other straight mesh line from the umbilic to the rim, said in a warning and the report
     lines = r.parameters["umbilic_cuts"]
     assert len(lines) == 3 and all(line[0] == 0 and len(line) == k + 1 for line in lines)
@@ -214,9 +208,7 @@ def test_c_keeps_one_sheet_when_asked_and_says_it_did_not_converge():
                    "upright one-sheet C exists there is open")
 def test_c_converges_at_the_valence_6_vertex_as_one_sheet():
     r = _solved("C", umbilic_cuts=False)
-    m = r.metrics
-    assert r.converged, r.failed
-    assert m.l_err <= 1e-5 and m.planarity_max <= 1e-3
+    assert_converged(r)
 
 
 def test_c_converges_on_the_generators_principal_net_of_the_monkey_saddle():
@@ -230,7 +222,5 @@ def test_c_converges_on_the_generators_principal_net_of_the_monkey_saddle():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r = solve(base.mesh, "C", SolveOptions(reference=surface, cuts=list(base.cuts) or None))
-    m = r.metrics
-    assert r.converged, r.failed
-    assert m.l_err <= 1e-5 and m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.colliding_pairs == 0
+    assert_converged(r)
     assert len(r.parameters["umbilic_cuts"]) == 3

@@ -10,21 +10,15 @@ from kirigami_fab import (DesignError, LMOptions, QuadMesh, SolveOptions, build_
 from kirigami_fab.pipeline import optimise, polish, verified_result
 from kirigami_fab import DEFAULT_TOLERANCES
 from kirigami_fab.solver.verify import flipped_faces, overlapping_pairs, verify
-from kirigami_fab.testing import flat_box_kirigami, flat_grid
+from kirigami_fab.testing import assert_converged, flat_box_kirigami, flat_grid
 from kirigami_fab.topology.model import TOP
 
 from kirigami_fab.testing import random_rigid_motion
 
 
 def assert_meets_issue_bounds(result):
-    m = result.metrics
-    assert result.converged, result.failed
-    assert m.l_err <= 1e-5
-    assert m.planarity_max <= 1e-3
-    assert m.closure_max <= 1e-6
-    assert m.surface_err_max <= 5e-3
-    assert m.flipped_faces == 0 and m.overlapping_pairs == 0
-    assert m.box_height_min > 0.01
+    assert_converged(result)
+    assert result.metrics.box_height_min > 0.01          # well above the verification's floor
 
 
 @pytest.mark.parametrize("kind", ["B", "CB"])
@@ -196,3 +190,16 @@ def test_options_are_frozen_and_checked_when_made():
         SolveOptions.from_settings(w_fiar=1e-3)
     flat = SolveOptions.from_settings(w_fair=1e-3, iterations=7)
     assert (flat.w_fair, flat.lm.iterations) == (1e-3, 7)
+
+
+def test_assert_converged_names_what_disagrees_with_the_tolerances():
+    import dataclasses
+
+    exact = flat_box_kirigami(2, 2)
+    assert_converged(exact)
+    off = dataclasses.replace(exact, metrics=dataclasses.replace(exact.metrics, l_err=2e-5, colliding_pairs=3))
+    with pytest.raises(AssertionError, match=r"L-Err 2.00e-05 > 1e-05; 3 colliding pairs"):
+        assert_converged(off)
+    failed = dataclasses.replace(exact, converged=False, failed=("Pl-Err 2e-3 > 1e-3",))
+    with pytest.raises(AssertionError, match="not converged: Pl-Err"):
+        assert_converged(failed)
