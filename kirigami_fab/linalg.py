@@ -1,6 +1,6 @@
 """Sparse SPD solvers behind one interface: analyse(pattern) once, then factor(values) and
-solve(b) every LM trial (numerics.md: CHOLMOD through cvxopt's wheel is the portable fast
-choice; SciPy's SuperLU with a symmetric ordering is the zero-dependency fallback)."""
+solve(b) every LM trial (CHOLMOD through cvxopt's wheel is the portable fast choice; SciPy's
+SuperLU with a symmetric ordering is the zero-dependency fallback)."""
 from __future__ import annotations
 
 import numpy as np

@@ -1,9 +1,9 @@
 """Sparse symmetric positive-definite solves for the mesh tools.
 
-Real systems go through the solver's backends (CHOLMOD via cvxopt when installed, the
-``fast`` extra); otherwise, and for complex Hermitian systems, SuperLU with a symmetric
-ordering and no pivoting search (numerics.md, 'zero-dependency fallback'), several times
-faster than SciPy's default on these Laplacian-like systems.
+Real systems go through the backends of :mod:`kirigami_fab.linalg` (CHOLMOD via cvxopt when
+installed, the ``fast`` extra); otherwise, and for complex Hermitian systems, SuperLU with a
+symmetric ordering and no pivoting search, several times faster than SciPy's default on these
+Laplacian-like systems.
 """
 from __future__ import annotations
 
