@@ -55,7 +55,7 @@ def main() -> int:
         result = read_solved(args.solved)
     else:
         from kirigami_fab.mesh.surfaces import parse_surface
-        from kirigami_fab.solver.solve import solve
+        from kirigami_fab import solve
 
         result = solve(parse_surface(args.surface), "B")
     topo = result.topology

@@ -56,9 +56,10 @@ def warn_implausible_size(vertices, subject: str) -> None:
                       "in mm, give --units (cm, m, in)", UserWarning, stacklevel=2)
 
 
-def solve_at_nominal_scale(solve, design, *, reference=None, **kwargs):
-    """``solve(design, reference=reference, **kwargs)``, run at SOLVE_DIAGONAL_MM when the design's
-    diagonal is outside NOMINAL_DIAGONAL_MM; the result is scaled back to the design's size."""
+def solve_at_nominal_scale(solve, design, kind: str = "B", options=None, **kwargs):
+    """``solve(design, kind, options, **kwargs)``, run at SOLVE_DIAGONAL_MM when the design's diagonal
+    is outside NOMINAL_DIAGONAL_MM (the options' reference scaled with it); the result is scaled
+    back to the design's size."""
     from .mesh.quadmesh import QuadMesh
 
     if isinstance(design, QuadMesh):
@@ -69,12 +70,15 @@ def solve_at_nominal_scale(solve, design, *, reference=None, **kwargs):
         centre, diagonal = np.zeros(3), float(design.size) * np.sqrt(2.0)
     low, high = NOMINAL_DIAGONAL_MM
     if low <= diagonal <= high:
-        return solve(design, reference=reference, **kwargs)
+        return solve(design, kind, options, **kwargs)
     if not diagonal > 0:
         raise DesignError("the design has no extent (all vertices at one point)")
     factor = SOLVE_DIAGONAL_MM / diagonal
+    reference = getattr(options, "reference", None)
     scaled, scaled_reference = scale_design(design, factor, reference, centre=centre)
-    result = solve(scaled, reference=scaled_reference, **kwargs)
+    if options is not None and reference is not None:
+        options = dataclasses.replace(options, reference=scaled_reference)
+    result = solve(scaled, kind, options, **kwargs)
     back = 1.0 / factor
     base = dataclasses.replace(result.base, vertices=np.asarray(result.base.vertices) * back + centre)
     return dataclasses.replace(result, base=base, M=np.asarray(result.M) * back + centre,

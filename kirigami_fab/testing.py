@@ -5,8 +5,9 @@ import numpy as np
 
 from .mesh.quadmesh import QuadMesh
 from .result import KirigamiResult, Metrics
+from .kinds import build_topology, get_kind
 from .solver.initialization import initial_kirigami
-from .topology import build_topology
+from .tolerances import DEFAULT_TOLERANCES, Tolerances
 
 
 def flat_grid(nu: int, nv: int, edge: float = 20.0) -> QuadMesh:
@@ -23,11 +24,12 @@ def flat_box_kirigami(nu: int = 3, nv: int = 3, kind: str = "B", sf: float = 0.5
                       height: float | None = None) -> KirigamiResult:
     """Boxes of height ``height`` (default edge/3) on a flat grid: M and M-bar exactly isometric."""
     base = flat_grid(nu, nv, edge)
-    topology = build_topology(base, kind)
+    spec = get_kind(kind)
+    topology = build_topology(base, spec)
     h = edge / 3 if height is None else height
     d = 0.5 * edge * (1 - sf)
     eta2 = np.hypot(h, d) - d
-    growth = 2 * eta2 if kind.upper() == "B" else eta2   # B-bar edge = a + eta_j^2 + eta_l^2
+    growth = eta2 if spec.checkerboard else 2 * eta2    # B-bar edge = a + eta_j^2 + eta_l^2
     Bbar = base.vertices[:, :2] * (edge + growth) / edge
     eta2_faces = np.where(np.isin(np.arange(base.n_faces), topology.box_faces), eta2, 0.0)
     M, Mbar = initial_kirigami(topology, base.faces, base.vertices, Bbar, eta2_faces, np.full(base.n_faces, sf))
@@ -36,7 +38,7 @@ def flat_box_kirigami(nu: int = 3, nv: int = 3, kind: str = "B", sf: float = 0.5
                       box_height_max=h / edge)
     return KirigamiResult(topology=topology, base=base, M=M, Mbar=Mbar, B=base.vertices, Bbar=Bbar, metrics=metrics,
                           converged=True, failed=(), iterations=0, seconds=0.0,
-                          parameters={"type": kind.upper(), "sf": sf, "edge": edge, "height": h})
+                          parameters={"type": spec.name, "sf": sf, "edge": edge, "height": h})
 
 
 def fan_mesh(n: int, radius: float = 30.0, bend: float = 0.002) -> QuadMesh:
@@ -73,6 +75,27 @@ def assert_matches_golden(data: bytes, path) -> None:
         raise AssertionError(f"missing golden file {path.name}; run with KIRIGAMI_FAB_UPDATE_GOLDEN=1")
     if data != path.read_bytes():
         raise AssertionError(f"{path.name} differs from the golden file")
+
+
+def assert_converged(result: KirigamiResult, tolerances: Tolerances = DEFAULT_TOLERANCES) -> None:
+    """The verdict is "converged" and the metrics agree with it: L-Err, Pl-Err, Pr-Err and closure
+    within ``tolerances``, no flipped or overlapping faces of M-bar, no colliding faces of M, boxes
+    standing. Raises AssertionError naming every check that does not hold."""
+    m = result.metrics
+    problems = [f"not converged: {'; '.join(result.failed)}"] if not result.converged else []
+    for name, value, bound in (("L-Err", m.l_err, tolerances.l_err),
+                               ("Pl-Err", m.planarity_max, tolerances.planarity_max),
+                               ("Pr-Err", m.surface_err_max, tolerances.surface_err_max),
+                               ("closure", m.closure_max, tolerances.closure)):
+        if not value <= bound:
+            problems.append(f"{name} {value:.2e} > {bound:.0e}")
+    for name in ("flipped_faces", "overlapping_pairs", "colliding_pairs"):
+        if getattr(m, name):
+            problems.append(f"{getattr(m, name)} {name.replace('_', ' ')}")
+    if not m.box_height_min > tolerances.min_box_height:
+        problems.append(f"box height {m.box_height_min:.2e} <= {tolerances.min_box_height:.0e}")
+    if problems:
+        raise AssertionError("; ".join(problems))
 
 
 # ---- fault inputs: mesh files the readers accept, and degenerate ones (issue 14 fuzz tests) ----

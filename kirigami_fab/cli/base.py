@@ -73,7 +73,7 @@ def run(args) -> int:
     from ..io.atomic import check_writable, write_text
     from ..io.obj import write_obj
     from ..io.trimesh_reader import read_tri_surface
-    from ..mesh.load import read_quad_design, read_tri_design, scaled_mesh
+    from ..io.load import read_quad_design, read_tri_design, scaled_mesh
     from ..mesh.remesh import TARGET_OF_FIELD, BaseMeshOptions, generate_base_mesh, improve_quad_mesh
     from ..scale import warn_implausible_size
     from .options import UNITS

@@ -77,21 +77,12 @@ def load_design(args, progress=None, design=None):
         design = load_source(args)
     if not isinstance(design, tuple):
         return design                             # a solved folder
-    try:
-        from .. import solve
-    except ImportError:
-        raise CliError("the solver (kirigami_fab.solve) is not available in this installation") from None
+    from .. import SolveOptions, solve      # looked up on the package at call time (tests replace solve)
     from ..scale import solve_at_nominal_scale
 
-    kwargs = {} if args.sf is None else {"sf": args.sf}
-    if progress is not None:
-        kwargs["progress"] = progress
     mesh, reference, cuts = design
-    if reference is not None:
-        kwargs["reference"] = reference
-    if cuts:
-        kwargs["cuts"] = list(cuts)
-    return solve_at_nominal_scale(solve, mesh, kind=args.kind, **kwargs)
+    options = SolveOptions(sf=args.sf, reference=reference, cuts=tuple(cuts) or None)
+    return solve_at_nominal_scale(solve, mesh, args.kind, options, progress=progress)
 
 
 def load_source(args):

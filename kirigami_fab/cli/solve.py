@@ -1,22 +1,35 @@
-"""``kirigami-fab solve (INPUT.obj | --surface NAME) --type B|CB|C|support|gsupport|double|pyramid --out DIR``."""
+"""``kirigami-fab solve (INPUT.obj | --surface NAME) --type KIND --out DIR`` (kinds: :mod:`kirigami_fab.kinds`)."""
 from __future__ import annotations
 
+import argparse
 import sys
 
+from ..kinds import all_kinds, defaults_help, get_kind, kind_names
 from .options import add_units_argument, bounded_float, bounded_int
+
+
+def kinds_help() -> str:
+    return "kirigami type (default B, any case): " + "; ".join(f"{spec.name}: {spec.description}"
+                                                                for spec in all_kinds())
+
+
+def sf_help() -> str:
+    differ = sorted({spec.defaults.sf for spec in all_kinds() if spec.defaults.sf not in (None, 0.5)}, reverse=True)
+    named = "; ".join(f"{', '.join(s.name for s in all_kinds() if s.defaults.sf == v)}: {v:g}" for v in differ)
+    return f"default 0.5; {named}"
 
 
 def add_design_arguments(parser) -> None:
     """Design and solver options shared by ``solve`` and ``export``."""
     parser.add_argument("--surface", metavar="NAME[:k=v,...]",
                         help="built-in design surface, e.g. enneper:n=16,size=200 (default when no INPUT)")
-    parser.add_argument("--type", default="B", type=kind_name, metavar="TYPE",
-                        help="kirigami type: B, CB, C (checkerboard), support, gsupport (generalized support "
-                             "structure), double (double-sided boxes), pyramid (default B)")
+    parser.add_argument("--type", default="B", type=kind_name, metavar="TYPE", help=kinds_help())
     parser.add_argument("--sf", type=sf_value, default=None, metavar="SF|FILE",
                         help="top-size factor s_f of the boxes, 0..1, or a file with one value per base face "
-                             "(default 1 for C and support structures, else 0.5)")
-    parser.add_argument("--pyramid", action="store_true", help="pyramid boxes (top shrunk to a point; B, CB, double)")
+                             f"({sf_help()})")
+    pyramid_kinds = ", ".join(spec.name for spec in all_kinds() if spec.allows_pyramid and not spec.pyramid)
+    parser.add_argument("--pyramid", action="store_true",
+                        help=f"pyramid boxes (top shrunk to a point; {pyramid_kinds})")
     parser.add_argument("--hexagons", action="store_true",
                         help="double-sided boxes: the two side faces at each base edge form a planar hexagon")
     parser.add_argument("--cut", action="append", type=vertex_polyline, default=None, metavar="I,J,K,...",
@@ -29,15 +42,16 @@ def add_design_arguments(parser) -> None:
                              "on the original surface at every evaluation (surface)")
     parser.add_argument("--no-collisions", action="store_true", help="skip the collision check of the folded M")
     parser.add_argument("--wplanarity", type=bounded_float("--wplanarity", 0.0, 1e6), default=None,
-                        help="planarity weight, 0..1e6 (default per type)")
+                        help=f"planarity weight, 0..1e6 (default {defaults_help('w_planarity')})")
+    umbilic = ", ".join(f"{spec.name} {spec.umbilic_height:g}" for spec in all_kinds() if spec.umbilic_height)
     parser.add_argument("--height", type=bounded_float("--height", 1e-3, 100.0), default=None,
-                        help="box height / mean edge length (default 0.3; CB 0.5; with an inner vertex of "
-                             "valence >= 6: CB 0.3, cut C 0.6)")
+                        help=f"box height / mean edge length (default {defaults_help('height')}; with an inner "
+                             f"vertex of valence >= 6: {umbilic})")
     parser.add_argument("--minimal-height", action="store_true", help="boxes as low as the surface allows (Fig. 15)")
     parser.add_argument("--wfair", type=bounded_float("--wfair", 0.0, 1e6), default=None,
-                        help="fairness weight w_fair, 0..1e6 (default 1e-4; C: 1e-3)")
+                        help=f"fairness weight w_fair, 0..1e6 (default {defaults_help('w_fair')})")
     parser.add_argument("--iterations", type=bounded_int("--iterations", 0, 100000), default=None,
-                        help="maximum LM iterations (default 50; C: 300)")
+                        help=f"maximum LM iterations (default {defaults_help('iterations')})")
     parser.add_argument("--backend", default="auto", choices=["auto", "cholmod", "superlu"],
                         help="sparse linear solver (default: CHOLMOD if installed)")
     parser.add_argument("--quiet", action="store_true", help="no progress display")
@@ -45,20 +59,17 @@ def add_design_arguments(parser) -> None:
 
 
 def kind_name(text: str) -> str:
-    """--type value, case-insensitive, as the topology spells it."""
-    import argparse
+    """--type value (a name or alias, any case), as the registry spells the kind."""
+    from ..errors import DesignError
 
-    from ..topology import KINDS
-
-    for kind in KINDS:
-        if text.lower() == kind.lower():
-            return kind
-    raise argparse.ArgumentTypeError(f"unknown type {text!r}; choose from {', '.join(KINDS)}")
+    try:
+        return get_kind(text).name
+    except DesignError:
+        raise argparse.ArgumentTypeError(f"unknown type {text!r}; choose from {', '.join(kind_names())}") from None
 
 
 def sf_value(text: str):
     """--sf: a number from 0 to 1, or the path of a file with one s_f per base face."""
-    import argparse
     from pathlib import Path
 
     try:
@@ -74,7 +85,6 @@ def sf_value(text: str):
 
 
 def vertex_polyline(text: str) -> list[int]:
-    import argparse
     import re
 
     items = [item for item in text.replace(" ", "").split(",") if item]
@@ -125,7 +135,7 @@ def load_input(path, units: str = "mm"):
     A triangle or mixed mesh becomes a generated base mesh whose reference is the input surface
     and whose cuts are the generator's; a quad OBJ brings its ``l`` lines as cuts.
     """
-    from ..mesh.load import load_design_with_cuts
+    from ..io.load import load_design_with_cuts
     from ..scale import warn_implausible_size
     from .options import UNITS
 
@@ -146,30 +156,33 @@ def load_design(args):
     return parse_surface(args.surface or DEFAULT_SURFACE), None, ()
 
 
-def solve_options(args) -> dict:
-    """Keyword arguments of solve() from the design options (defaults where a command lacks one)."""
-    get = lambda name, default=None: getattr(args, name, default)  # noqa: E731
-    return dict(sf=get("sf"), height=get("height"), minimal_height=get("minimal_height", False), w_fair=get("wfair"),
-                iterations=get("iterations"), backend=get("backend", "auto"), pyramid=get("pyramid", False),
-                hexagons=get("hexagons", False), proximity=get("proximity", "plane"),
-                collisions=not get("no_collisions", False), w_planarity=get("wplanarity"),
-                umbilic_cuts=not get("no_umbilic_cuts", False))
+def solve_options(args, reference=None, cuts=()):
+    """The SolveOptions of the design arguments (an s_f file is read here)."""
+    from ..solver.options import LMOptions, SolveOptions
+
+    sf = args.sf
+    if isinstance(sf, str):
+        from ..io.sf_map import read_sf_file
+
+        sf = read_sf_file(sf)
+    return SolveOptions(sf=sf, height=args.height, minimal_height=args.minimal_height, w_fair=args.wfair,
+                        w_planarity=args.wplanarity, pyramid=args.pyramid, hexagons=args.hexagons,
+                        cuts=tuple(cuts) or None, reference=reference, proximity=args.proximity,
+                        collisions=not args.no_collisions, umbilic_cuts=not args.no_umbilic_cuts,
+                        lm=LMOptions(iterations=args.iterations, backend=args.backend))
 
 
-def solve_from_args(args, design=None, progress=None):
-    """Solve the design the arguments name (``design``: (design, reference, cuts) already loaded)."""
+def solve_from_args(args):
+    from ..pipeline import solve
     from ..scale import solve_at_nominal_scale
-    from ..solver.solve import solve
 
-    design, reference, file_cuts = design if design is not None else load_design(args)
-    cuts = list(file_cuts) + list(getattr(args, "cut", None) or [])
-    progress = progress if progress is not None else Progress(getattr(args, "quiet", False))
-    kind = getattr(args, "type", None) or getattr(args, "kind", "B")
-    result = solve_at_nominal_scale(solve, design, kind=kind, reference=reference, progress=progress,
-                                    cuts=cuts or None, **solve_options(args))
-    if hasattr(progress, "done"):
-        progress.done()
-    if file_cuts and not getattr(args, "quiet", False):
+    design, reference, file_cuts = load_design(args)
+    cuts = list(file_cuts) + list(args.cut or [])
+    options = solve_options(args, reference, cuts)
+    progress = Progress(args.quiet)
+    result = solve_at_nominal_scale(solve, design, args.type, options, progress=progress)
+    progress.done()
+    if file_cuts and not args.quiet:        # after the solve: a bad --cut is reported alone
         n = len(file_cuts)
         print(f"kirigami-fab: {n} cut{'s' if n != 1 else ''} from {args.input} (closed in M, open in M-bar)",
               file=sys.stderr)

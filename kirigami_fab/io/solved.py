@@ -12,7 +12,7 @@ from ..errors import DesignError
 from ..mesh.checks import check_quad_mesh
 from ..mesh.quadmesh import QuadMesh
 from ..result import KirigamiResult, Metrics
-from ..topology import build_topology
+from ..kinds import build_topology
 from .obj import format_obj, obj_text, parse_obj
 from .output_set import OutputSet, SetKind
 
@@ -98,7 +98,7 @@ def _write_solved_files(result: KirigamiResult, stage: Path, *, preview: bool, r
         save_preview(result, stage / "preview.png")
         written.append("preview.png")
         if "gauss_curvature" in _kind_fields(result):
-            from ..geometry.curvature import save_curvature_preview
+            from ..preview import save_curvature_preview
 
             save_curvature_preview(result, stage / "curvature.png")
             written.append("curvature.png")

@@ -26,7 +26,7 @@ BACKGROUND = np.array([0xF4, 0xF6, 0xF8])      # the 3D view's clear colour (rep
 def page(tmp_path_factory):
     chromium_path()
     from kirigami_fab.mesh.surfaces import parse_surface
-    from kirigami_fab.solver.solve import solve
+    from kirigami_fab import solve
 
     folder = tmp_path_factory.mktemp("page")
     result = solve(parse_surface("enneper:n=6"), "B")

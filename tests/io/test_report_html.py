@@ -23,7 +23,7 @@ ALLOWED_URLS = {"http://www.w3.org/2000/svg", "http://www.w3.org/1999/xhtml", "h
 def solved(tmp_path_factory):
     """A real solve of a small curved design written by write_solved (report.json and report.html)."""
     from kirigami_fab.mesh.surfaces import parse_surface
-    from kirigami_fab.solver.solve import solve
+    from kirigami_fab import solve
 
     folder = tmp_path_factory.mktemp("solved")
     result = solve(parse_surface("enneper:n=6"), "B")

@@ -33,7 +33,7 @@ def solved(tmp_path):
 @pytest.fixture
 def no_solver(monkeypatch):
     """The solver must not run: the output folder is refused first."""
-    import kirigami_fab.solver.solve as solve_module
+    import kirigami_fab.pipeline as solve_module
 
     def refuse(*args, **kwargs):
         raise AssertionError("the solver ran before --out was checked")

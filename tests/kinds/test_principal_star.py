@@ -1,21 +1,22 @@
 """A true principal net with a valence-6 vertex (geometry.meshes.principal_star_mesh: Enneper's
 surface g = z^2 around its umbilic): it is principal, B and CB converge on it, and C -- which
 needs a principal net (paper 3.3.1) -- converges once its unfolding is cut into sheets at the
-umbilic (solver.kinds.umbilic_cuts): as one sheet it does not (the xfail below)."""
+umbilic (kinds.needs.umbilic_cuts): as one sheet it does not (the xfail below)."""
 import warnings
 
 import numpy as np
 import pytest
 
-from kirigami_fab import solve
+from kirigami_fab import LMOptions, SolveOptions, solve
 from kirigami_fab.geometry.gauss_bonnet import hole_angle_excess
 from kirigami_fab.geometry.meshes import (enneper_z2, principal_star_mesh, principal_star_reference, star_mesh)
 from kirigami_fab.mesh.quadmesh import QuadMesh
 from kirigami_fab.mesh.quality import angle_deviation, planarity
 from kirigami_fab.mesh.combinatorics import straight_line
 from kirigami_fab.solver.correspondence import vertex_pieces
-from kirigami_fab.solver.kinds import KindWarning, principal_net_measure, umbilic_cuts
+from kirigami_fab.kinds.needs import KindWarning, principal_net_measure, umbilic_cuts
 from kirigami_fab.solver.verify import surface_distances
+from kirigami_fab.testing import assert_converged
 
 _CACHE: dict = {}
 
@@ -25,7 +26,8 @@ def _solved(kind: str, k: int = 3, **options):
     if key not in _CACHE:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            result = solve(principal_star_mesh(k), kind, reference=principal_star_reference(k), **options)
+            options = SolveOptions.from_settings(reference=principal_star_reference(k), **options)
+            result = solve(principal_star_mesh(k), kind, options)
         _CACHE[key] = result, [str(w.message) for w in caught if issubclass(w.category, KindWarning)]
     return _CACHE[key][0]
 
@@ -101,20 +103,18 @@ def test_principal_star_reference_is_the_surface_past_the_patch():
 def test_the_principal_check_accepts_it_and_still_rejects_the_dome_star():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        r = solve(principal_star_mesh(3), "C", reference=principal_star_reference(3), iterations=1)
+        r = solve(principal_star_mesh(3), "C",
+                  SolveOptions(reference=principal_star_reference(3), lm=LMOptions(iterations=1)))
     assert r.parameters["principal_net"]["principal"] is True
     assert not any("principal curvature net" in str(w.message) for w in caught)
     assert principal_net_measure(star_mesh(6, 3))["principal"] is False
 
 
-# CB's height 0.3 at a valence-6 vertex (solver.kinds.umbilic_height): 0.5 stalls at k = 5, 7 (L-Err 3e-3)
+# CB's height 0.3 at a valence-6 vertex (KindSpec.umbilic_height): 0.5 stalls at k = 5, 7 (L-Err 3e-3)
 @pytest.mark.parametrize("kind,sides,k", [("B", 12, 3), ("CB", 6, 3), ("B", 12, 5), ("CB", 6, 5)])
 def test_b_and_cb_converge_at_the_valence_6_vertex(kind, sides, k):
     r = _solved(kind, k)
-    m = r.metrics
-    assert r.converged, r.failed
-    assert m.l_err <= 1e-5 and m.planarity_max <= 1e-3
-    assert m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.colliding_pairs == 0
+    assert_converged(r)
     loop, _ = _centre_hole(r)
     assert len(loop) == sides
     if kind == "CB":                                    # not CB's usual 0.5
@@ -145,19 +145,15 @@ def test_c_converges_on_half_the_star():
     assert (np.asarray(half.faces) == 0).any(axis=1).sum() == 3 and half.boundary_vertices[0]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = solve(half, "C", reference=principal_star_reference(3))
-    m = r.metrics
-    assert r.converged, r.failed
-    assert m.l_err <= 1e-5 and m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.box_height_min > 0.1
+        r = solve(half, "C", SolveOptions(reference=principal_star_reference(3)))
+    assert_converged(r)
+    assert r.metrics.box_height_min > 0.1
 
 
 @pytest.mark.parametrize("k", [3, 5])
 def test_c_converges_at_the_valence_6_vertex_cut_into_three_sheets(k):
     r = _solved("C", k)
-    m = r.metrics
-    assert r.converged, r.failed
-    assert m.l_err <= 1e-5 and m.planarity_max <= 1e-3
-    assert m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.colliding_pairs == 0
+    assert_converged(r)
     # every other straight mesh line from the umbilic to the rim, said in a warning and the report
     lines = r.parameters["umbilic_cuts"]
     assert len(lines) == 3 and all(line[0] == 0 and len(line) == k + 1 for line in lines)
@@ -212,9 +208,7 @@ def test_c_keeps_one_sheet_when_asked_and_says_it_did_not_converge():
                    "upright one-sheet C exists there is open")
 def test_c_converges_at_the_valence_6_vertex_as_one_sheet():
     r = _solved("C", umbilic_cuts=False)
-    m = r.metrics
-    assert r.converged, r.failed
-    assert m.l_err <= 1e-5 and m.planarity_max <= 1e-3
+    assert_converged(r)
 
 
 def test_c_converges_on_the_generators_principal_net_of_the_monkey_saddle():
@@ -227,8 +221,6 @@ def test_c_converges_on_the_generators_principal_net_of_the_monkey_saddle():
     base = generate_base_mesh(TriSurface(*surface), field="principal", faces=150, singularities="vertices")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = solve(base.mesh, "C", reference=surface, cuts=list(base.cuts) or None)
-    m = r.metrics
-    assert r.converged, r.failed
-    assert m.l_err <= 1e-5 and m.flipped_faces == 0 and m.overlapping_pairs == 0 and m.colliding_pairs == 0
+        r = solve(base.mesh, "C", SolveOptions(reference=surface, cuts=list(base.cuts) or None))
+    assert_converged(r)
     assert len(r.parameters["umbilic_cuts"]) == 3

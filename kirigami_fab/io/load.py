@@ -14,7 +14,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DesignError
-from .quadmesh import QuadMesh
+from ..mesh.checks import check_quad_mesh
+from ..mesh.quadmesh import QuadMesh
+from ..mesh.remesh import generate_base_mesh
+from .obj import obj_polylines, obj_text, parse_obj, quad_mesh_from_obj
+from .trimesh_reader import SUFFIXES, read_polygons, read_tri_surface
 
 
 def load_design(path, *, field: str = "principal", faces: int = 400, **options) -> QuadMesh:
@@ -28,13 +32,9 @@ def load_design(path, *, field: str = "principal", faces: int = 400, **options) 
 
 def read_quad_design(path: Path):
     """(quad mesh, cuts) when every face of the file is a quad, else None -- the file read once."""
-    from ..io.trimesh_reader import SUFFIXES, read_polygons
-
     if path.suffix.lower() not in SUFFIXES:
         raise DesignError(f"{path}: unsupported design file {path.suffix!r}; expected .obj (quads or triangles), .stl or .ply")
     if path.suffix.lower() == ".obj":
-        from ..io.obj import obj_polylines, obj_text, parse_obj, quad_mesh_from_obj
-
         text = obj_text(path)
         parsed = parse_obj(text, str(path))
         if not (parsed[1] and all(len(p) == 4 for p in parsed[1])):
@@ -47,8 +47,6 @@ def read_quad_design(path: Path):
 
 
 def _quad_ply(path, vertices, polys) -> QuadMesh:
-    from .checks import check_quad_mesh
-
     if not np.isfinite(vertices).all():
         v = int(np.flatnonzero(~np.isfinite(vertices).all(axis=1))[0])
         raise DesignError(f"{path}: vertex {v} has a NaN or infinite coordinate")
@@ -72,7 +70,7 @@ def scaled_mesh(mesh, units_per_mm: float):
         return mesh
     import dataclasses
 
-    from .validate import check_coordinate_range
+    from ..mesh.validate import check_coordinate_range
 
     vertices = np.asarray(mesh.vertices, dtype=np.float64) * units_per_mm
     check_coordinate_range(vertices, mesh.source)
@@ -81,8 +79,7 @@ def scaled_mesh(mesh, units_per_mm: float):
 
 def read_tri_design(path, units_per_mm: float = 1.0):
     """A triangle surface to generate a base mesh on: validated, in mm, with enough faces."""
-    from ..io.trimesh_reader import read_tri_surface
-    from .validate import check_enough_faces
+    from ..mesh.validate import check_enough_faces
 
     surface = scaled_mesh(read_tri_surface(path), units_per_mm)
     check_enough_faces(surface.n_faces, str(path), minimum=2, what="triangles to make a base mesh on")
@@ -100,8 +97,6 @@ def load_design_with_cuts(path, *, field: str = "principal", faces: int = 400, u
         mesh, cuts = quads
         mesh = scaled_mesh(mesh, units_per_mm)
         return LoadedDesign(mesh, (np.asarray(mesh.vertices), mesh.triangles()), cuts)
-    from .remesh import generate_base_mesh
-
     surface = read_tri_design(path, units_per_mm)
     result = generate_base_mesh(surface, field=field, faces=faces, **options)
     return LoadedDesign(result.mesh, (np.asarray(surface.vertices), np.asarray(surface.faces)), result.cuts)
@@ -112,8 +107,7 @@ def load_design_and_reference(path, *, field: str = "principal", faces: int = 40
 
     For a triangle/mixed input the reference is the input surface itself, which extends past the
     generated base mesh's stepped boundary; pass it to the solver as the surface the base
-    vertices must stay on (measured: with it, B converges on all six sample cases of the tests
-    and CB on four; with the base mesh's own triangulation as reference, CB fails on Pr-Err).
+    vertices must stay on (docs/decisions.md, the reference of a generated base mesh).
     For a quad input it is the quad mesh's own triangulation.
     """
     loaded = load_design_with_cuts(path, field=field, faces=faces, **options)
