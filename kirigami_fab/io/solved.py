@@ -112,7 +112,7 @@ def _write_solved_files(result: KirigamiResult, stage: Path, *, preview: bool, r
 
 def _report(folder: Path) -> dict:
     """report.json of a solved folder, checked: an object with a known type and known keys."""
-    from ..topology import KINDS
+    from ..kinds import kind_names
 
     path = folder / "report.json"
     try:
@@ -138,8 +138,8 @@ def _report(folder: Path) -> dict:
             raise DesignError(f"{path}: missing key {key!r}")
         if not isinstance(report[key], kind) or (kind is int and isinstance(report[key], bool)):
             raise DesignError(f"{path}: {key!r} has the wrong type ({type(report[key]).__name__})")
-    if report["type"] not in KINDS:
-        raise DesignError(f"{path}: unknown type {report['type'][:40]!r}; expected one of {', '.join(KINDS)}")
+    if report["type"] not in kind_names():
+        raise DesignError(f"{path}: unknown type {report['type'][:40]!r}; expected one of {', '.join(kind_names())}")
     for key, kind in (("parameters", dict), ("failed", list), ("history", list)):
         if not isinstance(report.get(key, kind()), kind):
             raise DesignError(f"{path}: {key!r} has the wrong type ({type(report[key]).__name__})")

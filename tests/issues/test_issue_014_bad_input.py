@@ -215,14 +215,14 @@ def test_bad_cut_prints_no_info_line_first(tmp_path, capsys):
 def test_export_of_an_obj_honours_its_cut_polylines(tmp_path, monkeypatch):
     calls = []
 
-    def fake_solve(design, kind="B", **kwargs):
-        calls.append(kwargs)
+    def fake_solve(design, kind="B", options=None, **kwargs):
+        calls.append(options)
         return flat_box_kirigami(3, 3, kind=kind)
     monkeypatch.setattr(kirigami_fab, "solve", fake_solve, raising=False)
     path = grid_obj(tmp_path / "g.obj", n=3)
     path.write_text(path.read_text() + "l 1 2 3\n")
     assert main(["export", str(path), "--out", str(tmp_path / "e"), "--quiet", "--no-preview", "--formats", "svg"]) == 0
-    assert [list(c) for c in calls[0]["cuts"]] == [[0, 1, 2]]
+    assert [list(c) for c in calls[0].cuts] == [[0, 1, 2]]
 
 
 def test_export_of_an_stl_reads_it_as_a_mesh(tmp_path, capsys):
