@@ -1,26 +1,37 @@
-"""Time to converge at the paper's Fig. 17 sizes (|V_M| ~ 4k, 10k, 50k) and the metrics, beside the
-paper's figures and, at the smallest size, beside scipy.optimize.least_squares on the same problem.
+"""Time to converge at the paper's Fig. 17 sizes (|V_M| ~ 4k, 10k, 50k) for B and CB on three
+surfaces, beside the paper's figures; the fitted growth exponent of the total time over |V_M|;
+and, at the smallest size, scipy.optimize.least_squares on the same problem.
 
-    .venv/bin/python benchmarks/solve_bench.py [--sizes 4k,10k,50k] [--surface torus] [--no-scipy]
+    python benchmarks/solve_bench.py [--quick] [--sizes 4k,10k,50k] [--types B,CB]
+                                     [--surfaces torus,revolution,ellipsoid] [--no-scipy]
+
+``--quick``: 4k and 10k only, scipy on the torus only. Every row prints the solve's phase
+timings (result.timings) so the slow phase is visible. Times are wall-clock on whatever machine
+runs it: compare rows of one run, and read them beside the load printed at the top.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
 
 from kirigami_fab import parse_surface, solve
 
-# |V_M|: grid faces per side for a B kirigami (|V_M| = 2|E| + 4|F|, about 8 n^2)
-SIZES = {"4k": 22, "10k": 35, "50k": 79}
+# grid faces per side: |V_M| = 2|E| + 4|F| (about 8 n^2) for B, about 4 n^2 for CB
+SIZES = {"B": {"4k": 22, "10k": 35, "50k": 79}, "CB": {"4k": 32, "10k": 50, "50k": 110}}
+# Fig. 17: figure, |V_M|, seconds (C++, TAUCS, one core, 10 iterations), L-Err, Pl-Err
 PAPER = {"4k": ("Fig. 2", 3.9e3, 3.7, 5.9e-6, 9.2e-4), "10k": ("Fig. 1", 10e3, 17.0, 3.7e-6, 6.6e-4),
          "50k": ("Fig. 12", 50e3, 115.0, 4.9e-6, 3.0e-4)}
+PHASES = ("flatten", "correspondence", "init", "prefit", "lm_assemble", "lm_factor", "lm_solve", "verify",
+          "collisions")
 
 
-def scipy_reference(surface: str, n: int, kind: str):
+def scipy_reference(surface: str, n: int, kind: str, max_nfev: int = 50):
     """The same E_iso + fairness + proximity problem solved by scipy.optimize.least_squares (trf, lsmr)."""
     from scipy.optimize import least_squares
+    import scipy.sparse as sp
 
     from kirigami_fab.mesh.combinatorics import polyline_triples
     from kirigami_fab.solver.correspondence import base_correspondence
@@ -32,7 +43,6 @@ def scipy_reference(surface: str, n: int, kind: str):
     from kirigami_fab.solver.unknowns import Unknowns
     from kirigami_fab.solver.verify import edge_length_error, face_planarity
     from kirigami_fab.topology import build_topology
-    import scipy.sparse as sp
 
     base = parse_surface(f"{surface}:n={n}").base_mesh()
     topology = build_topology(base, kind)
@@ -62,41 +72,77 @@ def scipy_reference(surface: str, n: int, kind: str):
 
     x0 = unknowns.pack(M=Mc, Mbar=Mbar0)
     t = time.perf_counter()
-    out = least_squares(fun, x0, jac=jac, method="trf", tr_solver="lsmr", max_nfev=50, xtol=1e-14, ftol=1e-14)
+    out = least_squares(fun, x0, jac=jac, method="trf", tr_solver="lsmr", max_nfev=max_nfev, xtol=1e-14, ftol=1e-14)
     elapsed = time.perf_counter() - t
     M = unknowns.view(out.x, "M")[classes]
     Mbar = unknowns.view(out.x, "Mbar")
     return elapsed, out.nfev, edge_length_error(M, Mbar, topology.edges), float(face_planarity(M, topology.faces, s).max())
 
 
+def phase_timings(result) -> dict:
+    """The solve's phase timings (result.timings; older results: the LM's own dict)."""
+    timings = getattr(result, "timings", None)
+    if timings is None:
+        timings = result.parameters.get("timings", {})
+    return dict(timings)
+
+
+def growth_exponent(sizes, seconds) -> float:
+    """Least-squares slope of log(seconds) over log(size)."""
+    if len(sizes) < 2:
+        return float("nan")
+    return float(np.polyfit(np.log(sizes), np.log(seconds), 1)[0])
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--sizes", default="4k,10k,50k")
-    parser.add_argument("--surface", default="torus")
-    parser.add_argument("--type", default="B")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="4k and 10k only; scipy on the torus only")
+    parser.add_argument("--sizes", default=None)
+    parser.add_argument("--types", default="B,CB")
+    parser.add_argument("--surfaces", default="torus,revolution,ellipsoid")
     parser.add_argument("--no-scipy", action="store_true")
+    parser.add_argument("--no-collisions", action="store_true", help="solve(collisions=False)")
     args = parser.parse_args()
-    print(f"{'size':>5} {'|V_B|':>6} {'|V_M|':>7} {'|F_M|':>7} {'T total':>8} {'T LM':>7} {'iters':>5} "
-          f"{'L-Err':>8} {'Pl-Err':>8} {'Pr-Err':>8} conv  | paper: fig, |V_M|, T, L-Err, Pl-Err")
-    for size in args.sizes.split(","):
-        n = SIZES[size]
-        t, c = time.perf_counter(), time.process_time()
-        result = solve(parse_surface(f"{args.surface}:n={n}"), args.type)
-        total, cpu = time.perf_counter() - t, time.process_time() - c
-        m = result.metrics
-        lm_time = result.parameters["timings"].get("total", float("nan"))
-        fig, pv, pt, pl, pp = PAPER[size]
-        print(f"{size:>5} {result.topology.n_base_vertices:>6} {result.topology.n_vertices:>7} {result.topology.n_faces:>7} "
-              f"{total:>8.2f} {lm_time:>7.2f} {result.iterations:>5} {m.l_err:>8.1e} {m.planarity_max:>8.1e} "
-              f"{m.surface_err_max:>8.1e} {str(result.converged):>5} | {fig}, {pv:.0f}, {pt} s, {pl:.1e}, {pp:.1e}",
-              flush=True)
-        print(f"       backend {result.parameters['backend']}; CPU {cpu:.2f} s (2 cores: CPU/wall shows the machine's load); "
-              f"LM phases {result.parameters['timings']}", flush=True)
+    sizes = (args.sizes or ("4k,10k" if args.quick else "4k,10k,50k")).split(",")
+    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores", flush=True)
+    print(f"{'type':>4} {'surface':>10} {'size':>4} {'|V_M|':>6} {'T total':>8} {'T LM':>6} {'iters':>5} "
+          f"{'L-Err':>8} {'Pl-Err':>8} {'Pr-Err':>8} {'conv':>5} | paper: fig, |V_M|, T, L-Err, Pl-Err", flush=True)
+    growth = []
+    for kind in args.types.split(","):
+        for surface in args.surfaces.split(","):
+            points = []
+            for size in sizes:
+                n = SIZES[kind][size]
+                design = parse_surface(f"{surface}:n={n}")
+                t = time.perf_counter()
+                result = solve(design, kind, collisions=not args.no_collisions)
+                total = time.perf_counter() - t
+                m = result.metrics
+                timings = phase_timings(result)
+                lm = sum(timings.get(k, 0.0) for k in ("lm_assemble", "lm_factor", "lm_solve")) \
+                    if "lm_factor" in timings else timings.get("total", float("nan"))
+                fig, pv, pt, pl, pp = PAPER[size]
+                print(f"{kind:>4} {surface:>10} {size:>4} {result.topology.n_vertices:>6} {total:>8.2f} {lm:>6.2f} "
+                      f"{result.iterations:>5} {m.l_err:>8.1e} {m.planarity_max:>8.1e} {m.surface_err_max:>8.1e} "
+                      f"{str(result.converged):>5} | {fig}, {pv:.0f}, {pt} s, {pl:.1e}, {pp:.1e}", flush=True)
+                shown = {k: round(timings[k], 2) for k in PHASES if k in timings} or \
+                    {k: round(v, 2) for k, v in timings.items()}
+                print(f"{'':>16} backend {result.parameters['backend']}; phases {shown}", flush=True)
+                points.append((result.topology.n_vertices, total))
+            if len(points) > 1:
+                exponent = growth_exponent(*zip(*points))
+                growth.append((kind, surface, exponent))
+    for kind, surface, exponent in growth:
+        print(f"growth {kind} {surface}: T total ~ |V_M|^{exponent:.2f} over {sizes[0]}..{sizes[-1]} "
+              f"(paper: 3.7 s -> 115 s over 3.9k..50k, ^{np.log(115 / 3.7) / np.log(50 / 3.9):.2f})")
     if not args.no_scipy:
-        size = args.sizes.split(",")[0]
-        elapsed, nfev, l_err, pl = scipy_reference(args.surface, SIZES[size], args.type)
-        print(f"scipy.optimize.least_squares (trf, lsmr, sparse J) at {size}: {elapsed:.2f} s, {nfev} evaluations, "
-              f"L-Err {l_err:.1e}, Pl-Err {pl:.1e}")
+        size = sizes[0]
+        for kind in args.types.split(","):
+            for surface in (["torus"] if args.quick else args.surfaces.split(",")):
+                n = SIZES[kind][size]
+                elapsed, nfev, l_err, pl = scipy_reference(surface, n, kind)
+                print(f"scipy.optimize.least_squares (trf, lsmr, sparse J), {kind} {surface} {size}: {elapsed:.2f} s, "
+                      f"{nfev} evaluations, L-Err {l_err:.1e}, Pl-Err {pl:.1e}", flush=True)
 
 
 if __name__ == "__main__":

@@ -71,6 +71,11 @@ class KirigamiResult:
     def kind(self) -> str:
         return self.topology.kind
 
+    @property
+    def timings(self) -> dict:
+        """Wall-clock seconds per solve phase (solver.timings), with "other" and "total"."""
+        return dict(self.parameters.get("timings", {}))
+
     @cached_property
     def Mbar3(self) -> np.ndarray:
         """(V, 3) M-bar with z = 0."""

@@ -29,6 +29,7 @@ def report_dict(result: KirigamiResult) -> dict:
         "base_vertex": t.base_vertex.tolist(),
         "face_kind": t.face_kind_names,
         "face_base": t.face_base.tolist(),
+        "timings": result.timings,
         "parameters": result.parameters,
         "history": [float(c) for c in result.history],
         **_kind_fields(result),

@@ -30,6 +30,7 @@ import numpy as np
 
 from .._arrays import frozen_array
 from ..topology.model import KirigamiTopology
+from .timings import phase
 
 # both triangulations of a quad: a crossing along one diagonal runs through the other's triangles
 _SPLIT = np.array([[0, 1, 2], [0, 2, 3], [0, 1, 3], [1, 2, 3]])
@@ -154,6 +155,11 @@ def find_collisions(M: np.ndarray, topology: KirigamiTopology, *, tolerance: flo
     The same tolerance decides coplanarity: a triangle pair whose corners all lie within it of the
     other's plane is tested in the plane.
     """
+    with phase("collisions"):
+        return _find_collisions(M, topology, tolerance, chunk)
+
+
+def _find_collisions(M, topology, tolerance, chunk) -> Collisions:
     M = np.asarray(M, dtype=np.float64)
     edges = topology.edges
     L = np.linalg.norm(M[edges[:, 1]] - M[edges[:, 0]], axis=1)

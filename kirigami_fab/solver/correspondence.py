@@ -22,6 +22,7 @@ from .energies.orientation import signed_areas
 from .energies.orthogonality import orthogonality_block
 from .initialization import expansion_for_height
 from .lm import LeastSquaresProblem, levenberg_marquardt
+from .timings import phase
 from .unknowns import Unknowns
 
 # how much the least-squares fit may shrink a diagonal of C before it is redone with the expanding
@@ -96,7 +97,8 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     scale = base.mean_edge_length
     # both diagonal splits of every quad: the flattening does not prefer one diagonal
     triangles = np.concatenate([base.triangles(), faces[:, [0, 1, 3]], faces[:, [1, 2, 3]]])
-    flat_map = _flatten(V, triangles, faces, scale)
+    with phase("flatten"):
+        flat_map = _flatten(V, triangles, faces, scale)
     has_box = np.zeros(base.n_faces, dtype=bool)
     has_box[box_faces] = True
     share = 2.0 if has_box.all() else 1.0           # B edges grow by eta_j^2 + eta_l^2

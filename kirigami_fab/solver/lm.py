@@ -141,20 +141,24 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
     after every accepted step, to at least ``penalty_floor``: the regularisers shape the first steps
     and the last ones satisfy the nonlinear constraints (isometry) to solver precision.
     """
-    timings = {"assemble": 0.0, "factor": 0.0, "analyse": 0.0}
+    timings = {"setup": 0.0, "analyse": 0.0, "assemble": 0.0, "factor": 0.0, "solve": 0.0}
     x = np.array(x0, dtype=np.float64)
     t0 = time.perf_counter()
     jacobians, r_nl, r_lin = problem.evaluate_blocks(x)
+    t1 = time.perf_counter()
     assembly = FixedPatternAssembly(problem, jacobians)
     diagonal_index = assembly.diagonal
-    t1 = time.perf_counter()
+    t2 = time.perf_counter()
     solver = make_solver(assembly.pattern, backend)
-    timings["analyse"] = time.perf_counter() - t1
+    t3 = time.perf_counter()
     timings["assemble"] += t1 - t0
+    timings["setup"] = t2 - t1
+    timings["analyse"] = t3 - t2
 
     cost = 0.5 * (r_nl @ r_nl + r_lin @ r_lin)
     N = assembly.normal_matrix(jacobians)
     g = assembly.gradient(jacobians, [j.r for j in jacobians], r_lin)
+    timings["assemble"] += time.perf_counter() - t3
     diag_max = float(N[diagonal_index].max())
     mu = tau * diag_max
     mu_floor = mu_floor * diag_max
@@ -178,13 +182,15 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
         t = time.perf_counter()
         try:
             solver.factor(data)
-            h = solver.solve(-g)
         except np.linalg.LinAlgError:
             mu *= nu
             nu *= 2
             timings["factor"] += time.perf_counter() - t
             continue
-        timings["factor"] += time.perf_counter() - t
+        t_solve = time.perf_counter()
+        timings["factor"] += t_solve - t
+        h = solver.solve(-g)
+        timings["solve"] += time.perf_counter() - t_solve
         if np.linalg.norm(h) <= step_tol * (np.linalg.norm(x) + step_tol):
             converged, message = True, "step below tolerance"
             break

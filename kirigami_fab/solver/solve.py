@@ -28,6 +28,7 @@ from .initialization import initial_kirigami
 from .lm import LeastSquaresProblem, levenberg_marquardt
 from .unknowns import Unknowns, kirigami_unknowns
 from . import kinds as _kinds
+from . import timings as _timings
 from .verify import closest_points, edge_length_error, face_planarity, surface_distances, verify
 
 ProgressCallback = Callable[[str, int, float], None]
@@ -69,6 +70,7 @@ def _prefit_unfolding(topology, M0, Mbar0, min_area, scale, iterations, backend,
     return unknowns.view(lm.x, "Mbar").copy()
 
 
+@_timings.recorded
 def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_prox: float = 1e-2,
           w_planarity: float | None = None, iterations: int | None = None, height: float | None = None, minimal_height: bool = False, cb_parity: int = 0, merge_closing: bool = True,
           penalty_decay: float = 0.3, penalty_floor: float = 1e-6, reprojection_rounds: int = 3,
@@ -143,6 +145,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     sf = _per_face(0.0 if pyramid else _kinds.resolve_sf(sf, base, kind), base.n_faces, "sf")
     topology = build_topology(base, kind, cb_parity=cb_parity, pyramid=pyramid, hexagons=hexagons, cut_origin=origin)
     principal = _kinds.check_principal(original_base, topology.kind)   # the cuts close in M
+    _timings.lap("topology")
 
     def report(stage):
         return None if progress is None else (lambda k, cost, mu: progress(stage, k, cost))
@@ -150,6 +153,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     corr = base_correspondence(base, topology.box_faces, sf, height=height, minimal_height=minimal_height,
                                backend=backend,
                                progress=report("correspondence"))
+    _timings.lap("correspondence")
     B = np.asarray(base.vertices)
     M0, Mbar0 = initial_kirigami(topology, base.faces, B, corr.Bbar, corr.eta2, sf)
     M0, Mbar0 = _kinds.adjust_initial(topology, base.faces, B, M0, Mbar0, corr.Bbar)
@@ -160,6 +164,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     M_class0 = np.zeros((n_classes, 3))
     np.add.at(M_class0, classes, M0)
     M_class0 /= counts[:, None]
+    _timings.lap("init")
 
     unknowns = kirigami_unknowns(topology, classes)
     scale = base.mean_edge_length
@@ -189,9 +194,11 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
     problem = LeastSquaresProblem(unknowns.size, nonlinear, linear, lag_regularisers=lag_regularisers)
     reference = as_proximity(reference)          # closest-point tree built once for the whole solve
     reference_diagonal = reference.bbox_diagonal
+    _timings.lap("blocks")
     if prefit_iterations > 0:
         Mbar0 = _prefit_unfolding(topology, M_class0[classes], Mbar0, min_area, scale, prefit_iterations, backend,
                                   report("unfolding"))
+        _timings.lap("prefit")
     x0 = unknowns.pack(M=M_class0, Mbar=Mbar0)
     edges = topology.edges
 
@@ -217,6 +224,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
                                  penalty_decay=penalty_decay, penalty_floor=penalty_floor,
                                  stop_at_start=round_index == 0)
         x, total = lm.x, total + lm.iterations
+        _timings.add_lm(lm.seconds)
         history.extend(lm.history if not history else lm.history[1:])
         off = float(surface_distances(unknowns.view(x, "M")[classes[rep]], reference).max()) / reference_diagonal
         if off <= 0.5 * tolerances.surface_err_max:
@@ -239,6 +247,7 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
             problem.replace_linear(replace(block, b=block.A @ x))
         lm = polish(x, _kinds.POLISH_ITERATIONS)
         x, total = lm.x, total + lm.iterations
+        _timings.add_lm(lm.seconds)
         history.extend(lm.history[1:])
     M_now, Mbar_now = positions(x)
     if shape and (edge_length_error(M_now, Mbar_now, edges) > tolerances.l_err
@@ -248,20 +257,22 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         problem.set_linear([b for b in problem.linear if b.name not in _kinds.SHAPE_BLOCKS])
         lm = polish(x, 3 * _kinds.POLISH_ITERATIONS)
         x, total = lm.x, total + lm.iterations
+        _timings.add_lm(lm.seconds)
         history.extend(lm.history[1:])
     lm.iterations, lm.history = total, history
+    _timings.lap("lm")
     M, Mbar = positions(lm.x)
     M, Mbar = np.array(M), np.array(Mbar)
     metrics, failed, planarity = verify(M, Mbar, topology, base.faces, reference, tolerances)
     metrics, failed, kind_report = _kinds.post_verify(M, topology, base.faces, metrics, failed, tolerances,
                                                       collisions=collisions)
     Bbar = hole_centre_operator(topology.base_vertex, base.n_vertices) @ Mbar
+    _timings.lap("verify")
     seconds = time.perf_counter() - start
     parameters = {"type": topology.kind, "sf": float(sf.mean()) if np.ptp(sf) == 0 else sf.tolist(),
                   "w_fair": w_fair, "w_prox": w_prox, "w_planarity": w_planarity, "height": height, "minimal_height": minimal_height, "cb_parity": cb_parity,
                   "iterations_max": iterations, "penalty_decay": penalty_decay, "penalty_floor": penalty_floor, "backend": lm.backend, "lm_message": lm.message,
                   "correspondence_iterations": corr.iterations, "correspondence_residual": corr.residual,
-                  "timings": {k: round(v, 4) for k, v in lm.seconds.items()},
                   "residual_by_block": lm.residual_by_block}
     parameters.update(pyramid=pyramid, hexagons=bool(hexagons), proximity=proximity, **kind_report)
     if principal is not None:
