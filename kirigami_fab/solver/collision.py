@@ -72,22 +72,64 @@ def _triangles(P: np.ndarray, topology: KirigamiTopology):
     return cls[ok], face[ok], p[ok]
 
 
-def _candidate_pairs(p: np.ndarray, face: np.ndarray) -> np.ndarray:
-    """(k, 2) triangle pairs of different faces whose bounding boxes overlap."""
-    from scipy.spatial import cKDTree
-
+def _boxes(p: np.ndarray):
+    """Bounding boxes of the triangles: centre, half extent, radius (of the exact overlap test)."""
     lo, hi = p.min(axis=1), p.max(axis=1)
     centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-    radius = np.linalg.norm(half, axis=1)
-    # query radius: twice the largest bounding-sphere radius finds every pair of touching spheres
-    tree = cKDTree(centre)
-    pairs = tree.query_pairs(2.0 * float(radius.max()) * (1 + 1e-9), output_type="ndarray")
-    if len(pairs) == 0:
-        return np.zeros((0, 2), dtype=np.int64)
-    i, j = pairs[:, 0], pairs[:, 1]
+    return centre, half, np.linalg.norm(half, axis=1)
+
+
+def _grid(p: np.ndarray, radius: np.ndarray):
+    """Uniform grid over the triangles' boxes (cell = the median box extent), every box entered in
+    the cells it overlaps: (cell of each entry, sorted; its triangle; the boxes' lower corners;
+    origin; cell size; grid dimensions). The boxes are widened by the slack of the exact overlap
+    test, so pairs found through shared cells are a superset of the pairs that test keeps."""
+    lo, hi = p.min(axis=1), p.max(axis=1)
+    pad = (2e-9 * radius + 1e-12 * (np.abs(lo).max() + np.abs(hi).max() + radius.max()))[:, None]
+    glo, ghi = lo - pad, hi + pad
+    cell = float(np.median((ghi - glo).max(axis=1)))
+    if not cell > 0:
+        cell = float((ghi - glo).max()) or 1.0
+    origin = glo.min(axis=0)
+    first = np.floor((glo - origin) / cell).astype(np.int64)
+    last = np.floor((ghi - origin) / cell).astype(np.int64)
+    span = last - first + 1
+    dims = last.max(axis=0) + 1
+    count = span.prod(axis=1)
+    owner = np.repeat(np.arange(len(p)), count)
+    local = np.arange(len(owner)) - np.repeat(np.cumsum(count) - count, count)
+    sy, sz = span[owner, 1], span[owner, 2]
+    ijk = first[owner] + np.column_stack([local // (sy * sz), (local // sz) % sy, local % sz])
+    key = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
+    order = np.argsort(key, kind="stable")
+    return key[order], owner[order], glo, origin, cell, dims
+
+
+def _candidate_pairs(p: np.ndarray, face: np.ndarray) -> np.ndarray:
+    """(k, 2) triangle pairs (i < j) of different faces whose bounding boxes overlap.
+
+    Broad phase over :func:`_grid`: a pair is taken in the one cell holding the lower corner of the
+    two boxes' intersection, so each appears once.
+    """
+    centre, half, radius = _boxes(p)
+    key, owner, glo, origin, cell, dims = _grid(p, radius)
+    # all pairs within each cell: entry k with the entries after it up to its cell's end
+    bounds = np.flatnonzero(np.diff(key)) + 1
+    group_end = np.repeat(np.append(bounds, len(key)), np.diff(np.concatenate([[0], bounds, [len(key)]])))
+    after = group_end - np.arange(len(key)) - 1
+    a = np.repeat(np.arange(len(key)), after)
+    b = a + 1 + np.arange(len(a)) - np.repeat(np.cumsum(after) - after, after)
+    i, j = owner[a], owner[b]
+    cell_key = key[a]
+    keep = face[i] != face[j]
+    i, j, cell_key = i[keep], j[keep], cell_key[keep]
+    corner = np.floor((np.maximum(glo[i], glo[j]) - origin) / cell).astype(np.int64)
+    keep = (corner[:, 0] * dims[1] + corner[:, 1]) * dims[2] + corner[:, 2] == cell_key
+    i, j = i[keep], j[keep]
     slack = 1e-9 * (radius[i] + radius[j])[:, None]
-    boxes = (np.abs(centre[i] - centre[j]) <= half[i] + half[j] + slack).all(axis=1)
-    return pairs[boxes & (face[i] != face[j])]
+    keep = (np.abs(centre[i] - centre[j]) <= half[i] + half[j] + slack).all(axis=1)
+    i, j = i[keep], j[keep]
+    return np.column_stack([np.minimum(i, j), np.maximum(i, j)])
 
 
 def _double_layers(topology: KirigamiTopology) -> np.ndarray:
@@ -159,6 +201,83 @@ def find_collisions(M: np.ndarray, topology: KirigamiTopology, *, tolerance: flo
         return _find_collisions(M, topology, tolerance, chunk)
 
 
+def _normal_data(p: np.ndarray):
+    """Per triangle: unit normal, length of the raw normal, longest squared edge, and the corners'
+    projections on the normal (t, 3), as the pre-test needs them."""
+    e = np.roll(p, -1, axis=1) - p
+    edge2 = _dot(e, e).max(axis=1)
+    raw = np.cross(e[:, 0], e[:, 1])
+    length = np.sqrt(_dot(raw, raw))
+    n = raw / np.where(length > 0, length, 1.0)[:, None]
+    own = np.stack([_dot(n, p[:, v]) for v in range(3)], axis=1)
+    return n, length, edge2, own
+
+
+def _pretest_margin(p: np.ndarray, tol: float) -> float:
+    """Borderline pairs (within 1e-3 tol, or the coordinates' rounding) go through the full test."""
+    return 1e-3 * tol + 64 * np.finfo(float).eps * float(np.abs(p).max())
+
+
+def _may_intersect(p: np.ndarray, i: np.ndarray, j: np.ndarray, shared: np.ndarray, tol: float) -> np.ndarray:
+    """(k,) False for triangle pairs (p[i], p[j]) that :func:`triangle_pair_depth` is sure to find
+    not deeper than ``tol``: not coplanar and sharing an edge, or separated (to within tol) along
+    one of the two face normals, the first two of its axes. The rest go through the full test.
+    (collision_kernel.survivors applies the same rules, compiled.)
+    """
+    n, length, edge2, own = _normal_data(p)
+    own_max, own_min = own.max(axis=1), own.min(axis=1)
+    margin = _pretest_margin(p, tol)
+    scale2 = np.maximum(edge2[i], edge2[j])
+    keep = shared < 2
+    coplanar = np.ones(len(i), dtype=bool)          # possibly coplanar for the full test
+    surely_coplanar = np.ones(len(i), dtype=bool)
+    for a, b in ((i, j), (j, i)):
+        # as triangle_pair_depth: a normal is an axis when not degenerate, before and after normalising
+        degenerate = ~(length[a] > 1e-9 * scale2)
+        usable = ~degenerate & (1.0 > 1e-9 * scale2)
+        proj = np.stack([_dot(n[a], p[b, v]) for v in range(3)], axis=1)
+        pmax, pmin = proj.max(axis=1), proj.min(axis=1)
+        overlap = np.minimum(own_max[a] - pmin, pmax - own_min[a])
+        keep &= ~(usable & (overlap < tol - margin))
+        height = np.abs(proj - own[a, :1]).max(axis=1)
+        coplanar &= (height <= tol + margin) | degenerate       # degenerate normal: keep for the full test
+        surely_coplanar &= (height <= tol - margin) & ~degenerate
+    # coplanar pairs: separated along one of the 6 in-plane edge normals (in i's plane)
+    c = np.flatnonzero(coplanar & (length[i] > 1e-9 * scale2))
+    if len(c):
+        a, b = p[i[c]], p[j[c]]
+        edges = np.concatenate([np.roll(a, -1, axis=1) - a, np.roll(b, -1, axis=1) - b], axis=1)
+        unit, usable = _unit(np.cross(n[i[c], None], edges), scale2[c])
+        coplanar[c] = ~(_overlap(unit, usable, a, b) < tol - margin)
+    return coplanar | (keep & ~surely_coplanar)
+
+
+def _pairs_to_test(p, cls, face, layer, tol):
+    """Triangle pairs (i, j, shared corners) with overlapping boxes that the pre-test keeps."""
+    from . import collision_kernel
+
+    if collision_kernel.survivors is None:
+        pairs = _candidate_pairs(p, face)
+        pairs = pairs[layer[pairs[:, 0]] != layer[pairs[:, 1]]]
+        ci, cj = cls[pairs[:, 0]], cls[pairs[:, 1]]
+        shared = (ci[:, :, None] == cj[:, None, :]).any(axis=2).sum(axis=1)
+        maybe = _may_intersect(p, pairs[:, 0], pairs[:, 1], shared, tol)
+        return pairs[maybe, 0], pairs[maybe, 1], shared[maybe]
+    centre, half, radius = _boxes(p)
+    key, owner, glo, origin, cell, dims = _grid(p, radius)
+    n, length, edge2, own = _normal_data(p)
+    margin = _pretest_margin(p, tol)
+    size = 4 * len(p) + 1024
+    while True:
+        out = np.empty(size, dtype=np.int64), np.empty(size, dtype=np.int64), np.empty(size, dtype=np.int64)
+        count = collision_kernel.survivors(key, owner, glo, origin, cell, dims, centre, half, radius, face,
+                                           layer, np.ascontiguousarray(cls), p, n, length, edge2, own, tol,
+                                           margin, *out)
+        if count >= 0:
+            return tuple(a[:count] for a in out)
+        size *= 4
+
+
 def _find_collisions(M, topology, tolerance, chunk) -> Collisions:
     M = np.asarray(M, dtype=np.float64)
     edges = topology.edges
@@ -169,18 +288,15 @@ def _find_collisions(M, topology, tolerance, chunk) -> Collisions:
     cls, face, p = _triangles(class_points(M, topology), topology)
     if len(cls) < 2:
         return empty
-    pairs = _candidate_pairs(p, face)
     # the two layers of a flap lie on each other by design (a fold closed to 0 degrees)
     layer = _double_layers(topology)[face]
-    pairs = pairs[layer[pairs[:, 0]] != layer[pairs[:, 1]]]
-    i, j = pairs[:, 0], pairs[:, 1]
+    tol = tolerance * mean_edge
+    i, j, shared = _pairs_to_test(p, cls, face, layer, tol)
     depth = np.empty(len(i))
     for start in range(0, len(i), chunk):
         s = slice(start, start + chunk)
-        ci, cj = cls[i[s]], cls[j[s]]
-        shared = (ci[:, :, None] == cj[:, None, :]).any(axis=2).sum(axis=1)
-        depth[s] = triangle_pair_depth(p[i[s]], p[j[s]], shared, tolerance * mean_edge)[0]
-    hit = depth > tolerance * mean_edge
+        depth[s] = triangle_pair_depth(p[i[s]], p[j[s]], shared[s], tol)[0]
+    hit = depth > tol
     if not hit.any():
         return empty
     fa, fb = face[i[hit]], face[j[hit]]

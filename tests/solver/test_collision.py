@@ -182,3 +182,80 @@ def _edge_pierces(A, B, margin=1e-6):
             if margin < tt < 1 - margin and u > margin and v > margin and u + v < 1 - margin:
                 return True
     return False
+
+
+def _reference_collisions(M, topology, tolerance=1e-6):
+    """The check as it was before the grid broad phase and the normal-axis pre-test (kept as the
+    reference): candidate pairs from a k-d tree over triangle centres, every pair through
+    triangle_pair_depth. Returns (face pairs, depth) sorted like find_collisions."""
+    from scipy.spatial import cKDTree
+
+    from kirigami_fab.solver import collision
+
+    M = np.asarray(M, dtype=np.float64)
+    L = np.linalg.norm(M[topology.edges[:, 1]] - M[topology.edges[:, 0]], axis=1)
+    mean_edge = float(L[L > 0].mean())
+    cls, face, p = collision._triangles(collision.class_points(M, topology), topology)
+    lo, hi = p.min(axis=1), p.max(axis=1)
+    centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    radius = np.linalg.norm(half, axis=1)
+    pairs = cKDTree(centre).query_pairs(2.0 * float(radius.max()) * (1 + 1e-9), output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    slack = 1e-9 * (radius[i] + radius[j])[:, None]
+    pairs = pairs[(np.abs(centre[i] - centre[j]) <= half[i] + half[j] + slack).all(axis=1) & (face[i] != face[j])]
+    layer = collision._double_layers(topology)[face]
+    pairs = pairs[layer[pairs[:, 0]] != layer[pairs[:, 1]]]
+    i, j = pairs[:, 0], pairs[:, 1]
+    shared = (cls[i][:, :, None] == cls[j][:, None, :]).any(axis=2).sum(axis=1)
+    depth = collision.triangle_pair_depth(p[i], p[j], shared, tolerance * mean_edge)[0]
+    hit = depth > tolerance * mean_edge
+    fa, fb = face[i[hit]], face[j[hit]]
+    key, where = np.unique(np.minimum(fa, fb) * topology.n_faces + np.maximum(fa, fb), return_inverse=True)
+    d = np.zeros(len(key))
+    np.maximum.at(d, where.reshape(-1), depth[hit])
+    return np.column_stack([key // topology.n_faces, key % topology.n_faces]), d / mean_edge
+
+
+def _wrap(M, radius):
+    """Bend the xy-plane around a cylinder of axis y (radius < 0: boxes inward, into each other)."""
+    x, y, z = M.T
+    r = abs(radius) + np.sign(radius) * z
+    a = (x - x.mean()) / abs(radius)
+    return np.column_stack([r * np.sin(a), y, r * np.cos(a)])
+
+
+def _colliding_designs():
+    flat = flat_box_kirigami(6, 5, "B")
+    yield "flat", flat.M, flat.topology
+    yield "wrapped inward", _wrap(flat.M, -0.7 * 20.0), flat.topology
+    yield "wrapped inward, wider", _wrap(flat.M, -2.0 * 20.0), flat.topology
+    cb = flat_box_kirigami(6, 6, "CB")
+    yield "CB wrapped inward", _wrap(cb.M, -0.4 * 20.0), cb.topology
+    solved = solve(parse_surface("torus:n=8"), "B")
+    rng = np.random.default_rng(11)
+    s = solved.base.mean_edge_length
+    for k, noise in enumerate((0.05, 0.2, 0.5)):
+        yield f"solved torus, noise {noise}", solved.M + noise * s * rng.standard_normal(solved.M.shape), solved.topology
+
+
+def test_the_same_pairs_and_depths_as_the_reference_check():
+    seen_hits = 0
+    for name, M, topology in _colliding_designs():
+        pairs, depth = _reference_collisions(M, topology)
+        found = find_collisions(M, topology)
+        assert found.face_pairs.tolist() == pairs.tolist(), name
+        np.testing.assert_allclose(found.depth, depth, rtol=1e-12, atol=0, err_msg=name)
+        seen_hits += len(pairs)
+    assert seen_hits > 500           # the cross-check ran on designs that do collide
+
+
+def test_the_numpy_path_finds_the_same_pairs(monkeypatch):
+    from kirigami_fab.solver import collision_kernel
+
+    designs = list(_colliding_designs())
+    compiled = [find_collisions(M, t) for _, M, t in designs]
+    monkeypatch.setattr(collision_kernel, "survivors", None)
+    for (name, M, t), expected in zip(designs, compiled):
+        found = find_collisions(M, t)
+        assert found.face_pairs.tolist() == expected.face_pairs.tolist(), name
+        np.testing.assert_array_equal(found.depth, expected.depth, err_msg=name)
