@@ -65,6 +65,9 @@ def overlapping_pairs(Mbar: np.ndarray, faces: np.ndarray, relative: float = 1e-
     a, b = index[a], index[b]
     keep = a < b
     a, b = a[keep], b[keep]
+    # neighbours touch along edges: only pairs whose interiors meet can share area (no overlay for the rest)
+    inner = shapely.relate_pattern(polys[a], polys[b], "T********")
+    a, b = a[inner], b[inner]
     if len(a) == 0:
         return np.zeros((0, 2), dtype=np.int64)
     shared = shapely.area(shapely.intersection(polys[a], polys[b], grid_size=None))
