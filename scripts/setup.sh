@@ -27,7 +27,7 @@ stamp=.venv/.kirigami_fab-installed
 if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
   echo "== installing kirigami_fab and its dependencies into .venv"
   .venv/bin/python -m pip install -q --upgrade pip
-  .venv/bin/python -m pip install -q -e ".[fast,step,test]"
+  .venv/bin/python -m pip install -q -e ".[step,test]"
   touch "$stamp"
 fi
 echo "== ready: .venv/bin/kirigami-fab"

@@ -3,6 +3,8 @@ solve(b) every LM trial (numerics.md: CHOLMOD through cvxopt's wheel is the port
 choice; SciPy's SuperLU with a symmetric ordering is the zero-dependency fallback)."""
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -20,6 +22,8 @@ def nested_dissection(lower: sp.csc_matrix) -> np.ndarray | None:
     try:
         import pymetis
     except ImportError:
+        _warn_once("metis", "pymetis is not installed: CHOLMOD orders with AMD, its factorisations "
+                            "2-4x slower at |V_M| >= 10k (pip install pymetis)")
         return None
     structure = lower.copy()
     structure.data = np.ones_like(structure.data)      # the pattern's values may all be 0
@@ -112,9 +116,25 @@ def available_backends() -> list[str]:
     return out
 
 
+class SlowSolverWarning(UserWarning):
+    """The sparse Cholesky (or its ordering) is missing and a slower path is taken."""
+
+
+_warned: set[str] = set()
+
+
+def _warn_once(what: str, message: str) -> None:
+    if what not in _warned:
+        _warned.add(what)
+        warnings.warn(message, SlowSolverWarning, stacklevel=3)
+
+
 def make_solver(pattern: sp.csc_matrix, backend: str = "auto"):
     if backend == "auto":
         backend = available_backends()[0]
+        if backend == "superlu":
+            _warn_once("cholmod", "cvxopt (CHOLMOD) is not installed: solving with SciPy's SuperLU, "
+                                  "2-5x slower (pip install cvxopt pymetis)")
     if backend not in BACKENDS:
         raise SolverError(f"unknown linear solver {backend!r}; available: {', '.join(available_backends())}")
     if backend not in available_backends():

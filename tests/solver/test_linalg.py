@@ -61,3 +61,26 @@ def test_solvers_agree(assembled, backend):
     b = np.random.default_rng(2).normal(size=full.shape[0])
     x = solver.solve(b)
     assert np.linalg.norm(full @ x - b) <= 1e-9 * np.linalg.norm(b)
+
+
+def test_the_scipy_fallback_says_once_that_it_is_slower(assembled, monkeypatch):
+    import warnings
+
+    from kirigami_fab.solver import linalg
+
+    assembly, data = assembled
+    monkeypatch.setattr(linalg, "available_backends", lambda: ["superlu"])
+    monkeypatch.setattr(linalg, "_warned", set())
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        first = make_solver(assembly.pattern)
+        make_solver(assembly.pattern)
+    slow = [w for w in caught if issubclass(w.category, linalg.SlowSolverWarning)]
+    assert first.name == "superlu" and len(slow) == 1
+    assert "slower" in str(slow[0].message) and "\n" not in str(slow[0].message)
+    first.factor(data)
+    b = np.ones(assembly.pattern.shape[0])
+    A = assembly.pattern.copy()
+    A.data = data
+    full = A + A.T - sp.diags(A.diagonal())
+    assert np.linalg.norm(full @ first.solve(b) - b) <= 1e-8 * np.linalg.norm(b)
