@@ -1,7 +1,9 @@
 """Closest points on a triangle mesh, exact: a first guess from the triangles with the nearest
-centroids (cKDTree), then every triangle whose centroid lies within (that distance + the largest
+centroids (cKDTree), then every triangle whose centroid lies within (that distance + its
 centroid-to-corner radius) -- no other triangle can hold a closer point -- with the exact
-point-triangle distance, vectorised."""
+point-triangle distance, vectorised. The triangles are grouped by radius (one tree per doubling),
+so that a few large triangles do not widen the search for all (an ellipsoid patch's reference in
+confocal coordinates: radii up to 17x the median)."""
 from __future__ import annotations
 
 from functools import cached_property
@@ -31,8 +33,29 @@ class TriangleProximity:
 
     @cached_property
     def _radius(self) -> float:
+        return float(self._radii.max())
+
+    @cached_property
+    def _radii(self) -> np.ndarray:
         p = self.vertices[self.triangles]
-        return float(np.linalg.norm(p - p.mean(axis=1, keepdims=True), axis=2).max())
+        return np.linalg.norm(p - p.mean(axis=1, keepdims=True), axis=2).max(axis=1)
+
+    @cached_property
+    def _radius_groups(self) -> list:
+        """[(tree over the group's centroids or None for all, triangle ids, the group's largest radius)]."""
+        from scipy.spatial import cKDTree
+
+        r = self._radii
+        median = float(np.median(r))
+        if not median > 0 or r.max() <= 2.0 * median:
+            return [(None, None, float(r.max()))]
+        group = np.maximum(np.ceil(np.log2(np.maximum(r, median) / median)), 1).astype(np.int64)
+        centroids = self.vertices[self.triangles].mean(axis=1)
+        out = []
+        for g in np.unique(group):
+            ids = np.flatnonzero(group == g)
+            out.append((cKDTree(centroids[ids]), ids, float(r[ids].max())))
+        return out
 
     @cached_property
     def bbox_diagonal(self) -> float:
@@ -59,14 +82,19 @@ class TriangleProximity:
         pick = np.argmin(d, axis=1)
         rows = np.arange(len(q))
         foot, dist, tri = best[rows, pick], d[rows, pick], cand[rows, pick]
-        # exactness: any closer triangle has its centroid within dist + radius
-        balls = self._tree.query_ball_point(q, dist + self._radius + 1e-12 * self.bbox_diagonal)
-        counts = np.array([len(b) for b in balls])
-        if counts.sum():
-            owner = np.repeat(rows, counts)
-            flat = np.concatenate([np.asarray(b, dtype=np.int64) for b in balls if len(b)])
+        # exactness: any closer triangle has its centroid within dist + its radius
+        owners, flats = [], []
+        for tree, ids, radius in self._radius_groups:
+            balls = (tree or self._tree).query_ball_point(q, dist + radius + 1e-12 * self.bbox_diagonal)
+            counts = np.array([len(b) for b in balls])
+            if counts.sum():
+                owners.append(np.repeat(rows, counts))
+                flat = np.concatenate([np.asarray(b, dtype=np.int64) for b in balls if len(b)])
+                flats.append(flat if ids is None else ids[flat])
+        if owners:
+            owner, flat = np.concatenate(owners), np.concatenate(flats)
             fb, fd = self._nearest_of(q[owner], flat)
-            order = np.lexsort((fd, owner))                            # per point, nearest first
+            order = np.lexsort((flat, fd, owner))              # per point, nearest first, then lowest index
             first = order[np.r_[True, owner[order][1:] != owner[order][:-1]]]
             better = fd[first] < dist[owner[first]]
             who = owner[first][better]

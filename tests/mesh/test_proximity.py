@@ -1,0 +1,29 @@
+"""Closest points on a triangle mesh (mesh.proximity) are exact: equal to brute force over every
+triangle, also on a reference whose triangles differ in size by an order of magnitude."""
+import numpy as np
+import pytest
+
+from kirigami_fab.mesh.proximity import TriangleProximity, _closest_on_triangles
+from kirigami_fab.mesh.surfaces import parse_surface
+
+
+def _brute_force(V, T, q):
+    p = V[T]
+    feet = _closest_on_triangles(q[:, None, :], p[None, :, 0], p[None, :, 1], p[None, :, 2])
+    d = np.linalg.norm(feet - q[:, None, :], axis=2)
+    return d.min(axis=1)
+
+
+@pytest.mark.parametrize("surface", ["ellipsoid:n=6", "torus:n=6"])
+def test_closest_points_match_brute_force(surface):
+    design = parse_surface(surface)
+    V, T = design.reference_triangles()
+    rng = np.random.default_rng(4)
+    B = np.asarray(design.base_mesh().vertices)
+    q = B + 0.1 * design.base_mesh().mean_edge_length * rng.standard_normal(B.shape)
+    ref = TriangleProximity(V, T)
+    feet, dist, tri = ref.closest(q)
+    np.testing.assert_allclose(dist, _brute_force(np.asarray(V), np.asarray(T), q), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(feet - q, axis=1), dist, atol=1e-12)
+    if surface.startswith("ellipsoid"):
+        assert len(ref._radius_groups) > 1          # triangles of very different sizes: grouped search
