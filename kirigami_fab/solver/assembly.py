@@ -66,7 +66,7 @@ class FixedPatternAssembly:
 
     def _linear_part(self) -> np.ndarray:
         """Lower-triangle values of A^T A (for the current penalty factor), cached per factor."""
-        key = (id(self.problem._AtA_fixed), self.problem.linear_factor)
+        key = (self.problem.linear_version, self.problem.linear_factor)
         if key != self._linear_key:
             lower = sp.tril(self.problem.AtA_eff, format="coo")
             data = np.zeros(len(self._keys))

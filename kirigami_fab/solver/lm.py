@@ -46,6 +46,8 @@ class LeastSquaresProblem:
         self.nonlinear = list(nonlinear)
         self.n_nonlinear_rows = sum(b.n_rows for b in self.nonlinear)
         self.linear_factor = 1.0   # scales the decaying linear blocks (penalty continuation)
+        self.linear_version = 0    # counts set_linear calls (the assembly caches A^T A per version)
+        self._factor_cache = None  # (Jacobian columns, A^T A structure, backend, assembly, solver)
         self.set_linear(linear)
 
     def replace_linear(self, block: LinearBlock) -> None:
@@ -53,6 +55,7 @@ class LeastSquaresProblem:
         self.set_linear([block if b.name == block.name else b for b in self.linear])
 
     def set_linear(self, linear: Sequence[LinearBlock]) -> None:
+        self.linear_version += 1
         self.linear = [b for b in linear if b.n_rows]
         if self.linear:
             self.A = sp.vstack([b.A for b in self.linear]).tocsr()
@@ -104,6 +107,24 @@ class LeastSquaresProblem:
             J, r = sp.csr_matrix((0, self.n)), np.zeros(0)
         return r, self.linear_residual(x), J
 
+    def assembly_and_solver(self, jacobians, backend: str):
+        """The fixed-pattern assembly and the analysed sparse solver for these Jacobians, reused
+        while the pattern stays the same (re-projection rounds of one solve: one symbolic analysis).
+        Returns (assembly, solver, seconds of the assembly's set-up, seconds of the analysis)."""
+        cols = [j.cols for j in jacobians]
+        structure = (self.AtA.indptr, self.AtA.indices)
+        cached = self._factor_cache
+        if (cached is not None and cached[2] == backend and len(cached[0]) == len(cols)
+                and all(np.array_equal(a, b) for a, b in zip(cached[0], cols))
+                and all(np.array_equal(a, b) for a, b in zip(cached[1], structure))):
+            return cached[3], cached[4], 0.0, 0.0
+        t0 = time.perf_counter()
+        assembly = FixedPatternAssembly(self, jacobians)
+        t1 = time.perf_counter()
+        solver = make_solver(assembly.pattern, backend)
+        self._factor_cache = ([c.copy() for c in cols], tuple(a.copy() for a in structure), backend, assembly, solver)
+        return assembly, solver, t1 - t0, time.perf_counter() - t1
+
     def evaluate_blocks(self, x: np.ndarray):
         """Jacobians (one per nonlinear block), all nonlinear residuals and the linear residuals."""
         jacobians = [block.evaluate(x) for block in self.nonlinear]
@@ -146,14 +167,10 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
     t0 = time.perf_counter()
     jacobians, r_nl, r_lin = problem.evaluate_blocks(x)
     t1 = time.perf_counter()
-    assembly = FixedPatternAssembly(problem, jacobians)
+    assembly, solver, timings["setup"], timings["analyse"] = problem.assembly_and_solver(jacobians, backend)
     diagonal_index = assembly.diagonal
-    t2 = time.perf_counter()
-    solver = make_solver(assembly.pattern, backend)
     t3 = time.perf_counter()
     timings["assemble"] += t1 - t0
-    timings["setup"] = t2 - t1
-    timings["analyse"] = t3 - t2
 
     cost = 0.5 * (r_nl @ r_nl + r_lin @ r_lin)
     N = assembly.normal_matrix(jacobians)
