@@ -6,7 +6,9 @@ and, at the smallest size, scipy.optimize.least_squares on the same problem.
                                      [--surfaces torus,revolution,ellipsoid] [--no-scipy]
 
 ``--quick``: 4k and 10k only, scipy on the torus only. Every row prints the solve's phase
-timings (result.timings) so the slow phase is visible. Times are wall-clock on whatever machine
+timings (result.timings) so the slow phase is visible; "T LM" is the joint optimisation (lm_*
+phases and the stage's own "lm" time), without correspondence and prefit. The first solve of a
+fresh install also compiles the collision kernel (numba, cached afterwards). Times are wall-clock on whatever machine
 runs it: compare rows of one run, and read them beside the load printed at the top.
 """
 from __future__ import annotations
@@ -24,8 +26,8 @@ SIZES = {"B": {"4k": 22, "10k": 35, "50k": 79}, "CB": {"4k": 32, "10k": 50, "50k
 # Fig. 17: figure, |V_M|, seconds (C++, TAUCS, one core, 10 iterations), L-Err, Pl-Err
 PAPER = {"4k": ("Fig. 2", 3.9e3, 3.7, 5.9e-6, 9.2e-4), "10k": ("Fig. 1", 10e3, 17.0, 3.7e-6, 6.6e-4),
          "50k": ("Fig. 12", 50e3, 115.0, 4.9e-6, 3.0e-4)}
-PHASES = ("flatten", "correspondence", "init", "prefit", "lm_assemble", "lm_factor", "lm_solve", "verify",
-          "collisions")
+PHASES = ("topology", "flatten", "correspondence", "init", "blocks", "prefit", "lm_setup", "lm_analyse",
+          "lm_assemble", "lm_factor", "lm_solve", "lm", "verify", "collisions")
 
 
 def scipy_reference(surface: str, n: int, kind: str, max_nfev: int = 50):
@@ -105,6 +107,15 @@ def main() -> None:
     args = parser.parse_args()
     sizes = (args.sizes or ("4k,10k" if args.quick else "4k,10k,50k")).split(",")
     print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores", flush=True)
+    if not args.no_collisions:
+        from kirigami_fab.solver.collision import find_collisions
+        from kirigami_fab.testing import flat_box_kirigami
+
+        t = time.perf_counter()
+        tiny = flat_box_kirigami(2, 2, "B")
+        find_collisions(tiny.M, tiny.topology)
+        print(f"collision kernel warm-up (numba import + compile, or cache load): {time.perf_counter() - t:.2f} s, "
+              "not in the rows below", flush=True)
     print(f"{'type':>4} {'surface':>10} {'size':>4} {'|V_M|':>6} {'T total':>8} {'T LM':>6} {'iters':>5} "
           f"{'L-Err':>8} {'Pl-Err':>8} {'Pr-Err':>8} {'conv':>5} | paper: fig, |V_M|, T, L-Err, Pl-Err", flush=True)
     growth = []
@@ -119,7 +130,8 @@ def main() -> None:
                 total = time.perf_counter() - t
                 m = result.metrics
                 timings = phase_timings(result)
-                lm = sum(timings.get(k, 0.0) for k in ("lm_assemble", "lm_factor", "lm_solve")) \
+                lm = sum(timings.get(k, 0.0) for k in ("lm_setup", "lm_analyse", "lm_assemble", "lm_factor",
+                                                       "lm_solve", "lm")) \
                     if "lm_factor" in timings else timings.get("total", float("nan"))
                 fig, pv, pt, pl, pp = PAPER[size]
                 print(f"{kind:>4} {surface:>10} {size:>4} {result.topology.n_vertices:>6} {total:>8.2f} {lm:>6.2f} "
