@@ -7,7 +7,10 @@ edge) and the same M wrapped onto a cylinder (boxes outward: no collisions) and,
 (boxes inward, radius 0.7 edges: every box crosses its neighbours). Prints |F_M|, the number of
 candidate triangle pairs (bounding boxes overlap), the time and the colliding face pairs.
 
-Measured on the 2 shared cores of the dev machine (other jobs running):
+Measured on the 2 shared cores of the dev machine (other jobs running), with the check as it was
+before the grid broad phase and the compiled pre-test (issue 13; the old check is the reference in
+tests/solver/test_collision.py; same run at load 9, 5k flat: 22.1 s old, 5.4 s numpy path, 0.42 s
+compiled):
 
      size   |F_M|    shape     pairs  seconds colliding
        5k    5120     flat    362952     1.30         0
@@ -18,8 +21,7 @@ Measured on the 2 shared cores of the dev machine (other jobs running):
       50k   50000     flat   3609272    12.37         0
       50k   50000  outward   3609272    22.28         0
 
-About 3.5 us per candidate pair; the solve at 50k takes minutes (solve_bench.py), so the check
-adds a few percent.
+About 3.5 us per candidate pair then.
 """
 from __future__ import annotations
 
