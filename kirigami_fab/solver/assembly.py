@@ -11,6 +11,30 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+try:
+    import numba
+except ImportError:
+    numba = None
+
+
+def _column_search_py(indptr, indices, rows, cols):
+    """Position of each (row, col) in a canonical CSC structure, -1 where absent."""
+    out = np.empty(len(rows), dtype=np.int64)
+    for q in range(len(rows)):
+        lo, hi = indptr[cols[q]], indptr[cols[q] + 1]
+        r = rows[q]
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if indices[mid] < r:
+                lo = mid + 1
+            else:
+                hi = mid
+        out[q] = lo if lo < indptr[cols[q] + 1] and indices[lo] == r else -1
+    return out
+
+
+_column_search = numba.njit(cache=True, nogil=True)(_column_search_py) if numba is not None else None
+
 
 class FixedPatternAssembly:
     def __init__(self, problem, jacobians):
@@ -57,7 +81,15 @@ class FixedPatternAssembly:
         self._linear_data = None
 
     def _lookup(self, rows, cols) -> np.ndarray:
-        key = np.asarray(cols, dtype=np.int64) * self.n + np.asarray(rows, dtype=np.int64)
+        rows, cols = np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
+        if _column_search is not None:
+            # binary search within each column's few entries (cache-local), not over all keys
+            pos = _column_search(self.pattern.indptr.astype(np.int64), self.pattern.indices.astype(np.int64),
+                                 rows.ravel(), cols.ravel()).reshape(rows.shape)
+            if (pos < 0).any():
+                raise RuntimeError("normal-matrix entry outside the fixed pattern")
+            return pos
+        key = cols * self.n + rows
         pos = np.searchsorted(self._keys, key)
         pos_c = np.minimum(pos, len(self._keys) - 1)
         if not np.all(self._keys[pos_c] == key):

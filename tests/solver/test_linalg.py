@@ -84,3 +84,21 @@ def test_the_scipy_fallback_says_once_that_it_is_slower(assembled, monkeypatch):
     A.data = data
     full = A + A.T - sp.diags(A.diagonal())
     assert np.linalg.norm(full @ first.solve(b) - b) <= 1e-8 * np.linalg.norm(b)
+
+
+def test_the_compiled_slot_lookup_finds_what_searchsorted_finds(assembled):
+    from kirigami_fab.solver import assembly as assembly_module
+
+    assembly, _ = assembled
+    lower = assembly.pattern
+    cols = np.repeat(np.arange(lower.shape[0]), np.diff(lower.indptr))
+    rows = lower.indices.astype(np.int64)
+    order = np.random.default_rng(3).permutation(len(rows))
+    search = assembly_module._column_search_py if assembly_module._column_search is None \
+        else assembly_module._column_search
+    pos = search(lower.indptr.astype(np.int64), rows, rows[order], cols[order])
+    assert np.array_equal(pos, order)                      # every entry at its own place
+    absent = search(lower.indptr.astype(np.int64), rows, np.array([lower.shape[0] - 1]), np.array([0]))
+    keys = cols * lower.shape[0] + rows
+    assert (absent[0] == -1) == (lower.shape[0] - 1 not in rows[cols == 0])
+    assert np.all(np.diff(keys) > 0)
