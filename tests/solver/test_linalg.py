@@ -102,3 +102,19 @@ def test_the_compiled_slot_lookup_finds_what_searchsorted_finds(assembled):
     keys = cols * lower.shape[0] + rows
     assert (absent[0] == -1) == (lower.shape[0] - 1 not in rows[cols == 0])
     assert np.all(np.diff(keys) > 0)
+
+
+def test_the_assembly_without_numba_has_the_same_slots(monkeypatch):
+    from kirigami_fab.solver import assembly as assembly_module
+
+    base = parse_surface("torus:n=6").base_mesh()
+    topology = build_topology(base, "B")
+    classes = topology.closing_classes
+    unknowns = kirigami_unknowns(topology, classes)
+    problem = LeastSquaresProblem(unknowns.size, [isometry_block(unknowns, topology.faces, classes, 10.0)], [])
+    jacobians, _, _ = problem.evaluate_blocks(np.random.default_rng(2).normal(size=unknowns.size))
+    compiled = FixedPatternAssembly(problem, jacobians)
+    monkeypatch.setattr(assembly_module, "_column_search", None)
+    plain = FixedPatternAssembly(problem, jacobians)
+    assert np.array_equal(compiled._slots, plain._slots) and np.array_equal(compiled.diagonal, plain.diagonal)
+    assert np.array_equal(compiled.normal_matrix(jacobians), plain.normal_matrix(jacobians))
