@@ -11,12 +11,6 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-try:
-    import numba
-except ImportError:
-    numba = None
-
-
 def _column_search_py(indptr, indices, rows, cols):
     """Position of each (row, col) in a canonical CSC structure, -1 where absent."""
     out = np.empty(len(rows), dtype=np.int64)
@@ -33,7 +27,20 @@ def _column_search_py(indptr, indices, rows, cols):
     return out
 
 
-_column_search = numba.njit(cache=True, nogil=True)(_column_search_py) if numba is not None else None
+_UNSET = object()
+_column_search = _UNSET      # compiled on first use (numba's import is not paid by ``import kirigami_fab``)
+
+
+def _compiled_column_search():
+    global _column_search
+    if _column_search is _UNSET:
+        try:
+            import numba
+        except ImportError:
+            _column_search = None
+        else:
+            _column_search = numba.njit(cache=True, nogil=True)(_column_search_py)
+    return _column_search
 
 
 class FixedPatternAssembly:
@@ -82,9 +89,10 @@ class FixedPatternAssembly:
 
     def _lookup(self, rows, cols) -> np.ndarray:
         rows, cols = np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
-        if _column_search is not None:
+        search = _compiled_column_search()
+        if search is not None:
             # binary search within each column's few entries (cache-local), not over all keys
-            pos = _column_search(self.pattern.indptr.astype(np.int64), self.pattern.indices.astype(np.int64),
+            pos = search(self.pattern.indptr.astype(np.int64), self.pattern.indices.astype(np.int64),
                                  rows.ravel(), cols.ravel()).reshape(rows.shape)
             if (pos < 0).any():
                 raise RuntimeError("normal-matrix entry outside the fixed pattern")

@@ -94,8 +94,7 @@ def test_the_compiled_slot_lookup_finds_what_searchsorted_finds(assembled):
     cols = np.repeat(np.arange(lower.shape[0]), np.diff(lower.indptr))
     rows = lower.indices.astype(np.int64)
     order = np.random.default_rng(3).permutation(len(rows))
-    search = assembly_module._column_search_py if assembly_module._column_search is None \
-        else assembly_module._column_search
+    search = assembly_module._compiled_column_search() or assembly_module._column_search_py
     pos = search(lower.indptr.astype(np.int64), rows, rows[order], cols[order])
     assert np.array_equal(pos, order)                      # every entry at its own place
     absent = search(lower.indptr.astype(np.int64), rows, np.array([lower.shape[0] - 1]), np.array([0]))
