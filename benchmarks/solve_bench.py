@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from kirigami_fab import parse_surface, solve
+from kirigami_fab import SolveOptions, build_problem, parse_surface, solve
 
 # grid faces per side: |V_M| = 2|E| + 4|F| (about 8 n^2) for B, about 4 n^2 for CB
 SIZES = {"B": {"4k": 22, "10k": 35, "50k": 79}, "CB": {"4k": 32, "10k": 50, "50k": 110}}
@@ -31,54 +31,31 @@ PHASES = ("topology", "flatten", "correspondence", "init", "blocks", "prefit", "
 
 
 def scipy_reference(surface: str, n: int, kind: str, max_nfev: int = 50):
-    """The same E_iso + fairness + proximity problem solved by scipy.optimize.least_squares (trf, lsmr)."""
+    """The problem the solver's LM solves (build_problem: every energy block of the kind, at its
+    initial guess) solved by scipy.optimize.least_squares (trf, lsmr, sparse J)."""
     from scipy.optimize import least_squares
     import scipy.sparse as sp
 
-    from kirigami_fab.mesh.combinatorics import polyline_triples
-    from kirigami_fab.solver.correspondence import base_correspondence
-    from kirigami_fab.solver.energies.fairness import fairness_block
-    from kirigami_fab.solver.energies.isometry import isometry_block
-    from kirigami_fab.solver.energies.proximity import proximity_block
-    from kirigami_fab.solver.initialization import initial_kirigami
-    from kirigami_fab.solver.lm import LeastSquaresProblem
-    from kirigami_fab.solver.unknowns import Unknowns
     from kirigami_fab.solver.verify import edge_length_error, face_planarity
-    from kirigami_fab.topology import build_topology
 
-    base = parse_surface(f"{surface}:n={n}").base_mesh()
-    topology = build_topology(base, kind)
-    sf = np.full(base.n_faces, 0.5)
-    corr = base_correspondence(base, topology.box_faces, sf)
-    M0, Mbar0 = initial_kirigami(topology, base.faces, np.asarray(base.vertices), corr.Bbar, corr.eta2, sf)
-    classes = topology.closing_classes
-    nc = int(classes.max()) + 1
-    Mc = np.zeros((nc, 3))
-    np.add.at(Mc, classes, M0)
-    Mc /= np.bincount(classes)[:, None]
-    unknowns = Unknowns((("M", nc, 3), ("Mbar", topology.n_vertices, 2)))
-    s = base.mean_edge_length
-    rep = topology.base_vertex_class
-    iso = isometry_block(unknowns, topology.faces, classes, s)
-    fair = fairness_block(unknowns, polyline_triples(base), classes[rep], topology.base_vertex, base.n_vertices, s, 1e-10)
-    prox = proximity_block(unknowns, classes[rep], np.asarray(base.vertices), np.asarray(base.vertex_normals), s, 1e-2)
-    problem = LeastSquaresProblem(unknowns.size, [iso], [fair, prox])
+    problem = build_problem(parse_surface(f"{surface}:n={n}"), kind)
+    least_squares_problem = problem.least_squares
 
     def fun(x):
-        r, rl, _ = problem.evaluate(x)
+        r, rl, _ = least_squares_problem.evaluate(x)
         return np.concatenate([r, rl])
 
     def jac(x):
-        _, _, J = problem.evaluate(x)
-        return sp.vstack([J, problem.A_eff]).tocsr()
+        _, _, J = least_squares_problem.evaluate(x)
+        return sp.vstack([J, least_squares_problem.A_eff]).tocsr()
 
-    x0 = unknowns.pack(M=Mc, Mbar=Mbar0)
     t = time.perf_counter()
-    out = least_squares(fun, x0, jac=jac, method="trf", tr_solver="lsmr", max_nfev=max_nfev, xtol=1e-14, ftol=1e-14)
+    out = least_squares(fun, problem.x0, jac=jac, method="trf", tr_solver="lsmr", max_nfev=max_nfev, xtol=1e-14,
+                        ftol=1e-14)
     elapsed = time.perf_counter() - t
-    M = unknowns.view(out.x, "M")[classes]
-    Mbar = unknowns.view(out.x, "Mbar")
-    return elapsed, out.nfev, edge_length_error(M, Mbar, topology.edges), float(face_planarity(M, topology.faces, s).max())
+    M, Mbar = problem.positions(out.x)
+    return (elapsed, out.nfev, edge_length_error(M, Mbar, problem.topology.edges),
+            float(face_planarity(M, problem.topology.faces, problem.scale).max()))
 
 
 def phase_timings(result) -> dict:
@@ -103,7 +80,7 @@ def main() -> None:
     parser.add_argument("--types", default="B,CB")
     parser.add_argument("--surfaces", default="torus,revolution,ellipsoid")
     parser.add_argument("--no-scipy", action="store_true")
-    parser.add_argument("--no-collisions", action="store_true", help="solve(collisions=False)")
+    parser.add_argument("--no-collisions", action="store_true", help="SolveOptions(collisions=False)")
     args = parser.parse_args()
     sizes = (args.sizes or ("4k,10k" if args.quick else "4k,10k,50k")).split(",")
     print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores", flush=True)
@@ -126,7 +103,7 @@ def main() -> None:
                 n = SIZES[kind][size]
                 design = parse_surface(f"{surface}:n={n}")
                 t = time.perf_counter()
-                result = solve(design, kind, collisions=not args.no_collisions)
+                result = solve(design, kind, SolveOptions(collisions=not args.no_collisions))
                 total = time.perf_counter() - t
                 m = result.metrics
                 timings = phase_timings(result)

@@ -100,7 +100,8 @@ def main():
         def test_every_icon_exists(self):
             import kirigami_wb_locator
 
-            for name in ("KirigamiWorkbench", "Kirigami", "Unfolding", "Create", "Fold", "ExportSheets", "ExportStep"):
+            for name in ("KirigamiWorkbench", "Kirigami", "Unfolding", "Create", "Fold", "ExportSheets", "ExportStep",
+                         "OpenReport"):
                 self.assertTrue(os.path.isfile(kirigami_wb_locator.icon(name)), name)
 
     class TestKirigamiObject(Base):
@@ -129,16 +130,31 @@ def main():
             self.assertTrue(all(f.isValid() for f in obj.Shape.Faces))
 
         def test_every_kind_of_the_library_is_offered_and_solves(self):
-            from kirigami_fab.topology import KINDS
+            from kirigami_fab.kinds import kind_names
 
             obj = self.kirigami()
-            self.assertEqual(list(obj.getEnumerationsOfProperty("KirigamiType")), list(KINDS))
+            self.assertEqual(list(obj.getEnumerationsOfProperty("KirigamiType")), list(kind_names()))
             obj.KirigamiType = "support"                  # B with the box tops shared: seamless tops
             self.doc.recompute()
             result = obj.Proxy.result(obj)
             self.assertEqual(result.kind.lower(), "support")
             self.assertNotIn("sf", obj.Proxy.solve_options(obj))   # the kind's own top size (1)
             self.assertEqual(len(obj.Shape.Faces), result.topology.n_faces)
+
+        def test_each_type_solves_with_its_own_defaults(self):
+            """A C made in FreeCAD gets C's fairness weight (the workbench used to pass B's 1e-4)."""
+            from kirigami_fab.kinds import get_kind
+
+            obj = self.kirigami()
+            obj.KirigamiType = "C"
+            obj.Iterations = 1                            # the settings, not the convergence, are under test
+            self.doc.recompute()
+            self.assertNotIn("w_fair", obj.Proxy.solve_options(obj))
+            result = obj.Proxy.result(obj)
+            self.assertEqual(result.parameters["w_fair"], get_kind("C").defaults.w_fair)
+            obj.FairnessWeight = 2e-3                     # a weight given is passed on
+            self.doc.recompute()
+            self.assertEqual(obj.Proxy.result(obj).parameters["w_fair"], 2e-3)
 
         def test_property_change_recomputes_and_resolves(self):
             obj = self.kirigami()
@@ -380,6 +396,25 @@ def main():
                 if name.endswith((".svg", ".dxf", ".json")):
                     with open(os.path.join(out, name), "rb") as a, open(os.path.join(cli, name), "rb") as b:
                         self.assertEqual(a.read(), b.read(), name)
+
+        def test_report_holds_the_objects_result_and_sheets(self):
+            import json
+
+            import kirigami_wb_export
+            from kirigami_fab.io.report_html import decode_array, read_report_data
+
+            obj = self.kirigami(Material="paper300gsm")
+            result = obj.Proxy.result(obj)
+            path = kirigami_wb_export.write_report(obj, os.path.join(OUT, "report-wb"))
+            self.assertEqual(os.path.basename(path), "report.html")
+            with open(path, encoding="utf-8") as f:
+                data = read_report_data(f.read())
+            self.assertEqual(data["report"]["metrics"], json.loads(json.dumps(result.metrics.as_dict())))
+            self.assertEqual(data["report"]["converged"], bool(result.converged))
+            np.testing.assert_array_equal(decode_array(data["mesh"]["folded"], "f8", 3), result.M)
+            self.assertEqual(data["sheets"]["material"]["name"], "paper300gsm")
+            self.assertTrue(data["sheets"]["bill"])
+            self.assertEqual(obj.Proxy.solve_count, 1)      # the report reuses the object's solve
 
         def test_export_step_writes_one_solid_per_face(self):
             import kirigami_wb_export

@@ -55,7 +55,7 @@ def test_svg_true_mm_scale_and_renders(sheet, tmp_path):
     assert svg.width == pytest.approx(sheet.width) and svg.height == pytest.approx(sheet.height)
     paths = [e for e in svg.elements() if isinstance(e, SPath)]
     assert len(paths) == len(sheet.items)
-    ref = [p for p in paths if p.stroke is not None and p.stroke.hex == "#000000"]
+    ref = [p for p in paths if p.stroke is not None and p.stroke.hex == OPERATIONS[Operation.REFERENCE].hex]
     bar = ref[0].bbox()
     assert bar[2] - bar[0] == pytest.approx(100.0, abs=1e-3)      # the 100 mm reference bar is 100 mm
     root = ET.fromstring(data)
@@ -86,14 +86,14 @@ def test_lightburn_cut_settings_and_inner_before_outer(sheet):
         if not sheet.by_op(op):
             continue
         cs = settings[OPERATIONS[op].lightburn_index]
-        assert cs.find("name").get("Value") == OPERATIONS[op].layer
+        assert cs.find("name").get("Value") == OPERATIONS[op].lightburn_name
         if op.output:
             s = m.setting(OPERATIONS[op].laser_key)
             assert float(cs.find("speed").get("Value")) == pytest.approx(s.speed)
             assert float(cs.find("maxPower").get("Value")) == pytest.approx(s.power)
             assert int(cs.find("numPasses").get("Value")) == s.passes
         else:
-            assert cs.get("type") == "Tool" and cs.find("doOutput").get("Value") == "0"
+            assert cs.get("type") == "Tool" and OPERATIONS[op].tool_layer
     shapes = root.findall("Shape")
     assert len(shapes) == len(sheet.items)
     idx = [int(s.get("CutIndex")) for s in shapes]

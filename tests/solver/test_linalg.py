@@ -6,10 +6,10 @@ import scipy.sparse as sp
 from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.solver.assembly import FixedPatternAssembly
 from kirigami_fab.solver.energies.isometry import isometry_block
-from kirigami_fab.solver.linalg import available_backends, make_solver, nested_dissection
+from kirigami_fab.linalg import available_backends, make_solver, nested_dissection
 from kirigami_fab.solver.lm import LeastSquaresProblem
 from kirigami_fab.solver.unknowns import kirigami_unknowns
-from kirigami_fab.topology import build_topology
+from kirigami_fab.kinds import build_topology
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +66,7 @@ def test_solvers_agree(assembled, backend):
 def test_the_scipy_fallback_says_once_that_it_is_slower(assembled, monkeypatch):
     import warnings
 
-    from kirigami_fab.solver import linalg
+    from kirigami_fab import linalg
 
     assembly, data = assembled
     monkeypatch.setattr(linalg, "available_backends", lambda: ["superlu"])
