@@ -11,6 +11,37 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+def _column_search_py(indptr, indices, rows, cols):
+    """Position of each (row, col) in a canonical CSC structure, -1 where absent."""
+    out = np.empty(len(rows), dtype=np.int64)
+    for q in range(len(rows)):
+        lo, hi = indptr[cols[q]], indptr[cols[q] + 1]
+        r = rows[q]
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if indices[mid] < r:
+                lo = mid + 1
+            else:
+                hi = mid
+        out[q] = lo if lo < indptr[cols[q] + 1] and indices[lo] == r else -1
+    return out
+
+
+_UNSET = object()
+_column_search = _UNSET      # compiled on first use (numba's import is not paid by ``import kirigami_fab``)
+
+
+def _compiled_column_search():
+    global _column_search
+    if _column_search is _UNSET:
+        try:
+            import numba
+        except ImportError:
+            _column_search = None
+        else:
+            _column_search = numba.njit(cache=True, nogil=True)(_column_search_py)
+    return _column_search
+
 
 class FixedPatternAssembly:
     def __init__(self, problem, jacobians):
@@ -57,7 +88,16 @@ class FixedPatternAssembly:
         self._linear_data = None
 
     def _lookup(self, rows, cols) -> np.ndarray:
-        key = np.asarray(cols, dtype=np.int64) * self.n + np.asarray(rows, dtype=np.int64)
+        rows, cols = np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
+        search = _compiled_column_search()
+        if search is not None:
+            # binary search within each column's few entries (cache-local), not over all keys
+            pos = search(self.pattern.indptr.astype(np.int64), self.pattern.indices.astype(np.int64),
+                                 rows.ravel(), cols.ravel()).reshape(rows.shape)
+            if (pos < 0).any():
+                raise RuntimeError("normal-matrix entry outside the fixed pattern")
+            return pos
+        key = cols * self.n + rows
         pos = np.searchsorted(self._keys, key)
         pos_c = np.minimum(pos, len(self._keys) - 1)
         if not np.all(self._keys[pos_c] == key):
@@ -66,7 +106,7 @@ class FixedPatternAssembly:
 
     def _linear_part(self) -> np.ndarray:
         """Lower-triangle values of A^T A (for the current penalty factor), cached per factor."""
-        key = (id(self.problem._AtA_fixed), self.problem.linear_factor)
+        key = (self.problem.linear_version, self.problem.linear_factor)
         if key != self._linear_key:
             lower = sp.tril(self.problem.AtA_eff, format="coo")
             data = np.zeros(len(self._keys))

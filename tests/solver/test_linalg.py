@@ -61,3 +61,59 @@ def test_solvers_agree(assembled, backend):
     b = np.random.default_rng(2).normal(size=full.shape[0])
     x = solver.solve(b)
     assert np.linalg.norm(full @ x - b) <= 1e-9 * np.linalg.norm(b)
+
+
+def test_the_scipy_fallback_says_once_that_it_is_slower(assembled, monkeypatch):
+    import warnings
+
+    from kirigami_fab import linalg
+
+    assembly, data = assembled
+    monkeypatch.setattr(linalg, "available_backends", lambda: ["superlu"])
+    monkeypatch.setattr(linalg, "_warned", set())
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        first = make_solver(assembly.pattern)
+        make_solver(assembly.pattern)
+    slow = [w for w in caught if issubclass(w.category, linalg.SlowSolverWarning)]
+    assert first.name == "superlu" and len(slow) == 1
+    assert "slower" in str(slow[0].message) and "\n" not in str(slow[0].message)
+    first.factor(data)
+    b = np.ones(assembly.pattern.shape[0])
+    A = assembly.pattern.copy()
+    A.data = data
+    full = A + A.T - sp.diags(A.diagonal())
+    assert np.linalg.norm(full @ first.solve(b) - b) <= 1e-8 * np.linalg.norm(b)
+
+
+def test_the_compiled_slot_lookup_finds_what_searchsorted_finds(assembled):
+    from kirigami_fab.solver import assembly as assembly_module
+
+    assembly, _ = assembled
+    lower = assembly.pattern
+    cols = np.repeat(np.arange(lower.shape[0]), np.diff(lower.indptr))
+    rows = lower.indices.astype(np.int64)
+    order = np.random.default_rng(3).permutation(len(rows))
+    search = assembly_module._compiled_column_search() or assembly_module._column_search_py
+    pos = search(lower.indptr.astype(np.int64), rows, rows[order], cols[order])
+    assert np.array_equal(pos, order)                      # every entry at its own place
+    absent = search(lower.indptr.astype(np.int64), rows, np.array([lower.shape[0] - 1]), np.array([0]))
+    keys = cols * lower.shape[0] + rows
+    assert (absent[0] == -1) == (lower.shape[0] - 1 not in rows[cols == 0])
+    assert np.all(np.diff(keys) > 0)
+
+
+def test_the_assembly_without_numba_has_the_same_slots(monkeypatch):
+    from kirigami_fab.solver import assembly as assembly_module
+
+    base = parse_surface("torus:n=6").base_mesh()
+    topology = build_topology(base, "B")
+    classes = topology.closing_classes
+    unknowns = kirigami_unknowns(topology, classes)
+    problem = LeastSquaresProblem(unknowns.size, [isometry_block(unknowns, topology.faces, classes, 10.0)], [])
+    jacobians, _, _ = problem.evaluate_blocks(np.random.default_rng(2).normal(size=unknowns.size))
+    compiled = FixedPatternAssembly(problem, jacobians)
+    monkeypatch.setattr(assembly_module, "_column_search", None)
+    plain = FixedPatternAssembly(problem, jacobians)
+    assert np.array_equal(compiled._slots, plain._slots) and np.array_equal(compiled.diagonal, plain.diagonal)
+    assert np.array_equal(compiled.normal_matrix(jacobians), plain.normal_matrix(jacobians))
