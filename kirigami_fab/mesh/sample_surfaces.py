@@ -65,12 +65,48 @@ def noisy_scan(size: float = 200.0, n: int = 50, noise: float = 0.003, seed: int
     return TriSurface(np.column_stack([x, y, z]), _grid_triangles(n, n, rng), name="noisy_scan", source="sample noisy_scan")
 
 
-def icosphere(radius: float = 100.0, subdivisions: int = 3) -> TriSurface:
-    """A closed sphere (for cutting tests)."""
-    import trimesh
+def _icosahedron() -> tuple[np.ndarray, np.ndarray]:
+    """The unit icosahedron: 12 vertices, 20 counter-clockwise faces."""
+    g = (1.0 + np.sqrt(5.0)) / 2.0
+    V = np.array([[-1, g, 0], [1, g, 0], [-1, -g, 0], [1, -g, 0], [0, -1, g], [0, 1, g],
+                  [0, -1, -g], [0, 1, -g], [g, 0, -1], [g, 0, 1], [-g, 0, -1], [-g, 0, 1]], dtype=np.float64)
+    F = np.array([[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4],
+                  [11, 10, 2], [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8],
+                  [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]], dtype=np.int64)
+    return V / np.linalg.norm(V, axis=1, keepdims=True), F
 
-    m = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
-    return TriSurface(np.asarray(m.vertices), np.asarray(m.faces), name="sphere", source="sample icosphere")
+
+def _subdivide(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One 1-to-4 split of every triangle at its edge midpoints (one midpoint per edge)."""
+    corners = np.stack([F, np.roll(F, -1, axis=1)], axis=2)          # (m, 3, 2): edge k runs k -> k+1
+    edges, edge_of = np.unique(np.sort(corners.reshape(-1, 2), axis=1), axis=0, return_inverse=True)
+    mid = len(V) + edge_of.reshape(-1, 3)                             # midpoint of edge k of each face
+    a, b, c = F.T
+    ab, bc, ca = mid.T
+    faces = np.concatenate([np.column_stack(t) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))])
+    return np.concatenate([V, V[edges].mean(axis=1)]), faces
+
+
+def icosphere(radius: float = 100.0, subdivisions: int = 3, jitter: float = 0.3, seed: int = 0) -> TriSurface:
+    """A closed sphere (for cutting tests): a subdivided icosahedron whose vertices are moved along
+    the sphere by up to ``jitter`` / 2 of the edge length (seeded), as the other samples are jittered.
+
+    Why jittered: the exact icosphere is symmetric, so the most curved vertex (the cut's seed), the
+    field's singularities and the cuts are ties that round-off breaks, and round-off differs with
+    the CPU (the BLAS kernel picked at run time): the base mesh was a different one on each machine.
+    Built here, not by a mesh library, so that the sample stays the same across library versions.
+    """
+    rng = np.random.default_rng(seed)
+    V, F = _icosahedron()
+    for _ in range(int(subdivisions)):
+        V, F = _subdivide(V, F)
+        V /= np.linalg.norm(V, axis=1, keepdims=True)
+    edge = np.linalg.norm(V[F[:, 0]] - V[F[:, 1]], axis=1).mean()
+    step = jitter * edge * (rng.random((len(V), 3)) - 0.5)
+    step -= (step * V).sum(axis=1, keepdims=True) * V                 # tangential
+    V = V + step
+    V = radius * V / np.linalg.norm(V, axis=1, keepdims=True)
+    return TriSurface(V, F, name="sphere", source="sample icosphere")
 
 
 def closed_torus(R: float = 80.0, r: float = 30.0, n: int = 48, m: int = 24) -> TriSurface:
