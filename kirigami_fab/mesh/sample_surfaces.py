@@ -87,7 +87,7 @@ def _subdivide(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate([V, V[edges].mean(axis=1)]), faces
 
 
-def icosphere(radius: float = 100.0, subdivisions: int = 3, jitter: float = 0.3, seed: int = 0) -> TriSurface:
+def icosphere(radius: float = 100.0, subdivisions: int = 3, jitter: float = 0.1, seed: int = 0) -> TriSurface:
     """A closed sphere (for cutting tests): a subdivided icosahedron whose vertices are moved along
     the sphere by up to ``jitter`` / 2 of the edge length (seeded), as the other samples are jittered.
 
