@@ -34,7 +34,7 @@ SHRINK_ALLOWED = 0.05
 # monkey-saddle net (150 quads) sheared the cells to 27..153 deg corners in 30 LM steps, its face
 # vertices 2.9 edge lengths (median) off their cells; 1e-5 already holds them (4 steps). Weak, as it
 # only removes that freedom: at 1e-2 the slit of a cut torus 8x8 (B) closes into one overlapping pair
-CENTRE_WEIGHT = 1e-3
+CENTRE_WEIGHT = 1e-4
 
 
 @dataclass(frozen=True)
