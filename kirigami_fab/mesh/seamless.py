@@ -190,12 +190,6 @@ def seamless_parametrization(disk: TriSurface, X: np.ndarray, Y: np.ndarray, sea
     def solve():
         d = np.zeros(N)
         b = rhs.copy()
-        if not gauge_fixed[0]:
-            # the energy and the seams do not see a common translation of (u, v): until a cone or
-            # the translation of a rotated arc is fixed, vertex 0 holds (0, 0), else round-off places
-            # the lattice (the 1e-9 regulariser alone let the first solve move by 0.7 cells between
-            # CHOLMOD orderings) and the rounding below follows it
-            d[[0, n]] = w
         if fixed_index:
             idx = np.concatenate(fixed_index)
             val = np.concatenate(fixed_value)
@@ -212,7 +206,6 @@ def seamless_parametrization(disk: TriSurface, X: np.ndarray, Y: np.ndarray, sea
     groups = [np.array([c, n + c]) for c in cones] + [np.array([i]) for i in t_vars]
     shifts = [off for _ in cones] + [np.zeros(1) for _ in t_vars]
     free = list(range(len(groups)))
-    gauge_fixed = [False]
     x = solve()
     while free:
         # cones before translations: a translation rounded first could force a cone off the lattice
@@ -221,8 +214,6 @@ def seamless_parametrization(disk: TriSurface, X: np.ndarray, Y: np.ndarray, sea
         settled = [g for g, d in zip(stage, dist) if d < 1e-6]
         chosen = settled if settled else [stage[int(np.argmin(dist))]]
         for g in chosen:
-            pins = g < len(cones) or seams.rotation[(groups[g][0] - 2 * n) // 2] != 0
-            gauge_fixed[0] = gauge_fixed[0] or bool(pins)
             fixed_index.append(groups[g])
             fixed_value.append(np.rint(x[groups[g]] - shifts[g]) + shifts[g])
         free = [g for g in free if g not in chosen]
