@@ -52,7 +52,7 @@ SOLVED_FILES = ("M.obj", "Mbar.obj", "B.obj", "Bbar.obj", "report.json", "previe
 SOLVED_SET = SetKind(marker="report.json", files=lambda folder: set(SOLVED_FILES))
 #: keys a report.json may have (report_dict's, plus those of further kinds)
 REPORT_KEYS = frozenset({"type", "converged", "failed", "iterations", "seconds", "metrics", "counts", "closing_pairs",
-                         "base_vertex", "face_kind", "face_base", "parameters", "history", "gauss_curvature"})
+                         "base_vertex", "face_kind", "face_base", "timings", "parameters", "history", "gauss_curvature"})
 
 
 def solved_output(out_dir, inputs=()) -> OutputSet:
