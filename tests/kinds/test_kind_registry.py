@@ -3,6 +3,7 @@ the CLI reading its choices and defaults from it."""
 from __future__ import annotations
 
 import argparse
+import re
 import warnings
 
 import pytest
@@ -69,7 +70,7 @@ def _solve_help() -> str:
 def test_cli_help_lists_every_kind_and_its_defaults():
     text = _solve_help()
     assert all(f"{spec.name}: {spec.description}" in text for spec in all_kinds())
-    assert f"w_fair (default {COMMON_DEFAULTS.w_fair:g}; C {get_kind('C').defaults.w_fair:g})" in text
+    assert re.search(rf"w_fair, [^(]*\(default {COMMON_DEFAULTS.w_fair:g}; C {get_kind('C').defaults.w_fair:g}\)", text)
     assert f"CB {get_kind('CB').defaults.iterations:g}" in text
     assert f"(default {COMMON_DEFAULTS.height:g}; CB {get_kind('CB').defaults.height:g};" in text
 
