@@ -104,7 +104,7 @@ def unfolding_curvature(result, *, from_M: bool = False) -> np.ndarray:
 
 def exact_face_curvature(surface) -> np.ndarray:
     """(m,) exact K of a built-in surface at the parameter centre of every base face (1/mm^2)."""
-    u0, u1, v0, v1 = surface.spec.domain
+    u0, u1, v0, v1 = surface.parameter_domain
     du, dv = (u1 - u0) / surface.nu, (v1 - v0) / surface.nv
     uc, vc = np.meshgrid(u0 + du * (np.arange(surface.nu) + 0.5), v0 + dv * (np.arange(surface.nv) + 0.5),
                          indexing="xy")

@@ -25,7 +25,7 @@ class AnalyticReference:
 
     def __init__(self, surface, uv0: np.ndarray, *, iterations: int = 12):
         self.surface = surface
-        u0, u1, v0, v1 = surface.spec.domain
+        u0, u1, v0, v1 = surface.parameter_domain
         self.lo = np.array([u0, v0])
         self.hi = np.array([u1, v1])
         self.h = 1e-6 * (self.hi - self.lo)

@@ -1,7 +1,8 @@
 """Built-in design surfaces: analytic principal curvature nets and a plain height field.
 
 ``--surface NAME[:key=value,...]``, e.g. ``enneper:n=16,size=200``. ``n`` (or ``nu``, ``nv``)
-is the number of faces per direction and ``size`` the largest bounding-box extent in mm.
+is the number of faces per direction, ``size`` the largest bounding-box extent in mm and
+``u0, u1, v0, v1`` the parameter domain (default: the surface's own).
 Formulas: ../shared/notes/solver-anchors.md section 4.
 """
 from __future__ import annotations
@@ -100,6 +101,11 @@ class DesignSurface:
     nv: int = 16
     size: float = 200.0
     params: dict = field(default_factory=dict)
+    domain: tuple[float, float, float, float] | None = None   # (u0, u1, v0, v1); None: the surface's own
+
+    @cached_property
+    def parameter_domain(self) -> tuple[float, float, float, float]:
+        return tuple(self.domain) if self.domain is not None else self.spec.domain
 
     @cached_property
     def spec(self) -> SurfaceSpec:
@@ -116,7 +122,7 @@ class DesignSurface:
         return self.size / extent
 
     def _grid(self, nu, nv):
-        u0, u1, v0, v1 = self.spec.domain
+        u0, u1, v0, v1 = self.parameter_domain
         return np.meshgrid(np.linspace(u0, u1, nu + 1), np.linspace(v0, v1, nv + 1), indexing="xy")
 
     def points(self, u, v, scaled: bool = True) -> np.ndarray:
@@ -148,7 +154,7 @@ class DesignSurface:
         stops being defined), so vertices near the boundary are measured against the surface
         itself, not against the edge of the sampled patch.
         """
-        u0, u1, v0, v1 = self.spec.domain
+        u0, u1, v0, v1 = self.parameter_domain
         du, dv = margin * (u1 - u0), margin * (v1 - v0)
         lo_u, hi_u, lo_v, hi_v = self.spec.valid
         uu = np.linspace(max(u0 - du, lo_u), min(u1 + du, hi_u), int(self.nu * refine * (1 + 2 * margin)) + 1)
@@ -175,6 +181,7 @@ def parse_surface(text: str) -> DesignSurface:
         raise DesignError(f"unknown surface {name!r}; built-in surfaces are {', '.join(SURFACES)}")
     kwargs: dict = {"name": name}
     params: dict = {}
+    domain: dict = {}
     for item in filter(None, (s.strip() for s in rest.split(","))):
         key, eq, value = item.partition("=")
         if not eq:
@@ -195,9 +202,19 @@ def parse_surface(text: str) -> DesignSurface:
             if not number > 0:
                 raise DesignError(f"surface option size={value}: must be positive (mm)")
             kwargs["size"] = number
+        elif key in ("u0", "u1", "v0", "v1"):
+            domain[key] = number
         elif key in SURFACES[name].defaults:
             params[key] = number
         else:
-            known = ", ".join(["n", "nu", "nv", "size", *SURFACES[name].defaults])
+            known = ", ".join(["n", "nu", "nv", "size", "u0", "u1", "v0", "v1", *SURFACES[name].defaults])
             raise DesignError(f"surface {name!r} has no option {key!r}; options: {known}")
+    if domain:
+        spec = SURFACES[name]
+        u0, u1, v0, v1 = (domain.get(k, d) for k, d in zip(("u0", "u1", "v0", "v1"), spec.domain))
+        lo_u, hi_u, lo_v, hi_v = spec.valid
+        if not (lo_u <= u0 < u1 <= hi_u and lo_v <= v0 < v1 <= hi_v):
+            raise DesignError(f"surface {name!r}: parameter domain u {u0}..{u1}, v {v0}..{v1} must be increasing "
+                              f"and within u {lo_u}..{hi_u}, v {lo_v}..{hi_v}")
+        kwargs["domain"] = (u0, u1, v0, v1)
     return DesignSurface(params=params, **kwargs)

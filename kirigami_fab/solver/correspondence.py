@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mesh.quadmesh import QuadMesh
-from .arap import arap, singular_values
+from .arap import expanding_flattening, singular_values
 from .energies.expanding import diagonal_lengths, expanding_block, minimal_growth
 from .energies.expansion import eta_floor_block, eta_target_block, expansion_block, face_centre_block
 from .energies.orientation import signed_areas
@@ -35,6 +35,12 @@ SHRINK_ALLOWED = 0.05
 # vertices 2.9 edge lengths (median) off their cells; 1e-5 already holds them (4 steps). Weak, as it
 # only removes that freedom: at 1e-2 the slit of a cut torus 8x8 (B) closes into one overlapping pair
 CENTRE_WEIGHT = 1e-3
+
+
+# share of the wished expansion every box keeps at least: at a tenth, the least expanded cells
+# of a graded net get boxes so flat that their side faces overlap in M-bar
+FLOOR_SHARE = 0.5
+
 
 
 @dataclass(frozen=True)
@@ -59,10 +65,12 @@ def vertex_pieces(faces: np.ndarray, n: int) -> np.ndarray:
 
 def _flatten(V: np.ndarray, triangles: np.ndarray, faces: np.ndarray, scale: float) -> np.ndarray:
     """ARAP map of every piece (cuts may split the base mesh into several sheets), counter-clockwise,
-    the pieces side by side along x with a gap of a few edge lengths (boxes grow into it)."""
+    the pieces side by side along x with a gap of a few edge lengths (boxes grow into it).
+    ``triangles`` starts with one triangulation of the faces (2 per quad), then the other splits."""
     piece = vertex_pieces(faces, len(V))
+    disk = triangles[:2 * len(faces)]
     if piece.max() == 0:
-        P = arap(V, triangles)
+        P = expanding_flattening(V, triangles, disk)
         if signed_areas(P, faces).sum() < 0:
             P[:, 0] *= -1                          # M-bar faces must run counter-clockwise
         return P
@@ -73,7 +81,7 @@ def _flatten(V: np.ndarray, triangles: np.ndarray, faces: np.ndarray, scale: flo
         local = np.full(len(V), -1, dtype=np.int64)
         local[verts] = np.arange(len(verts))
         T = local[triangles[piece[triangles[:, 0]] == k]]
-        P = arap(V[verts], T)
+        P = expanding_flattening(V[verts], T, local[disk[piece[disk[:, 0]] == k]])
         if signed_areas(P, local[faces[piece[faces[:, 0]] == k]]).sum() < 0:
             P[:, 0] *= -1                          # M-bar faces must run counter-clockwise
         P = P - [P[:, 0].min() - x_next, P[:, 1].mean()]
@@ -100,6 +108,8 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     has_box = np.zeros(base.n_faces, dtype=bool)
     has_box[box_faces] = True
     share = 2.0 if has_box.all() else 1.0           # B edges grow by eta_j^2 + eta_l^2
+    # the wished height is a fraction of the mean edge length (per cell it changed nothing on graded
+    # nets and stalled CB on Enneper; see the corpus notes)
     target_eta2 = expansion_for_height(scale, height * scale, sf[box_faces])
     # where ARAP compresses (stretch < 1) the boxes must make up for it: expand the whole map so
     # that 95 % of the triangles grow at least by the target expansion
@@ -119,8 +129,8 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     blocks = [expansion_block(unknowns, V, np.asarray(base.face_centroids), base.edges, base.edge_faces,
                               face_eta, scale),
               orthogonality_block(unknowns, base.edges, base.edge_faces, scale)]
-    # boxes keep at least a tenth of the wished expansion (a box of zero height is no box)
-    floor = (0.02 if minimal_height else 0.1) * target_eta2
+    # boxes keep at least a share of the wished expansion (a box of zero height is no box)
+    floor = (0.02 if minimal_height else FLOOR_SHARE) * target_eta2
     blocks.append(eta_floor_block(unknowns, floor, scale))
     linear = [eta_target_block(unknowns, 0.0 * target_eta2 if minimal_height else target_eta2, scale, target_weight)]
     # C-bar's face vertices stay at their cells' centres (else the fit shears B-bar, see face_centre_block).

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from kirigami_fab import solve
+from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.geometry.meshes import principal_star_reference
 from kirigami_fab.solver.correspondence import base_correspondence
 from kirigami_fab.solver.initialization import initial_kirigami
@@ -66,3 +67,44 @@ def test_b_converges_on_the_generators_monkey_saddle_net_at_the_defaults(monkey_
         r = solve(base, "B", reference=surface)
     assert r.converged, r.failed
     assert r.metrics.flipped_faces == 0 and r.metrics.overlapping_pairs == 0 and r.metrics.colliding_pairs == 0
+
+
+# ---- cells of very different size (issue 12) ---------------------------------------------------------
+WIDE_ENNEPER = "enneper:n=10,u0=-1,u1=1,v0=-1,v1=1"     # cells differ ~9x in area
+
+
+def test_flattening_squeezes_no_cell_of_a_graded_net():
+    # a two-pin LSCM start left ARAP with a cell squeezed to 1/18 near the centre (min stretch 0.056
+    # on the 16 x 16 net); from the Tutte start the least stretch is 0.56
+    from kirigami_fab.solver.arap import expanding_flattening, singular_values
+
+    base = parse_surface(WIDE_ENNEPER).base_mesh()
+    V, F = np.asarray(base.vertices), base.faces
+    T = np.concatenate([base.triangles(), F[:, [0, 1, 3]], F[:, [1, 2, 3]]])
+    stretch = singular_values(V, T, expanding_flattening(V, T, base.triangles()))
+    assert stretch[:, 1].min() > 0.4
+    assert stretch[:, 0].max() / stretch[:, 1].min() < 3.0
+
+
+def test_every_box_keeps_a_share_of_the_wished_expansion():
+    # at a tenth of it the least expanded cells of the graded net got 0.009 of their edge and the
+    # side faces of their boxes overlapped in M-bar (52 pairs on the 16 x 16 net)
+    from kirigami_fab.solver.correspondence import FLOOR_SHARE
+    from kirigami_fab.solver.energies.orientation import signed_areas
+    from kirigami_fab.solver.initialization import expansion_for_height
+
+    base = parse_surface(WIDE_ENNEPER).base_mesh()
+    sf = np.full(base.n_faces, 0.5)
+    corr = base_correspondence(base, np.arange(base.n_faces), sf, height=0.3)
+    scale = base.mean_edge_length
+    assert FLOOR_SHARE >= 0.5
+    assert (corr.eta2 >= FLOOR_SHARE * expansion_for_height(scale, 0.3 * scale, sf) * (1 - 1e-9)).all()
+    assert (signed_areas(corr.Bbar, base.faces) > 0).all()
+
+
+def test_b_converges_on_a_net_whose_cells_differ_ninefold():
+    # before: 50 iterations, L-Err 2.3e-4, 13 flipped faces, 1102 overlapping pairs
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = solve(parse_surface(WIDE_ENNEPER), "B")
+    assert result.converged, result.failed
