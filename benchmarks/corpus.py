@@ -443,7 +443,7 @@ def check_written(out: Path, reference) -> dict:
     return {"l_err": l_err, "pl_err": float(planarity.max()), "pr_err": pr_err, "closure": closure, "flips": flips,
             "overlaps": overlaps, "collisions": collisions, "failed": failed,
             "report_converged": bool(report.get("converged")), "iterations": report.get("iterations"),
-            "diagnosis": report.get("diagnosis", {}).get("summary", "") if isinstance(report.get("diagnosis"), dict) else ""}
+            "diagnosis": (report.get("parameters", {}).get("diagnosis") or {}).get("summary", "")}
 
 
 # ---- running -------------------------------------------------------------------------------------

@@ -54,6 +54,13 @@ def save_preview(result: KirigamiResult, path, *, field: np.ndarray | None = Non
     ax2 = fig.add_subplot(1, 2, 2)
     ax2.add_collection(PolyCollection(result.Mbar[faces], facecolors=face_colours, edgecolors=(0, 0, 0, 0.5),
                                       linewidths=0.2))
+    at_fault = _faces_at_fault(result)
+    if at_fault.any():
+        red = (0.85, 0.05, 0.05, 1.0)
+        ax3.add_collection3d(Poly3DCollection(M[faces[at_fault]], facecolors=(0, 0, 0, 0), edgecolors=red,
+                                              linewidths=1.2))
+        ax2.add_collection(PolyCollection(result.Mbar[faces[at_fault]], facecolors=(0, 0, 0, 0), edgecolors=red,
+                                          linewidths=1.2))
     ax2.autoscale_view()
     ax2.set_aspect("equal")
     ax2.set_title("M-bar: unfolding (mm)")
@@ -61,8 +68,20 @@ def save_preview(result: KirigamiResult, path, *, field: np.ndarray | None = Non
     fig.colorbar(sm, ax=[ax3, ax2], shrink=0.7, label=label)
     verdict = "converged" if result.converged else "NOT converged: " + "; ".join(result.failed)
     m = result.metrics
-    fig.suptitle(f"{verdict}   L-Err {m.l_err:.1e}  Pl-Err {m.planarity_max:.1e}  Pr-Err {m.surface_err_max:.1e}",
-                 fontsize=10)
+    title = f"{verdict}   L-Err {m.l_err:.1e}  Pl-Err {m.planarity_max:.1e}  Pr-Err {m.surface_err_max:.1e}"
+    diagnosis = result.parameters.get("diagnosis")
+    if diagnosis:
+        import textwrap
+
+        title += "\n" + "\n".join(textwrap.wrap(f"{diagnosis['summary']} (faces at fault outlined in red)", 160))
+    fig.suptitle(title, fontsize=9)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi, format="png")
     plt.close(fig)
+
+
+def _faces_at_fault(result: KirigamiResult) -> np.ndarray:
+    """(F,) bool: faces of M whose base face the diagnosis names."""
+    diagnosis = result.parameters.get("diagnosis") or {}
+    named = np.asarray(diagnosis.get("base_faces", []), dtype=np.int64)
+    return np.isin(result.topology.face_base, named) if len(named) else np.zeros(len(result.faces), dtype=bool)

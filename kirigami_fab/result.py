@@ -94,7 +94,11 @@ class KirigamiResult:
                 f"{self.iterations} iterations, {self.seconds:.2f} s -- {verdict}; "
                 f"L-Err {m.l_err:.2e}, Pl-Err {m.planarity_max:.2e}/{m.planarity_avg:.2e}, "
                 f"Pr-Err {m.surface_err_max:.2e}/{m.surface_err_avg:.2e}, closure {m.closure_max:.2e}"
-                + self._cut_summary())
+                + self._cut_summary() + self._diagnosis_summary())
+
+    def _diagnosis_summary(self) -> str:
+        diagnosis = self.parameters.get("diagnosis")
+        return f"\nwhat to change -- {diagnosis['summary']}" if diagnosis else ""
 
     def _cut_summary(self) -> str:
         lines = self.parameters.get("umbilic_cuts")

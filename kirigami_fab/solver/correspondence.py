@@ -38,8 +38,9 @@ CENTRE_WEIGHT = 1e-3
 
 
 # share of the wished expansion every box keeps at least: at a tenth, the least expanded cells
-# of a graded net get boxes so flat that their side faces overlap in M-bar
-FLOOR_SHARE = 0.5
+# of a graded net get boxes so flat that their side faces overlap in M-bar; at a half, boxes along
+# a slit grow into each other across it (docs in the corpus notes)
+FLOOR_SHARE = 0.3
 
 
 

@@ -188,13 +188,14 @@ def principal_net_measure(base: QuadMesh) -> dict:
 
 
 def check_principal(base: QuadMesh, kind: str) -> dict | None:
-    if kind not in ("C", "support", "gsupport"):
+    if kind not in ("CB", "C", "support", "gsupport"):
         return None
     measure = principal_net_measure(base)
     if not measure["principal"]:
         warnings.warn(f"{base.source}: {kind} kirigami needs a principal curvature net, and this base mesh is far "
                       f"from one (orthogonality off by up to {measure['angle_dev_regular_max_deg']:.1f} deg, planarity up to "
-                      f"{measure['planarity_max']:.1e} of the edge length); expect a poor or no convergence",
+                      f"{measure['planarity_max']:.1e} of the edge length); expect a poor or no convergence -- remesh it "
+                      "with `kirigami-fab base INPUT --field principal --out B.obj`",
                       KindWarning, stacklevel=3)
     return measure
 

@@ -23,7 +23,7 @@ from .energies.fairness import fairness_block, hole_centre_operator
 from .energies.isometry import isometry_block, unfolding_fit_block
 from .energies.orientation import orientation_block, signed_areas
 from .energies.planarity import planarity_block
-from .energies.proximity import proximity_block
+from .energies.proximity import boundary_edges_of, boundary_proximity_block, proximity_block
 from .initialization import initial_kirigami
 from .lm import LeastSquaresProblem, levenberg_marquardt
 from .unknowns import Unknowns, kirigami_unknowns
@@ -175,6 +175,8 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         fairness_block(unknowns, polyline_triples(base), classes[rep], topology.base_vertex, base.n_vertices,
                        scale, w_fair),
         proximity_block(unknowns, classes[rep], B, np.asarray(base.vertex_normals), scale, w_prox),
+        boundary_proximity_block(unknowns, classes[rep], B, np.asarray(base.vertex_normals),
+                                 boundary_edges_of(base, original_base, origin), scale, w_prox),
     ]
     reference_object = None
     if proximity == "surface":
@@ -271,6 +273,10 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         if auto_cuts:
             parameters["umbilic_cuts"] = [np.asarray(c).tolist() for c in auto_cuts]
         parameters["cut_origin"] = origin.tolist()
-    return KirigamiResult(topology=topology, base=base, M=M, Mbar=Mbar, B=M[rep], Bbar=Bbar, metrics=metrics,
-                          converged=not failed, failed=failed, iterations=lm.iterations, seconds=seconds,
-                          parameters=parameters, history=tuple(lm.history), face_planarity=planarity)
+    result = KirigamiResult(topology=topology, base=base, M=M, Mbar=Mbar, B=M[rep], Bbar=Bbar, metrics=metrics,
+                            converged=not failed, failed=failed, iterations=lm.iterations, seconds=seconds,
+                            parameters=parameters, history=tuple(lm.history), face_planarity=planarity)
+    if failed:
+        from .diagnosis import attach_diagnosis
+        attach_diagnosis(result, reference, tolerances, corr.eta2, principal)
+    return result

@@ -218,7 +218,9 @@ def test_cut_sides_stay_apart_in_Mbar():
     a, b, c, d = (r.Mbar[pairs[:, i]] for i in range(4))
     u = b - a
     cross = lambda p: (u[:, 0] * (p[:, 1] - a[:, 1]) - u[:, 1] * (p[:, 0] - a[:, 0])) / np.linalg.norm(u, axis=1)
-    assert (cross(c) <= 1e-6).all() and (cross(d) <= 1e-6).all()
+    # the one-sided penalty holds to the solver's precision: a flap corner may touch the line
+    slack = 1e-6 * r.base.mean_edge_length
+    assert (cross(c) <= slack).all() and (cross(d) <= slack).all()
 
 
 def test_reference_proximity_on_the_original_surface():

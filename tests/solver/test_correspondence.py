@@ -97,7 +97,7 @@ def test_every_box_keeps_a_share_of_the_wished_expansion():
     sf = np.full(base.n_faces, 0.5)
     corr = base_correspondence(base, np.arange(base.n_faces), sf, height=0.3)
     scale = base.mean_edge_length
-    assert FLOOR_SHARE >= 0.5
+    assert FLOOR_SHARE >= 0.3
     assert (corr.eta2 >= FLOOR_SHARE * expansion_for_height(scale, 0.3 * scale, sf) * (1 - 1e-9)).all()
     assert (signed_areas(corr.Bbar, base.faces) > 0).all()
 
