@@ -6,7 +6,7 @@
 
 Every design runs through the command line as a user would: a quad OBJ straight into
 ``kirigami-fab solve``; a triangle surface (closed surfaces, noisy scans, CAD parts) first
-through ``kirigami-fab base --field principal``. Convergence is judged from the WRITTEN files
+through ``kirigami-fab base --field principal`` (with ``--for CB`` / ``--for C`` for those kinds). Convergence is judged from the WRITTEN files
 (M.obj, Mbar.obj, B.obj, the closing pairs of report.json), not from the report's verdict:
 L-Err, Pl-Err, closure, Pr-Err (against the design's own surface: the analytic surface, or the
 input triangles), flipped and overlapping faces of M-bar are recomputed; only the collision count
@@ -457,7 +457,7 @@ def last_line(text: str) -> str:
     return lines[-1][:200] if lines else ""
 
 
-def run_design(design: Design, kinds, workdir: Path, timeout: float, results_file):
+def run_design(design: Design, kinds, workdir: Path, timeout: float, results_file, base_for: bool = True):
     dwork = workdir / design.name
     dwork.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -475,12 +475,14 @@ def run_design(design: Design, kinds, workdir: Path, timeout: float, results_fil
         solve_input = path
         try:
             if kind_of_input == "tri":
-                if "base" not in base_cache:
-                    out_base = dwork / "B_principal.obj"
-                    r = cli("base", path, "--field", "principal", "--faces", design.faces, "--out", out_base,
+                key = kind if base_for and kind != "B" else "B"
+                if key not in base_cache:
+                    out_base = dwork / f"B_principal_{key}.obj"
+                    extra = ("--for", key) if key != "B" else ()
+                    r = cli("base", path, "--field", "principal", "--faces", design.faces, *extra, "--out", out_base,
                             timeout=timeout)
-                    base_cache["base"] = (r.returncode, last_line(r.stderr) or last_line(r.stdout), out_base)
-                code, message, out_base = base_cache["base"]
+                    base_cache[key] = (r.returncode, last_line(r.stderr) or last_line(r.stdout), out_base)
+                code, message, out_base = base_cache[key]
                 if code != 0:
                     rows.append({**row, "status": "base error", "failed": [message],
                                  "seconds": time.perf_counter() - start})
@@ -545,6 +547,8 @@ def main(argv=None) -> int:
     parser.add_argument("--timeout", type=float, default=300.0, help="seconds per base or solve call")
     parser.add_argument("--results", default=None, help="append one JSON line per run to this file")
     parser.add_argument("--workdir", default=None, help="keep the inputs and outputs here")
+    parser.add_argument("--no-base-for", action="store_true",
+                        help="call `base` without --for KIND (versions of kirigami-fab before it had the option)")
     parser.add_argument("--list", action="store_true")
     parser.add_argument("--summarise", nargs="+", default=None, metavar="FILE")
     args = parser.parse_args(argv)
@@ -570,7 +574,7 @@ def main(argv=None) -> int:
     rows = []
     for design in chosen:
         rows.extend(run_design(design, [k for k in design.kinds if k in wanted_kinds], workdir, args.timeout,
-                               args.results))
+                               args.results, base_for=not args.no_base_for))
     if rows:
         summarise(rows)
     if not args.workdir:

@@ -74,6 +74,10 @@ def add_parser(subparsers) -> None:
     p.add_argument("--singularities", choices=("slits", "vertices"), default="slits",
                    help="slits: singularities of the field end open slits, every vertex regular (default); "
                         "vertices: watertight, singularities become irregular vertices (valence 3, 5, ...)")
+    p.add_argument("--for", dest="kind", choices=("B", "CB", "C"), default=None,
+                   help="the kirigami type the mesh is for: CB needs a 2-colourable mesh with even valences across "
+                        "seams and cuts, C a principal net; other seam and singularity layouts are tried, and "
+                        "nothing is written when none serves it")
     p.add_argument("--reference", default=None, metavar="REF", help="reference surface when improving a quad mesh")
     p.add_argument("--report", default=None, metavar="JSON", help="write the quality report here")
     p.add_argument("--out", required=True, metavar="B.obj", help="output quad mesh (OBJ)")
@@ -111,6 +115,14 @@ def run(args) -> int:
                                   max_unfolding_expansion=args.max_unfolding_expansion or None,
                                   boundary=args.boundary, seams=args.seams, singularities=args.singularities)
         result = generate_base_mesh(surface, options)
+        if args.kind:
+            result = _for_kind(result, surface, options, args.kind)
+    if quads is not None and args.kind:
+        from ..mesh.kind_check import kind_problem
+
+        problem = kind_problem(result.mesh, result.cuts, args.kind)
+        if problem:
+            raise DesignError(f"{args.input}: the improved quad mesh does not serve {args.kind} kirigami: {problem}")
     report = result.report()
     report["input"] = str(args.input)
     header = f"kirigami-fab base mesh from {Path(args.input).name}\n{result.quality.summary()}"
@@ -124,3 +136,37 @@ def run(args) -> int:
     for note in result.notes:
         print(f"  note: {note}")
     return 0
+
+
+def _for_kind(result, surface, options, kind: str):
+    """The first of the generator's seam / singularity layouts whose mesh serves ``kind``, or a
+    DesignError saying why none does."""
+    from dataclasses import replace
+
+    from ..errors import DesignError
+    from ..mesh.kind_check import kind_problem
+    from ..mesh.remesh import generate_base_mesh
+
+    problem = kind_problem(result.mesh, result.cuts, kind)
+    tried = [f"{options.seams or 'default'} seams, {options.singularities}: {problem}"]
+    layouts = [("close", "vertices"), ("open", "slits")] if kind.upper() == "CB" else []
+    for seams, singularities in layouts:
+        if problem is None:
+            break
+        if (seams, singularities) == (options.seams, options.singularities):
+            continue
+        try:
+            candidate = generate_base_mesh(surface, replace(options, seams=seams, singularities=singularities))
+        except (DesignError, ValueError) as exc:
+            tried.append(f"{seams} seams, {singularities}: {exc}")
+            continue
+        problem = kind_problem(candidate.mesh, candidate.cuts, kind)
+        tried.append(f"{seams} seams, {singularities}: {problem}")
+        if problem is None:
+            result = replace(candidate, notes=tuple(candidate.notes) + (
+                f"for {kind}: seams {seams}, singularities {singularities} (the defaults do not serve it)",))
+    if problem is not None:
+        raise DesignError(f"no base mesh for {kind} kirigami from this surface ({'; '.join(tried)}); its principal "
+                          f"field has singularities a {kind} kirigami cannot follow: use B or C kirigami, or cut "
+                          "the surface into patches free of them")
+    return result

@@ -109,3 +109,22 @@ def test_base_writes_the_cuts_and_solve_closes_them(tmp_path, capsys):
     assert main(["solve", str(base), "--type", "B", "--out", str(tmp_path / "out"), "--no-preview", "--quiet"]) == 0
     report = json.loads((tmp_path / "out" / "report.json").read_text())
     assert report["parameters"]["cuts"] == [c.tolist() for c in cuts]
+
+
+def test_base_for_cb_writes_a_mesh_cb_accepts(tmp_path):
+    """A closed sphere: the default layout (slits at the field's singularities) cannot be coloured as
+    a checkerboard across its seams, although every vertex has even valence; ``--for CB`` writes one
+    that can be."""
+    from kirigami_fab.io.obj import read_obj_polylines
+    from kirigami_fab.mesh.kind_check import kind_problem
+
+    s = sample_surfaces.icosphere(subdivisions=3)
+    stl = tmp_path / "sphere.stl"
+    trimesh.Trimesh(np.asarray(s.vertices), np.asarray(s.faces), process=False).export(stl)
+    plain, for_cb = tmp_path / "B.obj", tmp_path / "B_cb.obj"
+    assert main(["base", str(stl), "--faces", "200", "--out", str(plain)]) == 0
+    assert "checkerboard" in kind_problem(read_quad_obj(plain), read_obj_polylines(plain), "CB")
+    assert main(["base", str(stl), "--faces", "200", "--for", "CB", "--out", str(for_cb)]) == 0
+    assert kind_problem(read_quad_obj(for_cb), read_obj_polylines(for_cb), "CB") is None
+    assert main(["solve", str(for_cb), "--type", "CB", "--iterations", "0", "--out", str(tmp_path / "out"),
+                 "--no-preview", "--quiet"]) in (0, 1)       # accepted (not refused with exit 2)
