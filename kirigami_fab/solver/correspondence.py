@@ -41,6 +41,9 @@ CENTRE_WEIGHT = 1e-3
 # of a graded net get boxes so flat that their side faces overlap in M-bar; at a half, boxes along
 # a slit grow into each other across it (docs in the corpus notes)
 FLOOR_SHARE = 0.3
+# where flat faces sit between the boxes (CB and its kinds) a tenth, as before: at 0.3 CB with
+# pyramid boxes on Enneper 16 x 16 no longer converges
+FLAT_NEIGHBOUR_FLOOR_SHARE = 0.1
 
 
 
@@ -131,7 +134,7 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
                               face_eta, scale),
               orthogonality_block(unknowns, base.edges, base.edge_faces, scale)]
     # boxes keep at least a share of the wished expansion (a box of zero height is no box)
-    floor = (0.02 if minimal_height else FLOOR_SHARE) * target_eta2
+    floor = (0.02 if minimal_height else FLOOR_SHARE if has_box.all() else FLAT_NEIGHBOUR_FLOOR_SHARE) * target_eta2
     blocks.append(eta_floor_block(unknowns, floor, scale))
     linear = [eta_target_block(unknowns, 0.0 * target_eta2 if minimal_height else target_eta2, scale, target_weight)]
     # C-bar's face vertices stay at their cells' centres (else the fit shears B-bar, see face_centre_block).

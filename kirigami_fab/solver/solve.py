@@ -175,9 +175,11 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         fairness_block(unknowns, polyline_triples(base), classes[rep], topology.base_vertex, base.n_vertices,
                        scale, w_fair),
         proximity_block(unknowns, classes[rep], B, np.asarray(base.vertex_normals), scale, w_prox),
-        boundary_proximity_block(unknowns, classes[rep], B, np.asarray(base.vertex_normals),
-                                 boundary_edges_of(base, original_base, origin), scale, w_prox),
     ]
+    # boundary vertices that slid off the design are held across the boundary from the second round on
+    boundary_hold = boundary_proximity_block(unknowns, classes[rep], B, np.asarray(base.vertex_normals),
+                                             boundary_edges_of(base, original_base, origin, topology.kind), scale,
+                                             w_prox)
     reference_object = None
     if proximity == "surface":
         from ..geometry.reference import MeshReference, reference_for
@@ -213,6 +215,8 @@ def solve(design, kind: str = "B", *, sf=None, w_fair: float | None = None, w_pr
         if round_index:
             feet, normals = closest_points(unknowns.view(x, "M")[classes[rep]], reference)
             problem.replace_linear(proximity_block(unknowns, classes[rep], feet, normals, scale, w_prox))
+            if boundary_hold.n_rows and all(b.name != boundary_hold.name for b in problem.linear):
+                problem.set_linear(problem.linear + [boundary_hold])
         budget = iterations if round_index == 0 else max(1, iterations // 2)   # extra rounds: half budget
         lm = levenberg_marquardt(problem, x, max_iterations=budget, backend=backend,
                                  progress=report("optimisation"), stop=satisfied,

@@ -18,10 +18,19 @@ def proximity_block(unknowns: Unknowns, base_vertex_class: np.ndarray, foot_poin
     return linear_block("proximity", rows, cols, w * normals, b, n, unknowns.size, decays=False)
 
 
-def boundary_edges_of(base, original=None, origin=None) -> np.ndarray:
+#: kinds without the boundary term: on the support kinds it cost support on the ellipsoid 16 x 16
+#: its planarity (Pl-Err 1.5e-3, converged without)
+NO_BOUNDARY_PROXIMITY = ("support", "gsupport")
+#: the boundary term's weight relative to the tangent-plane term's
+BOUNDARY_WEIGHT_SHARE = 1.0
+
+
+def boundary_edges_of(base, original=None, origin=None, kind: str = "B") -> np.ndarray:
     """(k, 2) boundary edges of ``base`` that are boundary edges of the design itself: with cuts
     (``origin`` maps a vertex of the cut base mesh to ``original``'s), the slits are left out."""
     edges, edge_faces = np.asarray(base.edges), np.asarray(base.edge_faces)
+    if kind in NO_BOUNDARY_PROXIMITY:
+        return np.zeros((0, 2), dtype=np.int64)
     boundary = edges[(edge_faces < 0).any(axis=1)]
     if original is None or origin is None:
         return boundary
@@ -50,7 +59,7 @@ def boundary_proximity_block(unknowns: Unknowns, base_vertex_class: np.ndarray, 
     ends = np.concatenate([a, b])
     m = np.concatenate([m, m])
     n = len(ends)
-    w = np.sqrt(weight) / scale
+    w = np.sqrt(weight * BOUNDARY_WEIGHT_SHARE) / scale
     cols = unknowns.columns("M", base_vertex_class[ends])
     rows = np.repeat(np.arange(n)[:, None], 3, axis=1)
     return linear_block("boundary_proximity", rows, cols, w * m, w * np.einsum("ij,ij->i", m, vertices[ends]), n,
