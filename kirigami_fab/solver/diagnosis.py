@@ -126,8 +126,9 @@ def diagnose(result, *, tolerances: Tolerances, eta2: np.ndarray | None = None,
         cut = cut_to_boundary(base, worst)
         where = (f"--cut {','.join(map(str, cut.tolist()))}" if cut is not None else "a --cut from the boundary")
         return Diagnosis("distortion",
-                         f"the unfolding expands {spread:.0f}x more in some cells than in others and {len(sheet_faces)} "
-                         f"cells of M-bar flip or overlap ({_faces_text(sheet_faces)}); cut the base mesh open where it "
+                         (f"the boxes' expansion varies {spread:.1f}x over the cells and " if spread >= 1.5 else "")
+                         + f"{len(sheet_faces)} cells of M-bar flip or overlap ({_faces_text(sheet_faces)}); cut the base "
+                         f"mesh open where it "
                          f"expands most ({where}, through base face {worst}), or raise the height "
                          f"(--height {2 * height:.2g})",
                          tuple(int(f) for f in sheet_faces), tuple(cut.tolist()) if cut is not None else ())
