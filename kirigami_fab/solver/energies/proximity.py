@@ -18,9 +18,9 @@ def proximity_block(unknowns: Unknowns, base_vertex_class: np.ndarray, foot_poin
     return linear_block("proximity", rows, cols, w * normals, b, n, unknowns.size, decays=False)
 
 
-#: kinds without the boundary term: on the support kinds it cost support on the ellipsoid 16 x 16
-#: its planarity (Pl-Err 1.5e-3, converged without)
-NO_BOUNDARY_PROXIMITY = ("support", "gsupport")
+#: kinds without the boundary term: it cost support on the ellipsoid 16 x 16 its planarity (Pl-Err
+#: 1.5e-3) and C on the ellipsoid 6 x 6 its isometry (L-Err 1.2e-5); both converge without
+NO_BOUNDARY_PROXIMITY = ("C", "support", "gsupport")
 #: the boundary term's weight relative to the tangent-plane term's
 BOUNDARY_WEIGHT_SHARE = 1.0
 
