@@ -93,6 +93,10 @@ def scale_range(V: np.ndarray, T: np.ndarray, uv: np.ndarray) -> float:
     return float(s[:, 0].max() / max(s[:, 1].min(), 1e-300))
 
 
+#: least stretch of a triangle under the LSCM-started ARAP above which the Tutte start is not tried
+SQUEEZE_LIMIT = 0.5
+
+
 def expanding_flattening(V: np.ndarray, T: np.ndarray, disk: np.ndarray | None = None) -> np.ndarray:
     """(n, 2) ARAP map for the base correspondence: started from LSCM and, when ``disk`` (a proper
     triangulation of the same vertices) is a disk, also from its Tutte embedding; the one with the
@@ -100,6 +104,8 @@ def expanding_flattening(V: np.ndarray, T: np.ndarray, disk: np.ndarray | None =
     Enneper's net over [-1, 1]^2 it squeezes cells to 1/60 near the centre) that ARAP keeps
     (1/18, measured), and no expansion of the cells can undo that."""
     best = arap(V, T)
+    if singular_values(V, T, best)[:, 1].min() >= SQUEEZE_LIMIT:
+        return best                       # no cell squeezed: the second start is not needed
     loop = boundary_loop(disk) if disk is not None else None
     if loop is not None:
         other = arap(V, T, initial=tutte(V, disk, loop))
