@@ -92,7 +92,7 @@ def run(args) -> int:
     from ..io.atomic import write_text
     from ..io.obj import write_obj
     from ..io.trimesh_reader import read_tri_surface
-    from ..mesh.load import read_quad_design
+    from ..io.load import read_quad_design
     from ..mesh.remesh import TARGET_OF_FIELD, BaseMeshOptions, generate_base_mesh, improve_quad_mesh
 
     out = Path(args.out)
@@ -118,7 +118,7 @@ def run(args) -> int:
         if args.kind:
             result = _for_kind(result, surface, options, args.kind)
     if quads is not None and args.kind:
-        from ..mesh.kind_check import kind_problem
+        from ..kinds.kind_check import kind_problem
 
         problem = kind_problem(result.mesh, result.cuts, args.kind)
         if problem:
@@ -144,12 +144,14 @@ def _for_kind(result, surface, options, kind: str):
     from dataclasses import replace
 
     from ..errors import DesignError
-    from ..mesh.kind_check import kind_problem
+    from ..kinds import get_kind
+    from ..kinds.kind_check import kind_problem
     from ..mesh.remesh import generate_base_mesh
 
     problem = kind_problem(result.mesh, result.cuts, kind)
     tried = [f"{options.seams or 'default'} seams, {options.singularities}: {problem}"]
-    layouts = [("close", "vertices"), ("open", "slits")] if kind.upper() == "CB" else []
+    # the layout decides the colouring across seams and slits, not whether the net is principal
+    layouts = [("close", "vertices"), ("open", "slits")] if get_kind(kind).needs.two_colourable else []
     for seams, singularities in layouts:
         if problem is None:
             break

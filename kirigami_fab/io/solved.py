@@ -9,7 +9,7 @@ import numpy as np
 from ..errors import DesignError, ExportError
 from ..mesh.quadmesh import QuadMesh
 from ..result import KirigamiResult, Metrics
-from ..topology import build_topology
+from ..kinds import build_topology
 from .atomic import write_text
 from .obj import format_obj, parse_obj
 
@@ -43,8 +43,9 @@ def _kind_fields(result: KirigamiResult) -> dict:
     return {} if curvature is None else {"gauss_curvature": curvature}
 
 
-def write_solved(result: KirigamiResult, out_dir, *, preview: bool = True) -> list[Path]:
-    """Write the solve outputs into ``out_dir`` (created), each file atomically."""
+def write_solved(result: KirigamiResult, out_dir, *, preview: bool = True, report: bool = True) -> list[Path]:
+    """Write the solve outputs into ``out_dir`` (created), each file atomically (``report``:
+    also report.html, :mod:`kirigami_fab.io.report_html`)."""
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -69,10 +70,14 @@ def write_solved(result: KirigamiResult, out_dir, *, preview: bool = True) -> li
         save_preview(result, out / "preview.png")
         written.append(out / "preview.png")
         if "gauss_curvature" in _kind_fields(result):
-            from ..geometry.curvature import save_curvature_preview
+            from ..preview import save_curvature_preview
 
             save_curvature_preview(result, out / "curvature.png")
             written.append(out / "curvature.png")
+    if report:
+        from .report_html import REPORT_HTML, write_report_html
+
+        written.append(write_report_html(out / REPORT_HTML, result))
     return written
 
 

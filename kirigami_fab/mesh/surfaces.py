@@ -211,7 +211,7 @@ def parse_surface(text: str) -> DesignSurface:
             raise DesignError(f"surface {name!r} has no option {key!r}; options: {known}")
     if domain:
         spec = SURFACES[name]
-        u0, u1, v0, v1 = (domain.get(k, d) for k, d in zip(("u0", "u1", "v0", "v1"), spec.domain))
+        u0, u1, v0, v1 = (domain.get(k, d) for k, d in zip(("u0", "u1", "v0", "v1"), spec.domain, strict=True))
         lo_u, hi_u, lo_v, hi_v = spec.valid
         if not (lo_u <= u0 < u1 <= hi_u and lo_v <= v0 < v1 <= hi_v):
             raise DesignError(f"surface {name!r}: parameter domain u {u0}..{u1}, v {v0}..{v1} must be increasing "

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mesh.quadmesh import QuadMesh
-from .arap import expanding_flattening, singular_values
+from ..mesh.soup_arap import expanding_flattening, singular_values
 from .energies.expanding import diagonal_lengths, expanding_block, minimal_growth
 from .energies.expansion import eta_floor_block, eta_target_block, expansion_block, face_centre_block
 from .energies.orientation import signed_areas
@@ -37,14 +37,10 @@ SHRINK_ALLOWED = 0.05
 CENTRE_WEIGHT = 1e-3
 
 
-# share of the wished expansion every box keeps at least: at a tenth, the least expanded cells
-# of a graded net get boxes so flat that their side faces overlap in M-bar; at a half, boxes along
-# a slit grow into each other across it (docs in the corpus notes)
+#: share of the wished expansion every box keeps at least, unless the kind says otherwise
+#: (KindSpec.expansion_floor): at a tenth, the least expanded cells of a graded net get boxes so flat
+#: that their side faces overlap in M-bar; at a half, boxes along a slit grow into each other across it
 FLOOR_SHARE = 0.3
-# where flat faces sit between the boxes (CB and its kinds) a tenth, as before: at 0.3 CB with
-# pyramid boxes on Enneper 16 x 16 no longer converges
-FLAT_NEIGHBOUR_FLOOR_SHARE = 0.1
-
 
 
 @dataclass(frozen=True)
@@ -96,12 +92,13 @@ def _flatten(V: np.ndarray, triangles: np.ndarray, faces: np.ndarray, scale: flo
 
 def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *, height: float = 0.3,
                         target_weight: float = 1e-2, minimal_height: bool = False, iterations: int = 30,
-                        backend: str = "auto", progress=None) -> Correspondence:
+                        floor_share: float = FLOOR_SHARE, backend: str = "auto", progress=None) -> Correspondence:
     """Compute B-bar and eta^2 for a base mesh whose faces ``box_faces`` carry boxes.
 
     ``height`` is the wished box height as a fraction of the mean edge length: it sets the target
     expansion eta^2 of every box (Fig. 13) that the low-weight target term keeps the solution near.
     With ``minimal_height`` the target is 0 (paper 5.1): boxes only as high as the surface needs.
+    Every box keeps at least ``floor_share`` of the target (0.02 of it with ``minimal_height``).
     """
     V = np.asarray(base.vertices)
     faces = base.faces
@@ -134,7 +131,7 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
                               face_eta, scale),
               orthogonality_block(unknowns, base.edges, base.edge_faces, scale)]
     # boxes keep at least a share of the wished expansion (a box of zero height is no box)
-    floor = (0.02 if minimal_height else FLOOR_SHARE if has_box.all() else FLAT_NEIGHBOUR_FLOOR_SHARE) * target_eta2
+    floor = (0.02 if minimal_height else floor_share) * target_eta2
     blocks.append(eta_floor_block(unknowns, floor, scale))
     linear = [eta_target_block(unknowns, 0.0 * target_eta2 if minimal_height else target_eta2, scale, target_weight)]
     # C-bar's face vertices stay at their cells' centres (else the fit shears B-bar, see face_centre_block).

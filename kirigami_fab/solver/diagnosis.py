@@ -73,13 +73,14 @@ def cut_to_boundary(base: QuadMesh, face: int) -> np.ndarray | None:
 
 
 def diagnose(result, *, tolerances: Tolerances, eta2: np.ndarray | None = None,
-             vertex_surface_error: np.ndarray | None = None, principal: dict | None = None) -> Diagnosis | None:
+             vertex_surface_error: np.ndarray | None = None, principal: dict | None = None,
+             principal_faces=()) -> Diagnosis | None:
     """The diagnosis of a non-converged ``result`` (None when it converged).
 
     ``eta2`` (m,) expansion of every base face from the correspondence; ``vertex_surface_error``
     (n,) distance of every base vertex to the reference / bbox diagonal; ``principal`` the
-    principal-net measure of the base mesh (solver.kinds.principal_net_measure) for the kinds
-    that need one.
+    principal-net measure of the base mesh (kinds.needs.principal_net_measure) for the kinds
+    that ask for one, ``principal_faces`` the base faces off a principal net (kinds.needs.faces_off_principal).
     """
     from .verify import flipped_faces, overlapping_pairs
 
@@ -91,12 +92,7 @@ def diagnose(result, *, tolerances: Tolerances, eta2: np.ndarray | None = None,
     height = float(result.parameters.get("height", 0.3))
     iterations = int(result.parameters.get("iterations_max", result.iterations))
     if principal is not None and not principal.get("principal", True):
-        from ..mesh.quality import angle_deviation, planarity
-        from .kinds import PRINCIPAL_ANGLE_DEG, PRINCIPAL_PLANARITY
-
-        V = np.asarray(base.vertices)
-        bad = np.flatnonzero((angle_deviation(V, base.faces) > PRINCIPAL_ANGLE_DEG)
-                             | (planarity(V, base.faces) / base.mean_edge_length > PRINCIPAL_PLANARITY))
+        bad = np.asarray(principal_faces, dtype=np.int64)
         return Diagnosis("not a principal net",
                          f"a {t.kind} kirigami needs a principal curvature net; remesh the design with "
                          "`kirigami-fab base INPUT --field principal --out B.obj` and solve B.obj "
@@ -166,7 +162,8 @@ def diagnose(result, *, tolerances: Tolerances, eta2: np.ndarray | None = None,
                      tuple(int(f) for f in worst))
 
 
-def attach_diagnosis(result, reference, tolerances: Tolerances, eta2=None, principal=None) -> Diagnosis | None:
+def attach_diagnosis(result, reference, tolerances: Tolerances, eta2=None, principal=None,
+                     principal_faces=()) -> Diagnosis | None:
     """Diagnose a non-converged ``result`` and store it in ``result.parameters['diagnosis']``
     (report.json carries it; the preview marks its faces)."""
     from ..mesh.proximity import as_proximity
@@ -174,7 +171,8 @@ def attach_diagnosis(result, reference, tolerances: Tolerances, eta2=None, princ
 
     reference = as_proximity(reference)
     errors = surface_distances(result.B, reference) / reference.bbox_diagonal
-    diagnosis = diagnose(result, tolerances=tolerances, eta2=eta2, vertex_surface_error=errors, principal=principal)
+    diagnosis = diagnose(result, tolerances=tolerances, eta2=eta2, vertex_surface_error=errors, principal=principal,
+                         principal_faces=principal_faces)
     if diagnosis is not None:
         result.parameters["diagnosis"] = diagnosis.as_dict()
     return diagnosis

@@ -10,7 +10,7 @@ import trimesh
 from kirigami_fab.cli.main import main
 from kirigami_fab.io.obj import read_quad_obj, write_obj
 from kirigami_fab.mesh import sample_surfaces
-from kirigami_fab.mesh.load import load_design
+from kirigami_fab.io.load import load_design
 
 
 @pytest.fixture(scope="module")
@@ -116,7 +116,7 @@ def test_base_for_cb_writes_a_mesh_cb_accepts(tmp_path):
     a checkerboard across its seams, although every vertex has even valence; ``--for CB`` writes one
     that can be."""
     from kirigami_fab.io.obj import read_obj_polylines
-    from kirigami_fab.mesh.kind_check import kind_problem
+    from kirigami_fab.kinds.kind_check import kind_problem
 
     s = sample_surfaces.icosphere(subdivisions=3)
     stl = tmp_path / "sphere.stl"

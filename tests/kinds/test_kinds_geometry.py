@@ -5,16 +5,17 @@ import scipy.sparse as sp
 
 from kirigami_fab.geometry import combescure as cs
 from kirigami_fab.geometry.curvature import (exact_face_curvature, face_field_on_M, liouville_curvature,
-                                             mesh_curvature, save_curvature_preview, unfolding_curvature)
+                                             mesh_curvature, unfolding_curvature)
+from kirigami_fab.preview import save_curvature_preview
 from kirigami_fab.geometry.gauss_bonnet import class_defects, mesh_defects, top_gap_angles, top_mesh
 from kirigami_fab.geometry.node import cb_node, is_box, node_closing_error
-from kirigami_fab.geometry.reference import AnalyticReference, MeshReference
+from kirigami_fab.mesh.reference import AnalyticReference, MeshReference
 from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.solver.energies.hexagon import hexagon_block, hexagon_quads
 from kirigami_fab.solver.energies.pyramid_gaps import apex_gaps, pyramid_gap_block
 from kirigami_fab.solver.energies.surface_proximity import surface_proximity_block
 from kirigami_fab.solver.unknowns import Unknowns, kirigami_unknowns
-from kirigami_fab.topology import build_topology
+from kirigami_fab.kinds import build_topology
 
 from kinds_helpers import solved
 
@@ -276,7 +277,7 @@ def test_surface_proximity_jacobian_is_the_distance_gradient():
 
 def test_cut_sides_jacobian():
     from kirigami_fab.solver.energies.cut_sides import cut_flap_pairs, cut_sides_block
-    from kirigami_fab.topology.kinds import cut_base_mesh
+    from kirigami_fab.mesh.quad_cuts import cut_base_mesh
 
     base = parse_surface("ellipsoid:n=4,size=60").base_mesh()
     cut, origin = cut_base_mesh(base, [[2, 7, 12]])

@@ -30,7 +30,7 @@ def test_boundary_vertices_do_not_slide_off_the_design(cone_quarter, kind):
 def test_boundary_rows_leave_the_slits_of_cuts_out():
     from kirigami_fab.mesh.surfaces import parse_surface
     from kirigami_fab.solver.energies.proximity import boundary_edges_of
-    from kirigami_fab.topology.kinds import cut_base_mesh
+    from kirigami_fab.mesh.quad_cuts import cut_base_mesh
 
     base = parse_surface("torus:n=4").base_mesh()
     cut, origin = cut_base_mesh(base, [[2, 7, 12]])

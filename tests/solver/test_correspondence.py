@@ -6,12 +6,12 @@ import warnings
 import numpy as np
 import pytest
 
-from kirigami_fab import solve
+from kirigami_fab import SolveOptions, solve
 from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.geometry.meshes import principal_star_reference
 from kirigami_fab.solver.correspondence import base_correspondence
 from kirigami_fab.solver.initialization import initial_kirigami
-from kirigami_fab.topology import build_topology
+from kirigami_fab.kinds import build_topology
 from kirigami_fab.topology.model import SIDE
 
 
@@ -64,7 +64,7 @@ def test_b_converges_on_the_generators_monkey_saddle_net_at_the_defaults(monkey_
     base, surface = monkey_net
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = solve(base, "B", reference=surface)
+        r = solve(base, "B", SolveOptions(reference=surface))
     assert r.converged, r.failed
     assert r.metrics.flipped_faces == 0 and r.metrics.overlapping_pairs == 0 and r.metrics.colliding_pairs == 0
 
@@ -76,7 +76,7 @@ WIDE_ENNEPER = "enneper:n=10,u0=-1,u1=1,v0=-1,v1=1"     # cells differ ~9x in ar
 def test_flattening_squeezes_no_cell_of_a_graded_net():
     # a two-pin LSCM start left ARAP with a cell squeezed to 1/18 near the centre (min stretch 0.056
     # on the 16 x 16 net); from the Tutte start the least stretch is 0.56
-    from kirigami_fab.solver.arap import expanding_flattening, singular_values
+    from kirigami_fab.mesh.soup_arap import expanding_flattening, singular_values
 
     base = parse_surface(WIDE_ENNEPER).base_mesh()
     V, F = np.asarray(base.vertices), base.faces

@@ -5,13 +5,13 @@ import warnings
 
 import numpy as np
 
-from kirigami_fab import parse_surface, solve
+from kirigami_fab import SolveOptions, parse_surface, solve
 
 
 def test_a_stopped_solve_says_what_to_change_and_where():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = solve(parse_surface("enneper:n=8,u0=-1,u1=1,v0=-1,v1=1"), "CB", iterations=2)
+        result = solve(parse_surface("enneper:n=8,u0=-1,u1=1,v0=-1,v1=1"), "CB", SolveOptions.from_settings(iterations=2))
     assert not result.converged
     diagnosis = result.parameters["diagnosis"]
     assert diagnosis["cause"] in ("distortion", "local defects", "collisions", "off the surface", "flat boxes",
@@ -36,4 +36,4 @@ def test_cut_to_boundary_runs_along_a_mesh_line_to_the_boundary():
     assert base.boundary_vertices[line[0]] and not base.boundary_vertices[line[-1]]
     assert line[-1] in base.faces[centre]
     edges = {tuple(sorted(e)) for e in np.asarray(base.edges).tolist()}
-    assert all(tuple(sorted((int(a), int(b)))) in edges for a, b in zip(line[:-1], line[1:]))
+    assert all(tuple(sorted((int(a), int(b)))) in edges for a, b in zip(line[:-1], line[1:], strict=True))

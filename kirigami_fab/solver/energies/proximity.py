@@ -18,19 +18,14 @@ def proximity_block(unknowns: Unknowns, base_vertex_class: np.ndarray, foot_poin
     return linear_block("proximity", rows, cols, w * normals, b, n, unknowns.size, decays=False)
 
 
-#: kinds without the boundary term: it cost support on the ellipsoid 16 x 16 its planarity (Pl-Err
-#: 1.5e-3) and C on the ellipsoid 6 x 6 its isometry (L-Err 1.2e-5); both converge without
-NO_BOUNDARY_PROXIMITY = ("C", "support", "gsupport")
 #: the boundary term's weight relative to the tangent-plane term's
 BOUNDARY_WEIGHT_SHARE = 1.0
 
 
-def boundary_edges_of(base, original=None, origin=None, kind: str = "B") -> np.ndarray:
+def boundary_edges_of(base, original=None, origin=None) -> np.ndarray:
     """(k, 2) boundary edges of ``base`` that are boundary edges of the design itself: with cuts
     (``origin`` maps a vertex of the cut base mesh to ``original``'s), the slits are left out."""
     edges, edge_faces = np.asarray(base.edges), np.asarray(base.edge_faces)
-    if kind in NO_BOUNDARY_PROXIMITY:
-        return np.zeros((0, 2), dtype=np.int64)
     boundary = edges[(edge_faces < 0).any(axis=1)]
     if original is None or origin is None:
         return boundary

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..mesh.arap import arap_arrays, array_singular_values, lscm_arrays
+from .arap import arap_arrays, array_singular_values, lscm_arrays
 
 
 def lscm(V: np.ndarray, T: np.ndarray) -> np.ndarray:
@@ -51,7 +51,7 @@ def boundary_loop(T: np.ndarray) -> np.ndarray | None:
     n_vertices = len(np.unique(T))
     if len(boundary) == 0 or n_vertices - len(counts) + len(T) != 1:
         return None
-    following = dict(zip(boundary[:, 0].tolist(), boundary[:, 1].tolist()))
+    following = dict(zip(boundary[:, 0].tolist(), boundary[:, 1].tolist(), strict=True))
     if len(following) != len(boundary):
         return None                            # a vertex on the boundary twice (pinched)
     loop = [int(boundary[0, 0])]
@@ -78,7 +78,7 @@ def tutte(V: np.ndarray, T: np.ndarray, loop: np.ndarray) -> np.ndarray:
     L = (diags(np.asarray(W.sum(axis=1)).ravel()) - W).tocsr()
     inner = np.setdiff1d(np.arange(n), loop)
     if len(inner):
-        from ..mesh._linalg import spd_factor
+        from ._linalg import spd_factor
 
         solve = spd_factor(L[inner][:, inner].tocsc())
         rhs = -(L[inner][:, loop] @ uv[loop])
