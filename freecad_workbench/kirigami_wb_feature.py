@@ -198,10 +198,13 @@ class KirigamiFeature:
 
     def _solve(self, obj, design, key):
         from kirigami_fab import SolveOptions, solve
+        from kirigami_fab.boundary import error_boundary
+        from kirigami_fab.scale import solve_at_nominal_scale
 
         progress = _status_bar_progress(obj.Label) if FreeCAD.GuiUp else None
-        result = solve(design, obj.KirigamiType, SolveOptions.from_settings(**self.solve_options(obj)),
-                       progress=progress)
+        with error_boundary(obj.Label):           # one line in the report view, never a traceback
+            result = solve_at_nominal_scale(solve, design, obj.KirigamiType,
+                                            SolveOptions.from_settings(**self.solve_options(obj)), progress=progress)
         self.solve_count += 1
         self._result, self._key, self._path = result, key, None
         self._store(obj, result, key)

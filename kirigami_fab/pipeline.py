@@ -23,6 +23,7 @@ from .mesh.reference import MeshReference, reference_for
 from .mesh.surfaces import DesignSurface
 from .result import KirigamiResult
 from .solver import extras
+from .solver import timings as _timings
 from .solver.correspondence import Correspondence, base_correspondence
 from .solver.energies.closure import closure_block
 from .solver.energies.fairness import fairness_block, hole_centre_operator
@@ -101,6 +102,7 @@ class Iterate:
     lm: object
 
 
+@_timings.recorded
 def solve(design, kind: str = "B", options: SolveOptions | None = None, *,
           progress: ProgressCallback | None = None) -> KirigamiResult:
     """Compute a box kirigami M and its unfolding M-bar from a quad base mesh or a built-in surface.
@@ -194,12 +196,14 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
     # the principal net is that of the uncut mesh: the cuts close in M
     principal = check_principal(original_base, topology.kind) \
         if spec.needs.principal or spec.needs.principal_advised else None
+    _timings.lap("topology")
 
     lm = options.lm
     corr = base_correspondence(base, topology.box_faces, sf, height=options.height,
                                minimal_height=options.minimal_height, floor_share=spec.expansion_floor,
                                backend=lm.backend,
                                progress=_stage_progress(progress, "correspondence"))
+    _timings.lap("correspondence")
     B = np.asarray(base.vertices)
     M0, Mbar0 = initial_kirigami(topology, base.faces, B, corr.Bbar, corr.eta2, sf)
     if spec.adjust_initial is not None:
@@ -208,6 +212,7 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
 
     classes = topology.closing_classes if options.merge_closing else np.arange(topology.n_vertices)
     M_class0 = _class_means(M0, classes)
+    _timings.lap("init")
     unknowns = kirigami_unknowns(topology, classes)
     scale = base.mean_edge_length
     # faces of M-bar may not flip: pushed back when they lose most of their initial area
@@ -232,9 +237,11 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
                                                  boundary_edges_of(base, original_base, origin), scale,
                                                  options.w_prox)
     reference = as_proximity(reference)          # closest-point tree built once for the whole solve
+    _timings.lap("blocks")
     if options.prefit_iterations > 0:
         Mbar0 = prefit_unfolding(topology, M_class0[classes], Mbar0, min_area, scale, options.prefit_iterations,
                                  lm.backend, _stage_progress(progress, "unfolding"))
+        _timings.lap("prefit")
     return Problem(spec=spec, options=options, design=design, original_base=original_base, base=base,
                    topology=topology, sf=sf, cuts=cuts, auto_cuts=auto_cuts, origin=origin, principal=principal,
                    correspondence=corr, classes=classes, unknowns=unknowns, scale=scale,
@@ -290,10 +297,12 @@ def prefit_unfolding(topology, M0, Mbar0, min_area, scale, iterations, backend, 
 # ---- the stages ------------------------------------------------------------------------------------
 def _run_lm(problem: Problem, x, iterations: int, stage: str, progress, *, stop_at_start: bool):
     lm = problem.options.lm
-    return levenberg_marquardt(problem.least_squares, x, max_iterations=iterations, backend=lm.backend,
-                               progress=_stage_progress(progress, stage), stop=problem.satisfied,
-                               penalty_decay=lm.penalty_decay, penalty_floor=lm.penalty_floor,
-                               stop_at_start=stop_at_start)
+    result = levenberg_marquardt(problem.least_squares, x, max_iterations=iterations, backend=lm.backend,
+                                 progress=_stage_progress(progress, stage), stop=problem.satisfied,
+                                 penalty_decay=lm.penalty_decay, penalty_floor=lm.penalty_floor,
+                                 stop_at_start=stop_at_start)
+    _timings.add_lm(result.seconds)
+    return result
 
 
 def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> Iterate:
@@ -318,6 +327,7 @@ def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> I
         off = float(surface_distances(unknowns.view(x, "M")[classes[rep]], problem.reference).max())
         if off / problem.reference.bbox_diagonal <= 0.5 * options.tolerances.surface_err_max:
             break
+    _timings.lap("lm")
     return Iterate(x=x, iterations=total, history=tuple(history), lm=lm)
 
 
@@ -344,6 +354,7 @@ def polish(problem: Problem, state: Iterate, *, progress: ProgressCallback | Non
         lm = _run_lm(problem, x, 3 * POLISH_ITERATIONS, "polish", progress, stop_at_start=False)
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history[1:])
+    _timings.lap("lm")
     return Iterate(x=x, iterations=total, history=tuple(history), lm=lm)
 
 
@@ -358,6 +369,7 @@ def verified_result(problem: Problem, state: Iterate, seconds: float) -> Kirigam
     if options.collisions:
         metrics, failed, kind_report = extras.collision_check(M, topology, metrics, failed)
     Bbar = hole_centre_operator(topology.base_vertex, base.n_vertices) @ Mbar
+    _timings.lap("verify")
     lm, corr, sf = state.lm, problem.correspondence, problem.sf
     parameters = {"type": topology.kind, "sf": float(sf.mean()) if np.ptp(sf) == 0 else sf.tolist(),
                   "w_fair": options.w_fair, "w_prox": options.w_prox, "w_planarity": options.w_planarity,
@@ -365,7 +377,6 @@ def verified_result(problem: Problem, state: Iterate, seconds: float) -> Kirigam
                   "iterations_max": options.lm.iterations, "penalty_decay": options.lm.penalty_decay,
                   "penalty_floor": options.lm.penalty_floor, "backend": lm.backend, "lm_message": lm.message,
                   "correspondence_iterations": corr.iterations, "correspondence_residual": corr.residual,
-                  "timings": {k: round(v, 4) for k, v in lm.seconds.items()},
                   "residual_by_block": lm.residual_by_block}
     parameters.update(pyramid=options.pyramid, hexagons=bool(options.hexagons), proximity=options.proximity,
                       **kind_report)

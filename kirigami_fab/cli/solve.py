@@ -5,6 +5,7 @@ import argparse
 import sys
 
 from ..kinds import all_kinds, defaults_help, get_kind, kind_names
+from .options import add_units_argument, bounded_float, bounded_int
 
 
 def kinds_help() -> str:
@@ -40,20 +41,21 @@ def add_design_arguments(parser) -> None:
                         help="reference term: tangent planes re-projected between rounds (plane) or closest points "
                              "on the original surface at every evaluation (surface)")
     parser.add_argument("--no-collisions", action="store_true", help="skip the collision check of the folded M")
-    parser.add_argument("--wplanarity", type=float, default=None,
-                        help=f"planarity weight (default {defaults_help('w_planarity')})")
+    parser.add_argument("--wplanarity", type=bounded_float("--wplanarity", 0.0, 1e6), default=None,
+                        help=f"planarity weight, 0..1e6 (default {defaults_help('w_planarity')})")
     umbilic = ", ".join(f"{spec.name} {spec.umbilic_height:g}" for spec in all_kinds() if spec.umbilic_height)
-    parser.add_argument("--height", type=float, default=None,
+    parser.add_argument("--height", type=bounded_float("--height", 1e-3, 100.0), default=None,
                         help=f"box height / mean edge length (default {defaults_help('height')}; with an inner "
                              f"vertex of valence >= 6: {umbilic})")
     parser.add_argument("--minimal-height", action="store_true", help="boxes as low as the surface allows (Fig. 15)")
-    parser.add_argument("--wfair", type=float, default=None,
-                        help=f"fairness weight w_fair (default {defaults_help('w_fair')})")
-    parser.add_argument("--iterations", type=int, default=None,
+    parser.add_argument("--wfair", type=bounded_float("--wfair", 0.0, 1e6), default=None,
+                        help=f"fairness weight w_fair, 0..1e6 (default {defaults_help('w_fair')})")
+    parser.add_argument("--iterations", type=bounded_int("--iterations", 0, 100000), default=None,
                         help=f"maximum LM iterations (default {defaults_help('iterations')})")
     parser.add_argument("--backend", default="auto", choices=["auto", "cholmod", "superlu"],
                         help="sparse linear solver (default: CHOLMOD if installed)")
     parser.add_argument("--quiet", action="store_true", help="no progress display")
+    add_units_argument(parser)
 
 
 def kind_name(text: str) -> str:
@@ -67,18 +69,28 @@ def kind_name(text: str) -> str:
 
 
 def sf_value(text: str):
-    """--sf: a number, or the path of a file with one s_f per base face."""
+    """--sf: a number from 0 to 1, or the path of a file with one s_f per base face."""
+    from pathlib import Path
+
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
+        if not Path(text).is_file():
+            raise argparse.ArgumentTypeError(f"file {text[:40]!r} not found (expected a number from 0 to 1 "
+                                             "or a file of one value per base face)") from None
         return text
+    if not 0.0 <= value <= 1.0:          # also refuses nan and inf
+        raise argparse.ArgumentTypeError(f"must be from 0 to 1, got {text[:40]}")
+    return value
 
 
 def vertex_polyline(text: str) -> list[int]:
-    try:
-        return [int(item) for item in text.replace(" ", "").split(",") if item]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--cut {text!r}: expected comma-separated base-vertex indices") from None
+    import re
+
+    items = [item for item in text.replace(" ", "").split(",") if item]
+    if not items or not all(re.fullmatch(r"[0-9]{1,9}", item) for item in items):
+        raise argparse.ArgumentTypeError(f"expected comma-separated base-vertex indices, got {text[:40]!r}")
+    return [int(item) for item in items]
 
 
 def add_parser(subparsers) -> None:
@@ -117,22 +129,30 @@ class Progress:
             sys.stderr.write("\n")
 
 
-def load_design(args):
-    """(design, reference, cuts) named by INPUT or --surface (the default surface when neither).
+def load_input(path, units: str = "mm"):
+    """(design, reference, cuts) of a mesh file, in mm, with its degenerate geometry refused.
 
     A triangle or mixed mesh becomes a generated base mesh whose reference is the input surface
     and whose cuts are the generator's; a quad OBJ brings its ``l`` lines as cuts.
     """
+    from ..io.load import load_design_with_cuts
+    from ..scale import warn_implausible_size
+    from .options import UNITS
+
+    loaded = load_design_with_cuts(path, units_per_mm=UNITS[units])
+    warn_implausible_size(loaded.mesh.vertices, str(path))
+    return loaded.mesh, loaded.reference, loaded.cuts
+
+
+def load_design(args):
+    """(design, reference, cuts) named by INPUT or --surface (the default surface when neither)."""
     from ..errors import DesignError
     from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
 
     if args.input and args.surface:
         raise DesignError("give either INPUT or --surface, not both")
     if args.input:
-        from ..io.load import load_design_with_cuts
-
-        loaded = load_design_with_cuts(args.input)
-        return loaded.mesh, loaded.reference, loaded.cuts
+        return load_input(args.input, getattr(args, "units", "mm"))
     return parse_surface(args.surface or DEFAULT_SURFACE), None, ()
 
 
@@ -154,25 +174,34 @@ def solve_options(args, reference=None, cuts=()):
 
 def solve_from_args(args):
     from ..pipeline import solve
+    from ..scale import solve_at_nominal_scale
 
     design, reference, file_cuts = load_design(args)
     cuts = list(file_cuts) + list(args.cut or [])
-    if file_cuts and not args.quiet:
+    options = solve_options(args, reference, cuts)
+    progress = Progress(args.quiet)
+    result = solve_at_nominal_scale(solve, design, args.type, options, progress=progress)
+    progress.done()
+    if file_cuts and not args.quiet:        # after the solve: a bad --cut is reported alone
         n = len(file_cuts)
         print(f"kirigami-fab: {n} cut{'s' if n != 1 else ''} from {args.input} (closed in M, open in M-bar)",
               file=sys.stderr)
-    options = solve_options(args, reference, cuts)
-    progress = Progress(args.quiet)
-    result = solve(design, args.type, options, progress=progress)
-    progress.done()
     return result
 
 
-def run(args) -> int:
-    from ..io.solved import write_solved
+def input_files(args) -> list:
+    """The files a command reads (an output folder must not hold them)."""
+    files = [getattr(args, name, None) for name in ("input", "source")]
+    sf = getattr(args, "sf", None)
+    return [f for f in files + [sf if isinstance(sf, str) else None] if f]
 
-    result = solve_from_args(args)
-    write_solved(result, args.out, preview=not args.no_preview, report=not args.no_report)
+
+def run(args) -> int:
+    from ..io.solved import solved_output, write_solved
+
+    with solved_output(args.out, inputs=input_files(args)) as output:   # refused before the solve
+        result = solve_from_args(args)
+        write_solved(result, output, preview=not args.no_preview, report=not args.no_report)
     print(result.summary())
     if not result.converged:
         print(f"kirigami-fab: the result did not converge ({'; '.join(result.failed)}); outputs written to {args.out}"

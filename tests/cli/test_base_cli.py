@@ -75,8 +75,10 @@ def test_bad_options(tmp_path, torus_stl, capsys):
     assert main(["base", str(torus_stl), "--out", str(tmp_path / "B.stl")]) == 2
     assert "give a .obj path" in capsys.readouterr().err
     assert main(["base", str(torus_stl), "--faces", "2", "--out", str(out)]) == 2
-    with pytest.raises(SystemExit):
-        main(["base", str(torus_stl), "--guide", "1,2", "--out", str(out)])
+    capsys.readouterr()
+    assert main(["base", str(torus_stl), "--guide", "1,2", "--out", str(out)]) == 2   # one line, no usage block
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--guide" in err and "usage:" not in err
     assert not out.exists()
 
 
@@ -122,9 +124,9 @@ def test_base_for_cb_writes_a_mesh_cb_accepts(tmp_path):
     stl = tmp_path / "sphere.stl"
     trimesh.Trimesh(np.asarray(s.vertices), np.asarray(s.faces), process=False).export(stl)
     plain, for_cb = tmp_path / "B.obj", tmp_path / "B_cb.obj"
-    assert main(["base", str(stl), "--faces", "200", "--out", str(plain)]) == 0
+    assert main(["base", str(stl), "--faces", "300", "--out", str(plain)]) == 0
     assert "checkerboard" in kind_problem(read_quad_obj(plain), read_obj_polylines(plain), "CB")
-    assert main(["base", str(stl), "--faces", "200", "--for", "CB", "--out", str(for_cb)]) == 0
+    assert main(["base", str(stl), "--faces", "300", "--for", "CB", "--out", str(for_cb)]) == 0
     assert kind_problem(read_quad_obj(for_cb), read_obj_polylines(for_cb), "CB") is None
     assert main(["solve", str(for_cb), "--type", "CB", "--iterations", "0", "--out", str(tmp_path / "out"),
                  "--no-preview", "--quiet"]) in (0, 1)       # accepted (not refused with exit 2)
