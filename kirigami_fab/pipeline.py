@@ -308,7 +308,9 @@ def _run_lm(problem: Problem, x, iterations: int, stage: str, progress, *, stop_
 def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> Iterate:
     """The joint optimisation in rounds: when base vertices have slid off the reference along the
     fixed tangent planes, the proximity foot points are re-projected onto it, boundary vertices are
-    held across the boundary (``Problem.boundary_hold``) and the LM goes on."""
+    held across the boundary (``Problem.boundary_hold``) and the LM goes on. A round the hold leaves
+    outside the L-Err or planarity tolerance is run again without it (on a 110 degree sphere cap it
+    cost B its planarity, Pl-Err 1.6e-2)."""
     options, unknowns, classes = problem.options, problem.unknowns, problem.classes
     rep = problem.topology.base_vertex_class
     x, total, history, lm = problem.x0, 0, [], None
@@ -322,6 +324,13 @@ def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> I
                 problem.least_squares.set_linear(problem.least_squares.linear + [hold])
         budget = options.lm.iterations if round_index == 0 else max(1, options.lm.iterations // 2)
         lm = _run_lm(problem, x, budget, "optimisation", progress, stop_at_start=round_index == 0)
+        hold = problem.boundary_hold
+        if (round_index and hold is not None and any(b.name == hold.name for b in problem.least_squares.linear)
+                and problem.outside_tolerances(lm.x)):
+            problem.least_squares.set_linear([b for b in problem.least_squares.linear if b.name != hold.name])
+            problem = replace(problem, boundary_hold=None)
+            total += lm.iterations
+            lm = _run_lm(problem, x, budget, "optimisation", progress, stop_at_start=False)
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history if not history else lm.history[1:])
         off = float(surface_distances(unknowns.view(x, "M")[classes[rep]], problem.reference).max())
