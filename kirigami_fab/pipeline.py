@@ -15,7 +15,7 @@ import numpy as np
 
 from .errors import DesignError
 from .kinds import BlockInputs, KindSpec, KindWarning, build_topology, get_kind
-from .kinds.needs import check_principal, umbilic_cuts, umbilic_vertices
+from .kinds.needs import check_principal, faces_off_principal, umbilic_cuts, umbilic_vertices
 from .mesh.combinatorics import polyline_triples
 from .mesh.proximity import as_proximity
 from .mesh.quadmesh import QuadMesh
@@ -30,8 +30,9 @@ from .solver.energies.fairness import fairness_block, hole_centre_operator
 from .solver.energies.isometry import isometry_block, unfolding_fit_block
 from .solver.energies.orientation import orientation_block, signed_areas
 from .solver.energies.planarity import planarity_block
-from .solver.energies.proximity import proximity_block
+from .solver.energies.proximity import boundary_edges_of, boundary_proximity_block, proximity_block
 from .solver.initialization import initial_kirigami
+from .solver.blocks import LinearBlock
 from .solver.lm import LeastSquaresProblem, levenberg_marquardt
 from .solver.options import LMOptions, SolveOptions
 from .solver.unknowns import Unknowns, kirigami_unknowns
@@ -68,6 +69,7 @@ class Problem:
     least_squares: LeastSquaresProblem   # its linear blocks are replaced by the later stages
     reference: object                    # closest points on the reference surface (mesh.proximity)
     x0: np.ndarray
+    boundary_hold: LinearBlock | None = None   # added from the second proximity round (KindSpec.boundary_proximity)
 
     def positions(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(M (V, 3), M-bar (V, 2)) of the unknowns ``x``."""
@@ -192,12 +194,14 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
     topology = build_topology(base, spec, cb_parity=options.cb_parity, pyramid=options.pyramid,
                               hexagons=options.hexagons, cut_origin=origin)
     # the principal net is that of the uncut mesh: the cuts close in M
-    principal = check_principal(original_base, topology.kind) if spec.needs.principal else None
+    principal = check_principal(original_base, topology.kind) \
+        if spec.needs.principal or spec.needs.principal_advised else None
     _timings.lap("topology")
 
     lm = options.lm
     corr = base_correspondence(base, topology.box_faces, sf, height=options.height,
-                               minimal_height=options.minimal_height, backend=lm.backend,
+                               minimal_height=options.minimal_height, floor_share=spec.expansion_floor,
+                               backend=lm.backend,
                                progress=_stage_progress(progress, "correspondence"))
     _timings.lap("correspondence")
     B = np.asarray(base.vertices)
@@ -226,6 +230,12 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
         more_nonlinear, more_linear = spec.extra_blocks(inputs)
         nonlinear, linear = nonlinear + list(more_nonlinear), linear + list(more_linear)
     least_squares = LeastSquaresProblem(unknowns.size, nonlinear, linear, lag_regularisers=lm.lag_regularisers)
+    boundary_hold = None
+    if spec.boundary_proximity:
+        rep = topology.base_vertex_class
+        boundary_hold = boundary_proximity_block(unknowns, classes[rep], B, np.asarray(base.vertex_normals),
+                                                 boundary_edges_of(base, original_base, origin), scale,
+                                                 options.w_prox)
     reference = as_proximity(reference)          # closest-point tree built once for the whole solve
     _timings.lap("blocks")
     if options.prefit_iterations > 0:
@@ -235,7 +245,8 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
     return Problem(spec=spec, options=options, design=design, original_base=original_base, base=base,
                    topology=topology, sf=sf, cuts=cuts, auto_cuts=auto_cuts, origin=origin, principal=principal,
                    correspondence=corr, classes=classes, unknowns=unknowns, scale=scale,
-                   least_squares=least_squares, reference=reference, x0=unknowns.pack(M=M_class0, Mbar=Mbar0))
+                   least_squares=least_squares, reference=reference, x0=unknowns.pack(M=M_class0, Mbar=Mbar0),
+                   boundary_hold=boundary_hold)
 
 
 def _class_means(M0: np.ndarray, classes: np.ndarray) -> np.ndarray:
@@ -296,7 +307,10 @@ def _run_lm(problem: Problem, x, iterations: int, stage: str, progress, *, stop_
 
 def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> Iterate:
     """The joint optimisation in rounds: when base vertices have slid off the reference along the
-    fixed tangent planes, the proximity foot points are re-projected onto it and the LM goes on."""
+    fixed tangent planes, the proximity foot points are re-projected onto it, boundary vertices are
+    held across the boundary (``Problem.boundary_hold``) and the LM goes on. A round the hold leaves
+    outside the L-Err or planarity tolerance is run again without it (on a 110 degree sphere cap it
+    cost B its planarity, Pl-Err 1.6e-2)."""
     options, unknowns, classes = problem.options, problem.unknowns, problem.classes
     rep = problem.topology.base_vertex_class
     x, total, history, lm = problem.x0, 0, [], None
@@ -305,8 +319,18 @@ def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> I
             feet, normals = closest_points(unknowns.view(x, "M")[classes[rep]], problem.reference)
             problem.least_squares.replace_linear(proximity_block(unknowns, classes[rep], feet, normals, problem.scale,
                                                                  options.w_prox))
+            hold = problem.boundary_hold
+            if hold is not None and hold.n_rows and all(b.name != hold.name for b in problem.least_squares.linear):
+                problem.least_squares.set_linear(problem.least_squares.linear + [hold])
         budget = options.lm.iterations if round_index == 0 else max(1, options.lm.iterations // 2)
         lm = _run_lm(problem, x, budget, "optimisation", progress, stop_at_start=round_index == 0)
+        hold = problem.boundary_hold
+        if (round_index and hold is not None and any(b.name == hold.name for b in problem.least_squares.linear)
+                and problem.outside_tolerances(lm.x)):
+            problem.least_squares.set_linear([b for b in problem.least_squares.linear if b.name != hold.name])
+            problem = replace(problem, boundary_hold=None)
+            total += lm.iterations
+            lm = _run_lm(problem, x, budget, "optimisation", progress, stop_at_start=False)
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history if not history else lm.history[1:])
         off = float(surface_distances(unknowns.view(x, "M")[classes[rep]], problem.reference).max())
@@ -373,6 +397,13 @@ def verified_result(problem: Problem, state: Iterate, seconds: float) -> Kirigam
             parameters["umbilic_cuts"] = [np.asarray(c).tolist() for c in problem.auto_cuts]
         parameters["cut_origin"] = problem.origin.tolist()
     rep = topology.base_vertex_class
-    return KirigamiResult(topology=topology, base=base, M=M, Mbar=Mbar, B=M[rep], Bbar=Bbar, metrics=metrics,
-                          converged=not failed, failed=failed, iterations=state.iterations, seconds=seconds,
-                          parameters=parameters, history=tuple(state.history), face_planarity=planarity)
+    result = KirigamiResult(topology=topology, base=base, M=M, Mbar=Mbar, B=M[rep], Bbar=Bbar, metrics=metrics,
+                            converged=not failed, failed=failed, iterations=state.iterations, seconds=seconds,
+                            parameters=parameters, history=tuple(state.history), face_planarity=planarity)
+    if failed:
+        from .solver.diagnosis import attach_diagnosis
+
+        principal = problem.principal
+        off = faces_off_principal(problem.original_base) if principal and not principal["principal"] else ()
+        attach_diagnosis(result, problem.reference, options.tolerances, corr.eta2, principal, off)
+    return result

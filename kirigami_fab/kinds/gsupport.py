@@ -56,4 +56,5 @@ SPEC = register(KindSpec(
     # the isometry alone lets the box tops bend: planarity weight 1 (docs/decisions.md, gsupport)
     defaults=SolverDefaults(sf=1.0, w_planarity=1.0),
     needs=BaseNeeds(principal=True), allows_pyramid=False, seamless_tops=True,
+    boundary_proximity=False,                 # as support structures
     extra_blocks=extra_blocks))

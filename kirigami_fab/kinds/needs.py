@@ -82,6 +82,14 @@ def check_principal(base: QuadMesh, kind: str) -> dict:
     if not measure["principal"]:
         warnings.warn(f"{base.source}: {kind} kirigami needs a principal curvature net, and this base mesh is far "
                       f"from one (orthogonality off by up to {measure['angle_dev_regular_max_deg']:.1f} deg, planarity up to "
-                      f"{measure['planarity_max']:.1e} of the edge length); expect a poor or no convergence",
+                      f"{measure['planarity_max']:.1e} of the edge length); expect a poor or no convergence -- remesh it "
+                      "with `kirigami-fab base INPUT --field principal --out B.obj`",
                       KindWarning, stacklevel=3)
     return measure
+
+
+def faces_off_principal(base: QuadMesh) -> np.ndarray:
+    """Indices of the base faces beyond the principal-net thresholds (orthogonality or planarity)."""
+    V, F = np.asarray(base.vertices), np.asarray(base.faces)
+    return np.flatnonzero((angle_deviation(V, F) > PRINCIPAL_ANGLE_DEG)
+                          | (planarity(V, F) / base.mean_edge_length > PRINCIPAL_PLANARITY))

@@ -11,6 +11,7 @@ import numpy as np
 
 from ..errors import DesignError
 from ..mesh.quadmesh import QuadMesh
+from ..solver.correspondence import FLOOR_SHARE
 from ..topology.closing import collapse_tops
 from ..topology.model import KirigamiTopology
 
@@ -47,6 +48,7 @@ class BaseNeeds:
     """What a kind needs of its base mesh (checked before the solve)."""
 
     principal: bool = False        # a principal curvature net (a warning when far from one)
+    principal_advised: bool = False  # no need, but a warning (naming the remeshing) when far from a principal net
     two_colourable: bool = False   # faces coloured as a checkerboard (boxes on one colour)
     even_valence: bool = False     # even valence at every inner vertex
 
@@ -96,6 +98,8 @@ class KindSpec:
     hole_corners: int | None = None             # corners per base-vertex valence of a hole (None: not one sheet)
     umbilic_cuts: bool = False                  # cut M-bar open at inner vertices of valence >= 6
     umbilic_height: float | None = None         # default height there (with those cuts, if any)
+    expansion_floor: float = FLOOR_SHARE        # share of the wished expansion every box keeps (correspondence)
+    boundary_proximity: bool = True             # boundary base vertices held across the design's boundary too
     shape_blocks: tuple[str, ...] = ()
     extra_blocks: Callable | None = None
     adjust_initial: Callable | None = None
