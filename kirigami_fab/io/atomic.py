@@ -9,12 +9,8 @@ from pathlib import Path
 from ..errors import ExportError
 
 
-@contextlib.contextmanager
-def atomic_path(path, suffix: str | None = None):
-    """Yield a temporary path in the target's folder; on success rename it onto ``path``.
-
-    On any exception the temporary file is removed, so no partial output is left.
-    """
+def _target(path) -> tuple[Path, Path]:
+    """``path`` and its folder, or ExportError when no file could be written there."""
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     if not str(path).strip():
@@ -23,6 +19,16 @@ def atomic_path(path, suffix: str | None = None):
         raise ExportError(f"{path}: folder {folder} does not exist")
     if path.is_dir():
         raise ExportError(f"{path}: is a folder; give a file name")
+    return path, folder
+
+
+@contextlib.contextmanager
+def atomic_path(path, suffix: str | None = None):
+    """Yield a temporary path in the target's folder; on success rename it onto ``path``.
+
+    On any exception the temporary file is removed, so no partial output is left.
+    """
+    path, folder = _target(path)
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or path.suffix, dir=folder)
     except OSError as exc:
@@ -45,14 +51,7 @@ def atomic_path(path, suffix: str | None = None):
 
 def check_writable(path) -> None:
     """ExportError now (before any work) if ``path`` could not be written atomically later."""
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not str(path).strip():
-        raise ExportError("output file: the path is empty; give a file name")
-    if not folder.is_dir():
-        raise ExportError(f"{path}: folder {folder} does not exist")
-    if path.is_dir():
-        raise ExportError(f"{path}: is a folder; give a file name")
+    path, folder = _target(path)
     if not os.access(folder, os.W_OK | os.X_OK):
         raise ExportError(f"{path}: cannot write in {folder} (permission denied)")
 

@@ -15,6 +15,7 @@ from .._arrays import frozen_array
 from ..errors import DesignError
 from ..tolerances import DEFAULT_TOLERANCES
 from .polygon_arrays import SurfaceTopology, check_edges, face_halfedges, unique_edges, validated_polygon_arrays
+from .validate import nonmanifold_vertex
 
 
 @dataclass(frozen=True, eq=False)
@@ -209,43 +210,12 @@ def check_tri_surface(surface: TriSurface, *, face_name=None) -> TriSurface:
     if degenerate.any():
         raise DesignError(f"{at(int(np.flatnonzero(degenerate)[0]))} is degenerate (zero area)")
     check_edges(surface.halfedges, surface.halfedge_edge, surface.edges, 3, at)
-    bad_vertex = _nonmanifold_vertex(surface)
+    bad_vertex = nonmanifold_vertex(surface)
     if bad_vertex >= 0:
         raise DesignError(f"{where}: vertex {bad_vertex} is non-manifold (two separate fans of faces meet there)")
     return surface
 
 
-def _nonmanifold_vertex(surface: TriSurface) -> int:
-    """First vertex whose incident faces form more than one edge-connected fan, or -1."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    m = surface.n_faces
-    corner_v = surface.faces.ravel()
-    corner_f = np.repeat(np.arange(m), 3)
-    # two corners at the same vertex are joined when their faces share an edge through that vertex
-    ef = surface.edge_faces
-    inner = np.flatnonzero((ef >= 0).all(axis=1))
-    key = corner_f * surface.n_vertices + corner_v
-    order = np.argsort(key)
-    sk = key[order]
-
-    def corner(face, vertex):
-        return order[np.searchsorted(sk, face * surface.n_vertices + vertex)]
-
-    rows, cols = [], []
-    for end in (0, 1):
-        v = surface.edges[inner, end]
-        rows.append(corner(ef[inner, 0], v))
-        cols.append(corner(ef[inner, 1], v))
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
-    g = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * m, 3 * m))
-    _, labels = connected_components(g, directed=False)
-    fans = np.zeros(surface.n_vertices, dtype=np.int64)
-    unique_pairs = np.unique(np.column_stack([corner_v, labels]), axis=0)
-    np.add.at(fans, unique_pairs[:, 0], 1)
-    bad = np.flatnonzero(fans > 1)
-    return int(bad[0]) if len(bad) else -1
 
 
 def smooth_surface(surface: TriSurface, length: float, weights: str = "cotan", keep_shape: bool = False) -> TriSurface:
