@@ -52,8 +52,7 @@ SPEC = register(KindSpec(
     defaults=SolverDefaults(sf=1.0, w_fair=1e-3, w_planarity=10.0, iterations=300, lag_regularisers=False),
     needs=BaseNeeds(principal=True, two_colourable=True, even_valence=True), checkerboard=True,
     allows_pyramid=False, seamless_tops=True, hole_corners=1,
-    # flat faces between the boxes, as CB; the boundary hold cost C on the ellipsoid 6 x 6 its
-    # isometry (L-Err 1.2e-5), it converges without
+    # flat faces between the boxes, as CB; no boundary hold (docs/decisions.md, expansion floor, boundary hold)
     expansion_floor=0.1, boundary_proximity=False,
     # one sheet does not unfold at a star umbilic: cut there, with taller boxes (docs/decisions.md, umbilics)
     umbilic_cuts=True, umbilic_height=0.6,

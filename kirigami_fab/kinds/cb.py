@@ -19,8 +19,7 @@ SPEC = register(KindSpec(
     # the fairness term needs its exact Hessian (docs/decisions.md, CB settings)
     defaults=SolverDefaults(height=0.5, iterations=100, lag_regularisers=False),
     needs=BaseNeeds(two_colourable=True, even_valence=True, principal_advised=True), checkerboard=True,
-    # flat faces sit between the boxes: a tenth of the wished expansion, as before (at 0.3, CB with
-    # pyramid boxes on Enneper 16 x 16 no longer converges)
+    # flat faces sit between the boxes: a tenth of the wished expansion (docs/decisions.md, expansion floor)
     expansion_floor=0.1,
     user_top_size=True, hole_corners=1,
     # lower boxes over an inner vertex of valence >= 6 (docs/decisions.md, umbilics)

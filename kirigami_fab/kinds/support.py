@@ -52,6 +52,6 @@ SPEC = register(KindSpec(
     description="support structure: B boxes at a base vertex share an edge, seamless box tops",
     defaults=SolverDefaults(sf=1.0),          # box tops as large as their base (Fig. 4)
     needs=BaseNeeds(principal=True), allows_pyramid=False, seamless_tops=True,
-    # the boundary hold cost it on the ellipsoid 16 x 16 its planarity (Pl-Err 1.5e-3); it converges without
+    # no boundary hold: it costs these kinds convergence (docs/decisions.md, boundary hold)
     boundary_proximity=False,
     extra_blocks=extra_blocks))

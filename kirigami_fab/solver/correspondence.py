@@ -111,8 +111,8 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     has_box = np.zeros(base.n_faces, dtype=bool)
     has_box[box_faces] = True
     share = 2.0 if has_box.all() else 1.0           # B edges grow by eta_j^2 + eta_l^2
-    # the wished height is a fraction of the mean edge length (per cell it changed nothing on graded
-    # nets and stalled CB on Enneper; see the corpus notes)
+    # the wished height is a fraction of the mean edge length, not of each cell's (docs/decisions.md,
+    # per-cell targets)
     target_eta2 = expansion_for_height(scale, height * scale, sf[box_faces])
     # where ARAP compresses (stretch < 1) the boxes must make up for it: expand the whole map so
     # that 95 % of the triangles grow at least by the target expansion
