@@ -45,8 +45,10 @@ def _folder(out_dir: str) -> str:
 
 def export_sheets(obj, out_dir: str, formats=DEFAULT_SHEET_FORMATS, material=None, *,
                   reproducible: bool = False, force: bool = False) -> list[str]:
-    """Write the sheets of a Kirigami object into ``out_dir`` for ``material`` (preset name or
-    PATH.toml; default: the object's Material). Returns the paths written."""
+    """Write the sheets of a Kirigami object into ``out_dir`` for ``material``; return the paths.
+
+    ``material`` is a preset name or PATH.toml (default: the object's Material).
+    """
     from kirigami_fab.fabrication import export_sheets as library_export
 
     result = _result(obj, force)
@@ -57,8 +59,10 @@ def export_sheets(obj, out_dir: str, formats=DEFAULT_SHEET_FORMATS, material=Non
 
 def export_step(obj, out_dir: str, material=None, *, fused: bool = False, reproducible: bool = False,
                 force: bool = False) -> list[str]:
-    """Write folded.step and flat.step (one solid per face; ``fused``: also fused.step) of a
-    Kirigami object in its material's thickness. Returns the paths written."""
+    """Write folded.step and flat.step of a Kirigami object in its material's thickness.
+
+    One solid per face; with ``fused`` also fused.step. Returns the paths written.
+    """
     from kirigami_fab.io.step import write_step
 
     result = _result(obj, force)
@@ -70,8 +74,11 @@ def export_step(obj, out_dir: str, material=None, *, fused: bool = False, reprod
 
 
 def report_folder(obj) -> str:
-    """Default folder of an object's report: ``<document name>-<Label>-report`` beside the saved
-    document, in the temporary folder for an unsaved one."""
+    """Default folder of an object's report.
+
+    ``<document name>-<Label>-report`` beside the saved document, in the temporary folder for an
+    unsaved one.
+    """
     import tempfile
 
     doc = obj.Document
@@ -80,9 +87,11 @@ def report_folder(obj) -> str:
 
 
 def write_report(obj, out_dir: str | None = None, material=None, *, sheets: bool = True) -> str:
-    """Write report.html of a Kirigami object into ``out_dir`` (default :func:`report_folder`),
-    with its sheets laid out for ``material`` (default: the object's Material) unless
-    ``sheets`` is False or they cannot be laid out. Returns the page's path."""
+    """Write report.html of a Kirigami object into ``out_dir`` (default :func:`report_folder`).
+
+    With its sheets laid out for ``material`` (default: the object's Material) unless
+    ``sheets`` is False or they cannot be laid out. Returns the page's path.
+    """
     import kirigami_wb_feature
     from kirigami_fab.cli.report import sheets_for
     from kirigami_fab.errors import KirigamiError

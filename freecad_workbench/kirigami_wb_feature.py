@@ -57,8 +57,11 @@ PARAMETERS = "User parameter:BaseApp/Preferences/Mod/KirigamiFab"
 
 
 def default_surface() -> str:
-    """The design of a new Kirigami without a selection: the user parameter DefaultSurface
-    (Tools > Edit parameters > Preferences/Mod/KirigamiFab), else enneper:n=8."""
+    """The design of a new Kirigami without a selection.
+
+    The user parameter DefaultSurface (Tools > Edit parameters >
+    Preferences/Mod/KirigamiFab), else enneper:n=8.
+    """
     return FreeCAD.ParamGet(PARAMETERS).GetString("DefaultSurface", DEFAULT_SURFACE) or DEFAULT_SURFACE
 
 
@@ -182,8 +185,7 @@ class KirigamiFeature:
 
     # ---- the solved result -----------------------------------------------------------------
     def result(self, obj):
-        """The solved KirigamiResult of the current inputs: cached, restored from the
-        document, or solved now."""
+        """The solved KirigamiResult of the current inputs: cached, restored from the document, or solved now."""
         design, _ = self.design(obj)
         key = self.solve_key(obj, design)
         if self._result is not None and self._key == key:

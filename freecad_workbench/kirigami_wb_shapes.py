@@ -1,4 +1,6 @@
-"""Adapters between FreeCAD objects and kirigami_fab arrays. No geometry of its own:
+"""Adapters between FreeCAD objects and kirigami_fab arrays.
+
+No geometry of its own:
 
 * FreeCAD inputs -> a design for :func:`kirigami_fab.solve` (a built-in surface string, a
   Mesh feature made of split quads, a Part face sampled on its parameter grid, or a Part

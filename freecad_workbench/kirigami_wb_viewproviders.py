@@ -22,8 +22,10 @@ def _apply_face_colors(doc_name: str, name: str, kinds):
 
 
 def _color_faces(obj, kinds):
-    """Colour the faces by kind now and once more after FreeCAD has rebuilt the shape's scene
-    graph (0.20 resets the rendered colours after updateData while keeping DiffuseColor)."""
+    """Colour the faces by kind now and once more after FreeCAD has rebuilt the scene graph.
+
+    FreeCAD 0.20 resets the rendered colours after updateData while keeping DiffuseColor.
+    """
     from PySide import QtCore
 
     doc_name, name, kinds = obj.Document.Name, obj.Name, list(kinds)

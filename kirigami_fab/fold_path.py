@@ -179,8 +179,10 @@ class FoldPath:
 
     @cached_property
     def screws(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Each face's motion relative to its tree parent as screw parameters (rotvec, centre,
-        advance), each (F, 3) (:func:`screw_axes`); composing them root first gives the path."""
+        """Each face's motion relative to its tree parent as screw parameters (rotvec, centre, advance).
+
+        Each (F, 3) (:func:`screw_axes`); composing them root first gives the path.
+        """
         rel_rot, rel_d = self._relative_motion
         return tuple(frozen_array(a) for a in screw_axes(rel_rot, rel_d))
 

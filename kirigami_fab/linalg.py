@@ -1,6 +1,9 @@
-"""Sparse SPD solvers behind one interface: analyse(pattern) once, then factor(values) and
-solve(b) every LM trial (CHOLMOD through cvxopt's wheel is the portable fast choice; SciPy's
-SuperLU with a symmetric ordering is the zero-dependency fallback)."""
+"""Sparse SPD solvers behind one interface.
+
+analyse(pattern) once, then factor(values) and solve(b) every LM trial (CHOLMOD through
+cvxopt's wheel is the portable fast choice; SciPy's SuperLU with a symmetric ordering is the
+zero-dependency fallback).
+"""
 from __future__ import annotations
 
 import warnings

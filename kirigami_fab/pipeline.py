@@ -1,5 +1,6 @@
-"""solve(): design -> :func:`build_problem` (topology, correspondence, initial M and M-bar, energy
-blocks) -> :func:`optimise` -> :func:`polish` -> :func:`verified_result`.
+"""solve(): design -> :func:`build_problem` -> :func:`optimise` -> :func:`polish` -> :func:`verified_result`.
+
+build_problem makes the topology, correspondence, initial M and M-bar and energy blocks.
 
 The kind (:mod:`kirigami_fab.kinds`) gives the defaults, the topology and its own blocks, initial
 fix-ups, checks and polish; the options any kind takes add theirs (:mod:`.solver.extras`).
@@ -48,8 +49,11 @@ __all__ = ["LMOptions", "Problem", "SolveOptions", "build_problem", "optimise", 
 
 @dataclass(frozen=True, eq=False)
 class Problem:
-    """A design made ready to optimise: the kind, the resolved options (no None left), the base mesh
-    (cut open along ``cuts``), the topology, the unknowns and the least-squares problem at ``x0``."""
+    """A design made ready to optimise.
+
+    The kind, the resolved options (no None left), the base mesh (cut open along ``cuts``), the
+    topology, the unknowns and the least-squares problem at ``x0``.
+    """
 
     spec: KindSpec
     options: SolveOptions
@@ -93,8 +97,10 @@ class Problem:
 
 @dataclass(frozen=True, eq=False)
 class Iterate:
-    """Where the optimisation stands: the unknowns, the LM iterations so far, the cost history and
-    the last LM run's result."""
+    """Where the optimisation stands.
+
+    The unknowns, the LM iterations so far, the cost history and the last LM run's result.
+    """
 
     x: np.ndarray
     iterations: int
@@ -144,8 +150,10 @@ def _per_face(value, n_faces: int, name: str) -> np.ndarray:
 
 
 def resolve_options(spec: KindSpec, options: SolveOptions, base: QuadMesh, at_umbilic: bool) -> SolveOptions:
-    """``options`` with every None replaced by the kind's setting (with pyramid boxes, pyramids' over
-    the kind's), the height by the kind's umbilic height over a star umbilic."""
+    """``options`` with every None replaced by the kind's setting (with pyramid boxes, pyramids' over the kind's).
+
+    The height by the kind's umbilic height over a star umbilic.
+    """
     defaults = spec.solver_defaults(pyramid=options.pyramid)
     height = options.height
     if height is None:
@@ -168,8 +176,10 @@ def _stage_progress(progress: ProgressCallback | None, stage: str):
 
 def build_problem(design, kind: str = "B", options: SolveOptions | None = None, *,
                   progress: ProgressCallback | None = None) -> Problem:
-    """The kind's topology over the design's base mesh (cut open where asked or needed), the base
-    correspondence, the initial M and M-bar (prefitted) and the energy blocks, at ``x0``."""
+    """The kind's topology over the design's base mesh (cut open where asked or needed), the base correspondence.
+
+    The initial M and M-bar (prefitted) and the energy blocks, at ``x0``.
+    """
     spec = get_kind(kind)
     options = SolveOptions() if options is None else options
     if not isinstance(options, SolveOptions):
@@ -261,8 +271,10 @@ def _class_means(M0: np.ndarray, classes: np.ndarray) -> np.ndarray:
 
 def common_blocks(inputs: BlockInputs, options: SolveOptions, M_class0: np.ndarray,
                   min_area: np.ndarray) -> tuple[list, list]:
-    """The energies of every kind: isometry, planarity, orientation (nonlinear); closure, fairness
-    and tangent-plane proximity (linear)."""
+    """The energies of every kind: isometry, planarity, orientation (nonlinear).
+
+    Closure, fairness and tangent-plane proximity (linear).
+    """
     topology, unknowns, classes, base, scale = inputs.topology, inputs.unknowns, inputs.classes, inputs.base, \
         inputs.scale
     rep = topology.base_vertex_class
@@ -282,9 +294,12 @@ def common_blocks(inputs: BlockInputs, options: SolveOptions, M_class0: np.ndarr
 
 
 def prefit_unfolding(topology, M0, Mbar0, min_area, scale, iterations, backend, progress):
-    """Fit M-bar to the initial M with M held: the fitted regular unfoldings of Fig. 13 disagree
-    where B-bar is strongly distorted; a few LM steps on M-bar alone (isometry to the faces of M,
-    orientation kept) give the joint optimisation a sheet whose faces already match M's."""
+    """Fit M-bar to the initial M with M held.
+
+    The fitted regular unfoldings of Fig. 13 disagree where B-bar is strongly distorted; a few LM
+    steps on M-bar alone (isometry to the faces of M, orientation kept) give the joint
+    optimisation a sheet whose faces already match M's.
+    """
     unknowns = Unknowns((("Mbar", topology.n_vertices, 2),))
     blocks = [unfolding_fit_block(unknowns, topology.faces, M0, scale),
               orientation_block(unknowns, topology.faces, min_area, scale)]
@@ -306,11 +321,14 @@ def _run_lm(problem: Problem, x, iterations: int, stage: str, progress, *, stop_
 
 
 def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> Iterate:
-    """The joint optimisation in rounds: when base vertices have slid off the reference along the
-    fixed tangent planes, the proximity foot points are re-projected onto it, boundary vertices are
-    held across the boundary (``Problem.boundary_hold``) and the LM goes on. A round the hold leaves
-    outside the L-Err or planarity tolerance is run again without it (on a 110 degree sphere cap it
-    cost B its planarity, Pl-Err 1.6e-2)."""
+    """The joint optimisation in rounds.
+
+    When base vertices have slid off the reference along the fixed tangent planes, the proximity
+    foot points are re-projected onto it, boundary vertices are held across the boundary
+    (``Problem.boundary_hold``) and the LM goes on. A round the hold leaves outside the L-Err or
+    planarity tolerance is run again without it (on a 110 degree sphere cap it cost B its planarity,
+    Pl-Err 1.6e-2).
+    """
     options, unknowns, classes = problem.options, problem.unknowns, problem.classes
     rep = problem.topology.base_vertex_class
     x, total, history, lm = problem.x0, 0, [], None
@@ -341,10 +359,13 @@ def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> I
 
 
 def polish(problem: Problem, state: Iterate, *, progress: ProgressCallback | None = None) -> Iterate:
-    """Kinds with shape terms (``KindSpec.shape_blocks``, C): iterated Tikhonov. The kept shape terms
-    hold the constraints at ~1e-5; re-centred on the current x they keep the correction fair and
-    only its size shrinks round by round. Where that stalls, the last resort drops them (and K read
-    off M-bar is no longer to be trusted). See docs/decisions.md, the polish of C."""
+    """Kinds with shape terms (``KindSpec.shape_blocks``, C): iterated Tikhonov.
+
+    The kept shape terms hold the constraints at ~1e-5; re-centred on the current x they keep the
+    correction fair and only its size shrinks round by round. Where that stalls, the last resort
+    drops them (and K read off M-bar is no longer to be trusted). See docs/decisions.md, the polish
+    of C.
+    """
     least_squares = problem.least_squares
     shape = [b for b in least_squares.linear if b.name in problem.spec.shape_blocks]
     if not shape:

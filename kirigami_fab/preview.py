@@ -19,8 +19,10 @@ def _figure():
 
 def save_preview(result: KirigamiResult, path, *, field: np.ndarray | None = None, label: str | None = None,
                  dpi: int = 110) -> None:
-    """Write ``path`` (PNG): folded M (3D) and the unfolding M-bar, coloured by ``field``
-    (default: per-face planarity error, log scale)."""
+    """Write ``path`` (PNG): folded M (3D) and the unfolding M-bar.
+
+    Coloured by ``field`` (default: per-face planarity error, log scale).
+    """
     plt = _figure()
     from matplotlib import colors
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection

@@ -57,9 +57,11 @@ def warn_implausible_size(vertices, subject: str) -> None:
 
 
 def solve_at_nominal_scale(solve, design, kind: str = "B", options=None, **kwargs):
-    """``solve(design, kind, options, **kwargs)``, run at SOLVE_DIAGONAL_MM when the design's diagonal
-    is outside NOMINAL_DIAGONAL_MM (the options' reference scaled with it); the result is scaled
-    back to the design's size."""
+    """``solve(design, kind, options, **kwargs)``.
+
+    Run at SOLVE_DIAGONAL_MM when the design's diagonal is outside NOMINAL_DIAGONAL_MM (the options'
+    reference scaled with it); the result is scaled back to the design's size.
+    """
     from .mesh.quadmesh import QuadMesh
 
     if isinstance(design, QuadMesh):

@@ -42,7 +42,7 @@ def flat_box_kirigami(nu: int = 3, nv: int = 3, kind: str = "B", sf: float = 0.5
 
 
 def fan_mesh(n: int, radius: float = 30.0, bend: float = 0.002) -> QuadMesh:
-    """n quads around a centre vertex of valence n (an extraordinary vertex), gently curved."""
+    """Quads, n of them, around a centre vertex of valence n (an extraordinary vertex), gently curved."""
     angles = np.arange(n) * 2 * np.pi / n
     mids = np.column_stack([radius * np.cos(angles), radius * np.sin(angles)])
     corners = 1.5 * radius * np.column_stack([np.cos(angles + np.pi / n), np.sin(angles + np.pi / n)])
@@ -62,8 +62,11 @@ def random_rigid_motion(rng) -> tuple[np.ndarray, np.ndarray]:
 
 
 def assert_matches_golden(data: bytes, path) -> None:
-    """``data`` equals the golden file ``path`` byte for byte; with KIRIGAMI_FAB_UPDATE_GOLDEN=1
-    the file is rewritten first (after a deliberate change: check the diff)."""
+    """``data`` equals the golden file ``path`` byte for byte.
+
+    With KIRIGAMI_FAB_UPDATE_GOLDEN=1 the file is rewritten first (after a deliberate change:
+    check the diff).
+    """
     import os
     from pathlib import Path
 
@@ -78,9 +81,12 @@ def assert_matches_golden(data: bytes, path) -> None:
 
 
 def assert_converged(result: KirigamiResult, tolerances: Tolerances = DEFAULT_TOLERANCES) -> None:
-    """The verdict is "converged" and the metrics agree with it: L-Err, Pl-Err, Pr-Err and closure
-    within ``tolerances``, no flipped or overlapping faces of M-bar, no colliding faces of M, boxes
-    standing. Raises AssertionError naming every check that does not hold."""
+    """The verdict is "converged" and the metrics agree with it.
+
+    L-Err, Pl-Err, Pr-Err and closure within ``tolerances``, no flipped or overlapping faces of
+    M-bar, no colliding faces of M, boxes standing. Raises AssertionError naming every check that
+    does not hold.
+    """
     m = result.metrics
     problems = [f"not converged: {'; '.join(result.failed)}"] if not result.converged else []
     for name, value, bound in (("L-Err", m.l_err, tolerances.l_err),
@@ -107,8 +113,10 @@ FAULT_FORMATS = ("obj", "stl-ascii", "stl-binary", "obj-triangles")
 
 def fault_mesh_file(nu: int, nv: int, *, bumps: float = 0.0, scale: float = 1.0, defect: str = "none",
                     fmt: str = "obj", seed: int = 0) -> tuple[str, bytes]:
-    """(file name, bytes) of a small wavy (nu x nv) grid of ``scale`` mm edges with one ``defect``,
-    written as ``fmt`` (quads as OBJ, or triangles as OBJ / ASCII STL / binary STL)."""
+    """(file name, bytes) of a small wavy (nu x nv) grid of ``scale`` mm edges with one ``defect``.
+
+    Written as ``fmt`` (quads as OBJ, or triangles as OBJ / ASCII STL / binary STL).
+    """
     import struct
 
     rng = np.random.default_rng(seed)

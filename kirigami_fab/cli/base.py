@@ -135,8 +135,10 @@ def run(args) -> int:
 
 
 def _for_kind(result, surface, options, kind: str):
-    """The first of the generator's seam / singularity layouts whose mesh serves ``kind``, or a
-    DesignError saying why none does."""
+    """The first of the generator's seam / singularity layouts whose mesh serves ``kind``.
+
+    When none does, a DesignError saying why.
+    """
     from dataclasses import replace
 
     from ..errors import DesignError

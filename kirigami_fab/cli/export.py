@@ -70,7 +70,9 @@ def _parse_bed(text: str, margin: float):
 
 def load_design(args, progress=None, design=None):
     """The KirigamiResult to export: read a solved folder, or solve a mesh file / surface / the default.
-    ``design``: (design, reference, cuts) already loaded (see :func:`load_source`)."""
+
+    ``design``: (design, reference, cuts) already loaded (see :func:`load_source`).
+    """
     if design is None:
         design = load_source(args)
     if not isinstance(design, tuple):

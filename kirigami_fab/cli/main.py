@@ -60,9 +60,11 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
 
 
 def _report_warnings(caught, code: int) -> None:
-    """Our warnings one line each (once), numerical RuntimeWarnings folded into one line. A run
-    that failed (exit 2) shows only its error line; one that did not converge (exit 1) drops the
-    numerical warnings (its verdict line says what matters)."""
+    """Our warnings one line each (once), numerical RuntimeWarnings folded into one line.
+
+    A run that failed (exit 2) shows only its error line; one that did not converge (exit 1)
+    drops the numerical warnings (its verdict line says what matters).
+    """
     if code not in (0, 1):
         return
     failed = code != 0

@@ -10,8 +10,7 @@ _WHOLE = re.compile(r"[+-]?[0-9]{1,18}")
 
 
 def finite_number(text: str) -> float:
-    """A finite decimal number (no nan, inf, underscores, hex), else ArgumentTypeError (argparse
-    names the option)."""
+    """A finite decimal number (no nan, inf, underscores, hex), else ArgumentTypeError (argparse names the option)."""
     cleaned = text.strip()
     if not _DECIMAL.fullmatch(cleaned) or not math.isfinite(float(cleaned)):
         raise argparse.ArgumentTypeError(f"expected a finite number, got {text[:40]!r}")

@@ -42,10 +42,13 @@ def parse_formats(formats) -> tuple[str, ...]:
 
 
 def job_estimate(sheet) -> dict:
-    """Cut length per operation (mm, as drawn in the files) and the laser time (s) of the G-code's
-    tool path (:mod:`kirigami_fab.fabrication.toolpath`): ``seconds`` with acceleration (trapezoidal
-    moves, the preset's acceleration and junction deviation), ``seconds_lower_bound`` at constant
-    speed. ``toolpath_lengths_mm`` is what the laser runs (kerf-offset in software kerf mode)."""
+    """Cut length per operation (mm, as drawn in the files) and laser time (s) of the G-code.
+
+    The time is that of the tool path (:mod:`kirigami_fab.fabrication.toolpath`): ``seconds`` with
+    acceleration (trapezoidal moves, the preset's acceleration and junction deviation),
+    ``seconds_lower_bound`` at constant speed. ``toolpath_lengths_mm`` is what the laser runs
+    (kerf-offset in software kerf mode).
+    """
     from ..io.gcode import grbl_requirements
     from .toolpath import constant_speed_time, motion_time, path_length, toolpaths
 
@@ -140,8 +143,11 @@ def face_widths(result) -> np.ndarray:
 
 
 def check_features(result, material: Material) -> None:
-    """ExportError when the design is far from sheet size (a --units mistake) or when the kerf
-    or the hinge slots would erase faces, naming the narrowest face."""
+    """Raise ExportError when the design is far from sheet size or kerf or slots erase faces.
+
+    A design far from sheet size is a --units mistake; for erased faces the message names the
+    narrowest face (the kerf or the hinge slots would erase it).
+    """
     mbar = np.asarray(result.Mbar)
     extent = float((mbar.max(axis=0) - mbar.min(axis=0)).max()) if len(mbar) else 0.0
     bed = math.hypot(material.layout.bed_width, material.layout.bed_height)

@@ -101,8 +101,10 @@ class Material:
         return self.laser[key]
 
     def with_options(self, **changes) -> "Material":
-        """A copy with top-level or nested options replaced, e.g. ``kerf_compensation="software"``,
-        ``layout={"glue_tabs": True}``. Values are validated like a preset's."""
+        """A copy with top-level or nested options replaced, e.g. ``kerf_compensation="software"``.
+
+        ``layout={"glue_tabs": True}``. Values are validated like a preset's.
+        """
         data = self.as_dict()
         for key, value in changes.items():
             if isinstance(value, dict):

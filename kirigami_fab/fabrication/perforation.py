@@ -20,8 +20,10 @@ from .._arrays import frozen_array
 
 @dataclass(frozen=True, eq=False)
 class Perforation:
-    """segments (k, 2, 2) cut segments as drawn (kerf already applied); fold (k,) the fold each
-    belongs to; cut, bridge, end (m,) fitted lengths per fold (0 where the fold got no cut)."""
+    """segments (k, 2, 2) cut segments as drawn (kerf already applied); fold (k,) the fold each belongs to.
+
+    Cut, bridge, end (m,) fitted lengths per fold (0 where the fold got no cut).
+    """
 
     segments: np.ndarray
     fold: np.ndarray

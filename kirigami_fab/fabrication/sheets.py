@@ -144,8 +144,11 @@ def _tab_polygon(p0, p1, other_face_poly, height):
 
 def build_part(result, material: Material, faces: np.ndarray, name: str, plan: dict, joint_id: dict,
                texts: list[str], hole_texts: dict, tab_edges: dict) -> Part:
-    """Geometry of one part (see module docstring). ``joint_id``: topology edge -> joint number;
-    ``tab_edges``: topology edge -> (owner face) for glue tabs owned by this part."""
+    """Geometry of one part (see module docstring).
+
+    ``joint_id``: topology edge -> joint number; ``tab_edges``: topology edge -> (owner face)
+    for glue tabs owned by this part.
+    """
     topo = result.topology
     P = np.asarray(result.Mbar)
     kerf = material.geometric_kerf
@@ -303,7 +306,9 @@ def _hole_texts(result) -> tuple[dict, dict]:
 # ---- placing parts on sheets ------------------------------------------------------------------
 def _order_paths(items: list[SheetItem], band: float = 25.0) -> list[SheetItem]:
     """Cutting order: by operation, then serpentine bands over the sheet (short travel, deterministic).
-    Consecutive items of one label (same part, op and first-stroke key) stay together."""
+
+    Consecutive items of one label (same part, op and first-stroke key) stay together.
+    """
     def key(it):
         x, y = it.points[0]
         row = int(y // band)

@@ -444,8 +444,11 @@ def _replace_tilt(recipe: PlateRecipe, tilt: np.ndarray) -> PlateRecipe:
 
 
 def _separating_bisectors(geo, pa, pb, fa, fb, size):
-    """(K, 3) normal, (K,) offset of a bisector plane of the planes of fa, fb with fa on its
-    negative side and fb on its positive side, and (K,) ok where one exists."""
+    """(K, 3) normal, (K,) offset of a bisector plane of the planes of fa.
+
+    Fb with fa on its negative side and fb on its positive side, and (K,) ok where one
+    exists.
+    """
     na, nb = geo.normal[fa], geo.normal[fb]
     da, db = geo.offset[fa], geo.offset[fb]
     tol = 1e-3 * size[:, None]           # the faces' own non-planarity (Pl-Err) is far above round-off
@@ -467,8 +470,10 @@ def _separating_bisectors(geo, pa, pb, fa, fb, size):
 
 
 def _corner_tilts(geo, recipe, plates, plate, face, corner, bn, bd, tol, max_tilt):
-    """Per contact: the cut edge at ``corner`` to bevel and its tilt putting the far corner on
-    the plane bn . x = bd. Returns (edge, tilt, found) arrays."""
+    """Per contact: the cut edge at ``corner`` to bevel and its tilt putting the far corner on the plane bn . x = bd.
+
+    Returns (edge, tilt, found) arrays.
+    """
     count = len(plate)
     far = plates.vertices[plate, 4 + corner]
     beyond = np.einsum("kj,kj->k", far, bn) > bd + tol

@@ -76,7 +76,8 @@ def _plan(points: np.ndarray, nominal: np.ndarray, accel: float, deviation: floa
     speed at every vertex (n'+1,), the move lengths (n',) and nominal speeds (n',) with zero-length
     moves dropped. A junction's speed is GRBL's junction-deviation limit, at most the slower of
     its two moves; no block may be entered faster than it can stop within the planner's look-ahead
-    (GRBL assumes the last planned block ends at rest)."""
+    (GRBL assumes the last planned block ends at rest).
+    """
     d = np.diff(points, axis=0)
     length = np.linalg.norm(d, axis=1)
     keep = length > 1e-9
@@ -126,8 +127,11 @@ def polyline_time(points: np.ndarray, feed: float, accel: float, deviation: floa
 
 
 def program_moves(paths: list[ToolPath], travel_speed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The whole job as one chain: vertices (n+1, 2) from the origin back to it, each move's
-    nominal speed (n,) and whether it cuts (n,): G0 travel to each path (each pass), its G1 cuts."""
+    """The whole job as one chain.
+
+    Vertices (n+1, 2) from the origin back to it, each move's nominal speed (n,) and whether it
+    cuts (n,): G0 travel to each path (each pass), its G1 cuts.
+    """
     pts, speed, cuts = [np.zeros((1, 2))], [], []
     for p in paths:
         for _ in range(p.passes):
@@ -141,8 +145,11 @@ def program_moves(paths: list[ToolPath], travel_speed: float) -> tuple[np.ndarra
 
 
 def motion_time(paths: list[ToolPath], travel_speed: float, accel: float, deviation: float) -> float:
-    """Seconds for the whole job as GRBL plans it: one chain of G0 and G1 moves, at rest only at
-    the start and the end, corners and feed changes slowed as the planner slows them."""
+    """Seconds for the whole job as GRBL plans it.
+
+    One chain of G0 and G1 moves, at rest only at the start and the end, corners and feed
+    changes slowed as the planner slows them.
+    """
     points, speed, _ = program_moves(paths, travel_speed)
     return plan_time(points, speed, accel, deviation)
 

@@ -60,8 +60,10 @@ def mesh_curvature(points: np.ndarray, base) -> np.ndarray:
 
 
 def top_edge_lengths(points: np.ndarray, result) -> np.ndarray:
-    """(e,) length of the box-top edge over every base edge, measured in ``points`` (M or M-bar);
-    NaN for base edges that no box top runs along."""
+    """(e,) length of the box-top edge over every base edge, measured in ``points`` (M or M-bar).
+
+    NaN for base edges that no box top runs along.
+    """
     t = result.topology
     base = result.base
     tops = t.faces[t.face_kind == TOP]
@@ -75,8 +77,10 @@ def top_edge_lengths(points: np.ndarray, result) -> np.ndarray:
 
 
 def unfolding_curvature(result, *, from_M: bool = False) -> np.ndarray:
-    """(m,) per base face K of the top mesh T, from edge lengths of the box tops in M-bar
-    (``from_M``: in M). Every edge of T must be a top edge (C kirigami, support structures)."""
+    """(m,) per base face K of the top mesh T, from edge lengths of the box tops in M-bar (``from_M``: in M).
+
+    Every edge of T must be a top edge (C kirigami, support structures).
+    """
     base = result.base
     nv, nu = _grid_shape(base)
     t = result.topology
@@ -118,8 +122,11 @@ def face_field_on_M(result, per_base_face: np.ndarray) -> np.ndarray:
 
 
 def curvature_report(result) -> dict | None:
-    """Per-base-face K read off the unfolding, for the report (None where it cannot be read:
-    kinds without a seamless top mesh, base meshes that are not grids)."""
+    """Per-base-face K read off the unfolding.
+
+    For the report (None where it cannot be read: kinds without a seamless top mesh, base
+    meshes that are not grids).
+    """
     if not get_kind(result.kind).seamless_tops or result.base.grid_shape is None:
         return None
     try:

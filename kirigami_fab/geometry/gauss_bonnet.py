@@ -37,8 +37,11 @@ def corner_angles(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 
 def class_defects(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(classes, defect in M, gap in M-bar) for every closing class whose copies all lie inside
-    the sheet or on holes (not on its outline) and whose copies are all corners of faces."""
+    """(classes, defect in M, gap in M-bar) of the closing classes inside the sheet.
+
+    A class counts when its copies all lie inside the sheet or on holes (not on its outline) and
+    are all corners of faces.
+    """
     t = result.topology
     classes = t.closing_classes
     n = int(classes.max()) + 1
@@ -64,8 +67,11 @@ def class_defects(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def top_mesh(result) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices (n_base, 3), faces) of the mesh T of box tops in M, for kinds whose top corners
-    over a base vertex coincide (support, gsupport, C). Faces of T are the box tops."""
+    """(vertices (n_base, 3), faces) of the mesh T of box tops in M.
+
+    For kinds whose top corners over a base vertex coincide (support, gsupport, C). Faces of T
+    are the box tops.
+    """
     from ..topology.model import TOP
 
     t = result.topology
@@ -78,8 +84,10 @@ def top_mesh(result) -> tuple[np.ndarray, np.ndarray]:
 
 
 def top_gap_angles(result) -> tuple[np.ndarray, np.ndarray]:
-    """Gap angles at the interior base vertices of a kirigami with seamless tops (all base faces
-    carry boxes): returns (vertices, sum of omega per vertex), from M-bar alone."""
+    """Gap angles at the interior base vertices of a kirigami with seamless tops (all base faces carry boxes).
+
+    Returns (vertices, sum of omega per vertex), from M-bar alone.
+    """
     from ..topology.model import TOP
 
     t = result.topology
@@ -119,9 +127,11 @@ def mesh_defects(vertices: np.ndarray, faces: np.ndarray, boundary: np.ndarray) 
 
 
 def hole_angle_excess(result) -> np.ndarray:
-    """(n,) for every inner vertex v of the uncut base mesh (NaN on its boundary): the angle the
-    faces of M carry at and over v minus the angle a one-sheet unfolding has there, (h + 2) pi for
-    the h corners of the h-gon hole that v opens to (h = valence for CB and C, twice it for B).
+    """(n,) for every inner vertex v of the uncut base mesh (NaN on its boundary).
+
+    The angle the faces of M carry at and over v minus the angle a one-sheet unfolding has there,
+    (h + 2) pi for the h corners of the h-gon hole that v opens to (h = valence for CB and C,
+    twice it for B).
 
     Zero (to the isometry's precision) wherever M-bar is one sheet around v; a cut through v
     releases it, and a positive excess (more angle than the plane has) needs v split in M-bar --

@@ -1,5 +1,8 @@
-"""Shapes of the M-bar holes (paper 3.1, 3.2, 3.3.2): a CB hole is a kite (eq. 1: the two sides
-at each box corner are equally long), a C hole a rhombus (all four sides equal)."""
+"""Shapes of the M-bar holes (paper 3.1, 3.2, 3.3.2): a CB hole is a kite (eq.
+
+1: the two sides at each box corner are equally long), a C hole a rhombus (all four sides
+equal).
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -14,8 +17,10 @@ def hole_sides(Mbar: np.ndarray, loop: np.ndarray) -> np.ndarray:
 
 
 def quad_holes(result) -> list[tuple[np.ndarray, int]]:
-    """The 4-sided holes of a CB / C result, each rotated so that loop[0] is a box-top corner,
-    with the base vertex it closes into."""
+    """The 4-sided holes of a CB / C result, each rotated so that loop[0] is a box-top corner.
+
+    With the base vertex it closes into.
+    """
     t = result.topology
     out = []
     for loop, v in zip(t.holes, t.hole_base_vertex):
@@ -28,8 +33,10 @@ def quad_holes(result) -> list[tuple[np.ndarray, int]]:
 
 
 def kite_errors(result) -> np.ndarray:
-    """(h,) per 4-sided hole: max | |t p| - |t p'| | over its two box corners t (p, p' the
-    neighbours), relative to the hole's mean side. Zero for a kite of eq. (1)."""
+    """(h,) per 4-sided hole: max | |t p| - |t p'| | over its two box corners t (p, p' the neighbours).
+
+    Relative to the hole's mean side. Zero for a kite of eq. (1).
+    """
     errors = []
     for loop, _ in quad_holes(result):
         s = hole_sides(result.Mbar, loop)       # t0-p0, p0-t1, t1-p1, p1-t0
@@ -53,8 +60,10 @@ def box_top_corners(result) -> np.ndarray:
 
 
 def total_hole_area(result) -> float:
-    """Total area of the holes of M-bar (shoelace over every hole loop): the material the boxes
-    take out of the sheet (smaller is better, Fig. 14)."""
+    """Total area of the holes of M-bar (shoelace over every hole loop).
+
+    The material the boxes take out of the sheet (smaller is better, Fig. 14).
+    """
     total = 0.0
     for loop in result.topology.holes:          # loops, not faces: a few hundred
         p = np.asarray(result.Mbar)[loop]

@@ -1,5 +1,7 @@
-"""Small base meshes with extraordinary vertices (paper 3.1: a valence-n vertex of B opens to a
-2n-gon hole; CB and C need even valences)."""
+"""Small base meshes with extraordinary vertices.
+
+Paper 3.1: a valence-n vertex of B opens to a 2n-gon hole; CB and C need even valences.
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -8,9 +10,11 @@ from ..mesh.quadmesh import QuadMesh
 
 
 def star_mesh(n: int, k: int = 3, radius: float = 60.0, bend: float = 0.002) -> QuadMesh:
-    """n quad sectors around a centre vertex of valence n, each split into k x k quads, on the dome
-    z = bend (x^2 + y^2). Every other vertex is regular (valence 4 inside). Its smooth reference
-    surface is :func:`star_reference`."""
+    """Quad sectors, n of them, around a centre vertex of valence n, each split into k x k quads.
+
+    On the dome z = bend (x^2 + y^2). Every other vertex is regular (valence 4 inside). Its smooth
+    reference surface is :func:`star_reference`.
+    """
     xy, faces = _star_grid(n, k, radius)
     z = bend * (xy[:, 0] ** 2 + xy[:, 1] ** 2)
     return QuadMesh(np.column_stack([xy, z]), faces, name=f"star{n}", source=f"star mesh (valence {n})")
@@ -18,9 +22,11 @@ def star_mesh(n: int, k: int = 3, radius: float = 60.0, bend: float = 0.002) -> 
 
 def star_reference(n: int, k: int = 3, radius: float = 60.0, bend: float = 0.002, *, refine: int = 6,
                    margin: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices, triangles): the dome of :func:`star_mesh` finely triangulated, extended ``margin``
-    past the patch (like the built-in surfaces' references), so Pr-Err measures the distance to
-    the smooth surface and boundary vertices that slide outwards stay over it."""
+    """(vertices, triangles): the dome of :func:`star_mesh` finely triangulated.
+
+    Extended ``margin`` past the patch (like the built-in surfaces' references), so Pr-Err measures
+    the distance to the smooth surface and boundary vertices that slide outwards stay over it.
+    """
     xy, quads = _star_grid(n, k * refine, radius * (1 + margin))
     z = bend * (xy[:, 0] ** 2 + xy[:, 1] ** 2)
     return np.column_stack([xy, z]), np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
@@ -66,8 +72,10 @@ PRINCIPAL_STAR_SECTORS = 6
 
 
 def principal_star_mesh(k: int = 3, reach: float = 0.5, size: float = 60.0) -> QuadMesh:
-    """A principal curvature net with one valence-6 vertex: the generalised Enneper surface of
-    Weierstrass data f = 1, g = z^2 around its umbilic z = 0 (a monkey saddle there).
+    """A principal curvature net with one valence-6 vertex.
+
+    The generalised Enneper surface of Weierstrass data f = 1, g = z^2 around its umbilic z =
+    0 (a monkey saddle there).
 
     Its Hopf differential is f g' dz^2 = 2 z dz^2, so the curvature lines are the lines
     Re w = const and Im w = const of w = z^(3/2) (dw^2 = (9/4) z dz^2 is real exactly along them).
@@ -90,8 +98,10 @@ def principal_star_mesh(k: int = 3, reach: float = 0.5, size: float = 60.0) -> Q
 
 def principal_star_reference(k: int = 3, reach: float = 0.5, size: float = 60.0, *,
                              refine: int = 6, margin: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices, triangles): the surface of :func:`principal_star_mesh` finely triangulated (the
-    same curvature-line grid, ``refine`` times denser), extended ``margin`` past the patch in |z|."""
+    """(vertices, triangles): the surface of :func:`principal_star_mesh` finely triangulated.
+
+    The same curvature-line grid, ``refine`` times denser, extended ``margin`` past the patch in |z|.
+    """
     t = np.linspace(0.0, (reach * (1 + margin)) ** 1.5, k * refine + 1)
     z, quads = _principal_star_grid(t)
     scale = size / np.linalg.norm(enneper_z2(np.array([reach])))
@@ -106,8 +116,11 @@ def enneper_z2(z: np.ndarray) -> np.ndarray:
 
 
 def _principal_star_grid(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(z (v,) complex, faces (6 k^2, 4)): the six quadrant grids t x t of the w-plane, glued along
-    their spokes and mapped to z = w^(2/3) on the sheet 0 <= arg w < 3 pi."""
+    """(z (v,) complex, faces (6 k^2, 4)).
+
+    The six quadrant grids t x t of the w-plane, glued along their spokes and mapped to z = w^(2/3)
+    on the sheet 0 <= arg w < 3 pi.
+    """
     n, k = PRINCIPAL_STAR_SECTORS, len(t) - 1
     # numbering: centre 0; spoke s (the a-axis of sector s, angle s pi / 2 in w), points 1..k;
     # then the k x k inner points of every sector. Sector s's b-axis is sector s + 1's a-axis.

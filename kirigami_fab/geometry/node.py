@@ -53,8 +53,11 @@ class CBNode:
         return base - spread, base + spread, float(radius - abs(C))
 
     def configuration(self, phi: float, branch: int | None = None) -> np.ndarray:
-        """(V, 3) positions of the node's vertices for input angle phi (others as in M); the branch
-        that continues the folded state (psi = 0 at phi = 0) unless ``branch`` is 0 or 1."""
+        """(V, 3) positions of the node's vertices for input angle phi (others as in M).
+
+        The branch that continues the folded state (psi = 0 at phi = 0) unless ``branch`` is 0 or
+        1.
+        """
         sol = self._psi(phi)
         if sol is None:
             raise ValueError(f"phi = {phi:.4f} is outside the linkage's range")

@@ -53,7 +53,7 @@ def render_gcode(sheet, *, reproducible: bool = False) -> bytes:
              kerf_line,
              f"; sheet {_num(sheet.width)} x {_num(sheet.height)} mm, origin bottom-left",
              "; GRBL 1.1 settings this job needs (check with $$; this file does not change them):",
-             f";   $32=1 laser mode (M4 power follows speed, off when stopped)",
+             ";   $32=1 laser mode (M4 power follows speed, off when stopped)",
              f";   $30={need['$30']} spindle max = the S value of full power in this file",
              f";   $110>={need['$110']} $111>={need['$111']} X/Y max rate, mm/min (fastest feed or travel here; "
              "lower and GRBL runs the job slower without a message)",

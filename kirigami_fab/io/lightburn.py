@@ -47,8 +47,11 @@ def _num(v: float) -> str:
 
 
 def thumbnail_png(sheet, size: int = THUMBNAIL_PX) -> bytes:
-    """A ``size`` x ``size`` RGBA PNG of the sheet's drawing: every path in its layer's palette colour
-    on white, cropped to the drawing and scaled to fit (LightBurn's own thumbnails are cropped to the art)."""
+    """A ``size`` x ``size`` RGBA PNG of the sheet's drawing.
+
+    Every path in its layer's palette colour on white, cropped to the drawing and scaled to fit
+    (LightBurn's own thumbnails are cropped to the art).
+    """
     import numpy as np
     from PIL import Image, ImageDraw
 

@@ -64,8 +64,10 @@ class LoadedDesign:
 
 
 def scaled_mesh(mesh, units_per_mm: float):
-    """``mesh`` (QuadMesh or TriSurface) with its coordinates multiplied by ``units_per_mm``
-    (mm per unit of the file), checked again (a scale can push coordinates out of range)."""
+    """``mesh`` (QuadMesh or TriSurface) with its coordinates multiplied by ``units_per_mm`` (mm per unit of the file).
+
+    Checked again (a scale can push coordinates out of range).
+    """
     if units_per_mm == 1.0:
         return mesh
     import dataclasses
@@ -88,9 +90,12 @@ def read_tri_design(path, units_per_mm: float = 1.0):
 
 def load_design_with_cuts(path, *, field: str = "principal", faces: int = 400, units_per_mm: float = 1.0,
                           **options) -> LoadedDesign:
-    """:func:`load_design_and_reference` plus the cuts: ``l`` lines of a quad OBJ (as
-    ``kirigami-fab base`` writes them), or the cuts the generator chose for a triangle input.
-    ``units_per_mm``: millimetres per unit of the file's coordinates."""
+    """:func:`load_design_and_reference` plus the cuts.
+
+    ``l`` lines of a quad OBJ (as ``kirigami-fab base`` writes them), or the cuts the
+    generator chose for a triangle input. ``units_per_mm``: millimetres per unit of the
+    file's coordinates.
+    """
     path = Path(path)
     quads = read_quad_design(path)
     if quads is not None:

@@ -40,7 +40,7 @@ ASIDE = "old"
 
 
 def apply_umask(path, mode: int) -> None:
-    """chmod ``path`` to ``mode`` less the umask (mkstemp/mkdtemp create 0600/0700)."""
+    """Set the mode of ``path`` to ``mode`` less the umask (mkstemp/mkdtemp create 0600/0700)."""
     os.chmod(path, mode & ~current_umask())
 
 

@@ -9,8 +9,10 @@ from ..errors import DesignError
 
 
 def read_sf_file(path) -> np.ndarray:
-    """One s_f per base face from a text file (numbers separated by white space, commas or lines;
-    ``#`` starts a comment) or a ``.npy`` array."""
+    """One s_f per base face from a text file or a ``.npy`` array.
+
+    In a text file the numbers are separated by white space, commas or lines; ``#`` starts a comment.
+    """
     path = Path(path)
     try:
         if path.suffix == ".npy":

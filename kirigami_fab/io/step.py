@@ -264,9 +264,11 @@ _STEP_TOKEN = re.compile(r"'(?:[^']|'')*'|#\d+\s*=\s*([A-Z_][A-Z0-9_]*)?|(?<![#\
 
 
 def reals_on_grid(text: str) -> str:
-    """STEP text with every REAL of its DATA section rounded to the grid (the components of a
-    DIRECTION to the direction grid, every other REAL to the length grid), as OpenCascade
-    computes some values itself (plane axes, normalised directions) in build-dependent ulps."""
+    """STEP text with every REAL of its DATA section rounded to the grid.
+
+    The components of a DIRECTION go to the direction grid, every other REAL to the length grid, as
+    OpenCascade computes some values itself (plane axes, normalised directions) in build-dependent ulps.
+    """
     start = text.find("\nDATA;")
     if start < 0:
         return text

@@ -1,5 +1,6 @@
-"""SVG writer (svgwrite): true millimetre size with a matching viewBox, hairline strokes, one
-colour per operation, one group per part and, inside it, one group per layer.
+"""SVG writer (svgwrite): true millimetre size with a matching viewBox, hairline strokes, one colour per operation.
+
+One group per part and, inside it, one group per layer.
 
 Coordinates are millimetres with y flipped (SVG's y runs down; the sheet's runs up), so a
 100 mm bar measures 100 mm in any viewer that honours ``width="...mm"``. Every path is an

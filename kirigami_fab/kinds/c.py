@@ -1,7 +1,9 @@
-"""C (checkerboard, Fig. 3 right): CB boxes that meet at a base vertex share the edge standing on
-it -- their top corners over the vertex coincide -- and the kite holes of CB become rhombi. The
-box tops form a mesh T whose edge lengths carry the Gauss curvature (3.3.3), so the solve keeps
-B and T fair (shape terms) and polishes with them re-centred."""
+"""C (checkerboard, Fig. 3 right): CB boxes that meet at a base vertex share the edge standing on it.
+
+Their top corners over the vertex coincide -- and the kite holes of CB become rhombi. The box
+tops form a mesh T whose edge lengths carry the Gauss curvature (3.3.3), so the solve keeps B and
+T fair (shape terms) and polishes with them re-centred.
+"""
 from __future__ import annotations
 
 from dataclasses import replace
@@ -29,8 +31,11 @@ def build(base, cb_parity, origin, hexagons):
 
 
 def c_shape_blocks(topology, unknowns, classes, base, scale: float, weight: float) -> list:
-    """B keeps the initial principal net's spacing (fair displacement) and the box tops follow
-    their base faces (fair vertical edges), so that K can be read off M-bar (3.3.3)."""
+    """Fairness blocks that let K be read off M-bar (3.3.3).
+
+    B keeps the initial principal net's spacing (fair displacement) and the box tops follow their
+    base faces (fair vertical edges).
+    """
     rep = classes[topology.base_vertex_class]
     triples = polyline_triples(base)
     return [replace(displacement_fairness_block(unknowns, triples, rep, np.asarray(base.vertices), scale, weight),

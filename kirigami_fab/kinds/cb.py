@@ -1,5 +1,4 @@
-"""CB: boxes on one colour of a checkerboard colouring of the base faces, the others stay flat;
-each hole is a kite."""
+"""CB: boxes on one colour of a checkerboard colouring of the base faces, the others stay flat; each hole is a kite."""
 from __future__ import annotations
 
 from ..topology.boxes import box_topology, checkerboard_boxes

@@ -1,5 +1,8 @@
-"""double (Fig. 7b): B boxes on alternating sides of the base mesh (checkerboard colouring); with
-``hexagons`` the two side faces at each inner base edge are made coplanar (a planar hexagon)."""
+"""double (Fig. 7b): B boxes on alternating sides of the base mesh (checkerboard colouring).
+
+With ``hexagons`` the two side faces at each inner base edge are made coplanar (a planar
+hexagon).
+"""
 from __future__ import annotations
 
 from dataclasses import replace

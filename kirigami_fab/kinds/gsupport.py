@@ -1,9 +1,12 @@
-"""gsupport (generalized support structure, Figs. 10 and 19): the two boxes at every base edge share
-their side face over it (a double-layer flap); only the top corners close, the feet of the flaps
-stay free, so the holes close "in a different manner" (the two hole edges at a foot pair up, not
-the two at a top corner). Each flap unfolds to a strip folded in half along its foot edge, and the
-wedge angles of these strips around a vertex are the gaps omega_i of Fig. 10. Free feet may swing
-into the next flap; the flap-gap energy keeps them apart."""
+"""gsupport (generalized support structure, Figs.
+
+10 and 19): the two boxes at every base edge share their side face over it (a double-layer flap);
+only the top corners close, the feet of the flaps stay free, so the holes close "in a different
+manner" (the two hole edges at a foot pair up, not the two at a top corner). Each flap unfolds to a
+strip folded in half along its foot edge, and the wedge angles of these strips around a vertex are
+the gaps omega_i of Fig. 10. Free feet may swing into the next flap; the flap-gap energy keeps them
+apart.
+"""
 from __future__ import annotations
 
 from dataclasses import replace
@@ -34,8 +37,11 @@ def build(base, cb_parity, origin, hexagons):
 
 
 def extra_blocks(inputs):
-    """Top fairness; the two sides of a box corner keep their feet apart so that they meet only at
-    the top corner, and every copy of a base vertex is held (weakly) near the reference."""
+    """Top fairness, box-corner feet kept apart, base vertices held near the reference.
+
+    The two sides of a box corner keep their feet apart so that they meet only at the top corner,
+    and every copy of a base vertex is held (weakly) near the reference.
+    """
     topology, unknowns, classes, base, scale = inputs.topology, inputs.unknowns, inputs.classes, inputs.base, \
         inputs.scale
     rows, apex = flap_corners(topology, classes)

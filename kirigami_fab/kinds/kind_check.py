@@ -1,8 +1,10 @@
-"""Whether a generated base mesh (with its cut polylines) serves a kirigami kind, checked the way
-``solve`` will read it, from the kind's :class:`~kirigami_fab.kinds.registry.BaseNeeds`: a
-checkerboard kind needs the uncut mesh 2-colourable with even interior valences, a kind that needs
-a principal net one. Used by ``kirigami-fab base --for KIND`` so that it never writes a mesh the kind
-refuses."""
+"""Whether a generated base mesh (with its cut polylines) serves a kirigami kind.
+
+Checked the way ``solve`` will read it, from the kind's
+:class:`~kirigami_fab.kinds.registry.BaseNeeds`: a checkerboard kind needs the uncut mesh
+2-colourable with even interior valences, a kind that needs a principal net one. Used by
+``kirigami-fab base --for KIND`` so that it never writes a mesh the kind refuses.
+"""
 from __future__ import annotations
 
 import warnings

@@ -1,5 +1,8 @@
-"""What kinds need of their base mesh: a principal curvature net (C, support structures), one
-sheet around every inner vertex (star umbilics of valence >= 6 need cuts in C)."""
+"""What kinds need of their base mesh.
+
+A principal curvature net (C, support structures), one sheet around every inner vertex (star
+umbilics of valence >= 6 need cuts in C).
+"""
 from __future__ import annotations
 
 import warnings
@@ -26,10 +29,12 @@ def umbilic_vertices(base: QuadMesh) -> np.ndarray:
 
 
 def umbilic_cuts(base: QuadMesh, cuts=None) -> list[np.ndarray]:
-    """Cuts that let a C kirigami unfold at its star umbilics: from every inner vertex of valence
-    >= 6 that no given cut touches, every other straight mesh line (3 at valence 6; of the two
-    such sets, the one that reaches the boundary or a cut in fewer edges). A line may end on
-    another umbilic, which gets its own lines. Vertex indices are those of ``base``.
+    """Cuts that let a C kirigami unfold at its star umbilics.
+
+    From every inner vertex of valence >= 6 that no given cut touches, every other straight mesh
+    line (3 at valence 6; of the two such sets, the one that reaches the boundary or a cut in
+    fewer edges). A line may end on another umbilic, which gets its own lines. Vertex indices are
+    those of ``base``.
     """
     valence = np.asarray(base.valence)
     given = set(int(v) for line in (cuts or []) for v in line)

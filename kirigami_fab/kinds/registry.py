@@ -1,6 +1,8 @@
-"""The registry of kirigami kinds: one :class:`KindSpec` per kind, looked up by name or alias in
-any case (:func:`get_kind`). Every module of this package registers its kind when imported
-(:mod:`kirigami_fab.kinds` imports them all), the way boxes.py finds its generators.
+"""The registry of kirigami kinds.
+
+One :class:`KindSpec` per kind, looked up by name or alias in any case (:func:`get_kind`). Every
+module of this package registers its kind when imported (:mod:`kirigami_fab.kinds` imports them
+all), the way boxes.py finds its generators.
 """
 from __future__ import annotations
 
@@ -18,8 +20,11 @@ from ..topology.model import KirigamiTopology
 
 @dataclass(frozen=True)
 class SolverDefaults:
-    """Solver settings of a kind, used where the caller leaves them None (None here: the value of
-    :data:`COMMON_DEFAULTS`, the settings of B)."""
+    """Solver settings of a kind.
+
+    Used where the caller leaves them None (None here: the value of :data:`COMMON_DEFAULTS`, the
+    settings of B).
+    """
 
     sf: float | None = None                  # box-top size factor
     w_fair: float | None = None              # fairness weight

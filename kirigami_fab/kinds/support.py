@@ -1,5 +1,7 @@
-"""support (support structure, Fig. 4 right): B boxes meeting at a base vertex share the edge over
-it; the top corners over every base vertex coincide and the box tops form one seamless quad mesh."""
+"""support (support structure, Fig. 4 right): B boxes meeting at a base vertex share the edge over it.
+
+The top corners over every base vertex coincide and the box tops form one seamless quad mesh.
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -28,9 +30,11 @@ def top_classes(topology, classes, base) -> np.ndarray:
 
 
 def top_fairness_block(topology, unknowns, classes, base, scale: float, weight: float) -> LinearBlock:
-    """E_fair of the seamless top mesh T: second differences along the base polylines of the
-    merged top corners, so that T -- whose edge lengths carry the Gauss curvature read off the
-    unfolding (3.3.3) -- is as fair as B."""
+    """E_fair of the seamless top mesh T.
+
+    Second differences along the base polylines of the merged top corners, so that T -- whose
+    edge lengths carry the Gauss curvature read off the unfolding (3.3.3) -- is as fair as B.
+    """
     top_class = top_classes(topology, classes, base)
     triples = polyline_triples(base)
     triples = triples[(top_class[triples] >= 0).all(axis=1)]

@@ -16,8 +16,11 @@ from .trisurface import TriSurface
 
 
 def array_frame_gradients(V: np.ndarray, T: np.ndarray):
-    """(G1, G2, areas): (t, n) csr gradient components of a P1 function along e1 and e2 of each
-    triangle of (V (n, 3), T (t, 3)), and the triangle areas (t,)."""
+    """(G1, G2, areas): per-triangle gradient operators and areas of (V (n, 3), T (t, 3)).
+
+    G1, G2 are the (t, n) csr gradient components of a P1 function along e1 and e2 of each
+    triangle; areas (t,) the triangle areas.
+    """
     from scipy.sparse import csr_matrix
 
     p = V[T]
@@ -41,8 +44,10 @@ def _jacobians(G1, G2, uv: np.ndarray) -> np.ndarray:
 
 
 def lscm_arrays(V: np.ndarray, T: np.ndarray, pins: tuple[int, int]) -> np.ndarray:
-    """(n, 2) least-squares conformal map of (V, T) with vertex pins[0] at (0, 0) and pins[1] at
-    (|V[pins[1]] - V[pins[0]]|, 0)."""
+    """(n, 2) least-squares conformal map of (V, T) with two pinned vertices.
+
+    Vertex pins[0] goes to (0, 0) and pins[1] to (|V[pins[1]] - V[pins[0]]|, 0).
+    """
     from scipy.sparse import bmat, diags
 
     G1, G2, areas = array_frame_gradients(V, T)

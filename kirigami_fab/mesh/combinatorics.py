@@ -96,9 +96,11 @@ def vertex_ring(mesh: QuadMesh, v: int) -> np.ndarray:
 
 
 def straight_line(mesh: QuadMesh, start: int, towards: int, stop=()) -> tuple[np.ndarray, str]:
-    """The mesh polyline from ``start`` through ``towards``, straight on (the opposite edge) at every
-    inner valence-4 vertex: (vertices, how it ended: "boundary", "stop" (a vertex of ``stop``),
-    "irregular" (an inner vertex of valence != 4) or "loop" (it came back on itself)).
+    """The mesh polyline from ``start`` through ``towards``.
+
+    Straight on (the opposite edge) at every inner valence-4 vertex: (vertices, how it ended:
+    "boundary", "stop" (a vertex of ``stop``), "irregular" (an inner vertex of valence != 4) or
+    "loop" (it came back on itself)).
     """
     stop = set(int(s) for s in stop)
     line = [int(start), int(towards)]

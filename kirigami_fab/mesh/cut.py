@@ -88,8 +88,10 @@ def _edge_ids(surface: TriSurface, a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def shortest_path_to(surface: TriSurface, sources: np.ndarray, target, graph=None) -> np.ndarray:
-    """Edge ids of a shortest path from ``target`` (a vertex, or several: from the nearest of
-    them) to the nearest vertex of ``sources`` (mask)."""
+    """Edge ids of a shortest path from ``target`` to the nearest vertex of ``sources`` (mask).
+
+    ``target`` is a vertex, or several: the path starts at the nearest of them.
+    """
     from scipy.sparse.csgraph import dijkstra
 
     graph = _edge_graph(surface) if graph is None else graph
@@ -134,15 +136,18 @@ def _tree_cotree_generators(surface: TriSurface) -> np.ndarray:
 
 
 def _shortest_handle_loops(surface, max_roots: int = 400) -> np.ndarray:
-    """Edge mask of 2g loops through one vertex cutting the handles, as short as the greedy
-    homotopy basis makes them (Erickson & Whittlesey 2005): a shortest-path tree from the root,
-    a dual spanning tree keeping the longest loops, the 2g edges left over close the shortest
-    ones; the root with the shortest total. Closed surfaces only.
+    """Edge mask of 2g loops through one vertex cutting the handles.
+
+    As short as the greedy homotopy basis makes them (Erickson & Whittlesey 2005): a
+    shortest-path tree from the root, a dual spanning tree keeping the longest loops, the 2g
+    edges left over close the shortest ones; the root with the shortest total. Closed surfaces
+    only.
 
     Why: the unfolding of the cut-open surface. An arbitrary tree-cotree basis of the closed torus
     (R 80, r 30, 160 quads) ran one loop round a parallel at v = -37 deg and the other zig-zag; cut
     open, the ARAP map overlaps itself (47 face pairs) and B stalls. The shortest basis is a meridian
-    and the inner equator (the geodesic of most negative curvature): B gets to Pl-Err 1.3e-3."""
+    and the inner equator (the geodesic of most negative curvature): B gets to Pl-Err 1.3e-3.
+    """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import dijkstra, minimum_spanning_tree
 
@@ -200,8 +205,10 @@ def _prune(surface: TriSurface, cut: np.ndarray, keep: np.ndarray | None = None)
 
 
 def cut_graph(surface: TriSurface, terminals=(), *, shortest_handles: bool = False) -> np.ndarray:
-    """Edge mask of a cut that makes ``surface`` a disk and reaches every terminal vertex
-    (``shortest_handles``: closed surfaces' handles cut along :func:`_shortest_handle_loops`)."""
+    """Edge mask of a cut that makes ``surface`` a disk and reaches every terminal vertex.
+
+    With ``shortest_handles``, closed surfaces' handles are cut along :func:`_shortest_handle_loops`.
+    """
     from scipy.sparse.csgraph import connected_components
 
     if surface.n_components != 1:
@@ -312,8 +319,11 @@ def cut_to_disk(surface: TriSurface, terminals=(), *, max_distortion: float | No
 
 
 def edge_polylines(edges: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, ...]:
-    """The edge set ``edges[mask]`` as vertex polylines: maximal chains between vertices of
-    degree other than 2 (a closed loop without such vertex starts at its smallest vertex)."""
+    """The edge set ``edges[mask]`` as vertex polylines.
+
+    Maximal chains between vertices of degree other than 2 (a closed loop without such
+    vertex starts at its smallest vertex).
+    """
     e = np.asarray(edges)[np.asarray(mask, bool)]
     if len(e) == 0:
         return ()

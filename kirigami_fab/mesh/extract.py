@@ -16,8 +16,10 @@ from .quadmesh import QuadMesh
 
 
 def locate_lattice(uv: np.ndarray, triangles: np.ndarray, points3d: np.ndarray, offset=(0.0, 0.0), tol: float = 1e-9):
-    """(ij (k, 2) int, xyz (k, 3), tri (k,)) of the lattice points inside the (u, v) triangles
-    (barycentric coordinates >= -tol)."""
+    """(ij (k, 2) int, xyz (k, 3), tri (k,)) of the lattice points inside the (u, v) triangles.
+
+    Inside means barycentric coordinates >= -tol.
+    """
     t = uv[triangles]                                   # (m, 3, 2)
     slack = max(tol, 1e-9)
     lo = np.ceil(t.min(axis=1) - offset - slack).astype(np.int64)
@@ -55,7 +57,6 @@ def extract_quads(uv: np.ndarray, triangles: np.ndarray, points3d: np.ndarray, *
     ``boundary``: "lattice" keeps every full cell (a staircase boundary along the surface's
     edge); "rectangle" keeps the largest rectangle of cells (a structured grid, 4 corners).
     """
-
     ij, xyz, _ = locate_lattice(uv, triangles, points3d, offset)
     if len(ij) == 0:
         raise DesignError(f"{source}: the parametrisation covers no lattice point; ask for more faces")
@@ -277,8 +278,10 @@ def trace_quads(seamless, triangles: np.ndarray, points3d: np.ndarray, normals: 
 
 
 def _faces_of_graph(P: np.ndarray, normals: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """(q, 4) the 4-cycles among the faces of an embedded graph (edges lo-hi), by the rotation
-    system: around every vertex its neighbours in counter-clockwise order about its normal."""
+    """(q, 4) the 4-cycles among the faces of an embedded graph (edges lo-hi), by the rotation system.
+
+    Around every vertex its neighbours in counter-clockwise order about its normal.
+    """
     src = np.r_[lo, hi]
     dst = np.r_[hi, lo]
     n = normals[src]
@@ -317,8 +320,10 @@ def _faces_of_graph(P: np.ndarray, normals: np.ndarray, lo: np.ndarray, hi: np.n
 
 
 def _clean_quads(faces: np.ndarray, n_points: int) -> np.ndarray:
-    """Drop repeated-corner quads, spikes (at most one edge neighbour), faces at non-manifold
-    vertices; keep the largest edge-connected piece."""
+    """Drop repeated-corner quads, spikes (at most one edge neighbour), faces at non-manifold vertices.
+
+    Keep the largest edge-connected piece.
+    """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 

@@ -57,9 +57,11 @@ class CurvatureTensor:
 
 
 def curvature_tensor(surface: TriSurface, smoothing: int = 2) -> CurvatureTensor:
-    """Per-face shape operator (Rusinkiewicz 2004 fit of normal differences), then ``smoothing``
-    rounds of area-weighted averaging over vertex-neighbouring faces (in 3D tensor form, so
-    frames do not matter). Noisy scans want more smoothing."""
+    """Per-face shape operator (Rusinkiewicz 2004 fit of normal differences).
+
+    Then ``smoothing`` rounds of area-weighted averaging over vertex-neighbouring faces (in 3D
+    tensor form, so frames do not matter). Noisy scans want more smoothing.
+    """
     from scipy.sparse import coo_matrix
 
     V, F = surface.vertices, surface.faces
@@ -113,8 +115,10 @@ class CrossField:
         return frozen_array(np.angle(self.u) / 4.0)
 
     def directions(self, theta: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(X, Y) (m, 3): the unit direction at angle theta (default: the representative) and its
-        90-degree rotation n x X."""
+        """(X, Y) (m, 3): the unit direction at angle theta and its 90-degree rotation n x X.
+
+        theta defaults to the representative.
+        """
         t = self.theta if theta is None else theta
         fr = self.surface.face_frames
         X = np.cos(t)[:, None] * fr[:, 0] + np.sin(t)[:, None] * fr[:, 1]
@@ -130,8 +134,11 @@ class CrossField:
 
 
 def edge_transport(surface: TriSurface):
-    """(inner (k,) edge ids, f (k,), g (k,), alpha_f, alpha_g): the angles of each interior
-    edge's direction in the frames of its two faces (f runs the edge forwards)."""
+    """(inner (k,) edge ids, f (k,), g (k,), alpha_f, alpha_g).
+
+    The angles of each interior edge's direction in the frames of its two faces (f runs the
+    edge forwards).
+    """
     ef = surface.edge_faces
     inner = np.flatnonzero((ef >= 0).all(axis=1))
     f, g = ef[inner, 0], ef[inner, 1]
@@ -191,8 +198,10 @@ def default_guide(surface: TriSurface) -> np.ndarray:
 
 
 def guide_field(surface: TriSurface, guide=None) -> CrossField:
-    """The cross field containing the projection of a 3D guide vector (default: PCA axis), smoothed
-    where the projection degenerates (guide parallel to the normal)."""
+    """The cross field containing the projection of a 3D guide vector (default: PCA axis).
+
+    Smoothed where the projection degenerates (guide parallel to the normal).
+    """
     g = default_guide(surface) if guide is None else np.asarray(guide, float)
     if g.shape != (3,) or not np.isfinite(g).all() or np.linalg.norm(g) == 0:
         raise DesignError(f"guide vector must be 3 finite numbers, not all zero; got {guide!r}")
@@ -268,9 +277,12 @@ def vertex_indices(surface: TriSurface, u: np.ndarray) -> np.ndarray:
 
 
 def comb(surface: TriSurface, field: CrossField, blocked_edges: np.ndarray | None = None) -> np.ndarray:
-    """(m,) combed angles phi_f = theta_f + k_f pi/2: consistent across every edge of a BFS
-    spanning tree of the faces that does not cross ``blocked_edges``. On a disk free of
-    singularities (after cutting through them) every interior edge is then consistent."""
+    """(m,) combed angles phi_f = theta_f + k_f pi/2.
+
+    Consistent across every edge of a BFS spanning tree of the faces that does not cross
+    ``blocked_edges``. On a disk free of singularities (after cutting through them) every
+    interior edge is then consistent.
+    """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import breadth_first_order, connected_components
 
@@ -303,8 +315,10 @@ def comb(surface: TriSurface, field: CrossField, blocked_edges: np.ndarray | Non
 
 
 def _tree_prefix_sum(up: np.ndarray, value: np.ndarray, root: int) -> np.ndarray:
-    """Sum of ``value`` along the path from each node to ``root`` (up[root] == root, value[root]
-    == 0), by pointer jumping: O(log depth) vectorised passes."""
+    """Sum of ``value`` along the path from each node to ``root`` (up[root] == root, value[root] == 0).
+
+    By pointer jumping: O(log depth) vectorised passes.
+    """
     up = up.copy()
     acc = value.copy()
     while not (up[up] == up).all():

@@ -1,9 +1,11 @@
-"""Closest points on a triangle mesh, exact: a first guess from the triangles with the nearest
-centroids (cKDTree), then every triangle whose centroid lies within (that distance + its
-centroid-to-corner radius) -- no other triangle can hold a closer point -- with the exact
-point-triangle distance, vectorised. The triangles are grouped by radius (one tree per doubling),
-so that a few large triangles do not widen the search for all (an ellipsoid patch's reference in
-confocal coordinates: radii up to 17x the median)."""
+"""Closest points on a triangle mesh, exact.
+
+A first guess from the triangles with the nearest centroids (cKDTree), then every triangle whose
+centroid lies within (that distance + its centroid-to-corner radius) -- no other triangle can
+hold a closer point -- with the exact point-triangle distance, vectorised. The triangles are
+grouped by radius (one tree per doubling), so that a few large triangles do not widen the search
+for all (an ellipsoid patch's reference in confocal coordinates: radii up to 17x the median).
+"""
 from __future__ import annotations
 
 from functools import cached_property

@@ -98,9 +98,12 @@ class BaseMeshResult:
 
 
 def roughness(surface: TriSurface) -> float:
-    """High-frequency roughness (noise): the normal offset of each vertex from its 1-ring mean,
-    minus the same averaged over the ring (removes the smooth part due to curvature), rms over
-    the mean edge length. About 1e-3 on smooth meshes, however coarse; > 0.05 on noisy scans."""
+    """High-frequency roughness (noise).
+
+    The normal offset of each vertex from its 1-ring mean, minus the same averaged over the
+    ring (removes the smooth part due to curvature), rms over the mean edge length. About 1e-3
+    on smooth meshes, however coarse; > 0.05 on noisy scans.
+    """
     from scipy.sparse import coo_matrix, diags
 
     e = surface.edges
@@ -242,8 +245,11 @@ _OFFSETS_OPEN = ((0.5, 0.5), (0.0, 0.0), (0.5, 0.0), (0.0, 0.5), (0.25, 0.25), (
 
 
 def _count_search(make, faces: int, h: float, offsets):
-    """The lattice mesh closest to ``faces`` quads: the count is a step function of scale and
-    lattice offset, so search the scale (5 secant steps), then the offsets at the best scale."""
+    """The lattice mesh closest to ``faces`` quads.
+
+    The count is a step function of scale and lattice offset, so search the scale (5 secant
+    steps), then the offsets at the best scale.
+    """
     scale = best_scale = 1.0 / h
     best = None
     failure = None
@@ -299,8 +305,11 @@ def _seamless_quads(surface, flat, disk, X, Y, cone_copies, cone_path_edges, poi
 
 
 def _singularity_paths(surface, cut, sing, pre_cut) -> np.ndarray:
-    """Edge ids (of ``surface``) of the cut's branches that lead to singularities only (what is
-    left after pruning the cut back to the boundary, the handles and the low-distortion tips)."""
+    """Edge ids (of ``surface``) of the cut's branches that lead to singularities only.
+
+    That is what is left after pruning the cut back to the boundary, the handles and the
+    low-distortion tips.
+    """
     from .cut import _edge_ids, _prune
 
     work = pre_cut.surface if pre_cut is not None else surface
@@ -315,8 +324,10 @@ def _singularity_paths(surface, cut, sing, pre_cut) -> np.ndarray:
 
 
 def _distortion_targets(surface, cut, sing, pre_cut, mesh) -> np.ndarray:
-    """Quad-mesh vertices nearest the tips of the triangle cut that are not singularities
-    (the low-distortion cuts of step 2; singular tips became irregular vertices)."""
+    """Quad-mesh vertices nearest the tips of the triangle cut that are not singularities.
+
+    These are the low-distortion cuts of step 2; singular tips became irregular vertices.
+    """
     from scipy.spatial import cKDTree
 
     work = pre_cut.surface if pre_cut is not None else surface
@@ -339,9 +350,12 @@ TARGET_TRIES = 5
 
 
 def quad_expansion(mesh: QuadMesh, mask: np.ndarray):
-    """ARAP flattening of ``mesh`` cut open along the edge ``mask`` (both diagonal splits of every
-    quad, as the base correspondence): (cut mesh, origin, triangles, per-triangle singular values,
-    expansion p99(sigma1) / p1(sigma2), the ratio the boxes must absorb)."""
+    """ARAP flattening of ``mesh`` cut open along the edge ``mask``.
+
+    Both diagonal splits of every quad are used, as in the base correspondence. Returns (cut mesh,
+    origin, triangles, per-triangle singular values, expansion p99(sigma1) / p1(sigma2), the ratio
+    the boxes must absorb).
+    """
     from .soup_arap import arap, singular_values
     from .quad_cuts import cut_base_mesh
     from .cut import edge_polylines
@@ -354,15 +368,18 @@ def quad_expansion(mesh: QuadMesh, mask: np.ndarray):
 
 
 def expansion_cuts(mesh: QuadMesh, mask: np.ndarray, max_expansion: float, max_cuts: int = 4):
-    """Add cuts to the edge ``mask`` (which opens ``mesh`` to a disk) while the ARAP expansion of the
-    cut-open quad mesh exceeds ``max_expansion``: a shortest path from the cut-or-boundary to the
-    most compressed vertex (where the Gauss curvature sits) at least two edges inside, kept when it
-    lowers the expansion by 5 %. Returns (mask, expansion before, after, notes).
+    """Add cuts to the edge ``mask`` while the ARAP expansion of the cut-open mesh is too large.
+
+    ``mask`` opens ``mesh`` to a disk; cuts are added while the expansion exceeds ``max_expansion``:
+    a shortest path from the cut-or-boundary to the most compressed vertex (where the Gauss
+    curvature sits) at least two edges inside, kept when it lowers the expansion by 5 %. Returns
+    (mask, expansion before, after, notes).
 
     On the triangle surface (cut.cut_to_disk) this is done before remeshing, but the quad mesh's
     own cut is what the unfolding sees: measured on the icosphere at 160 quads its expansion is
     3.2 and B-bar needs boxes 2.4 edge lengths high at the most compressed point (M-bar overlaps
-    there); three cuts bring it to 1.5 and the boxes to 1.4."""
+    there); three cuts bring it to 1.5 and the boxes to 1.4.
+    """
     from .cut import _edge_graph, shortest_path_to
 
     mask = np.asarray(mask, bool).copy()
@@ -412,10 +429,12 @@ def expansion_cuts(mesh: QuadMesh, mask: np.ndarray, max_expansion: float, max_c
 def unfolding_cuts(mesh: QuadMesh, terminals=(), *, odd_vertices: bool = False,
                    max_expansion: float | None = None, max_cuts: int = 4,
                    notes: list | None = None) -> tuple[np.ndarray, ...]:
-    """Vertex polylines of ``mesh`` whose cutting makes it a disk reaching every terminal (and,
-    with ``odd_vertices``, every interior vertex of odd valence): what the unfolding needs; with
+    """Vertex polylines of ``mesh`` whose cutting makes it a disk reaching every terminal.
+
+    With ``odd_vertices`` the cut also reaches every interior vertex of odd valence: what the unfolding needs; with
     ``max_expansion`` (genus-0 surfaces that are not disks), more cuts while the unfolding
-    expands more (:func:`expansion_cuts`; what they did is appended to ``notes``)."""
+    expands more (:func:`expansion_cuts`; what they did is appended to ``notes``).
+    """
     from .cut import cut_graph, edge_polylines
 
     terminals = np.asarray(terminals, dtype=np.int64)
@@ -440,8 +459,10 @@ def unfolding_cuts(mesh: QuadMesh, terminals=(), *, odd_vertices: bool = False,
 
 def improve_quad_mesh(mesh: QuadMesh, reference: TriSurface | None = None, *, target: str = "orthogonal",
                       iterations: int = 30, weights: NetWeights = NetWeights()) -> BaseMeshResult:
-    """Optimise a user's quad mesh towards an orthogonal or principal net on ``reference``
-    (default: the mesh's own surface, see :func:`quad_reference`)."""
+    """Optimise a user's quad mesh towards an orthogonal or principal net on ``reference``.
+
+    ``reference`` defaults to the mesh's own surface (see :func:`quad_reference`).
+    """
     t0 = time.perf_counter()
     if reference is None:
         reference = quad_reference(mesh)
@@ -455,8 +476,11 @@ def improve_quad_mesh(mesh: QuadMesh, reference: TriSurface | None = None, *, ta
 
 
 def quad_reference(mesh: QuadMesh) -> TriSurface:
-    """A triangle reference for a quad mesh: every quad split into 4 triangles at its centroid
-    (for non-planar quads this is closer to the intended surface than a diagonal split)."""
+    """A triangle reference for a quad mesh.
+
+    Every quad split into 4 triangles at its centroid (for non-planar quads this is closer to
+    the intended surface than a diagonal split).
+    """
     V = np.asarray(mesh.vertices)
     F = np.asarray(mesh.faces)
     c = V[F].mean(axis=1)

@@ -55,8 +55,11 @@ def torus_patch(R: float = 80.0, r: float = 35.0, n: int = 40, seed: int = 0,
 
 
 def noisy_scan(size: float = 200.0, n: int = 50, noise: float = 0.003, seed: int = 0) -> TriSurface:
-    """A scanned-like height field: a smooth saddle-and-bump shape plus normal noise of
-    ``noise`` x size (default 0.3 % of the size, i.e. 0.6 mm on 200 mm)."""
+    """A scanned-like height field.
+
+    A smooth saddle-and-bump shape plus normal noise of ``noise`` x size (default 0.3 % of
+    the size, i.e. 0.6 mm on 200 mm).
+    """
     rng = np.random.default_rng(seed)
     s, t = _param_grid(n, n, rng, 0.35)
     x, y = size * (s - 0.5), size * (t - 0.5)
@@ -88,8 +91,10 @@ def _subdivide(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def icosphere(radius: float = 100.0, subdivisions: int = 3, jitter: float = 0.1, seed: int = 0) -> TriSurface:
-    """A closed sphere (for cutting tests): a subdivided icosahedron whose vertices are moved along
-    the sphere by up to ``jitter`` / 2 of the edge length (seeded), as the other samples are jittered.
+    """A closed sphere (for cutting tests).
+
+    A subdivided icosahedron whose vertices are moved along the sphere by up to ``jitter`` / 2 of the
+    edge length (seeded), as the other samples are jittered.
 
     Why jittered: the exact icosphere is symmetric, so the most curved vertex (the cut's seed), the
     field's singularities and the cuts are ties that round-off breaks, and round-off differs with
@@ -124,8 +129,11 @@ def closed_torus(R: float = 80.0, r: float = 30.0, n: int = 48, m: int = 24) -> 
 
 
 def torus_band(R: float = 80.0, r: float = 30.0, half_angle_deg: float = 50.0, n: int = 64, m: int = 16) -> TriSurface:
-    """The outer band of a torus (|v| <= half_angle, K > 0): an annulus, closed around the axis,
-    so it must be cut once to unfold (a seam that M closes again)."""
+    """The outer band of a torus (|v| <= half_angle, K > 0).
+
+    An annulus, closed around the axis, so it must be cut once to unfold (a seam that M closes
+    again).
+    """
     a = np.radians(half_angle_deg)
     u, v = np.meshgrid(np.arange(n) * 2 * np.pi / n, np.linspace(-a, a, m + 1), indexing="xy")
     u, v = u.ravel(), v.ravel()
@@ -140,8 +148,11 @@ def torus_band(R: float = 80.0, r: float = 30.0, half_angle_deg: float = 50.0, n
 
 
 def torus_misalignment(mesh) -> np.ndarray:
-    """(m,) degrees between the face midlines of a quad mesh on a torus about the z axis and the
-    torus's parallels / meridians (its exact principal directions): 0 for a principal net."""
+    """(m,) degrees between a torus quad mesh's face midlines and the torus's principal directions.
+
+    The torus is about the z axis; its exact principal directions are its parallels and meridians.
+    The angle is 0 for a principal net.
+    """
     from .quality import midlines
 
     V, F = np.asarray(mesh.vertices), np.asarray(mesh.faces)

@@ -55,8 +55,10 @@ class Seams:
         return len(self.rotation)
 
     def opened(self, arcs: np.ndarray) -> Seams:
-        """These seams with the arcs in the mask ``arcs`` (A,) left open: no transition across
-        them (a slit, as a boundary); the other arcs keep their numbers."""
+        """These seams with the arcs in the mask ``arcs`` (A,) left open.
+
+        No transition across them (a slit, as a boundary); the other arcs keep their numbers.
+        """
         arcs = np.asarray(arcs, bool)
         keep = ~arcs[self.pair_arc]
         hit = self.corner_arc >= 0
@@ -75,8 +77,10 @@ def _corner_copies(surface: TriSurface, disk_faces: np.ndarray, faces: np.ndarra
 
 
 def find_seams(surface: TriSurface, disk_faces: np.ndarray, X: np.ndarray, Y: np.ndarray) -> Seams:
-    """The seams of the disk ``disk_faces`` (faces of ``surface`` with vertices renumbered by
-    the cut) and their rotations from the combed frames (X, Y) (m, 3)."""
+    """The seams of the disk ``disk_faces`` and their rotations from the combed frames (X, Y) (m, 3).
+
+    ``disk_faces`` are the faces of ``surface`` with vertices renumbered by the cut.
+    """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -157,9 +161,11 @@ class SeamlessMap:
 
 def seamless_parametrization(disk: TriSurface, X: np.ndarray, Y: np.ndarray, seams: Seams, scale: float, *,
                              cones=(), offset=(0.5, 0.5), beta: float = 20.0, stiffness: float = 1e7) -> SeamlessMap:
-    """(u, v) in lattice units (scale lattice cells per unit length) with grad u ~ X, grad v ~ Y,
-    seamless across ``seams`` with integer translations and the ``cones`` (disk vertices) on
-    lattice points Z^2 + offset."""
+    """(u, v) in lattice units (scale lattice cells per unit length) with grad u ~ X, grad v ~ Y.
+
+    Seamless across ``seams`` with integer translations and the ``cones`` (disk vertices) on
+    lattice points Z^2 + offset.
+    """
     from scipy.sparse import block_diag, coo_matrix, diags
 
     from .param import aligned_energy

@@ -1,5 +1,7 @@
-"""As-rigid-as-possible flattening of a triangle soup (Liu et al. 2008), started from a
-least-squares conformal map (Levy et al. 2002): the initial guess of B-bar (paper 4.1.3).
+"""As-rigid-as-possible flattening of a triangle soup (Liu et al. 2008).
+
+Started from a least-squares conformal map (Levy et al. 2002): the initial guess of B-bar
+(paper 4.1.3).
 
 The maps themselves are those of :mod:`kirigami_fab.mesh.arap`; here only what the soup needs: the
 two pinned vertices lie far apart along the principal axis (a soup has no boundary loop to pick
@@ -42,8 +44,10 @@ def singular_values(V: np.ndarray, T: np.ndarray, u: np.ndarray) -> np.ndarray:
 
 
 def boundary_loop(T: np.ndarray) -> np.ndarray | None:
-    """The vertices of the one boundary loop of a disk-like triangulation T, in order; None when
-    T is not a disk (no boundary, several loops, or Euler characteristic != 1)."""
+    """The vertices of the one boundary loop of a disk-like triangulation T, in order.
+
+    None when T is not a disk (no boundary, several loops, or Euler characteristic != 1).
+    """
     E = np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]])
     _, inverse, counts = np.unique(np.sort(E, axis=1), axis=0, return_inverse=True, return_counts=True)
     inverse = inverse.ravel()
@@ -63,9 +67,12 @@ def boundary_loop(T: np.ndarray) -> np.ndarray | None:
 
 
 def tutte(V: np.ndarray, T: np.ndarray, loop: np.ndarray) -> np.ndarray:
-    """(n, 2) Tutte embedding of the disk (V, T): the boundary ``loop`` on a circle by arc length
-    (same perimeter), every inner vertex the mean of its neighbours. Injective (Tutte 1963), so an
-    ARAP started from it cannot inherit the near-critical points of a two-pin LSCM."""
+    """(n, 2) Tutte embedding of the disk (V, T).
+
+    The boundary ``loop`` on a circle by arc length (same perimeter), every inner vertex the mean
+    of its neighbours. Injective (Tutte 1963), so an ARAP started from it cannot inherit the
+    near-critical points of a two-pin LSCM.
+    """
     from scipy.sparse import coo_matrix, diags
 
     n = len(V)
@@ -87,8 +94,10 @@ def tutte(V: np.ndarray, T: np.ndarray, loop: np.ndarray) -> np.ndarray:
 
 
 def scale_range(V: np.ndarray, T: np.ndarray, uv: np.ndarray) -> float:
-    """max stretch / min stretch over the triangles: the expansion range boxes must absorb when
-    the map is scaled to expand everywhere."""
+    """Ratio max stretch / min stretch over the triangles.
+
+    The expansion range boxes must absorb when the map is scaled to expand everywhere.
+    """
     s = singular_values(V, T, uv)
     return float(s[:, 0].max() / max(s[:, 1].min(), 1e-300))
 
@@ -98,11 +107,14 @@ SQUEEZE_LIMIT = 0.5
 
 
 def expanding_flattening(V: np.ndarray, T: np.ndarray, disk: np.ndarray | None = None) -> np.ndarray:
-    """(n, 2) ARAP map for the base correspondence: started from LSCM and, when ``disk`` (a proper
-    triangulation of the same vertices) is a disk, also from its Tutte embedding; the one with the
-    smaller :func:`scale_range` is kept. A two-pin LSCM may have a near-critical point inside (on
-    Enneper's net over [-1, 1]^2 it squeezes cells to 1/60 near the centre) that ARAP keeps
-    (1/18, measured), and no expansion of the cells can undo that."""
+    """(n, 2) ARAP map for the base correspondence.
+
+    Started from LSCM and, when ``disk`` (a proper triangulation of the same vertices) is a disk,
+    also from its Tutte embedding; the one with the smaller :func:`scale_range` is kept. A two-pin
+    LSCM may have a near-critical point inside (on Enneper's net over [-1, 1]^2 it squeezes cells
+    to 1/60 near the centre) that ARAP keeps (1/18, measured), and no expansion of the cells can
+    undo that.
+    """
     best = arap(V, T)
     if singular_values(V, T, best)[:, 1].min() >= SQUEEZE_LIMIT:
         return best                       # no cell squeezed: the second start is not needed

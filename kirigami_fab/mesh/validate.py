@@ -68,9 +68,11 @@ def check_zero_length_edges(vertices: np.ndarray, faces: np.ndarray, at) -> None
 
 
 def nonmanifold_vertex(mesh) -> int:
-    """First vertex whose incident faces form more than one edge-connected fan (faces meeting
-    only in that vertex), or -1. ``mesh`` has ``faces`` (m, k), ``edges``, ``edge_faces``,
-    ``n_vertices`` (QuadMesh, TriSurface)."""
+    """First vertex whose incident faces form more than one edge-connected fan, or -1.
+
+    Such fans are faces meeting only in that vertex. ``mesh`` has ``faces`` (m, k), ``edges``, ``edge_faces``, ``n_vertices``
+    (QuadMesh, TriSurface).
+    """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 

@@ -1,5 +1,8 @@
-"""Residual blocks. A nonlinear block returns residuals and its sparse Jacobian in COO form
-for all its rows at once; a linear block is a constant matrix A and vector b (r = A x - b)."""
+"""Residual blocks.
+
+A nonlinear block returns residuals and its sparse Jacobian in COO form for all its rows at
+once; a linear block is a constant matrix A and vector b (r = A x - b).
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -80,10 +80,13 @@ def _boxes(p: np.ndarray):
 
 
 def _grid(p: np.ndarray, radius: np.ndarray):
-    """Uniform grid over the triangles' boxes (cell = the median box extent), every box entered in
-    the cells it overlaps: (cell of each entry, sorted; its triangle; the boxes' lower corners;
-    origin; cell size; grid dimensions). The boxes are widened by the slack of the exact overlap
-    test, so pairs found through shared cells are a superset of the pairs that test keeps."""
+    """Uniform grid over the triangles' boxes (cell = the median box extent).
+
+    Every box entered in the cells it overlaps: (cell of each entry, sorted; its triangle; the
+    boxes' lower corners; origin; cell size; grid dimensions). The boxes are widened by the slack
+    of the exact overlap test, so pairs found through shared cells are a superset of the pairs
+    that test keeps.
+    """
     lo, hi = p.min(axis=1), p.max(axis=1)
     pad = (2e-9 * radius + 1e-12 * (np.abs(lo).max() + np.abs(hi).max() + radius.max()))[:, None]
     glo, ghi = lo - pad, hi + pad
@@ -202,8 +205,10 @@ def find_collisions(M: np.ndarray, topology: KirigamiTopology, *, tolerance: flo
 
 
 def _normal_data(p: np.ndarray):
-    """Per triangle: unit normal, length of the raw normal, longest squared edge, and the corners'
-    projections on the normal (t, 3), as the pre-test needs them."""
+    """Per triangle: unit normal, length of the raw normal, longest squared edge, corner projections.
+
+    The corners' projections on the normal are (t, 3), as the pre-test needs them.
+    """
     e = np.roll(p, -1, axis=1) - p
     edge2 = _dot(e, e).max(axis=1)
     raw = np.cross(e[:, 0], e[:, 1])
@@ -219,10 +224,12 @@ def _pretest_margin(p: np.ndarray, tol: float) -> float:
 
 
 def _may_intersect(p: np.ndarray, i: np.ndarray, j: np.ndarray, shared: np.ndarray, tol: float) -> np.ndarray:
-    """(k,) False for triangle pairs (p[i], p[j]) that :func:`triangle_pair_depth` is sure to find
-    not deeper than ``tol``: not coplanar and sharing an edge, or separated (to within tol) along
-    one of the two face normals, the first two of its axes. The rest go through the full test.
-    (collision_kernel.survivors applies the same rules, compiled.)
+    """(k,) False for triangle pairs (p[i], p[j]) that cannot be deeper than ``tol``.
+
+    These are the pairs :func:`triangle_pair_depth` is sure to find not deeper than ``tol``: not
+    coplanar and sharing an edge, or separated (to within tol) along one of the two face normals,
+    the first two of its axes. The rest go through the full test. (collision_kernel.survivors
+    applies the same rules, compiled.)
     """
     n, length, edge2, own = _normal_data(p)
     own_max, own_min = own.max(axis=1), own.min(axis=1)

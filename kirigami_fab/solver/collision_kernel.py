@@ -1,7 +1,9 @@
-"""Compiled broad phase and pre-test of the collision check (numba; collision.py falls back to
-numpy without it). One pass over the grid cells enumerates the triangle pairs whose boxes overlap
-and drops those the full test is sure to pass (see collision._may_intersect, the same rules); the
-survivors, a small fraction, go through collision.triangle_pair_depth, which decides."""
+"""Compiled broad phase and pre-test of the collision check (numba; collision.py falls back to numpy without it).
+
+One pass over the grid cells enumerates the triangle pairs whose boxes overlap and drops those
+the full test is sure to pass (see collision._may_intersect, the same rules); the survivors, a
+small fraction, go through collision.triangle_pair_depth, which decides.
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -13,8 +15,10 @@ except ImportError:          # the numpy path in collision.py is used
 
 
 def _inplane_may_overlap(p, n, ti, tj, scale2, limit):
-    """False when one of the 6 in-plane edge normals (in ti's plane) separates the two triangles
-    to within ``limit`` (the coplanar test of collision.triangle_pair_depth)."""
+    """False when one of the 6 in-plane edge normals (in ti's plane) separates the two triangles.
+
+    Separation is to within ``limit``; this is the coplanar test of collision.triangle_pair_depth.
+    """
     for t in (ti, tj):
         for k in range(3):
             ex = p[t, (k + 1) % 3, 0] - p[t, k, 0]

@@ -1,13 +1,15 @@
-"""Base-mesh correspondence B -> B-bar (paper 4.1.3): auxiliary meshes C, C-bar with face centres,
-an expansion eta_l^2 per box face, constraints (4) and (5), solved by the same LM from an ARAP
-initial guess uniformly expanded so that the boxes start with a non-zero height. When every face
-carries a box, a weak term keeps every face vertex of C-bar at its cell's centre (as in C), which
-(4)-(5) alone do not.
+"""Base-mesh correspondence B -> B-bar (paper 4.1.3).
+
+Auxiliary meshes C, C-bar with face centres, an expansion eta_l^2 per box face, constraints (4)
+and (5), solved by the same LM from an ARAP initial guess uniformly expanded so that the boxes
+start with a non-zero height. When every face carries a box, a weak term keeps every face vertex
+of C-bar at its cell's centre (as in C), which (4)-(5) alone do not.
 
 (4)-(5) hold only in the least-squares sense; where that fit shrinks cells of B-bar well below
 their base faces (hemispheres with valence-3 vertices: the cells inside the cones), the fit is redone
 from there with the one-sided guard of :mod:`.energies.expanding`: every diagonal of C-bar grows
-at least as much as boxes of the wished height need."""
+at least as much as boxes of the wished height need.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -65,9 +67,11 @@ def vertex_pieces(faces: np.ndarray, n: int) -> np.ndarray:
 
 
 def _flatten(V: np.ndarray, triangles: np.ndarray, faces: np.ndarray, scale: float) -> np.ndarray:
-    """ARAP map of every piece (cuts may split the base mesh into several sheets), counter-clockwise,
-    the pieces side by side along x with a gap of a few edge lengths (boxes grow into it).
-    ``triangles`` starts with one triangulation of the faces (2 per quad), then the other splits."""
+    """ARAP map of every piece (cuts may split the base mesh into several sheets), counter-clockwise.
+
+    The pieces side by side along x with a gap of a few edge lengths (boxes grow into it).
+    ``triangles`` starts with one triangulation of the faces (2 per quad), then the other splits.
+    """
     piece = vertex_pieces(faces, len(V))
     disk = triangles[:2 * len(faces)]
     if piece.max() == 0:

@@ -55,8 +55,11 @@ def _faces_text(faces) -> str:
 
 
 def cut_to_boundary(base: QuadMesh, face: int) -> np.ndarray | None:
-    """The shortest straight mesh line from a corner of ``face`` to the boundary, as a polyline
-    from the boundary to that corner (a slit ``solve --cut`` opens in M-bar and closes in M)."""
+    """The shortest straight mesh line from a corner of ``face`` to the boundary.
+
+    As a polyline from the boundary to that corner (a slit ``solve --cut`` opens in M-bar and
+    closes in M).
+    """
     from ..mesh.combinatorics import straight_line, vertex_ring
 
     best = None
@@ -164,8 +167,10 @@ def diagnose(result, *, tolerances: Tolerances, eta2: np.ndarray | None = None,
 
 def attach_diagnosis(result, reference, tolerances: Tolerances, eta2=None, principal=None,
                      principal_faces=()) -> Diagnosis | None:
-    """Diagnose a non-converged ``result`` and store it in ``result.parameters['diagnosis']``
-    (report.json carries it; the preview marks its faces)."""
+    """Diagnose a non-converged ``result`` and store it in ``result.parameters['diagnosis']``.
+
+    report.json carries it; the preview marks its faces.
+    """
     from ..mesh.proximity import as_proximity
     from .verify import surface_distances
 

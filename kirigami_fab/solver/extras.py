@@ -1,7 +1,8 @@
-"""Energies, initial-guess fix-ups and checks of the options any kind can take, read off the
-topology's options: cuts (``cut_origin``), pyramid boxes, planar hexagons, double-sided boxes
-(``box_side``), the re-projected surface proximity, the box-height floor and the collision
-check. What belongs to one kind only is declared with that kind (:mod:`kirigami_fab.kinds`).
+"""Energies, initial-guess fix-ups and checks of the options any kind can take, read off the topology's options.
+
+Cuts (``cut_origin``), pyramid boxes, planar hexagons, double-sided boxes (``box_side``), the
+re-projected surface proximity, the box-height floor and the collision check. What belongs to
+one kind only is declared with that kind (:mod:`kirigami_fab.kinds`).
 """
 from __future__ import annotations
 
@@ -53,8 +54,11 @@ def cut_design(base: QuadMesh, cuts):
 # ---- initial guess ---------------------------------------------------------------------------------
 def pyramid_flaps(topology: KirigamiTopology, base_faces: np.ndarray, M0: np.ndarray, Mbar0: np.ndarray,
                   Bbar: np.ndarray) -> np.ndarray:
-    """Pyramids: a flap over a boundary edge is a triangle; it is laid out in M-bar congruent to M,
-    apex at the cell centre and foot edge parallel to the cell's B-bar edge (paper 4.2.1)."""
+    """Pyramids: a flap over a boundary edge is a triangle.
+
+    It is laid out in M-bar congruent to M, apex at the cell centre and foot edge parallel to the
+    cell's B-bar edge (paper 4.2.1).
+    """
     Mbar0 = np.array(Mbar0)
     if not topology.options.get("pyramid"):
         return Mbar0
@@ -83,9 +87,12 @@ def pyramid_flaps(topology: KirigamiTopology, base_faces: np.ndarray, M0: np.nda
 # ---- energies --------------------------------------------------------------------------------------
 def option_blocks(inputs, nonlinear: list, linear: list, *, reference_object=None, original_base=None,
                   w_hexagon: float = 1.0) -> tuple[list, list]:
-    """The common blocks with those of the topology's options added or replaced: pyramid gaps, the
-    box-height floor, hexagons, cuts (their sides, the fairness of B across them and of B-bar),
-    the re-projected surface proximity. ``inputs``: :class:`kirigami_fab.kinds.BlockInputs`."""
+    """The common blocks with those of the topology's options added or replaced.
+
+    Pyramid gaps, the box-height floor, hexagons, cuts (their sides, the fairness of B across them
+    and of B-bar), the re-projected surface proximity. ``inputs``:
+    :class:`kirigami_fab.kinds.BlockInputs`.
+    """
     topology, unknowns, classes, base, scale = inputs.topology, inputs.unknowns, inputs.classes, inputs.base, \
         inputs.scale
     nonlinear, linear = list(nonlinear), list(linear)

@@ -28,7 +28,7 @@ def expansion_for_height(edge, height, sf):
 
 
 def _bilinear(cell: np.ndarray, st: np.ndarray) -> np.ndarray:
-    """cell (m, 4, d) corners, st (m, k, 2) parameters -> (m, k, d)."""
+    """Bilinear interpolation: cell (m, 4, d) corners, st (m, k, 2) parameters -> (m, k, d)."""
     s, t = st[..., 0:1], st[..., 1:2]
     return ((1 - s) * (1 - t) * cell[:, None, 0] + s * (1 - t) * cell[:, None, 1]
             + s * t * cell[:, None, 2] + (1 - s) * t * cell[:, None, 3])

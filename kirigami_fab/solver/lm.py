@@ -36,11 +36,14 @@ class LeastSquaresProblem:
 
     def __init__(self, n_unknowns: int, nonlinear: Sequence[NonlinearBlock], linear: Sequence[LinearBlock],
                  lag_regularisers: bool = False):
-        """``lag_regularisers``: the decaying linear blocks (fairness) enter residual and gradient
+        """Set up the sum; ``lag_regularisers`` approximates the decaying blocks in the normal matrix.
+
+        With ``lag_regularisers`` the decaying linear blocks (fairness) enter residual and gradient
         exactly but the normal matrix only by their diagonal. Their couplings (a B-bar vertex is the
         mean of all its copies) triple the Cholesky factor's fill for a term whose weight goes to 0:
         measured on B at |V_M| = 50k, LM 36.5 s -> 12.2 s at equal errors. The approximate Hessian
-        costs CB on Enneper's surface its convergence, so CB keeps the exact one."""
+        costs CB on Enneper's surface its convergence, so CB keeps the exact one.
+        """
         self.n = n_unknowns
         self.lag_regularisers = lag_regularisers
         self.nonlinear = list(nonlinear)
@@ -108,9 +111,12 @@ class LeastSquaresProblem:
         return r, self.linear_residual(x), J
 
     def assembly_and_solver(self, jacobians, backend: str):
-        """The fixed-pattern assembly and the analysed sparse solver for these Jacobians, reused
-        while the pattern stays the same (re-projection rounds of one solve: one symbolic analysis).
-        Returns (assembly, solver, seconds of the assembly's set-up, seconds of the analysis)."""
+        """The fixed-pattern assembly and the analysed sparse solver for these Jacobians.
+
+        Reused while the pattern stays the same (re-projection rounds of one solve: one symbolic
+        analysis). Returns (assembly, solver, seconds of the assembly's set-up, seconds of the
+        analysis).
+        """
         cols = [j.cols for j in jacobians]
         structure = (self.AtA.indptr, self.AtA.indices)
         cached = self._factor_cache

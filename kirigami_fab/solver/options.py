@@ -1,6 +1,8 @@
-"""The options of a solve: :class:`SolveOptions` with the Levenberg-Marquardt ones inside
-(:class:`LMOptions`). None means "the kind's setting" (:mod:`kirigami_fab.kinds`); values are
-checked here, when the options are made."""
+"""The options of a solve: :class:`SolveOptions` with the Levenberg-Marquardt ones inside (:class:`LMOptions`).
+
+None means "the kind's setting" (:mod:`kirigami_fab.kinds`); values are checked here, when
+the options are made.
+"""
 from __future__ import annotations
 
 import os
@@ -72,8 +74,10 @@ class SolveOptions:
 
     @classmethod
     def from_settings(cls, **settings) -> SolveOptions:
-        """Options from flat keywords (those of :class:`LMOptions` go into ``lm``), e.g.
-        ``SolveOptions.from_settings(w_fair=1e-3, iterations=20)``."""
+        """Options from flat keywords (those of :class:`LMOptions` go into ``lm``).
+
+        e.g. ``SolveOptions.from_settings(w_fair=1e-3, iterations=20)``.
+        """
         lm_names = {f.name for f in fields(LMOptions)}
         unknown = sorted(set(settings) - lm_names - {f.name for f in fields(cls)} | ({"lm"} & set(settings)))
         if unknown:

@@ -98,16 +98,20 @@ LM_PARTS = ("setup", "analyse", "assemble", "factor", "solve")
 
 
 def add_lm(seconds: dict) -> None:
-    """The parts of one LM run (LMResult.seconds) as lm_setup, lm_analyse, lm_assemble (residuals,
-    Jacobians, normal matrix), lm_factor and lm_solve."""
+    """The parts of one LM run (LMResult.seconds) as lm_setup, lm_analyse.
+
+    lm_assemble (residuals, Jacobians, normal matrix), lm_factor and lm_solve.
+    """
     for part in LM_PARTS:
         if part in seconds:
             add(f"lm_{part}", seconds[part])
 
 
 def recorded(function):
-    """Run ``function`` (returning a result with a ``parameters`` dict) with a recorder active and
-    put its phases into ``parameters["timings"]``."""
+    """Run ``function`` with a recorder active and put its phases into ``parameters["timings"]``.
+
+    ``function`` returns a result with a ``parameters`` dict.
+    """
     @functools.wraps(function)
     def timed(*args, **kwargs):
         recorder = Timings()

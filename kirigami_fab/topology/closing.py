@@ -1,5 +1,6 @@
-"""Closing pairs and face changes that turn a B / CB box topology into the further kinds of the
-paper (3.1, 5.1, 5.2); which kind uses which is declared in :mod:`kirigami_fab.kinds`.
+"""Closing pairs and face changes that turn a B / CB box topology into the further kinds of the paper (3.1, 5.1, 5.2).
+
+Which kind uses which is declared in :mod:`kirigami_fab.kinds`.
 
 The solver merges every closing class into one unknown of M, so shared edges and faces are exact
 by construction:
@@ -40,8 +41,11 @@ def merge_top_corners(topology: KirigamiTopology, base: QuadMesh, origin: np.nda
 
 def close_kind(topology: KirigamiTopology, kind: str, pairs: list, origin: np.ndarray | None = None,
                **options) -> KirigamiTopology:
-    """``topology`` named ``kind``, with the closing pairs ``pairs`` (a list of (p, 2) arrays) and
-    ``options`` (and ``cut_origin`` when the base mesh was cut open)."""
+    """``topology`` named ``kind``.
+
+    With the closing pairs ``pairs`` (a list of (p, 2) arrays) and ``options`` (and ``cut_origin``
+    when the base mesh was cut open).
+    """
     if origin is not None:
         options = {"cut_origin": origin, **options}
     closing = np.concatenate(pairs) if pairs else np.zeros((0, 2), dtype=np.int64)
@@ -49,8 +53,11 @@ def close_kind(topology: KirigamiTopology, kind: str, pairs: list, origin: np.nd
 
 
 def copy_pairs(topology: KirigamiTopology, origin: np.ndarray | None = None) -> np.ndarray:
-    """Closing pairs of the copies of every base vertex (of every original vertex when the base
-    mesh was cut open, ``origin``: original vertex of every base vertex)."""
+    """Closing pairs of the copies of every base vertex.
+
+    When the base mesh was cut open, of every original vertex instead (``origin``: the original
+    vertex of every base vertex).
+    """
     if origin is None:
         return topology.closing_pairs
     copies = np.flatnonzero(topology.base_vertex >= 0)
@@ -66,8 +73,10 @@ def chain(items: np.ndarray, key: np.ndarray) -> np.ndarray:
 
 
 def box_sides(base: QuadMesh, topology: KirigamiTopology, cut_origin: np.ndarray | None = None) -> np.ndarray:
-    """(boxes,) +1 / -1: the side of the base mesh each box stands on, alternating by colour
-    (of the uncut mesh: the sides must alternate across a cut too)."""
+    """(boxes,) +1 / -1: the side of the base mesh each box stands on.
+
+    Alternating by colour (of the uncut mesh: the sides must alternate across a cut too).
+    """
     try:
         colour = face_two_colouring(uncut_mesh(base, cut_origin))
     except ValueError as exc:

@@ -7,9 +7,7 @@ layers, colours, lengths and extents with manifest.json (and the formats with ea
 """
 from __future__ import annotations
 
-import io
 import json
-import math
 import os
 import re
 import shutil

@@ -1,6 +1,8 @@
-"""Boxes keep standing on their side of the base mesh: a one-sided floor on every box's height
-(the top's centroid over the plane of its base face, along the initial face normal n0 times the
-side the box stands on), r = sqrt(w) min(0, side n0 . (top centre - base centre) - h_min) / s.
+"""Boxes keep standing on their side of the base mesh.
+
+A one-sided floor on every box's height (the top's centroid over the plane of its base face,
+along the initial face normal n0 times the side the box stands on), r = sqrt(w) min(0, side n0
+. (top centre - base centre) - h_min) / s.
 
 An isometric box can also stand inverted; a solve that passes a box through its base (seen with
 pyramids, whose top is a single apex) lands there. The floor is inactive for upright boxes.

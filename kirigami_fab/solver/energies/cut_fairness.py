@@ -1,6 +1,9 @@
-"""E_fair of B-bar alone (paper 4.2.2, Fig. 12): on a base mesh cut open, fairness of M runs across
-the cuts (polylines of the uncut mesh) and fairness of M-bar only along the cut mesh's polylines,
-whose B-bar vertices are the centres of the M-bar holes."""
+"""E_fair of B-bar alone (paper 4.2.2, Fig. 12).
+
+On a base mesh cut open, fairness of M runs across the cuts (polylines of the uncut mesh) and
+fairness of M-bar only along the cut mesh's polylines, whose B-bar vertices are the centres of the
+M-bar holes.
+"""
 from __future__ import annotations
 
 import numpy as np

@@ -23,8 +23,10 @@ from ..unknowns import Unknowns
 
 
 def minimal_growth(edge_faces: np.ndarray, eta2: np.ndarray, all_boxes: bool) -> np.ndarray:
-    """(e + inner,) growth eta_j^2 + eta_l^2 of every row for an expansion eta2 (m,) per face
-    (0 for flat faces); a boundary edge of a box counts it twice when every face is a box."""
+    """(e + inner,) growth eta_j^2 + eta_l^2 of every row for an expansion eta2 (m,) per face (0 for flat faces).
+
+    A boundary edge of a box counts it twice when every face is a box.
+    """
     inner = (edge_faces >= 0).all(axis=1)
     j = np.where(edge_faces[:, 0] >= 0, edge_faces[:, 0], edge_faces[:, 1])
     l = np.maximum(edge_faces[:, 1], 0)
@@ -33,8 +35,10 @@ def minimal_growth(edge_faces: np.ndarray, eta2: np.ndarray, all_boxes: bool) ->
 
 
 def diagonal_lengths(points: np.ndarray, centres: np.ndarray, edges: np.ndarray, edge_faces: np.ndarray) -> np.ndarray:
-    """(e + inner,) lengths of the diagonals of C (or C-bar): the edges, then the centre diagonals
-    across the inner edges."""
+    """(e + inner,) lengths of the diagonals of C (or C-bar).
+
+    The edges, then the centre diagonals across the inner edges.
+    """
     inner = (edge_faces >= 0).all(axis=1)
     return np.concatenate([np.linalg.norm(points[edges[:, 1]] - points[edges[:, 0]], axis=1),
                            np.linalg.norm(centres[edge_faces[inner, 1]] - centres[edge_faces[inner, 0]], axis=1)])

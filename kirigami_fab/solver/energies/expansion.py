@@ -1,6 +1,7 @@
-"""Base-mesh correspondence, constraint (4) of the paper (4.1.3): every face grows by eta^2 on
-all four sides, so across the edge w_i w_k = f_j n f_l both diagonals of the auxiliary mesh C
-expand by eta_j^2 + eta_l^2:
+"""Base-mesh correspondence, constraint (4) of the paper (4.1.3).
+
+Every face grows by eta^2 on all four sides, so across the edge w_i w_k = f_j n f_l both
+diagonals of the auxiliary mesh C expand by eta_j^2 + eta_l^2:
 
     |c_j - c_l| + eta_j^2 + eta_l^2 - |cbar_j - cbar_l| = 0      (face centres)
     |w_i - w_k| + eta_j^2 + eta_l^2 - |wbar_i - wbar_k| = 0      (the edge)
@@ -105,8 +106,9 @@ def eta_floor_block(unknowns: Unknowns, floor: np.ndarray, scale: float, weight:
 
 
 def face_centre_block(unknowns: Unknowns, faces: np.ndarray, scale: float, weight: float) -> LinearBlock:
-    """r = sqrt(w) (cbar_l - mean of its face's B-bar corners) / s: the face vertex of C-bar stays
-    at its cell's centre, as in C.
+    """Residual r = sqrt(w) (cbar_l - mean of its face's B-bar corners) / s.
+
+    The face vertex of C-bar stays at its cell's centre, as in C.
 
     Constraints (4)-(5) alone leave C-bar free of B-bar: a grid of B-bar cells sheared into rhombi,
     with face vertices moved off their cells so that the centre diagonals stay orthogonal to the

@@ -22,8 +22,11 @@ from ..unknowns import Unknowns
 
 
 def flap_corners(topology, classes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rows of the flap-gap energy over classes of M: (k, 5) (foot, quad of the other side) and
-    (k,) the corner of that quad that is the shared top corner t."""
+    """Rows of the flap-gap energy over classes of M.
+
+    (k, 5) (foot, quad of the other side) and (k,) the corner of that quad that is the shared
+    top corner t.
+    """
     from ...topology.model import SIDE, TOP
 
     tops = np.flatnonzero(topology.face_kind == TOP)

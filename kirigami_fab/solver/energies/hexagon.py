@@ -1,6 +1,8 @@
-"""Planar hexagons of double-sided boxes (paper 3.1, Fig. 7b): at every inner base edge a-b the
-side face of the box on one side (tops p_a, p_b) and the side face of the box on the other side
-(tops q_a, q_b) lie in one plane. With the first side face planar (E_iso), two triple products
+"""Planar hexagons of double-sided boxes (paper 3.1, Fig. 7b).
+
+At every inner base edge a-b the side face of the box on one side (tops p_a, p_b) and the side
+face of the box on the other side (tops q_a, q_b) lie in one plane. With the first side face
+planar (E_iso), two triple products
 
     r1 = [b - a, p_a - a, q_a - a] / s^3,     r2 = [b - a, p_b - a, q_b - a] / s^3
 

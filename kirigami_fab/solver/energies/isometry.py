@@ -1,5 +1,7 @@
-"""E_iso (paper 4.2.2): for every face and every pair of its vertices (4 edges, 2 diagonals),
-r = (|v - w|^2 - |vbar - wbar|^2) / s^2, which also forces the faces of M to be planar."""
+"""E_iso (paper 4.2.2): for every face and every pair of its vertices (4 edges, 2 diagonals).
+
+The residual is r = (|v - w|^2 - |vbar - wbar|^2) / s^2, which also forces the faces of M to be planar.
+"""
 from __future__ import annotations
 
 import numpy as np

@@ -1,7 +1,10 @@
-"""Orientation of the unfolding: E_iso cannot tell a face of M-bar from its mirror image, so a face
-may flip over during the optimisation and leave an uncuttable sheet. This one-sided term,
-r = min(0, A(f) - A_min(f)) / s^2 on the signed area A of each M-bar face, is zero on every
-valid unfolding and pushes back only faces that shrink towards a flip."""
+"""Orientation of the unfolding.
+
+E_iso cannot tell a face of M-bar from its mirror image, so a face may flip over during the
+optimisation and leave an uncuttable sheet. This one-sided term, r = min(0, A(f) - A_min(f)) / s^2
+on the signed area A of each M-bar face, is zero on every valid unfolding and pushes back only
+faces that shrink towards a flip.
+"""
 from __future__ import annotations
 
 import numpy as np

@@ -1,5 +1,8 @@
-"""Base-mesh correspondence, constraint (5) of the paper (4.1.3): the diagonals of the auxiliary
-mesh C-bar are orthogonal, (wbar_i - wbar_k) . (cbar_j - cbar_l) = 0, r scaled by 1 / s^2."""
+"""Base-mesh correspondence, constraint (5) of the paper (4.1.3).
+
+The diagonals of the auxiliary mesh C-bar are orthogonal, (wbar_i - wbar_k) . (cbar_j - cbar_l)
+= 0, r scaled by 1 / s^2.
+"""
 from __future__ import annotations
 
 import numpy as np

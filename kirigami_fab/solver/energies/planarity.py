@@ -1,5 +1,6 @@
-"""Face planarity of M, r = ((v2 - v0) x (v3 - v1)) . (v1 - v0) / s^3 (a volume: twice the face area
-times the distance of the diagonals).
+"""Face planarity of M, r = ((v2 - v0) x (v3 - v1)) . (v1 - v0) / s^3.
+
+r is a volume: twice the face area times the distance of the diagonals.
 
 E_iso alone implies planarity, but only to second order: moving a vertex of a planar face out of
 its plane by d changes the lengths by O(d^2), so the Gauss-Newton steps see no planarity error and
@@ -16,9 +17,12 @@ from ..unknowns import Unknowns
 
 def planarity_block(unknowns: Unknowns, faces: np.ndarray, vertex_class: np.ndarray, scale: float,
                     weight: float = 1.0, M_initial: np.ndarray | None = None) -> NonlinearBlock:
-    """``M_initial`` (classes, 3): when given, each face's row is divided by its initial
-    |d1 x d2| / s^2 (clipped to [0.01, 1]), so that the residual measures the distance of the
-    diagonals for small faces too (small box tops otherwise stay the least planar)."""
+    """``M_initial`` (classes, 3).
+
+    When given, each face's row is divided by its initial |d1 x d2| / s^2 (clipped to [0.01,
+    1]), so that the residual measures the distance of the diagonals for small faces too
+    (small box tops otherwise stay the least planar).
+    """
     c = vertex_class[faces]                                         # (F, 4) classes of M
     srt = np.sort(c, axis=1)
     keep = (srt[:, 1:] != srt[:, :-1]).all(axis=1)       # collapsed faces (pyramid tops) have no plane

@@ -1,5 +1,8 @@
-"""Reference-surface proximity of base vertices: distance to the tangent plane of the reference,
-r = n . (p - p0) / s, linear in the unknowns (tangential sliding is free)."""
+"""Reference-surface proximity of base vertices.
+
+Distance to the tangent plane of the reference, r = n . (p - p0) / s, linear in the unknowns
+(tangential sliding is free).
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -23,8 +26,11 @@ BOUNDARY_WEIGHT_SHARE = 1.0
 
 
 def boundary_edges_of(base, original=None, origin=None) -> np.ndarray:
-    """(k, 2) boundary edges of ``base`` that are boundary edges of the design itself: with cuts
-    (``origin`` maps a vertex of the cut base mesh to ``original``'s), the slits are left out."""
+    """(k, 2) boundary edges of ``base`` that are boundary edges of the design itself.
+
+    With cuts (``origin`` maps a vertex of the cut base mesh to ``original``'s), the slits are
+    left out.
+    """
     edges, edge_faces = np.asarray(base.edges), np.asarray(base.edge_faces)
     boundary = edges[(edge_faces < 0).any(axis=1)]
     if original is None or origin is None:
@@ -39,11 +45,13 @@ def boundary_edges_of(base, original=None, origin=None) -> np.ndarray:
 def boundary_proximity_block(unknowns: Unknowns, base_vertex_class: np.ndarray, vertices: np.ndarray,
                              normals: np.ndarray, boundary_edges: np.ndarray, scale: float,
                              weight: float) -> LinearBlock:
-    """The tangential counterpart of :func:`proximity_block` on the boundary: both ends of every
-    boundary edge stay on the line through their start perpendicular to the edge within the surface,
-    r = m . (p - p0) / s with m = edge direction x surface normal. The tangent-plane term alone lets
-    boundary vertices slide off the design (up to 1.2 % of its size on CB, measured, while inner
-    vertices stayed within 0.07 %); along the boundary they stay free."""
+    """The tangential counterpart of :func:`proximity_block` on the boundary.
+
+    Both ends of every boundary edge stay on the line through their start perpendicular to the edge
+    within the surface, r = m . (p - p0) / s with m = edge direction x surface normal. The
+    tangent-plane term alone lets boundary vertices slide off the design (up to 1.2 % of its size on
+    CB, measured, while inner vertices stayed within 0.07 %); along the boundary they stay free.
+    """
     if len(boundary_edges) == 0:
         return linear_block("boundary_proximity", np.zeros((0, 3), int), np.zeros((0, 3), int), np.zeros((0, 3)),
                             np.zeros(0), 0, unknowns.size, decays=False)

@@ -1,8 +1,9 @@
-"""Reference-surface proximity re-projected during the solve: for every base vertex p of B the
-closest point c(p) on the original surface is recomputed at every evaluation (exactly for analytic
-surfaces, on the triangles for meshes), r = sqrt(w) d(p) . (p - c(p)) / s with d the unit gradient
-of the distance function (the normal at an interior foot), so r is the signed distance / s and
-its Jacobian sqrt(w) d / s is exact.
+"""Reference-surface proximity re-projected during the solve.
+
+For every base vertex p of B the closest point c(p) on the original surface is recomputed at every
+evaluation (exactly for analytic surfaces, on the triangles for meshes), r = sqrt(w) d(p) . (p -
+c(p)) / s with d the unit gradient of the distance function (the normal at an interior foot), so r
+is the signed distance / s and its Jacobian sqrt(w) d / s is exact.
 """
 from __future__ import annotations
 

@@ -1,6 +1,7 @@
-"""Fairness of the vertical edges of a seamless top mesh T (C kirigami, support structures): second
-differences, along the base polylines, of d_v = t_v - b_v, the edge from base vertex v to the
-merged top corner over it, r = sqrt(w) D (T - B) / s.
+"""Fairness of the vertical edges of a seamless top mesh T (C kirigami, support structures).
+
+Second differences, along the base polylines, of d_v = t_v - b_v, the edge from base vertex v to
+the merged top corner over it, r = sqrt(w) D (T - B) / s.
 
 Box tops then follow the size of their base faces (T is close to an offset of B), which is what
 lets the Gauss curvature be read off the unfolding (3.3.3: "assuming fairness, the quads on top of
@@ -20,8 +21,12 @@ from .fairness import _component_matrix, second_difference_operator
 
 def vertical_fairness_block(unknowns: Unknowns, triples: np.ndarray, top_class: np.ndarray,
                             base_vertex_class: np.ndarray, scale: float, weight: float) -> LinearBlock:
-    """``top_class`` (n_base,) class in M of the top corner over each base vertex (-1: none; triples
-    through such a vertex are dropped), ``base_vertex_class`` (n_base,) class of the vertex itself."""
+    """Vertical fairness over ``triples`` of base vertices.
+
+    ``top_class`` (n_base,) is the class in M of the top corner over each base vertex (-1: none;
+    triples through such a vertex are dropped), ``base_vertex_class`` (n_base,) the class of the
+    vertex itself.
+    """
     n_base = len(top_class)
     triples = np.asarray(triples, dtype=np.int64)
     triples = triples[(top_class[triples] >= 0).all(axis=1)]
