@@ -6,4 +6,6 @@ bash scripts/setup.sh --freecad
 export MPLBACKEND=Agg
 # the import contract of pyproject.toml (layers, docs/architecture.md)
 .venv/bin/lint-imports
+# the lint of pyproject.toml [tool.ruff.lint]: pyflakes, bugbear, no print, numpy docstrings
+.venv/bin/ruff check kirigami_fab freecad_workbench benchmarks tests
 .venv/bin/python -m pytest "$@"
