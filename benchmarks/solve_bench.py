@@ -119,7 +119,7 @@ def main() -> None:
                 print(f"{'':>16} backend {result.parameters['backend']}; phases {shown}", flush=True)
                 points.append((result.topology.n_vertices, total))
             if len(points) > 1:
-                exponent = growth_exponent(*zip(*points))
+                exponent = growth_exponent(*zip(*points, strict=False))
                 growth.append((kind, surface, exponent))
     for kind, surface, exponent in growth:
         print(f"growth {kind} {surface}: T total ~ |V_M|^{exponent:.2f} over {sizes[0]}..{sizes[-1]} "

@@ -171,5 +171,5 @@ class OpenReport(_Command):
 
 
 for _name, _command in zip(COMMANDS, (CreateKirigami(), ShowUnfolding(), Fold(), ExportSheets(), ExportStep(),
-                                      OpenReport())):
+                                      OpenReport()), strict=False):
     FreeCADGui.addCommand(_name, _command)

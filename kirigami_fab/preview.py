@@ -49,7 +49,7 @@ def save_preview(result: KirigamiResult, path, *, field: np.ndarray | None = Non
                                           linewidths=0.2))
     lo, hi = M.min(axis=0), M.max(axis=0)
     centre, half = (lo + hi) / 2, (hi - lo).max() / 2
-    for setter, c in zip((ax3.set_xlim, ax3.set_ylim, ax3.set_zlim), centre):
+    for setter, c in zip((ax3.set_xlim, ax3.set_ylim, ax3.set_zlim), centre, strict=True):
         setter(c - half, c + half)
     ax3.set_box_aspect((1, 1, 1))
     ax3.view_init(elev=35, azim=-60)

@@ -271,7 +271,7 @@ def export_sheets(result, material, out_dir, formats=("dxf", "svg", "lbrn2", "gc
 def make_manifest(result, layout, sheets_info, formats, reproducible) -> dict:
     m = layout.material
     parts = []
-    for part, pl in zip(layout.parts, layout.placements):
+    for part, pl in zip(layout.parts, layout.placements, strict=True):
         parts.append({"name": part.name, "sheet": pl.sheet, "faces": [int(f) for f in part.faces],
                       "transform": [[round(float(v), 6) for v in row] for row in pl.transform],
                       "rotated": pl.rotated, "joints": [f"J{j}" for j in part.joints],

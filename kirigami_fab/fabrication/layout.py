@@ -103,7 +103,7 @@ def nest(sizes: np.ndarray, W: float, H: float) -> list[tuple[int, float, float,
     scale = 100.0  # rectpack works best with integers: 0.01 mm units
     rects = [(int(math.ceil(w * scale)), int(math.ceil(h * scale))) for w, h in sizes]
     Wi, Hi = int(math.floor(W * scale)), int(math.floor(H * scale))
-    for (w, h), i in zip(rects, range(len(rects))):
+    for (w, h), i in zip(rects, range(len(rects)), strict=True):
         if not fits(w, h, Wi, Hi):
             raise ExportError(f"part {i + 1} ({w / scale:.1f} x {h / scale:.1f} mm) does not fit the bed {W:.1f} x {H:.1f} mm")
     best = None

@@ -43,7 +43,7 @@ def lightburn_layer_name(index: int) -> str:
 def nearest_aci(rgb: tuple[int, int, int]) -> int:
     """The AutoCAD colour index (1..255, not 7: black or white by background) nearest to ``rgb``."""
     from ezdxf.colors import aci2rgb
-    return min((sum((a - b) ** 2 for a, b in zip(aci2rgb(i), rgb)), i) for i in range(1, 256) if i != 7)[1]
+    return min((sum((a - b) ** 2 for a, b in zip(aci2rgb(i), rgb, strict=False)), i) for i in range(1, 256) if i != 7)[1]
 
 
 @dataclass(frozen=True)

@@ -158,7 +158,7 @@ def build_part(result, material: Material, faces: np.ndarray, name: str, plan: d
 
     # glue tabs owned by this part (they reach into the neighbouring part's face)
     tabs, tab_segments = [], []
-    for e, (owner, other) in sorted(tab_edges.items()):
+    for e, (_owner, other) in sorted(tab_edges.items()):
         a, b = topo.edges[e]
         poly = _tab_polygon(P[a], P[b], shapely.polygons(P[topo.faces[other]]), material.layout.tab_height)
         if poly is not None:
@@ -193,10 +193,10 @@ def build_part(result, material: Material, faces: np.ndarray, name: str, plan: d
             fs = material.fold
             perf = perforate(segments, fs.cut, fs.bridge, fs.end_bridge, kerf, material.min_feature)
             seg_mountain = mountain[perf.fold]
-            for seg, m in zip(perf.segments, seg_mountain):
+            for seg, m in zip(perf.segments, seg_mountain, strict=True):
                 paths.append((Operation.FOLD_MOUNTAIN if m else Operation.FOLD_VALLEY, seg, False))
         else:  # score: the whole fold line, at score power
-            for seg, m in zip(segments, mountain):
+            for seg, m in zip(segments, mountain, strict=True):
                 paths.append((Operation.FOLD_MOUNTAIN if m else Operation.FOLD_VALLEY, seg, False))
 
     # cut loops, kerf-compensated; slits narrower than the kerf become single-line cuts
@@ -365,7 +365,7 @@ def build_layout(result, material: Material, progress=None) -> Layout:
     n_sheets = 1 + max(p[0] for p in placed)
     sheet_items: list[list[SheetItem]] = [[] for _ in range(n_sheets)]
     placements = []
-    for k, (part, (angle, w, h), (b, x, y, rot)) in enumerate(zip(parts, rects, placed)):
+    for k, (part, (angle, _w, _h), (b, x, y, rot)) in enumerate(zip(parts, rects, placed, strict=True)):
         c, s = math.cos(-angle), math.sin(-angle)
         R = np.array([[c, -s], [s, c]])
         if rot:
@@ -388,7 +388,7 @@ def build_layout(result, material: Material, progress=None) -> Layout:
                             material=material, title=f"kirigami_fab sheet {i + 1} of {n_sheets}, {material.name}"))
     label_map = {}
     kinds = topo.face_kind_names
-    for k, part in enumerate(parts):
+    for _k, part in enumerate(parts):
         for label in part.labels:
             for token in label.text.split(" "):
                 if token.startswith("J"):

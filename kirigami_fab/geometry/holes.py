@@ -23,7 +23,7 @@ def quad_holes(result) -> list[tuple[np.ndarray, int]]:
     """
     t = result.topology
     out = []
-    for loop, v in zip(t.holes, t.hole_base_vertex):
+    for loop, v in zip(t.holes, t.hole_base_vertex, strict=True):
         if len(loop) != 4:
             continue
         is_top = t.top_face[loop] >= 0

@@ -72,7 +72,7 @@ class CBNode:
         e1, e2 = R1 @ E1, R3 @ E2
         R2 = _frame_map(E1, E2, e1, e2)
         out = np.array(self.M)
-        for body, R in zip(self.bodies, (np.eye(3), R1, R2, R3)):
+        for body, R in zip(self.bodies, (np.eye(3), R1, R2, R3), strict=False):
             out[body] = self.centre + (self.M[body] - self.centre) @ R.T
         return out
 

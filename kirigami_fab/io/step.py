@@ -48,7 +48,7 @@ def _loop_edges(loops):
     out = []
     for loop in loops:
         row = []
-        for a, b in zip(loop, loop[1:] + loop[:1]):
+        for a, b in zip(loop, loop[1:] + loop[:1], strict=True):
             row.append((index[(a, b)], True) if (a, b) in index else (index[(b, a)], False))
         out.append(tuple(row))
     return tuple(out)
@@ -158,7 +158,7 @@ def _generic_solid(occ, builder, points, loops, tolerance):
     for loop in loops:
         wire = TopoDS.TopoDS_Wire()
         builder.MakeWire(wire)
-        for s, e in zip(loop, loop[1:] + loop[:1]):
+        for s, e in zip(loop, loop[1:] + loop[:1], strict=True):
             key = (min(s, e), max(s, e))
             if key not in edges:
                 origin, direction = points[key[0]], points[key[1]] - points[key[0]]
@@ -236,7 +236,7 @@ def write_step_file(path, solids, names=None, *, product: str = "kirigami", repr
         raise ExportError(f"{path}: OpenCascade could not translate the solids to STEP")
     if names is not None:
         finder = writer.WS().TransferWriter().FinderProcess()
-        for solid, name in zip(solids, names):
+        for solid, name in zip(solids, names, strict=False):
             item = occ.STEPConstruct.STEPConstruct.FindEntity_s(finder, solid)
             if item is not None:
                 item.SetName(occ.TCollection.TCollection_HAsciiString(str(name)))
@@ -331,9 +331,9 @@ def _plate_lines(out: list, start: int, points, loops, edge_dir, planes) -> tupl
         n += 2
     edges = {}
     face_ids = []
-    for loop, (normal, ref) in zip(loops, planes):
+    for loop, (normal, ref) in zip(loops, planes, strict=False):
         oriented = []
-        for a, b in zip(loop, loop[1:] + loop[:1]):
+        for a, b in zip(loop, loop[1:] + loop[:1], strict=True):
             key = (a, b) if a < b else (b, a)
             edge = edges.get(key)
             if edge is None:
@@ -375,13 +375,13 @@ def _hex_strings(plates, index: np.ndarray):
 
 def _generic_strings(plates, i):
     points, loops, rows = plates.faces_of(i)
-    keys = sorted({(min(a, b), max(a, b)) for loop in loops for a, b in zip(loop, loop[1:] + loop[:1])})
+    keys = sorted({(min(a, b), max(a, b)) for loop in loops for a, b in zip(loop, loop[1:] + loop[:1], strict=True)})
     k = np.array(keys)
     d = _unit_on_grid(points[k[:, 1]] - points[k[:, 0]])
     normal = np.asarray(plates.normals)[i, rows]
     edge = np.array([points[loop[1]] - points[loop[0]] for loop in loops])
     ref = _unit_on_grid(edge - np.einsum("fj,fj->f", edge, normal)[:, None] * normal)
-    return (_triples(points), loops, dict(zip(keys, _triples(d))), list(zip(_triples(normal), _triples(ref))))
+    return (_triples(points), loops, dict(zip(keys, _triples(d), strict=True)), list(zip(_triples(normal), _triples(ref), strict=True)))
 
 
 def write_plates_step(path, plates, *, product: str = "kirigami", reproducible: bool = False) -> Path:
@@ -418,8 +418,8 @@ def write_plates_step(path, plates, *, product: str = "kirigami", reproducible: 
     for i in range(len(plates)):
         j = slot[i]
         if j >= 0:
-            args = (hex_pts[8 * j:8 * j + 8], hex_loops, dict(zip(_HEX_KEYS, hex_dirs[n_keys * j:n_keys * (j + 1)])),
-                    list(zip(hex_normals[6 * j:6 * j + 6], hex_refs[6 * j:6 * j + 6])))
+            args = (hex_pts[8 * j:8 * j + 8], hex_loops, dict(zip(_HEX_KEYS, hex_dirs[n_keys * j:n_keys * (j + 1)], strict=True)),
+                    list(zip(hex_normals[6 * j:6 * j + 6], hex_refs[6 * j:6 * j + 6], strict=True)))
         else:
             args = _generic_strings(plates, i)
         solid, n = _plate_lines(body, n, *args)
@@ -640,7 +640,7 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
         "volume_flat": model.flat.volume,
         "bounds_folded": model.folded.bounds.tolist(),
         "bounds_flat": model.flat.bounds.tolist(),
-        "labels": {name: int(face) for name, face in zip(model.folded.labels, model.folded.face)},
+        "labels": {name: int(face) for name, face in zip(model.folded.labels, model.folded.face, strict=True)},
     }
     if check:
         report("interference", 0.9)

@@ -85,7 +85,7 @@ def vertex_ring(mesh: QuadMesh, v: int) -> np.ndarray:
     """
     faces = mesh.faces
     f, corner = np.nonzero(faces == v)
-    after = dict(zip(faces[f, (corner + 1) % 4].tolist(), faces[f, (corner - 1) % 4].tolist()))
+    after = dict(zip(faces[f, (corner + 1) % 4].tolist(), faces[f, (corner - 1) % 4].tolist(), strict=True))
     starts = set(after) - set(after.values())
     current = min(starts) if starts else min(after)
     ring = [current]

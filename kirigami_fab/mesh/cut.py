@@ -48,7 +48,7 @@ def split_along_edges(surface: TriSurface, cut: np.ndarray):
 
     cut = np.asarray(cut, bool)
     F = surface.faces
-    m, n = surface.n_faces, surface.n_vertices
+    m = surface.n_faces
     ef = surface.edge_faces
     join = np.flatnonzero((ef >= 0).all(axis=1) & ~cut)
     rows, cols = [], []
@@ -116,7 +116,7 @@ def _tree_cotree_generators(surface: TriSurface) -> np.ndarray:
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import breadth_first_tree, minimum_spanning_tree
 
-    n, m = surface.n_vertices, surface.n_faces
+    m = surface.n_faces
     e = surface.edges
     # primal BFS tree T
     g = _edge_graph(surface)
@@ -159,7 +159,7 @@ def _shortest_handle_loops(surface, max_roots: int = 400) -> np.ndarray:
     roots = np.arange(n) if n <= max_roots else np.linspace(0, n - 1, max_roots).astype(np.int64)
     dist, pred = dijkstra(graph, directed=False, indices=roots, return_predecessors=True)
     best = None
-    for k, root in enumerate(roots):
+    for k, _root in enumerate(roots):
         d, p = dist[k], pred[k]
         in_tree = np.zeros(len(e), bool)
         child = np.flatnonzero(p >= 0)

@@ -78,7 +78,7 @@ def extract_quads(uv: np.ndarray, triangles: np.ndarray, points3d: np.ndarray, *
     cells = (grid[:-1, :-1] >= 0) & (grid[:-1, 1:] >= 0) & (grid[1:, 1:] >= 0) & (grid[1:, :-1] >= 0)
     # long edges: a cell spanning a gap between sheets
     corners = [grid[:-1, :-1], grid[:-1, 1:], grid[1:, 1:], grid[1:, :-1]]
-    for a, b in zip(corners, corners[1:] + corners[:1]):
+    for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
         d = np.linalg.norm(P[np.maximum(a, 0)] - P[np.maximum(b, 0)], axis=-1)
         cells &= d < 3.0 * spacing3d
     cells = _clean_cells(cells)
@@ -129,14 +129,12 @@ def largest_rectangle(cells: np.ndarray) -> np.ndarray:
         stack: list[int] = []
         for c in range(cols + 1):
             h = height[c] if c < cols else 0
-            start = c
             while stack and height[stack[-1]] >= h:
                 top = stack.pop()
                 left = stack[-1] + 1 if stack else 0
                 area = height[top] * (c - left)
                 if area > best[0]:
                     best = (int(area), r, left, c, int(height[top]))
-                start = left
             stack.append(c)
     out = np.zeros_like(cells)
     area, r, c0, c1, h = best

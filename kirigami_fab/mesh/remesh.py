@@ -91,7 +91,7 @@ class BaseMeshResult:
             "seams": self.options.seams, "seam_residual": self.seam_residual,
             "boundary_edges": int(np.count_nonzero(self.mesh.boundary_edges)),
             "irregular_vertices": {str(k): int(v) for k, v in zip(*np.unique(
-                self.mesh.valence[~self.mesh.boundary_vertices], return_counts=True)) if k != 4},
+                self.mesh.valence[~self.mesh.boundary_vertices], return_counts=True), strict=True) if k != 4},
             "cuts": [np.asarray(c).tolist() for c in self.cuts],
             "seconds": dict(self.seconds), "notes": list(self.notes),
         }

@@ -217,7 +217,7 @@ def seamless_parametrization(disk: TriSurface, X: np.ndarray, Y: np.ndarray, sea
         # cones before translations: a translation rounded first could force a cone off the lattice
         stage = [g for g in free if g < len(cones)] or free
         dist = np.array([np.abs(x[groups[g]] - shifts[g] - np.rint(x[groups[g]] - shifts[g])).max() for g in stage])
-        settled = [g for g, d in zip(stage, dist) if d < 1e-6]
+        settled = [g for g, d in zip(stage, dist, strict=True) if d < 1e-6]
         chosen = settled if settled else [stage[int(np.argmin(dist))]]
         for g in chosen:
             fixed_index.append(groups[g])

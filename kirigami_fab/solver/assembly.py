@@ -50,7 +50,7 @@ class FixedPatternAssembly:
         self.problem = problem
         cols, structure_cols, structure_rows, offset = [], [], [], 0
         self.k = []
-        for block, jac in zip(problem.nonlinear, jacobians):
+        for block, jac in zip(problem.nonlinear, jacobians, strict=True):
             k = len(jac.vals) // block.n_rows if block.n_rows else 0
             if block.n_rows and not np.array_equal(jac.rows, np.repeat(np.arange(block.n_rows), k)):
                 raise RuntimeError(f"block {block.name!r}: rows must be repeat(arange(n), k)")
@@ -72,7 +72,7 @@ class FixedPatternAssembly:
         self._keys = col_of * n + lower.indices.astype(np.int64)
         self.diagonal = self._lookup(np.arange(n), np.arange(n))
         slots, factors, self._pairs = [], [], []
-        for c, k, block in zip(cols, self.k, problem.nonlinear):
+        for c, k, block in zip(cols, self.k, problem.nonlinear, strict=True):
             a, b = np.triu_indices(k)
             if block.lagged:
                 a, b = np.arange(k), np.arange(k)
@@ -121,14 +121,14 @@ class FixedPatternAssembly:
         # gathering both factors (measured: 0.07 s vs 0.24 s for 187k rows of 10 entries)
         products = [np.take(np.einsum("ni,nj->nij", v, v).reshape(len(v), k * k), a * k + b, axis=1)
                     for v, k, (a, b) in ((jac.vals.reshape(-1, k), k, ab)
-                                         for jac, k, ab in zip(jacobians, self.k, self._pairs) if k)]
+                                         for jac, k, ab in zip(jacobians, self.k, self._pairs, strict=True) if k)]
         values = np.concatenate([p.ravel() for p in products]) * self._factors if products else np.zeros(0)
         return np.bincount(self._slots, weights=values, minlength=len(self._keys)) + self._linear_part()
 
     def gradient(self, jacobians, residuals, r_lin) -> np.ndarray:
         """J^T r + A^T r_lin."""
         g = np.zeros(self.n)
-        for jac, r, k in zip(jacobians, residuals, self.k):
+        for jac, r, k in zip(jacobians, residuals, self.k, strict=True):
             if k:
                 g += np.bincount(jac.cols, weights=jac.vals * np.repeat(r, k), minlength=self.n)
         if len(r_lin):

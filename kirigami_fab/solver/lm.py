@@ -121,8 +121,8 @@ class LeastSquaresProblem:
         structure = (self.AtA.indptr, self.AtA.indices)
         cached = self._factor_cache
         if (cached is not None and cached[2] == backend and len(cached[0]) == len(cols)
-                and all(np.array_equal(a, b) for a, b in zip(cached[0], cols))
-                and all(np.array_equal(a, b) for a, b in zip(cached[1], structure))):
+                and all(np.array_equal(a, b) for a, b in zip(cached[0], cols, strict=False))
+                and all(np.array_equal(a, b) for a, b in zip(cached[1], structure, strict=False))):
             return cached[3], cached[4], 0.0, 0.0
         t0 = time.perf_counter()
         assembly = FixedPatternAssembly(self, jacobians)

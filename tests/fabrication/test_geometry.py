@@ -24,7 +24,7 @@ def test_combinatorial_loops_cover_every_cut_edge_once(request, which):
     r = request.getfixturevalue(which)
     topo = r.topology
     loops = boundary_loops(topo.faces, r.Mbar)
-    segs = [(a, b) for loop in loops for a, b in zip(loop, np.roll(loop, -1))]
+    segs = [(a, b) for loop in loops for a, b in zip(loop, np.roll(loop, -1), strict=True)]
     assert len(segs) == int(topo.cut_edges.sum()) == len({tuple(sorted(s)) for s in segs})
     assert {tuple(sorted(s)) for s in segs} == {tuple(e) for e in topo.edges[topo.cut_edges]}
     areas = sorted(signed_area(np.asarray(r.Mbar)[loop]) for loop in loops)
@@ -78,7 +78,7 @@ def test_kerf_offset_is_half_the_kerf(box3, material):
     # where two offset arcs cross, at pinch points) sit at most the chord sag inside kerf/2
     sag = np.cos(1.1 * np.pi / (4 * QUAD_SEGS))
     exact = 0
-    for op, p in kerfed:
+    for _op, p in kerfed:
         d = shapely.distance(shapely.points(p), ref)
         assert d.min() >= k / 2 * sag and d.max() <= k / 2 + 1e-9
         exact += int(np.sum(np.abs(d - k / 2) < 1e-9))
@@ -146,7 +146,7 @@ def test_perforations_end_on_bridges(box3, paper, kerf):
 
 def test_mountain_and_valley_layers_follow_the_fold_sign(box3, paper):
     layout = build_layout(box3, paper)
-    part, pl = layout.parts[0], layout.placements[0]
+    part = layout.parts[0]
     folds = fold_lines(box3)
     lines = shapely.linestrings(folds.segments)
     for op, want in ((Operation.FOLD_MOUNTAIN, True), (Operation.FOLD_VALLEY, False)):

@@ -50,7 +50,7 @@ def test_slot_width_in_written_geometry(box3, plywood):
     from kirigami_fab.fabrication.sheets import build_layout
     mat = plywood.with_options(kerf_compensation="software")    # kerf 0: the paths are the material
     layout = build_layout(box3, mat)
-    part, pl = layout.parts[0], layout.placements[0]
+    part = layout.parts[0]
     from kirigami_fab.fabrication.operations import Operation
     rings = [shapely.Polygon(p) for op, p, closed in part.paths if op is Operation.CUT_OUTER]
     holes = [shapely.Polygon(p) for op, p, closed in part.paths if op is Operation.CUT_INNER]

@@ -103,7 +103,7 @@ def test_neighbours_share_the_mitre_plane_exactly(designs):
     row = {int(f): i for i, f in enumerate(plates.face)}
     fold = model.recipe.edge_kind == th.FOLD
     checked = 0
-    for f, k in zip(*np.nonzero(fold)):
+    for f, k in zip(*np.nonzero(fold), strict=True):
         g = int(other[f, k])
         kg = int(np.flatnonzero(he_edge[g] == he_edge[f, k])[0])
         a, b = row[int(f)], row[g]
@@ -179,7 +179,7 @@ def test_flat_mitres_are_v_grooves_of_the_pivot_gap(designs):
     plates = model.flat
     rho = np.abs(r.fold_angles)
     fold = model.recipe.edge_kind == th.FOLD
-    for f, k in zip(*np.nonzero(fold)):
+    for f, k in zip(*np.nonzero(fold), strict=True):
         e = he_edge[f, k]
         a, b = r.Mbar3[r.faces[f, k]], r.Mbar3[r.faces[f, (k + 1) % 4]]
         u = np.cross(b - a, [0, 0, 1.0])

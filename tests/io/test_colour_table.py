@@ -75,7 +75,7 @@ def test_every_format_draws_each_operation_in_its_lightburn_palette_colour(sheet
         assert layer_tc == palette and ent_tc == {palette}, op
         assert layer_aci == nearest_aci(palette) and ent_aci == {layer_aci}, op
         assert svg[style.layer] == {palette}, op
-        lbrn = {i for i, o in zip(shape_indices, ops_in_file_order) if o is op}
+        lbrn = {i for i, o in zip(shape_indices, ops_in_file_order, strict=False) if o is op}
         assert lbrn == {style.lightburn_index}, op
         assert style.lightburn_index in settings
 

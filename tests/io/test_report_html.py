@@ -99,7 +99,7 @@ def test_fields_faults_and_folds_are_per_face(solved):
     assert 0 < angle.max() <= 180
     mountain = decode_array(data["edges"]["mountain"], "u4", 2)
     valley = decode_array(data["edges"]["valley"], "u4", 2)
-    angles = dict(zip(map(tuple, result.topology.edges), result.fold_angles))
+    angles = dict(zip(map(tuple, result.topology.edges), result.fold_angles, strict=True))
     assert len(mountain) and len(valley)
     assert all(angles[tuple(e)] > 0 for e in mountain) and all(angles[tuple(e)] < 0 for e in valley)
     assert all(not f["faces"] for f in data["faults"].values())      # a converged design has none

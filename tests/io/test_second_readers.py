@@ -66,7 +66,7 @@ def _dxf_read(path):
 # --------------------------------------------------------------------------------------- DXF
 @pytest.mark.parametrize("suffix", ["dxf", "r12.dxf"])
 def test_dxf_read_by_dxfgrabber_matches_the_manifest(job, suffix):
-    for out, info, material, stem in _sheets(job):
+    for out, info, _material, stem in _sheets(job):
         dwg, by_layer = _dxf_read(out / f"{stem}.{suffix}")
         r12 = suffix == "r12.dxf"
         assert dwg.dxfversion == ("AC1009" if r12 else "AC1024")
@@ -119,7 +119,7 @@ def test_svg_rendered_by_librsvg_at_true_size_in_every_layer_colour(job, tmp_pat
     css = tmp_path / "thick.css"
     css.write_text("path { stroke-width: 1.2 !important; }\n")      # mm: hairlines made visible, colours exact
     dpi = 48
-    for out, info, material, stem in _sheets(job):
+    for out, info, _material, stem in _sheets(job):
         png = tmp_path / f"{stem}.png"
         subprocess.run([exe, "--dpi-x", str(dpi), "--dpi-y", str(dpi), "--stylesheet", str(css), "-b", "white",
                         "-o", str(png), str(out / f"{stem}.svg")], check=True, capture_output=True, timeout=120)
@@ -142,7 +142,7 @@ def test_svg_rendered_by_librsvg_at_true_size_in_every_layer_colour(job, tmp_pat
 
 def test_svg_measured_by_svgelements_matches_the_manifest(job):
     from svgelements import SVG, Group, Path
-    for out, info, material, stem in _sheets(job):
+    for out, info, _material, stem in _sheets(job):
         svg = SVG.parse(str(out / f"{stem}.svg"), ppi=25.4)
         W, H = _sheet_size(out, stem)
         assert (svg.width, svg.height) == pytest.approx((W, H))
@@ -223,7 +223,7 @@ def test_gcode_cut_loops_are_kerf_compensated_in_both_kerf_modes(job):
     downstream compensates G-code, so its loops lie kerf/2 outside the drawn outlines and kerf/2
     inside the drawn holes (the drawn loops read from the DXF by dxfgrabber)."""
     import shapely
-    for out, info, material, stem in _sheets(job):
+    for out, _info, material, stem in _sheets(job):
         run = grbl_check((out / f"{stem}.gcode").read_text(encoding="ascii"), material.s_max)
         _, by_layer = _dxf_read(out / f"{stem}.dxf")
         offset = material.kerf / 2 if material.kerf_compensation == "software" else 0.0

@@ -37,7 +37,7 @@ def test_dxf_audits_clean_with_mm_units_layers_and_closed_cuts(sheet):
         kind = "LWPOLYLINE" if version == "R2010" else "POLYLINE"
         entities = list(doc.modelspace().query(kind))
         assert len(entities) == len(sheet.items)
-        for e, item in zip(entities, sheet.items):
+        for e, item in zip(entities, sheet.items, strict=False):
             assert e.dxf.layer == item.op.style.layer
             assert (e.closed if kind == "LWPOLYLINE" else e.is_closed) == item.closed
             pts = np.array([(p[0], p[1]) for p in (e.get_points("xy") if kind == "LWPOLYLINE" else e.points())])

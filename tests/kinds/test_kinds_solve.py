@@ -69,10 +69,10 @@ def test_support_tops_form_one_quad_mesh():
     tops = t.faces[t.face_kind == TOP]
     # consecutive tops across an inner base edge share the two corners over it, exactly
     corners = {}
-    for f, q in zip(t.face_base[t.face_kind == TOP], tops):
+    for f, q in zip(t.face_base[t.face_kind == TOP], tops, strict=False):
         for k in range(4):
             corners.setdefault(int(r.base.faces[f, k]), []).append(r.M[q[k]])
-    for v, pts in corners.items():
+    for _v, pts in corners.items():
         assert np.ptp(np.array(pts), axis=0).max() == 0.0
 
 
@@ -258,7 +258,7 @@ def test_extraordinary_vertices_meet_the_bounds_against_the_smooth_surface(kind,
 def test_b_at_extraordinary_vertices(n):
     r = solve(star_mesh(n, 3), "B", SolveOptions(reference=star_reference(n, 3)))
     assert r.converged, r.failed
-    (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex) if v == 0]
+    (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex, strict=True) if v == 0]
     assert len(loop) == 2 * n
     # the 2n-gon closes: its copies of the centre coincide in M, the sides pair up in length
     copies = loop[r.topology.base_vertex[loop] == 0]
@@ -268,7 +268,7 @@ def test_b_at_extraordinary_vertices(n):
 def test_cb_at_a_valence_6_vertex_has_a_hexagonal_kite_like_hole():
     r = solve(star_mesh(6, 3), "CB", SolveOptions(reference=star_reference(6, 3)))
     assert r.converged, r.failed
-    (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex) if v == 0]
+    (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex, strict=True) if v == 0]
     assert len(loop) == 6
     p = r.Mbar[loop]
     side = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
@@ -319,5 +319,5 @@ def test_c_at_a_valence_6_vertex_is_reported_as_far_from_a_principal_net():
                   SolveOptions(proximity="surface", umbilic_cuts=False, lm=LMOptions(iterations=2)))
     net = r.parameters["principal_net"]
     assert net["principal"] is False and net["angle_dev_max_deg"] > 20.0
-    (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex) if v == 0]
+    (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex, strict=True) if v == 0]
     assert len(loop) == 6                                  # the centre opens to a hexagon, 3 boxes around it

@@ -21,7 +21,7 @@ def top_classes_over(t, base):
     tops = np.flatnonzero(t.top_face >= 0)
     over = base.faces[t.top_face[tops], t.top_corner[tops]]
     out = {}
-    for v, c in zip(over, t.closing_classes[tops]):
+    for v, c in zip(over, t.closing_classes[tops], strict=False):
         out.setdefault(int(v), set()).add(int(c))
     return out
 
@@ -168,7 +168,7 @@ def test_b_hole_at_valence_n_is_a_2n_gon(n):
     mesh = star_mesh(n, 2)
     t = build_topology(mesh, "B")
     centre = int(np.flatnonzero(mesh.valence == n)[0])
-    (loop,) = [h for h, v in zip(t.holes, t.hole_base_vertex) if v == centre]
+    (loop,) = [h for h, v in zip(t.holes, t.hole_base_vertex, strict=True) if v == centre]
     assert len(loop) == 2 * n
 
 
@@ -176,8 +176,8 @@ def test_cb_and_c_hole_at_valence_6_is_a_hexagon():
     mesh = star_mesh(6, 2)
     for kind in ("CB", "C"):
         t = build_topology(mesh, kind)
-        (loop,) = [h for h, v in zip(t.holes, t.hole_base_vertex) if v == 0]
+        (loop,) = [h for h, v in zip(t.holes, t.hole_base_vertex, strict=True) if v == 0]
         assert len(loop) == 6
     c = build_topology(mesh, "C")
-    (loop,) = [h for h, v in zip(c.holes, c.hole_base_vertex) if v == 0]
+    (loop,) = [h for h, v in zip(c.holes, c.hole_base_vertex, strict=True) if v == 0]
     assert len(np.unique(c.closing_classes[loop])) == 2      # three top corners closed into one

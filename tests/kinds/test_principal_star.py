@@ -38,7 +38,7 @@ def _warnings(kind: str, k: int = 3, **options) -> list[str]:
 
 
 def _centre_hole(r):
-    (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex) if v == 0]
+    (loop,) = [h for h, v in zip(r.topology.holes, r.topology.hole_base_vertex, strict=True) if v == 0]
     p = r.Mbar[loop]
     return loop, np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
 

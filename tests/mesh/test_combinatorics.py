@@ -27,7 +27,7 @@ def _shares_a_face(mesh, v, a, b) -> bool:
 def test_the_ring_is_every_neighbour_once_each_next_to_the_one_before(mesh, vertex):
     ring = vertex_ring(mesh, vertex)
     assert len(ring) == len(set(ring.tolist())) == mesh.valence[vertex]
-    assert all(_shares_a_face(mesh, vertex, a, b) for a, b in zip(ring, np.roll(ring, -1)))
+    assert all(_shares_a_face(mesh, vertex, a, b) for a, b in zip(ring, np.roll(ring, -1), strict=True))
 
 
 def test_a_straight_line_on_a_grid_is_a_row_to_the_boundary():

@@ -234,7 +234,7 @@ def _colliding_designs():
     solved = solve(parse_surface("torus:n=8"), "B")
     rng = np.random.default_rng(11)
     s = solved.base.mean_edge_length
-    for k, noise in enumerate((0.05, 0.2, 0.5)):
+    for _k, noise in enumerate((0.05, 0.2, 0.5)):
         yield f"solved torus, noise {noise}", solved.M + noise * s * rng.standard_normal(solved.M.shape), solved.topology
 
 
@@ -255,7 +255,7 @@ def test_the_numpy_path_finds_the_same_pairs(monkeypatch):
     designs = list(_colliding_designs())
     compiled = [find_collisions(M, t) for _, M, t in designs]
     monkeypatch.setattr(collision_kernel, "survivors", None)
-    for (name, M, t), expected in zip(designs, compiled):
+    for (name, M, t), expected in zip(designs, compiled, strict=False):
         found = find_collisions(M, t)
         assert found.face_pairs.tolist() == expected.face_pairs.tolist(), name
         np.testing.assert_array_equal(found.depth, expected.depth, err_msg=name)

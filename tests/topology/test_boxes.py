@@ -52,7 +52,7 @@ def test_every_edge_is_either_fold_or_cut_once():
     assert np.all((topology.edge_faces[topology.fold_edges] >= 0).all(axis=1))
     # boundary loops use exactly the cut edges
     loop_edges = {tuple(sorted((int(a), int(b)))) for loop in topology.boundary_loops
-                  for a, b in zip(loop, np.roll(loop, -1))}
+                  for a, b in zip(loop, np.roll(loop, -1), strict=True)}
     assert loop_edges == {tuple(e) for e in topology.edges[topology.cut_edges].tolist()}
 
 
@@ -104,6 +104,6 @@ def test_holes_stay_apart_where_they_touch(kind, sides):
     topology = build_topology(flat_grid(4, 4), kind)
     assert len(topology.holes) == 9 and len(topology.outlines) == 1
     assert all(len(h) == sides for h in topology.holes)
-    for hole, v in zip(topology.holes, topology.hole_base_vertex):
+    for hole, v in zip(topology.holes, topology.hole_base_vertex, strict=True):
         copies = topology.base_vertex[hole]
         assert set(copies[copies >= 0]) == {v}
