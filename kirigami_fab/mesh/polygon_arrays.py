@@ -57,10 +57,112 @@ def check_edges(halfedges: np.ndarray, halfedge_edge: np.ndarray, edges: np.ndar
         raise DesignError(f"{at(int(faces[-1]))}: orientation inconsistent with face {int(faces[0])} along edge ({i}, {j})")
 
 
-class SurfaceTopology:
-    """Topology and angle defects of a polygon surface, for any class with ``vertices``, ``faces``,
-    ``edges``, ``edge_faces``, ``boundary_edges``, ``boundary_vertices``, ``n_vertices`` and
-    ``n_faces`` (QuadMesh and TriSurface), so cutting and field code runs on either."""
+def edge_faces_of(halfedges: np.ndarray, halfedge_edge: np.ndarray, face_of_halfedge: np.ndarray,
+                  n_edges: int) -> np.ndarray:
+    """Return (e, 2) the faces on either side of each edge, -1 where there is none.
+
+    Column 0 is the face in which the edge runs from its lower to its higher vertex.
+    """
+    out = np.full((n_edges, 2), -1, dtype=np.int64)
+    forward = halfedges[:, 0] < halfedges[:, 1]
+    out[halfedge_edge[forward], 0] = face_of_halfedge[forward]
+    out[halfedge_edge[~forward], 1] = face_of_halfedge[~forward]
+    return out
+
+
+class PolygonEdges:
+    """Unique edges and the faces beside them (QuadMesh, TriSurface, KirigamiTopology).
+
+    For any class with ``faces``, ``_edge_halfedges`` (h, 2) directed edges and ``_halfedge_faces``
+    (h,) the face of each.
+    """
+
+    @property
+    def n_faces(self) -> int:
+        """Number of faces."""
+        return len(self.faces)
+
+    @cached_property
+    def _edge_data(self):
+        return unique_edges(self._edge_halfedges)
+
+    @cached_property
+    def edges(self) -> np.ndarray:
+        """(e, 2) unique undirected edges, sorted (i < j)."""
+        return frozen_array(self._edge_data[0])
+
+    @cached_property
+    def edge_faces(self) -> np.ndarray:
+        """(e, 2) the faces on either side of each edge; -1 where there is none (boundary).
+
+        Column 0 is the face in which the edge runs from edges[:,0] to edges[:,1] when that
+        face exists; for manifold, consistently oriented meshes each column holds one face.
+        """
+        return frozen_array(edge_faces_of(self._edge_halfedges, self._edge_data[1], self._halfedge_faces,
+                                          len(self.edges)))
+
+
+class SurfaceTopology(PolygonEdges):
+    """Edges, topology, lengths and angle defects of a polygon surface.
+
+    For any class with ``vertices`` (n, 3) and ``faces`` (m, corners) (QuadMesh and TriSurface), so
+    cutting and field code runs on either.
+    """
+
+    @property
+    def n_vertices(self) -> int:
+        """Number of vertices."""
+        return len(self.vertices)
+
+    # ---- edges ----------------------------------------------------------------------------
+    @cached_property
+    def halfedges(self) -> np.ndarray:
+        """(corners*m, 2) directed edges, face-major: halfedge c*f+k goes faces[f,k] -> faces[f,k+1]."""
+        return face_halfedges(self.faces)
+
+    @property
+    def _edge_halfedges(self) -> np.ndarray:
+        return self.halfedges
+
+    @cached_property
+    def _halfedge_faces(self) -> np.ndarray:
+        return np.repeat(np.arange(self.n_faces), self.faces.shape[1])
+
+    @cached_property
+    def halfedge_edge(self) -> np.ndarray:
+        """(corners*m,) index into :attr:`edges` of every halfedge."""
+        return frozen_array(self._edge_data[1])
+
+    @cached_property
+    def boundary_edges(self) -> np.ndarray:
+        """(e,) bool: the edge has a face on one side only."""
+        return frozen_array((self.edge_faces < 0).any(axis=1))
+
+    @cached_property
+    def boundary_vertices(self) -> np.ndarray:
+        """(n,) bool: the vertex lies on a boundary edge."""
+        mask = np.zeros(self.n_vertices, dtype=bool)
+        mask[self.edges[self.boundary_edges].ravel()] = True
+        return frozen_array(mask)
+
+    # ---- lengths --------------------------------------------------------------------------
+    @cached_property
+    def edge_lengths(self) -> np.ndarray:
+        """(e,) length of every edge."""
+        e = self.edges
+        return frozen_array(np.linalg.norm(self.vertices[e[:, 1]] - self.vertices[e[:, 0]], axis=1))
+
+    @cached_property
+    def mean_edge_length(self) -> float:
+        """Mean of :attr:`edge_lengths`."""
+        return float(self.edge_lengths.mean())
+
+    @cached_property
+    def bbox_diagonal(self) -> float:
+        """Length of the diagonal of the axis-aligned bounding box."""
+        return float(np.linalg.norm(self.vertices.max(axis=0) - self.vertices.min(axis=0)))
+
+    # ---- topology -------------------------------------------------------------------------
 
     @cached_property
     def euler_characteristic(self) -> int:

@@ -14,7 +14,7 @@ import numpy as np
 from .._arrays import frozen_array
 from ..errors import DesignError
 from ..tolerances import DEFAULT_TOLERANCES
-from .polygon_arrays import SurfaceTopology, check_edges, face_halfedges, unique_edges, validated_polygon_arrays
+from .polygon_arrays import SurfaceTopology, check_edges, validated_polygon_arrays
 from .validate import nonmanifold_vertex
 
 
@@ -31,55 +31,6 @@ class TriSurface(SurfaceTopology):
         vertices, faces = validated_polygon_arrays(self.vertices, self.faces, 3, self.source, "triangles")
         object.__setattr__(self, "vertices", vertices)
         object.__setattr__(self, "faces", faces)
-
-    @property
-    def n_vertices(self) -> int:
-        return len(self.vertices)
-
-    @property
-    def n_faces(self) -> int:
-        return len(self.faces)
-
-    # ---- combinatorics ----------------------------------------------------------------------
-    @cached_property
-    def halfedges(self) -> np.ndarray:
-        """(3m, 2) directed edges, face-major: halfedge 3f+k goes faces[f,k] -> faces[f,k+1]."""
-        return face_halfedges(self.faces)
-
-    @cached_property
-    def _edge_data(self):
-        return unique_edges(self.halfedges)
-
-    @cached_property
-    def edges(self) -> np.ndarray:
-        """(e, 2) unique undirected edges (i < j)."""
-        return frozen_array(self._edge_data[0])
-
-    @cached_property
-    def halfedge_edge(self) -> np.ndarray:
-        """(3m,) edge index of every halfedge."""
-        return frozen_array(self._edge_data[1])
-
-    @cached_property
-    def edge_faces(self) -> np.ndarray:
-        """(e, 2) faces on either side (-1 on the boundary); column 0 runs edges[:,0] -> edges[:,1]."""
-        out = np.full((len(self.edges), 2), -1, dtype=np.int64)
-        he = self.halfedges
-        face_of_he = np.repeat(np.arange(self.n_faces), 3)
-        forward = he[:, 0] < he[:, 1]
-        out[self.halfedge_edge[forward], 0] = face_of_he[forward]
-        out[self.halfedge_edge[~forward], 1] = face_of_he[~forward]
-        return frozen_array(out)
-
-    @cached_property
-    def boundary_edges(self) -> np.ndarray:
-        return frozen_array((self.edge_faces < 0).any(axis=1))
-
-    @cached_property
-    def boundary_vertices(self) -> np.ndarray:
-        mask = np.zeros(self.n_vertices, dtype=bool)
-        mask[self.edges[self.boundary_edges].ravel()] = True
-        return frozen_array(mask)
 
     # ---- geometry ---------------------------------------------------------------------------
     @cached_property
@@ -118,19 +69,6 @@ class TriSurface(SurfaceTopology):
         e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
         e2 = np.cross(self.face_normals, e1)
         return frozen_array(np.stack([e1, e2], axis=1))
-
-    @cached_property
-    def edge_lengths(self) -> np.ndarray:
-        e = self.edges
-        return frozen_array(np.linalg.norm(self.vertices[e[:, 1]] - self.vertices[e[:, 0]], axis=1))
-
-    @cached_property
-    def mean_edge_length(self) -> float:
-        return float(self.edge_lengths.mean())
-
-    @cached_property
-    def bbox_diagonal(self) -> float:
-        return float(np.linalg.norm(self.vertices.max(axis=0) - self.vertices.min(axis=0)))
 
     @cached_property
     def area(self) -> float:

@@ -7,13 +7,14 @@ from functools import cached_property
 import numpy as np
 
 from .._arrays import frozen_array
+from ..mesh.polygon_arrays import PolygonEdges, face_halfedges
 
 FACE_KINDS = ("top", "side", "flat")
 TOP, SIDE, FLAT = 0, 1, 2
 
 
 @dataclass(frozen=True, eq=False)
-class KirigamiTopology:
+class KirigamiTopology(PolygonEdges):
     """Combinatorics of a box kirigami over a base mesh B.
 
     All index arrays refer to the vertices of M, which are the vertices of M-bar too.
@@ -54,10 +55,6 @@ class KirigamiTopology:
     def n_vertices(self) -> int:
         return len(self.base_vertex)
 
-    @property
-    def n_faces(self) -> int:
-        return len(self.faces)
-
     def standing_vertex(self, base_faces: np.ndarray) -> np.ndarray:
         """(V,) the base vertex every vertex copies, or stands over (a box-top corner)."""
         out = np.array(self.base_vertex)
@@ -69,37 +66,25 @@ class KirigamiTopology:
     def face_kind_names(self) -> list[str]:
         return [FACE_KINDS[k] for k in self.face_kind]
 
-    # ---- edges of M-bar --------------------------------------------------------------------
+    # ---- edges of M-bar (edges, edge_faces: PolygonEdges, over the halfedges kept) ----------
     @cached_property
-    def _edges(self):
-        f = self.faces
-        he = np.stack([f, np.roll(f, -1, axis=1)], axis=2).reshape(-1, 2)
+    def _halfedge_kept(self) -> tuple[np.ndarray, np.ndarray]:
+        he = face_halfedges(self.faces)
         keep = he[:, 0] != he[:, 1]  # collapsed edges (pyramid apex) are not edges
-        face_of = np.repeat(np.arange(len(f)), 4)[keep]
-        he = he[keep]
-        key = np.sort(he, axis=1)
-        edges, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-        inverse = inverse.reshape(-1)
-        edge_faces = np.full((len(edges), 2), -1, dtype=np.int64)
-        forward = he[:, 0] < he[:, 1]
-        edge_faces[inverse[forward], 0] = face_of[forward]
-        edge_faces[inverse[~forward], 1] = face_of[~forward]
-        return edges, edge_faces, counts
+        return he[keep], np.repeat(np.arange(len(self.faces)), 4)[keep]
 
-    @cached_property
-    def edges(self) -> np.ndarray:
-        """(E, 2) unique edges of M-bar (i < j)."""
-        return frozen_array(self._edges[0])
+    @property
+    def _edge_halfedges(self) -> np.ndarray:
+        return self._halfedge_kept[0]
 
-    @cached_property
-    def edge_faces(self) -> np.ndarray:
-        """(E, 2) faces on each side of an edge (-1: none). Column 0 runs edges[:,0] -> edges[:,1]."""
-        return frozen_array(self._edges[1])
+    @property
+    def _halfedge_faces(self) -> np.ndarray:
+        return self._halfedge_kept[1]
 
     @cached_property
     def fold_edges(self) -> np.ndarray:
         """(E,) bool: interior edges of M-bar (two faces): folded, not cut."""
-        return frozen_array((self._edges[1] >= 0).all(axis=1))
+        return frozen_array((self.edge_faces >= 0).all(axis=1))
 
     @cached_property
     def cut_edges(self) -> np.ndarray:
