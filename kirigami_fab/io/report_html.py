@@ -1,6 +1,6 @@
 """``report.html``: one self-contained page of a solved (and exported) kirigami.
 
-The page holds M in 3D (three.js, shipped as package data under ``data/report/three``, MIT) with
+The page holds M in 3D (three.js, shipped as package data under ``data/report/vendor/three``, MIT) with
 orbit and zoom, a fold slider from M-bar (t = 0) to M (t = 1) along :class:`~kirigami_fab.
 fold_path.FoldPath`, faces coloured by an error field, the metrics, the faces at fault, the
 laser sheets (after an export) and an assembly guide. Nothing is loaded at view time: three.js
@@ -367,8 +367,8 @@ def render_report_html(result: KirigamiResult, *, layout=None, manifest: dict | 
                               for s in data["sheets"]["sheets"])
         for s in data["sheets"]["sheets"]:
             del s["svg"]
-    import_map = json.dumps({"imports": {"three": _data_url("three/three.module.min.js"),
-                                         "three/addons/OrbitControls.js": _data_url("three/OrbitControls.js")}})
+    import_map = json.dumps({"imports": {"three": _data_url("vendor/three/three.module.min.js"),
+                                         "three/addons/OrbitControls.js": _data_url("vendor/three/OrbitControls.js")}})
     page = _asset("report_template.html")
     replacements = {
         "{{TITLE}}": html.escape(data["title"]),
@@ -376,7 +376,7 @@ def render_report_html(result: KirigamiResult, *, layout=None, manifest: dict | 
         "{{DATA}}": _json_for_script(data),
         "{{SHEETS}}": sheets_html,
         "{{APP}}": _asset("report_app.js"),
-        "{{THREE_LICENSE}}": html.escape(_asset("three/LICENSE")),
+        "{{THREE_LICENSE}}": html.escape(_asset("vendor/three/LICENSE")),
     }
     for key, value in replacements.items():
         page = page.replace(key, value)
