@@ -92,19 +92,31 @@ def parse_obj(text: str, source: str = "<text>"):
     return np.array(vertices, dtype=np.float64).reshape(-1, 3), polygons, np.array(face_lines, dtype=np.int64)
 
 
-def obj_text(path) -> str:
-    """The text of an OBJ file; DesignError (naming the file) when it cannot be read as text."""
+def read_input_file(path, *, what: str, text: bool = False, missing: str | None = None,
+                    not_utf8: str = "not UTF-8 text (byte {byte})"):
+    """Return the bytes (or UTF-8 text) of an input file, or a DesignError naming the file.
+
+    The error says the file is missing, a folder, unreadable or (text) not UTF-8. ``what`` names
+    the expected file ("a mesh file"), ``missing`` replaces the "file not found" message and
+    ``not_utf8`` is formatted with ``{byte}``.
+    """
     path = Path(path)
     try:
-        return path.read_text(encoding="utf-8", errors="strict")
+        return path.read_text(encoding="utf-8", errors="strict") if text else path.read_bytes()
     except FileNotFoundError:
-        raise DesignError(f"{path}: file not found") from None
+        raise DesignError(missing or f"{path}: file not found") from None
     except IsADirectoryError:
-        raise DesignError(f"{path}: is a folder, not a mesh file") from None
+        raise DesignError(f"{path}: is a folder, not {what}") from None
     except UnicodeDecodeError as exc:
-        raise DesignError(f"{path}: not a text OBJ file (byte {exc.start} is not UTF-8)") from None
+        raise DesignError(f"{path}: " + not_utf8.format(byte=exc.start)) from None
     except OSError as exc:
         raise DesignError(f"{path}: cannot read ({exc.strerror})") from None
+
+
+def obj_text(path) -> str:
+    """The text of an OBJ file; DesignError (naming the file) when it cannot be read as text."""
+    return read_input_file(path, what="a mesh file", text=True,
+                           not_utf8="not a text OBJ file (byte {byte} is not UTF-8)")
 
 
 def quad_mesh_from_obj(parsed, path) -> QuadMesh:

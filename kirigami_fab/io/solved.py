@@ -13,7 +13,7 @@ from ..mesh.checks import check_quad_mesh
 from ..mesh.quadmesh import QuadMesh
 from ..result import KirigamiResult, Metrics
 from ..kinds import build_topology
-from .obj import format_obj, obj_text, parse_obj
+from .obj import format_obj, obj_text, parse_obj, read_input_file
 from .output_set import OutputSet, SetKind
 
 
@@ -116,18 +116,12 @@ def _report(folder: Path) -> dict:
     from ..kinds import kind_names
 
     path = folder / "report.json"
+    text = read_input_file(path, what="a report", text=True,
+                           missing=f"{folder}: not a solved folder (no report.json)")
     try:
-        report = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise DesignError(f"{folder}: not a solved folder (no report.json)") from None
-    except IsADirectoryError:
-        raise DesignError(f"{path}: is a folder, not a report") from None
-    except UnicodeDecodeError as exc:
-        raise DesignError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+        report = json.loads(text)
     except json.JSONDecodeError as exc:
         raise DesignError(f"{path}: line {exc.lineno}: invalid JSON") from None
-    except OSError as exc:
-        raise DesignError(f"{path}: cannot read ({exc.strerror})") from None
     if not isinstance(report, dict):
         raise DesignError(f"{path}: expected a JSON object, got {type(report).__name__}")
     unknown = sorted(set(report) - REPORT_KEYS)

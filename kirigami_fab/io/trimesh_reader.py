@@ -14,6 +14,7 @@ import numpy as np
 
 from ..errors import DesignError
 from ..mesh.trisurface import TriSurface, check_tri_surface
+from .obj import parse_obj, read_input_file
 
 SUFFIXES = (".stl", ".obj", ".ply")
 # what trimesh's loaders raise on malformed files (they have no exception type of their own)
@@ -29,19 +30,10 @@ def read_polygons(path):
     suffix = path.suffix.lower()
     if suffix not in SUFFIXES:
         raise DesignError(f"{path}: unsupported mesh format {path.suffix!r}; expected one of {', '.join(SUFFIXES)}")
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise DesignError(f"{path}: file not found") from None
-    except IsADirectoryError:
-        raise DesignError(f"{path}: is a folder, not a mesh file") from None
-    except OSError as exc:
-        raise DesignError(f"{path}: cannot read ({exc.strerror})") from None
+    data = read_input_file(path, what="a mesh file")
     if not data.strip():
         raise DesignError(f"{path}: empty file")
     if suffix == ".obj":
-        from .obj import parse_obj
-
         try:
             text = data.decode("utf-8")
         except UnicodeDecodeError:
