@@ -8,9 +8,15 @@ from ..topology.closing import close_kind, copy_pairs
 from .registry import KindSpec, register
 
 
-def build(base, cb_parity, origin, hexagons):
+def boxes_on_every_face(base, kind: str, origin):
+    """Return B's boxes on every base face, closed and named ``kind`` (B or pyramid)."""
     topology = box_topology(base, "B", np.ones(base.n_faces, dtype=bool))
-    return close_kind(topology, "B", [copy_pairs(topology, origin)], origin)
+    return close_kind(topology, kind, [copy_pairs(topology, origin)], origin)
+
+
+def build(base, cb_parity, origin, hexagons):
+    """Build B's topology: a box on every face."""
+    return boxes_on_every_face(base, "B", origin)
 
 
 SPEC = register(KindSpec(

@@ -3,16 +3,13 @@ option does the same for the other kinds whose box tops are not shared (CB, doub
 settings are then this kind's over their own (:meth:`KindSpec.solver_defaults`)."""
 from __future__ import annotations
 
-import numpy as np
-
-from ..topology.boxes import box_topology
-from ..topology.closing import close_kind, copy_pairs
+from .b import boxes_on_every_face
 from .registry import KindSpec, SolverDefaults, register
 
 
 def build(base, cb_parity, origin, hexagons):
-    topology = box_topology(base, "B", np.ones(base.n_faces, dtype=bool))
-    return close_kind(topology, "pyramid", [copy_pairs(topology, origin)], origin)
+    """Build B's boxes named pyramid (the registry collapses their tops, ``pyramid=True``)."""
+    return boxes_on_every_face(base, "pyramid", origin)
 
 
 SPEC = register(KindSpec(
