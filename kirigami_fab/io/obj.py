@@ -25,8 +25,11 @@ def _shown(token: str) -> str:
 
 
 def obj_lines(text: str):
-    """(line number, line) of OBJ text: a leading UTF-8 BOM dropped, lines split at ``\n`` only
-    (so form feeds, U+2028 or U+0085 inside a line do not shift the numbers), ``\r`` stripped."""
+    r"""(line number, line) of OBJ text.
+
+    A leading UTF-8 BOM dropped, lines split at ``\n`` only (so form feeds, U+2028 or U+0085
+    inside a line do not shift the numbers), ``\r`` stripped.
+    """
     if text.startswith("\ufeff"):
         text = text[1:]
     for lineno, raw in enumerate(text.split("\n"), start=1):
@@ -34,8 +37,10 @@ def obj_lines(text: str):
 
 
 def _index(token: str) -> int | None:
-    """An OBJ index token (``i``, ``i/t``, ``i/t/n``, ``i//n``) as int, or None when malformed
-    (``+1``, ``1_0``, ``0x1`` and 19+ digit numbers are refused, unlike Python's int())."""
+    """An OBJ index token (``i``, ``i/t``, ``i/t/n``, ``i//n``) as int, or None when malformed.
+
+    ``+1``, ``1_0``, ``0x1`` and 19+ digit numbers are refused, unlike Python's int().
+    """
     head = token.split("/", 1)[0]
     return int(head) if _INDEX.fullmatch(head) else None
 
@@ -137,8 +142,11 @@ def read_quad_obj(path) -> QuadMesh:
 
 
 def format_obj(vertices, faces, header: str = "", polylines=()) -> str:
-    """OBJ text; 2D vertices get z = 0. Fixed %.10g formatting so output is byte-stable.
-    ``polylines`` (vertex index sequences, e.g. the cuts of a base mesh) become ``l`` lines."""
+    """OBJ text; 2D vertices get z = 0.
+
+    Fixed %.10g formatting so output is byte-stable. ``polylines`` (vertex index sequences,
+    e.g. the cuts of a base mesh) become ``l`` lines.
+    """
     vertices = np.asarray(vertices, dtype=np.float64)
     if vertices.shape[1] == 2:
         vertices = np.column_stack([vertices, np.zeros(len(vertices))])
@@ -156,7 +164,9 @@ def write_obj(path, vertices, faces, header: str = "", polylines=()) -> None:
 
 def read_obj_polylines(path) -> tuple[np.ndarray, ...]:
     """The ``l`` (polyline) statements of an OBJ file, 0-based: a base mesh's cuts.
-    Raises DesignError naming the file and line for indices that are not vertices."""
+
+    Raises DesignError naming the file and line for indices that are not vertices.
+    """
     try:
         text = obj_text(path)
     except DesignError:

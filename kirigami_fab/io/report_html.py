@@ -239,8 +239,11 @@ def _faces_d(P: np.ndarray, faces: np.ndarray, transform: np.ndarray, height: fl
 
 def sheets_section(result: KirigamiResult, layout, manifest: dict, faults: dict[str, np.ndarray],
                    step_of_face: np.ndarray | None = None) -> dict:
-    """Inline SVG of every sheet (mm, true proportions, one group per layer, faults overlaid, the
-    faces of each assembly step as a hidden path the page shows when the step is picked) and tables."""
+    """Inline SVG of every sheet and its tables.
+
+    The SVG is in mm with true proportions, one group per layer, faults overlaid, and the faces of
+    each assembly step as a hidden path the page shows when the step is picked.
+    """
     from ..fabrication.operations import CUT_ORDER, hex_colour
 
     faulty = np.unique(np.concatenate([f for f in faults.values()])) if faults else np.zeros(0, dtype=np.int64)
@@ -279,7 +282,7 @@ def sheets_section(result: KirigamiResult, layout, manifest: dict, faults: dict[
                      "svg": (f'<svg class="sheet" viewBox="0 0 {W:g} {H:g}" data-sheet="{sheet.index}" '
                              f'xmlns="http://www.w3.org/2000/svg">{"".join(groups)}</svg>')})
     bill = []
-    for part, placement, entry in zip(layout.parts, layout.placements, manifest["parts"]):
+    for part, placement, entry in zip(layout.parts, layout.placements, manifest["parts"], strict=True):
         lo, hi = np.min(P[result.faces[part.faces]].reshape(-1, 2), axis=0), np.max(P[result.faces[part.faces]].reshape(-1, 2), axis=0)
         kinds = np.asarray(result.topology.face_kind)[part.faces]
         bill.append({"name": part.name, "sheet": placement.sheet, "faces": int(len(part.faces)),

@@ -61,8 +61,9 @@ def solved_output(out_dir, inputs=()) -> OutputSet:
 
 
 def write_solved(result: KirigamiResult, out_dir, *, preview: bool = True, report: bool = True) -> list[Path]:
-    """Write the solve outputs into ``out_dir`` all-or-nothing (a staged set swapped in whole;
-    ``report``: also report.html, :mod:`kirigami_fab.io.report_html`).
+    """Write the solve outputs into ``out_dir`` all-or-nothing (a staged set swapped in whole).
+
+    With ``report`` also report.html (:mod:`kirigami_fab.io.report_html`).
 
     ``out_dir`` is a folder path or an open :class:`OutputSet` (then the caller closes it).
     Returns the paths of the files in the output folder.

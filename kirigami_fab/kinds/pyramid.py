@@ -1,6 +1,8 @@
-"""pyramid (Fig. 20): B boxes whose top is shrunk to one apex vertex (s_f = 0). The ``pyramid``
-option does the same for the other kinds whose box tops are not shared (CB, double); their
-settings are then this kind's over their own (:meth:`KindSpec.solver_defaults`)."""
+"""pyramid (Fig. 20): B boxes whose top is shrunk to one apex vertex (s_f = 0).
+
+The ``pyramid`` option does the same for the other kinds whose box tops are not shared (CB,
+double); their settings are then this kind's over their own (:meth:`KindSpec.solver_defaults`).
+"""
 from __future__ import annotations
 
 from .b import boxes_on_every_face

@@ -1,5 +1,8 @@
-"""What quad meshes and triangle surfaces share: checked vertex/face arrays, unique edges, and the
-edge checks (manifold, consistently oriented) with messages naming the face."""
+"""What quad meshes and triangle surfaces share.
+
+Checked vertex/face arrays, unique edges, and the edge checks (manifold, consistently oriented)
+with messages naming the face.
+"""
 from __future__ import annotations
 
 from functools import cached_property

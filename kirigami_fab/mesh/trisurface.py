@@ -157,8 +157,10 @@ def check_tri_surface(surface: TriSurface, *, face_name=None) -> TriSurface:
 
 
 def smooth_surface(surface: TriSurface, length: float, weights: str = "cotan", keep_shape: bool = False) -> TriSurface:
-    """A denoised copy (same faces): one implicit smoothing step (M + t L) x' = M x, t = length^2/2,
-    so features much smaller than ``length`` are removed.
+    """A denoised copy (same faces).
+
+    One implicit smoothing step (M + t L) x' = M x, t = length^2/2, so features much smaller than
+    ``length`` are removed.
 
     ``weights="cotan"``: L the cotangent Laplacian, M the lumped mass (mean curvature flow:
     vertices move mostly along the normal; used for the reference of a noisy scan).

@@ -143,7 +143,7 @@ class KirigamiTopology(PolygonEdges):
                 match = [c for c in leaving[int(b[boundary[i]])] if bv[b[c]] == bv[a[boundary[i]]]]
                 if match:
                     succ[i] = match[0]
-        successor = dict(zip(boundary.tolist(), succ.tolist()))
+        successor = dict(zip(boundary.tolist(), succ.tolist(), strict=True))
         loops, seen = [], set()
         for h0 in boundary.tolist():
             if h0 in seen:
@@ -159,7 +159,7 @@ class KirigamiTopology(PolygonEdges):
     @cached_property
     def holes(self) -> tuple[np.ndarray, ...]:
         """Loops that close into one interior base vertex (the M-bar holes), see hole_base_vertex."""
-        return tuple(loop for loop, v in zip(self.boundary_loops, self._loop_vertex) if v >= 0)
+        return tuple(loop for loop, v in zip(self.boundary_loops, self._loop_vertex, strict=True) if v >= 0)
 
     @cached_property
     def hole_base_vertex(self) -> np.ndarray:
@@ -168,7 +168,7 @@ class KirigamiTopology(PolygonEdges):
     @cached_property
     def outlines(self) -> tuple[np.ndarray, ...]:
         """Loops that are the outline of the sheet (not holes)."""
-        return tuple(loop for loop, v in zip(self.boundary_loops, self._loop_vertex) if v < 0)
+        return tuple(loop for loop, v in zip(self.boundary_loops, self._loop_vertex, strict=True) if v < 0)
 
     @cached_property
     def _loop_vertex(self) -> list[int]:
