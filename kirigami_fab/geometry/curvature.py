@@ -101,8 +101,8 @@ def unfolding_curvature(result, *, from_M: bool = False) -> np.ndarray:
     l2 = np.where(np.isnan(e[:, 1]), e[:, 3], np.where(np.isnan(e[:, 3]), e[:, 1], 0.5 * (e[:, 1] + e[:, 3])))
     K = liouville_curvature(l1.reshape(nv, nu), l2.reshape(nv, nu))
     # the ring next to the border ring reads lengths at T's border, where the top corners close
-    # no hole (one box, or two across a flat face, fix them): measured on exact offsets of the
-    # base mesh and on solved C kirigami, K there is off by O(1) and alternates in sign
+    # no hole (one box, or two across a flat face, fix them), so K is off by O(1) there
+    # (docs/decisions.md, curvature read off the unfolding)
     K[1, :] = K[-2, :] = K[:, 1] = K[:, -2] = np.nan
     return K.ravel()
 

@@ -397,7 +397,7 @@ def expansion_cuts(mesh: QuadMesh, mask: np.ndarray, max_expansion: float, max_c
             np.maximum(np.bincount(T.ravel(), minlength=cut.n_vertices), 1)
         on_cut = np.zeros(mesh.n_vertices, bool)
         on_cut[origin[cut.boundary_vertices]] = True
-        # a target next to the cut gives a one-edge cut that opens nothing (measured on the torus)
+        # a target next to the cut gives a one-edge cut that opens nothing
         depth = dijkstra(hops, directed=False, indices=np.flatnonzero(on_cut), min_only=True)[origin]
         candidates = np.where(depth >= 2, per_vertex, np.inf)
         found = None

@@ -118,7 +118,7 @@ class FixedPatternAssembly:
     def normal_matrix(self, jacobians) -> np.ndarray:
         """Values (lower CSC data) of J^T J + A^T A."""
         # outer products per row, then the upper-triangle pairs: einsum + take is ~3x faster than
-        # gathering both factors (measured: 0.07 s vs 0.24 s for 187k rows of 10 entries)
+        # gathering both factors (docs/decisions.md, normal matrix)
         products = [np.take(np.einsum("ni,nj->nij", v, v).reshape(len(v), k * k), a * k + b, axis=1)
                     for v, k, (a, b) in ((jac.vals.reshape(-1, k), k, ab)
                                          for jac, k, ab in zip(jacobians, self.k, self._pairs, strict=True) if k)]

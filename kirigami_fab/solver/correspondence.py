@@ -28,9 +28,7 @@ from .timings import phase
 from .unknowns import Unknowns
 
 # how much the least-squares fit may shrink a diagonal of C before it is redone with the expanding
-# guard. Measured minimum ratios |C-bar| / |C|: torus patch (ARAP field) 0.991, converging as it is
-# (the side flaps absorb it); hemisphere / 110 degree cap with four valence-3 vertices 0.897 / 0.825,
-# failing (L-Err 7e-3 / 1e-2) without the guard
+# guard (docs/decisions.md, shrink guard)
 SHRINK_ALLOWED = 0.05
 
 # weight of C-bar's face vertices at their B-bar cells' centres. Without it the fit on the generator's
@@ -155,12 +153,12 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     centroids = np.asarray(base.face_centroids)
     # cells shrunk by the fit (a diagonal of C-bar much shorter than in C): no unfolded box fits.
     # Redo the fit from there with every diagonal growing at least as boxes of the wished height
-    # need (a tenth of it, the floor, did not suffice on a hemisphere: L-Err 3e-4, measured)
+    # need (the floor alone does not suffice on a hemisphere; docs/decisions.md, shrink guard)
     ratio = diagonal_lengths(unknowns.view(result.x, "Bbar"), unknowns.view(result.x, "Cbar"), base.edges,
                              base.edge_faces) / diagonal_lengths(V, centroids, base.edges, base.edge_faces)
     shrunk = ratio < 1.0 - SHRINK_ALLOWED
-    # only where every face carries a box (B and its variants): measured on CB the refit does not
-    # help and can hurt (principal valence-6 star: converges without it, 12 colliding face pairs with it)
+    # only where every face carries a box (B and its variants): on CB the refit does not help and can
+    # hurt (docs/decisions.md, shrink guard)
     if shrunk.any() and has_box.all():
         eta_face = np.zeros(base.n_faces)
         eta_face[box_faces] = floor if minimal_height else target_eta2

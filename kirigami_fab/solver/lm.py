@@ -40,9 +40,9 @@ class LeastSquaresProblem:
 
         With ``lag_regularisers`` the decaying linear blocks (fairness) enter residual and gradient
         exactly but the normal matrix only by their diagonal. Their couplings (a B-bar vertex is the
-        mean of all its copies) triple the Cholesky factor's fill for a term whose weight goes to 0:
-        measured on B at |V_M| = 50k, LM 36.5 s -> 12.2 s at equal errors. The approximate Hessian
-        costs CB on Enneper's surface its convergence, so CB keeps the exact one.
+        mean of all its copies) triple the Cholesky factor's fill for a term whose weight goes to 0
+        (docs/decisions.md, lagged regularisers). The approximate Hessian costs CB on Enneper's
+        surface its convergence, so CB keeps the exact one.
         """
         self.n = n_unknowns
         self.lag_regularisers = lag_regularisers
