@@ -10,7 +10,7 @@ side plane per edge.
     their common line), shared exactly by both plates, so neighbours meet without overlap or
     gap at the folded angle. Unfolded, the mitres are V-grooves whose opening on the far side is
     ``2 t tan(rho/2)`` for a fold of angle ``rho`` closing toward the plates, which is the
-    rigid-pivot hinge gap of ``../shared/notes/fabrication.md`` §5.
+    rigid-pivot hinge gap of a fold in sheet of thickness ``t``.
   - ``"square"`` -- the plates as a laser cuts them: perpendicular to the face, set back from the
     hinge line by half the hinge gap of that edge (``gaps``). Whether those gaps suffice is what
     :func:`interference` checks.

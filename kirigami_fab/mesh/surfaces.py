@@ -3,7 +3,7 @@
 ``--surface NAME[:key=value,...]``, e.g. ``enneper:n=16,size=200``. ``n`` (or ``nu``, ``nv``)
 is the number of faces per direction, ``size`` the largest bounding-box extent in mm and
 ``u0, u1, v0, v1`` the parameter domain (default: the surface's own).
-Formulas: ../shared/notes/solver-anchors.md section 4.
+Each surface's function gives its parametrisation.
 """
 from __future__ import annotations
 
