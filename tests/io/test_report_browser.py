@@ -70,8 +70,13 @@ def test_script_ran_and_drew_the_model(page, tmp_path):
 
 def test_play_folds_from_flat_to_folded(page, tmp_path):
     _, folder = page
-    dom = run_chromium((folder / "report.html").as_uri() + "#t=0&play=0.5", tmp_path, budget_ms=15000)
-    body = body_attributes(dom)
+    # headless Chromium with a virtual-time budget sometimes stops producing animation frames before
+    # the budget ends (seen once in a clean-clone CI run: t = 0.73): up to three runs, same assertion
+    for _ in range(3):
+        dom = run_chromium((folder / "report.html").as_uri() + "#t=0&play=0.5", tmp_path, budget_ms=15000)
+        body = body_attributes(dom)
+        if body.get("data-played") == "1":
+            break
     assert body.get("data-played") == "1" and float(body["data-t"]) == 1.0, body
     assert re.search(r'<span id="t-value">1.00</span>', dom)
 
