@@ -29,7 +29,8 @@ CLI = [sys.executable, "-m", "kirigami_fab.cli.main"]
 
 from kirigami_fab.io.output_set import FAULT_PAUSE_VARIABLE  # noqa: E402
 from kirigami_fab.io.solved import write_solved  # noqa: E402
-from kirigami_fab.testing import FAULT_DEFECTS, FAULT_FORMATS, fault_mesh_file, flat_box_kirigami  # noqa: E402
+from kirigami_fab.testing import (  # noqa: E402
+    FAULT_DEFECTS, FAULT_FORMATS, clean_exit_problem, fault_mesh_file, flat_box_kirigami)
 
 SCALES = (1e-200, 1e-6, 0.2, 1.0, 5.0, 20.0, 1e4, 1e10, 1e100, 1e160)
 COMMAND_ARGS = {
@@ -37,21 +38,6 @@ COMMAND_ARGS = {
     "export": ["--formats", "svg", "--no-preview", "--quiet", "--force"],
     "base": ["--faces", "16", "--iterations", "2"],
 }
-
-
-def problem_of(code: int, err: str):
-    if code < 0:
-        return f"signal {-code}"
-    if code not in (0, 1, 2):
-        return f"exit {code}"
-    if "Traceback" in err:
-        return "traceback"
-    lines = err.strip().splitlines()
-    if len([line for line in lines if not line.startswith("kirigami-fab: warning: ")]) > 1:
-        return "several stderr lines"
-    if code == 2 and (len(lines) != 1 or not lines[0].startswith("kirigami-fab: error: ")):
-        return "exit 2 without one error line"
-    return None
 
 
 def fuzz(rng: random.Random, folder: Path, n: int):
@@ -73,7 +59,7 @@ def fuzz(rng: random.Random, folder: Path, n: int):
         except subprocess.TimeoutExpired:
             code, err = 999, "timeout"
         codes[code] += 1
-        problem = problem_of(code, err) or ("left a staging folder" if any(
+        problem = clean_exit_problem(code, err) or ("left a staging folder" if any(
             p.name.startswith(".") for p in work.iterdir()) else None)
         if problem:
             problems.append((problem, command, case, err.strip()[-300:]))

@@ -180,3 +180,20 @@ def format_fault_obj(vertices, faces, polylines=()) -> str:
     lines += ["f " + " ".join(str(i + 1) for i in f) for f in faces]
     lines += ["l " + " ".join(str(i + 1) for i in p) for p in polylines]
     return "\n".join(lines) + "\n"
+
+
+def clean_exit_problem(code: int, err: str) -> str | None:
+    """What is wrong with a CLI run's ending, or None when it ended cleanly."""
+    if code < 0:
+        return f"killed by signal {-code}"
+    if code not in (0, 1, 2):
+        return f"exit code {code}"
+    if "Traceback" in err:
+        return "traceback"
+    lines = err.strip().splitlines()
+    others = [line for line in lines if not line.startswith("kirigami-fab: warning: ")]
+    if len(others) > 1:
+        return f"{len(others)} stderr lines"
+    if code == 2 and (len(lines) != 1 or not lines[0].startswith("kirigami-fab: error: ")):
+        return "exit 2 without exactly one error line"
+    return None

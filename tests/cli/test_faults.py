@@ -26,7 +26,7 @@ from hypothesis import strategies as st
 import kirigami_fab
 from kirigami_fab.io.output_set import FAULT_PAUSE_VARIABLE
 from kirigami_fab.io.solved import write_solved
-from kirigami_fab.testing import FAULT_DEFECTS, FAULT_FORMATS, fault_mesh_file, flat_box_kirigami
+from kirigami_fab.testing import FAULT_DEFECTS, FAULT_FORMATS, clean_exit_problem, fault_mesh_file, flat_box_kirigami
 
 ROOT = Path(kirigami_fab.__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
@@ -37,23 +37,6 @@ COMMAND_ARGS = {
     "export": ["--formats", "svg", "--no-preview", "--quiet", "--force"],
     "base": ["--faces", "16", "--iterations", "2"],
 }
-
-
-def clean_exit_problem(code: int, err: str) -> str | None:
-    """What is wrong with a CLI run's ending, or None when it ended cleanly."""
-    if code < 0:
-        return f"killed by signal {-code}"
-    if code not in (0, 1, 2):
-        return f"exit code {code}"
-    if "Traceback" in err:
-        return "traceback"
-    lines = err.strip().splitlines()
-    others = [line for line in lines if not line.startswith("kirigami-fab: warning: ")]
-    if len(others) > 1:
-        return f"{len(others)} stderr lines"
-    if code == 2 and (len(lines) != 1 or not lines[0].startswith("kirigami-fab: error: ")):
-        return "exit 2 without exactly one error line"
-    return None
 
 
 def run_case(folder: Path, command: str, nu: int, nv: int, bumps: float, scale: float, defect: str, fmt: str):

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 from pathlib import Path
 
 import pytest
+from external_tools import required_tool
 
 from kirigami_fab.fabrication.export import export_sheets
 from kirigami_fab.fabrication.materials import load_material
@@ -20,12 +20,7 @@ SCRIPT = Path(__file__).with_name("fc_read_dxf.py")
 
 
 def _freecadcmd():
-    exe = shutil.which("freecadcmd")
-    if exe is None:
-        if os.environ.get("CI"):
-            pytest.fail("freecadcmd is missing; `bash scripts/setup.sh --freecad` installs it")
-        pytest.skip("freecadcmd not found: `bash scripts/setup.sh --freecad` installs Debian's FreeCAD")
-    return exe
+    return required_tool("freecadcmd", "`bash scripts/setup.sh --freecad` installs Debian's FreeCAD")
 
 
 @pytest.mark.parametrize("material", ["plywood1.5", "paper300gsm"])

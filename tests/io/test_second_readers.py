@@ -8,14 +8,13 @@ layers, colours, lengths and extents with manifest.json (and the formats with ea
 from __future__ import annotations
 
 import json
-import os
 import re
-import shutil
 import subprocess
 import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from external_tools import required_tool
 
 from kirigami_fab.fabrication.export import export_sheets
 from kirigami_fab.fabrication.materials import load_material
@@ -105,12 +104,7 @@ def _on_sheet(info, op):
 
 # --------------------------------------------------------------------------------------- SVG
 def _rsvg():
-    exe = shutil.which("rsvg-convert")
-    if exe is None:
-        if os.environ.get("CI"):
-            pytest.fail("rsvg-convert (Debian librsvg2-bin) is missing; scripts/setup.sh installs it")
-        pytest.skip("rsvg-convert (Debian librsvg2-bin) is not installed")
-    return exe
+    return required_tool("rsvg-convert", "scripts/setup.sh --freecad installs it (Debian librsvg2-bin)")
 
 
 def test_svg_rendered_by_librsvg_at_true_size_in_every_layer_colour(job, tmp_path):
