@@ -17,9 +17,9 @@ import time
 import numpy as np
 
 from kirigami_fab.geometry.holes import total_hole_area
-from kirigami_fab.mesh import sample_surfaces
-from kirigami_fab.mesh.quality import Reference, net_quality
-from kirigami_fab.mesh.remesh import generate_base_mesh
+from kirigami_fab.basemesh import sample_surfaces
+from kirigami_fab.basemesh.quality import Reference, net_quality
+from kirigami_fab.basemesh.remesh import generate_base_mesh
 
 
 def sheet_area(result) -> float:

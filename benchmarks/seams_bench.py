@@ -16,8 +16,8 @@ import time
 import numpy as np
 
 from kirigami_fab.errors import DesignError
-from kirigami_fab.mesh import sample_surfaces as S
-from kirigami_fab.mesh.remesh import generate_base_mesh
+from kirigami_fab.basemesh import sample_surfaces as S
+from kirigami_fab.basemesh.remesh import generate_base_mesh
 from kirigami_fab import SolveOptions, solve
 
 CASES = {

@@ -78,7 +78,7 @@ def run(args) -> int:
     from ..io.obj import write_obj
     from ..io.trimesh_reader import read_tri_surface
     from ..io.load import read_quad_design, read_tri_design, scaled_mesh
-    from ..mesh.remesh import TARGET_OF_FIELD, BaseMeshOptions, generate_base_mesh, improve_quad_mesh
+    from ..basemesh.remesh import TARGET_OF_FIELD, BaseMeshOptions, generate_base_mesh, improve_quad_mesh
     from ..scale import warn_implausible_size
     from .options import UNITS
 
@@ -144,7 +144,7 @@ def _for_kind(result, surface, options, kind: str):
     from ..errors import DesignError
     from ..kinds import get_kind
     from ..kinds.kind_check import kind_problem
-    from ..mesh.remesh import generate_base_mesh
+    from ..basemesh.remesh import generate_base_mesh
 
     problem = kind_problem(result.mesh, result.cuts, kind)
     tried = [f"{options.seams or 'default'} seams, {options.singularities}: {problem}"]

@@ -3,7 +3,7 @@
 - an OBJ (or PLY) whose faces are all quads is read as the base mesh as it is
   (:func:`kirigami_fab.io.obj.read_quad_obj`, with all its validation);
 - a triangle or mixed mesh (STL, OBJ, PLY) is the reference surface of the base-mesh
-  generator (:func:`kirigami_fab.mesh.remesh.generate_base_mesh`), by default along the
+  generator (:func:`kirigami_fab.basemesh.remesh.generate_base_mesh`), by default along the
   principal curvature directions (good for B and required for CB) with about 400 quads.
 """
 from __future__ import annotations
@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import DesignError
 from ..mesh.checks import check_quad_mesh
 from ..mesh.quadmesh import QuadMesh
-from ..mesh.remesh import generate_base_mesh
+from ..basemesh.remesh import generate_base_mesh
 from .obj import obj_polylines, obj_text, parse_obj, quad_mesh_from_obj
 from .trimesh_reader import SUFFIXES, read_polygons, read_tri_surface
 
@@ -24,7 +24,7 @@ from .trimesh_reader import SUFFIXES, read_polygons, read_tri_surface
 def load_design(path, *, field: str = "principal", faces: int = 400, **options) -> QuadMesh:
     """A validated quad base mesh from an STL/OBJ/PLY file (see the module docstring).
 
-    Extra keyword arguments go to :class:`kirigami_fab.mesh.remesh.BaseMeshOptions`.
+    Extra keyword arguments go to :class:`kirigami_fab.basemesh.remesh.BaseMeshOptions`.
     Raises :class:`DesignError` (one line naming file and face/line) for unusable input.
     """
     return load_design_with_cuts(path, field=field, faces=faces, **options).mesh

@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import DesignError
 from ..mesh.combinatorics import straight_line, vertex_ring
 from ..mesh.quadmesh import QuadMesh
-from ..mesh.quality import angle_deviation, planarity
+from ..basemesh.quality import angle_deviation, planarity
 
 #: beyond these a base mesh is reported as far from a principal net (docs/decisions.md, principal nets)
 PRINCIPAL_ANGLE_DEG = 5.0       # orthogonality: deviation of the midline angle from 90 degrees

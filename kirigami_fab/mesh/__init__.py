@@ -1,4 +1,4 @@
-"""Quad meshes, their combinatorics, validation and built-in design surfaces."""
+"""Quad and triangle meshes: their combinatorics, validation, closest points, ARAP/LSCM and built-in design surfaces."""
 from .quadmesh import QuadMesh
 from .checks import check_quad_mesh
 

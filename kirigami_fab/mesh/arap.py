@@ -110,7 +110,7 @@ def _require_disk(surface: TriSurface):
     if not surface.is_disk:
         raise DesignError(f"{surface.source}: a map to the plane needs a disk (one boundary loop, no handles); "
                           f"this surface has {surface.n_boundary_loops} boundary loops and Euler characteristic "
-                          f"{surface.euler_characteristic} -- cut it first (kirigami_fab.mesh.cut)")
+                          f"{surface.euler_characteristic} -- cut it first (kirigami_fab.basemesh.cut)")
 
 
 def lscm(surface: TriSurface) -> np.ndarray:

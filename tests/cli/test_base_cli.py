@@ -9,7 +9,7 @@ import trimesh
 
 from kirigami_fab.cli.main import main
 from kirigami_fab.io.obj import read_quad_obj, write_obj
-from kirigami_fab.mesh import sample_surfaces
+from kirigami_fab.basemesh import sample_surfaces
 from kirigami_fab.io.load import load_design
 
 
@@ -45,7 +45,7 @@ def test_guide_and_arap_fields(tmp_path, torus_stl):
 
 
 def test_quad_input_is_improved(tmp_path, torus_stl):
-    from kirigami_fab.mesh.quality import angle_deviation
+    from kirigami_fab.basemesh.quality import angle_deviation
 
     rough = tmp_path / "rough.obj"
     assert main(["base", str(torus_stl), "--faces", "80", "--iterations", "0", "--out", str(rough)]) == 0

@@ -50,7 +50,7 @@ def test_out_whose_report_json_is_a_folder_is_refused_untouched(tmp_path, capsys
 
 
 def test_base_out_that_is_a_folder_is_refused_before_the_work(tmp_path, capsys, monkeypatch):
-    import kirigami_fab.mesh.remesh as remesh
+    import kirigami_fab.basemesh.remesh as remesh
 
     monkeypatch.setattr(remesh, "generate_base_mesh", lambda *a, **k: pytest.fail("generated before the check"))
     (tmp_path / "X.obj").mkdir()

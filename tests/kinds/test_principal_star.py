@@ -11,7 +11,7 @@ from kirigami_fab import LMOptions, SolveOptions, solve
 from kirigami_fab.geometry.gauss_bonnet import hole_angle_excess
 from kirigami_fab.geometry.meshes import (enneper_z2, principal_star_mesh, principal_star_reference, star_mesh)
 from kirigami_fab.mesh.quadmesh import QuadMesh
-from kirigami_fab.mesh.quality import angle_deviation, planarity
+from kirigami_fab.basemesh.quality import angle_deviation, planarity
 from kirigami_fab.mesh.combinatorics import straight_line
 from kirigami_fab.solver.correspondence import vertex_pieces
 from kirigami_fab.kinds.needs import KindWarning, principal_net_measure, umbilic_cuts
@@ -214,7 +214,7 @@ def test_c_converges_at_the_valence_6_vertex_as_one_sheet():
 def test_c_converges_on_the_generators_principal_net_of_the_monkey_saddle():
     # triangles in, C out: the generator's principal net of the triangulated surface has a
     # valence-6 vertex on the umbilic; C cuts its unfolding there and converges (measured L-Err 2.9e-6)
-    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
     from kirigami_fab.mesh.trisurface import TriSurface
 
     surface = principal_star_reference(3, refine=10, margin=0.0)

@@ -18,7 +18,7 @@ from kirigami_fab.topology.model import SIDE
 @pytest.fixture(scope="module")
 def monkey_net():
     """The generator's principal net of the monkey saddle: 150 quads, one valence-6 vertex."""
-    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
     from kirigami_fab.mesh.trisurface import TriSurface
 
     surface = principal_star_reference(3, refine=10, margin=0.0)

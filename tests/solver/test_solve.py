@@ -144,7 +144,7 @@ def test_initialisation_is_exact_on_a_flat_grid(kind, sf):
 def test_cb_on_the_heightfield_through_a_principal_base_mesh():
     """The plain height-field grid is not a conjugate net, so its CB (half the faces planar on the
     surface) does not converge; remeshed along principal directions it does."""
-    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
     from kirigami_fab.mesh.trisurface import TriSurface
 
     surface = parse_surface("heightfield:n=16")

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._linalg import spd_factor
-from .trisurface import TriSurface
+from ..mesh._linalg import spd_factor
+from ..mesh.trisurface import TriSurface
 
 
 def aligned_energy(surface: TriSurface, X: np.ndarray, Y: np.ndarray, beta: float = 20.0):

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 from kirigami_fab.geometry.holes import total_hole_area
-from kirigami_fab.mesh import sample_surfaces
+from kirigami_fab.basemesh import sample_surfaces
 from kirigami_fab.mesh.checks import check_quad_mesh
-from kirigami_fab.mesh.quality import Reference, midlines, net_quality
+from kirigami_fab.basemesh.quality import Reference, midlines, net_quality
 from kirigami_fab.kinds import build_topology
 
 NAMES = ("sphere_cap", "torus_patch", "noisy_scan")
@@ -76,8 +76,8 @@ def test_principal_noisy_scan(make_base):
 def test_too_curved_surfaces_are_cut():
     """A 150-degree cap (ARAP expansion 6.8 uncut) is cut open until the expansion is below 2.5."""
     from kirigami_fab.mesh.arap import arap_parametrization
-    from kirigami_fab.mesh.cut import expansion
-    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.basemesh.cut import expansion
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
 
     s = sample_surfaces.sphere_cap(opening_deg=150, n=36)
     assert expansion(s, arap_parametrization(s)) > 5.0
@@ -90,7 +90,7 @@ def test_too_curved_surfaces_are_cut():
 
 
 def test_faces_request_is_followed(make_sample):
-    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
 
     for n in (64, 600):
         r = generate_base_mesh(make_sample("torus_patch"), field="guide", faces=n, iterations=0)
@@ -98,7 +98,7 @@ def test_faces_request_is_followed(make_sample):
 
 
 def test_guide_direction_is_followed():
-    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
 
     s = sample_surfaces.noisy_scan(noise=0.0)
     for guide in ((1.0, 0.0, 0.0), (1.0, 1.0, 0.0)):
@@ -111,7 +111,7 @@ def test_guide_direction_is_followed():
 
 def test_bad_options_refused(make_sample):
     from kirigami_fab.errors import DesignError
-    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
 
     s = make_sample("torus_patch")
     with pytest.raises(DesignError, match="unknown field"):
@@ -125,7 +125,7 @@ def test_bad_options_refused(make_sample):
 def test_improve_a_users_quad_mesh():
     """A skewed, off-principal quad mesh on the torus gets orthogonal and principal, on the surface."""
     from kirigami_fab.mesh.quadmesh import QuadMesh
-    from kirigami_fab.mesh.remesh import improve_quad_mesh
+    from kirigami_fab.basemesh.remesh import improve_quad_mesh
 
     R, r0 = 80.0, 35.0
     n = 14
@@ -151,7 +151,7 @@ def test_improve_a_users_quad_mesh():
 @pytest.mark.parametrize("kind", ["B", "CB"])
 def test_solves_from_generated_base_meshes_converge(kind):
     from kirigami_fab import SolveOptions, solve
-    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
 
     # the input triangles as the reference surface (it extends past the stepped boundary)
     cases = {"B": (("sphere_cap", "lattice"), ("torus_patch", "lattice"), ("noisy_scan", "lattice")),
@@ -175,7 +175,7 @@ def test_arap_field_gives_smaller_holes_than_a_plain_field():
     at height 0.3: -6 % / -2 %). The torus patch is anisotropically distorted; on a sphere cap
     (sigma1/sigma2 ~ 1) the directions do not matter and the areas agree within 1 %."""
     from kirigami_fab import SolveOptions, solve
-    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
 
     s = sample_surfaces.torus_patch()
     arap_mesh = generate_base_mesh(s, field="arap", faces=144).mesh
@@ -194,7 +194,7 @@ def test_faces_at_a_valence_6_vertex_keep_their_shape():
     # a corner under 30 deg); now 59.8..104 deg
     from kirigami_fab.geometry.gauss_bonnet import corner_angles
     from kirigami_fab.geometry.meshes import principal_star_reference
-    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
     from kirigami_fab.mesh.trisurface import TriSurface
     from kirigami_fab.kinds.needs import principal_net_measure
 

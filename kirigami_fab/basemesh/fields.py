@@ -21,8 +21,8 @@ import numpy as np
 
 from .._arrays import frozen_array
 from ..errors import DesignError
-from ._linalg import spd_factor
-from .trisurface import TriSurface
+from ..mesh._linalg import spd_factor
+from ..mesh.trisurface import TriSurface
 
 FIELDS = ("principal", "arap", "guide")
 
@@ -226,7 +226,7 @@ def principal_field(surface: TriSurface, *, smoothing: int = 2, alignment: float
 
 def arap_field(surface: TriSurface, *, uv: np.ndarray | None = None, alignment: float = 1.0) -> CrossField:
     """Cross field along the principal distortion directions of an ARAP map to the plane (Fig. 14)."""
-    from .arap import arap_parametrization, face_jacobians
+    from ..mesh.arap import arap_parametrization, face_jacobians
 
     if uv is None:
         uv = arap_parametrization(surface)

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import DesignError
-from .trisurface import TriSurface
+from ..mesh.trisurface import TriSurface
 
 
 @dataclass(frozen=True, eq=False)
@@ -262,7 +262,7 @@ def cut_graph(surface: TriSurface, terminals=(), *, shortest_handles: bool = Fal
 
 def expansion(surface: TriSurface, uv: np.ndarray) -> float:
     """p99(sigma1) / p1(sigma2) of the map: the expansion the boxes must absorb."""
-    from .arap import distortion
+    from ..mesh.arap import distortion
 
     s = distortion(surface, uv)
     return float(np.percentile(s[:, 0], 99) / max(np.percentile(s[:, 1], 1), 1e-12))
@@ -271,7 +271,7 @@ def expansion(surface: TriSurface, uv: np.ndarray) -> float:
 def cut_to_disk(surface: TriSurface, terminals=(), *, max_distortion: float | None = None, max_cuts: int = 4,
                 arap_iterations: int = 20) -> CutSurface:
     """Cut ``surface`` to a disk through ``terminals``; then add low-distortion cuts (module docstring)."""
-    from .arap import arap_parametrization
+    from ..mesh.arap import arap_parametrization
 
     cut = cut_graph(surface, terminals) if (not surface.is_disk or len(np.atleast_1d(terminals))) else \
         np.zeros(len(surface.edges), bool)
@@ -288,7 +288,7 @@ def cut_to_disk(surface: TriSurface, terminals=(), *, max_distortion: float | No
         for _ in range(max_cuts):
             if after <= max_distortion:
                 break
-            from .arap import distortion
+            from ..mesh.arap import distortion
 
             s = distortion(cut_surface, uv)
             log_area = np.log(np.maximum(s[:, 0] * s[:, 1], 1e-12))

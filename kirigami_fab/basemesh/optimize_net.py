@@ -21,9 +21,9 @@ import numpy as np
 from scipy.sparse import coo_matrix, identity
 
 from ..errors import DesignError
-from ._linalg import spd_solve
-from .combinatorics import polyline_triples
-from .quadmesh import QuadMesh
+from ..mesh._linalg import spd_solve
+from ..mesh.combinatorics import polyline_triples
+from ..mesh.quadmesh import QuadMesh
 from .quality import Reference
 
 TARGETS = ("orthogonal", "principal")

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .trisurface import TriSurface
+from ..mesh.trisurface import TriSurface
 
 
 def _grid_triangles(nu: int, nv: int, rng) -> np.ndarray:

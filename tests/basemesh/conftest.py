@@ -5,7 +5,7 @@ import functools
 
 import pytest
 
-from kirigami_fab.mesh import sample_surfaces
+from kirigami_fab.basemesh import sample_surfaces
 
 SURFACES = {
     "sphere_cap": lambda: sample_surfaces.sphere_cap(),
@@ -21,7 +21,7 @@ def sample(name: str):
 
 @functools.lru_cache(maxsize=None)
 def base_mesh(name: str, field: str, faces: int = 256):
-    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
 
     return generate_base_mesh(sample(name), field=field, faces=faces)
 

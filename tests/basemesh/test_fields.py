@@ -4,9 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kirigami_fab.mesh import fields, sample_surfaces
+from kirigami_fab.basemesh import fields, sample_surfaces
 from kirigami_fab.mesh.arap import arap_parametrization, distortion, lscm
-from kirigami_fab.mesh.param import aligned_parametrization, alignment_error
+from kirigami_fab.basemesh.param import aligned_parametrization, alignment_error
 from kirigami_fab.mesh.trisurface import TriSurface, smooth_surface
 
 

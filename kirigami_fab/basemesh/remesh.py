@@ -31,12 +31,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import DesignError
+from ..mesh.quadmesh import QuadMesh
+from ..mesh.trisurface import TriSurface, smooth_surface
 from . import extract, fields, param
 from .cut import CutSurface, cut_to_disk
 from .optimize_net import NetWeights, optimize_net
-from .quadmesh import QuadMesh
 from .quality import NetQuality, Reference, net_quality
-from .trisurface import TriSurface, smooth_surface
 
 TARGET_OF_FIELD = {"principal": "principal", "arap": "orthogonal", "guide": "orthogonal"}
 
@@ -356,8 +356,8 @@ def quad_expansion(mesh: QuadMesh, mask: np.ndarray):
     origin, triangles, per-triangle singular values, expansion p99(sigma1) / p1(sigma2), the ratio
     the boxes must absorb).
     """
-    from .soup_arap import arap, singular_values
-    from .quad_cuts import cut_base_mesh
+    from ..mesh.soup_arap import arap, singular_values
+    from ..mesh.quad_cuts import cut_base_mesh
     from .cut import edge_polylines
 
     cut, origin = cut_base_mesh(mesh, edge_polylines(mesh.edges, mask))

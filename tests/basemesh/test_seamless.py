@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 from kirigami_fab.errors import DesignError
-from kirigami_fab.mesh import fields, sample_surfaces
+from kirigami_fab.basemesh import fields, sample_surfaces
 from kirigami_fab.mesh.checks import check_quad_mesh
-from kirigami_fab.mesh.cut import cut_to_disk, edge_polylines
-from kirigami_fab.mesh.remesh import generate_base_mesh
-from kirigami_fab.mesh.seamless import ROTATIONS, find_seams, seamless_parametrization
+from kirigami_fab.basemesh.cut import cut_to_disk, edge_polylines
+from kirigami_fab.basemesh.remesh import generate_base_mesh
+from kirigami_fab.basemesh.seamless import ROTATIONS, find_seams, seamless_parametrization
 from kirigami_fab.mesh.trisurface import TriSurface
 from kirigami_fab.mesh.quad_cuts import cut_base_mesh
 
@@ -92,7 +92,7 @@ def test_seamless_map_has_integer_transitions_and_cones_on_the_lattice():
     assert np.issubdtype(sm.translation.dtype, np.integer)
     assert np.abs(sm.uv[cones] - 0.5 - np.rint(sm.uv[cones] - 0.5)).max() < 1e-6
     # the map follows the field: grad u along X on (almost) every face
-    from kirigami_fab.mesh.param import alignment_error
+    from kirigami_fab.basemesh.param import alignment_error
 
     assert np.median(alignment_error(flat, sm.uv, X, Y)) < 5.0
 

@@ -19,9 +19,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .quadmesh import QuadMesh
-from .proximity import TriangleProximity
-from .trisurface import TriSurface
+from ..mesh.quadmesh import QuadMesh
+from ..mesh.proximity import TriangleProximity
+from ..mesh.trisurface import TriSurface
 
 
 @dataclass(frozen=True)

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from kirigami_fab.errors import DesignError
-from kirigami_fab.mesh import sample_surfaces
-from kirigami_fab.mesh.cut import cut_to_disk, expansion, split_along_edges
+from kirigami_fab.basemesh import sample_surfaces
+from kirigami_fab.basemesh.cut import cut_to_disk, expansion, split_along_edges
 from kirigami_fab.mesh.trisurface import TriSurface
 
 

@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kirigami_fab.mesh import sample_surfaces
-from kirigami_fab.mesh.cut import edge_polylines
-from kirigami_fab.mesh.remesh import generate_base_mesh, quad_expansion
+from kirigami_fab.basemesh import sample_surfaces
+from kirigami_fab.basemesh.cut import edge_polylines
+from kirigami_fab.basemesh.remesh import generate_base_mesh, quad_expansion
 from kirigami_fab import SolveOptions, solve
 from kirigami_fab.mesh.quad_cuts import cut_edges_from_polylines
 

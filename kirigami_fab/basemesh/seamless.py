@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._arrays import frozen_array
-from ._linalg import spd_factor
-from .trisurface import TriSurface
+from ..mesh._linalg import spd_factor
+from ..mesh.trisurface import TriSurface
 
 # R^s: rotation by s quarter turns (counter-clockwise in the (u, v) plane)
 ROTATIONS = np.array([[[1, 0], [0, 1]], [[0, -1], [1, 0]], [[-1, 0], [0, -1]], [[0, 1], [-1, 0]]], dtype=np.int64)

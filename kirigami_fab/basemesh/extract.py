@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import DesignError
-from .quadmesh import QuadMesh
+from ..mesh.quadmesh import QuadMesh
 
 
 def locate_lattice(uv: np.ndarray, triangles: np.ndarray, points3d: np.ndarray, offset=(0.0, 0.0), tol: float = 1e-9):

@@ -1,0 +1,7 @@
+"""From a triangle surface (a scan, a CAD export) to a quad base mesh along a cross field.
+
+The pipeline of :func:`remesh.generate_base_mesh`: direction fields (fields.py), cuts to a disk
+(cut.py), parametrisations (param.py, seamless.py), quad extraction (extract.py), the net
+optimisation (optimize_net.py) and the quality of a net (quality.py); sample triangle surfaces
+for its tests and benchmarks (sample_surfaces.py).
+"""
