@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import DesignError
+from ..mesh.arap import ARAP_ITERATIONS, singular_values, surface_arap
 from ..mesh.trisurface import TriSurface
 
 
@@ -262,17 +263,13 @@ def cut_graph(surface: TriSurface, terminals=(), *, shortest_handles: bool = Fal
 
 def expansion(surface: TriSurface, uv: np.ndarray) -> float:
     """p99(sigma1) / p1(sigma2) of the map: the expansion the boxes must absorb."""
-    from ..mesh.arap import distortion
-
-    s = distortion(surface, uv)
+    s = singular_values(surface.vertices, surface.faces, uv)
     return float(np.percentile(s[:, 0], 99) / max(np.percentile(s[:, 1], 1), 1e-12))
 
 
 def cut_to_disk(surface: TriSurface, terminals=(), *, max_distortion: float | None = None, max_cuts: int = 4,
-                arap_iterations: int = 20) -> CutSurface:
+                arap_iterations: int = ARAP_ITERATIONS) -> CutSurface:
     """Cut ``surface`` to a disk through ``terminals``; then add low-distortion cuts (module docstring)."""
-    from ..mesh.arap import arap_parametrization
-
     cut = cut_graph(surface, terminals) if (not surface.is_disk or len(np.atleast_1d(terminals))) else \
         np.zeros(len(surface.edges), bool)
     cut_surface, origin = split_along_edges(surface, cut)
@@ -282,15 +279,13 @@ def cut_to_disk(surface: TriSurface, terminals=(), *, max_distortion: float | No
     notes = []
     before = after = float("nan")
     if max_distortion is not None:
-        uv = arap_parametrization(cut_surface, arap_iterations)
+        uv = surface_arap(cut_surface, arap_iterations)
         before = after = expansion(cut_surface, uv)
         graph = _edge_graph(surface)
         for _ in range(max_cuts):
             if after <= max_distortion:
                 break
-            from ..mesh.arap import distortion
-
-            s = distortion(cut_surface, uv)
+            s = singular_values(cut_surface.vertices, cut_surface.faces, uv)
             log_area = np.log(np.maximum(s[:, 0] * s[:, 1], 1e-12))
             per_vertex = np.zeros(cut_surface.n_vertices)
             count = np.zeros(cut_surface.n_vertices)
@@ -308,7 +303,7 @@ def cut_to_disk(surface: TriSurface, terminals=(), *, max_distortion: float | No
             trial_surface, trial_origin = split_along_edges(surface, trial_cut)
             if not trial_surface.is_disk:
                 break
-            trial_uv = arap_parametrization(trial_surface, arap_iterations)
+            trial_uv = surface_arap(trial_surface, arap_iterations)
             d = expansion(trial_surface, trial_uv)
             if d > 0.95 * after:
                 notes.append(f"a cut to vertex {target} did not lower the expansion ({after:.2f} -> {d:.2f}); stopped")

@@ -22,9 +22,12 @@ import numpy as np
 from .._arrays import frozen_array
 from ..errors import DesignError
 from ..mesh._linalg import spd_factor
+from ..mesh.arap import face_jacobians, surface_arap
 from ..mesh.trisurface import TriSurface
 
 FIELDS = ("principal", "arap", "guide")
+#: ARAP iterations of the map whose distortion directions make the "arap" field
+FIELD_ARAP_ITERATIONS = 30
 
 
 # ---- curvature ---------------------------------------------------------------------------------
@@ -226,11 +229,9 @@ def principal_field(surface: TriSurface, *, smoothing: int = 2, alignment: float
 
 def arap_field(surface: TriSurface, *, uv: np.ndarray | None = None, alignment: float = 1.0) -> CrossField:
     """Cross field along the principal distortion directions of an ARAP map to the plane (Fig. 14)."""
-    from ..mesh.arap import arap_parametrization, face_jacobians
-
     if uv is None:
-        uv = arap_parametrization(surface)
-    J = face_jacobians(surface, uv)
+        uv = surface_arap(surface, FIELD_ARAP_ITERATIONS)
+    J = face_jacobians(surface.vertices, surface.faces, uv)
     U, S, Vt = np.linalg.svd(J)
     v1 = Vt[:, 0, :]                                   # right singular vector of sigma1, face frame
     fr = surface.face_frames

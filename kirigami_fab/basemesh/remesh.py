@@ -356,7 +356,7 @@ def quad_expansion(mesh: QuadMesh, mask: np.ndarray):
     origin, triangles, per-triangle singular values, expansion p99(sigma1) / p1(sigma2), the ratio
     the boxes must absorb).
     """
-    from ..mesh.soup_arap import arap, singular_values
+    from ..mesh.arap import arap, singular_values
     from ..mesh.quad_cuts import cut_base_mesh
     from .cut import edge_polylines
 

@@ -1,28 +1,31 @@
 """Maps of triangles to the plane: LSCM (Levy et al. 2002) and ARAP (local/global, Liu et al. 2008).
 
-One implementation for TriSurfaces (base meshes from scans: mesh.cut, mesh.fields) and for plain
-(V, T) arrays (the solver's initial B-bar, paper 4.1.3, flattens a soup of both diagonal splits of
-every quad). Both are written with the per-face gradient operator in the face frames (e1 along
-edge 0 -> 1, e2 = n x e1), so the ARAP global step is the cotangent Laplacian, factored once, and
-the local step is the polar decomposition of each face's Jacobian.
+One implementation over (V (n, 3), T (t, 3)) arrays, for every caller: the base-mesh pipeline's
+maps of a disk TriSurface (basemesh.cut, basemesh.fields: :func:`surface_arap`) and the solver's
+initial B-bar (paper 4.1.3), which flattens a soup of both diagonal splits of every quad
+(:func:`expanding_flattening`). Everything is written with the per-face gradient operator in the
+face frames (e1 along edge 0 -> 1, e2 = n x e1), so the ARAP global step is the cotangent
+Laplacian, factored once, and the local step is the polar decomposition of each face's Jacobian.
 """
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import bmat, coo_matrix, csr_matrix, diags
 
 from ..errors import DesignError
 from ._linalg import spd_factor
 from .trisurface import TriSurface
 
+#: local/global iterations of :func:`arap` unless a caller asks for more
+ARAP_ITERATIONS = 20
 
-def array_frame_gradients(V: np.ndarray, T: np.ndarray):
+
+def frame_gradients(V: np.ndarray, T: np.ndarray):
     """(G1, G2, areas): per-triangle gradient operators and areas of (V (n, 3), T (t, 3)).
 
     G1, G2 are the (t, n) csr gradient components of a P1 function along e1 and e2 of each
     triangle; areas (t,) the triangle areas.
     """
-    from scipy.sparse import csr_matrix
-
     p = V[T]
     cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     twice_area = np.linalg.norm(cross, axis=1)
@@ -43,18 +46,48 @@ def _jacobians(G1, G2, uv: np.ndarray) -> np.ndarray:
     return np.stack([np.stack([G1 @ uv[:, 0], G2 @ uv[:, 0]], 1), np.stack([G1 @ uv[:, 1], G2 @ uv[:, 1]], 1)], 1)
 
 
-def lscm_arrays(V: np.ndarray, T: np.ndarray, pins: tuple[int, int]) -> np.ndarray:
+def face_jacobians(V: np.ndarray, T: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """(t, 2, 2) Jacobian of the map uv (n, 2) per triangle (face frame -> plane); rows are grad u and grad v."""
+    return _jacobians(*frame_gradients(V, T)[:2], uv)
+
+
+def singular_values(V: np.ndarray, T: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """(t, 2) singular values sigma1 >= sigma2 of the map's Jacobian per triangle (stretch factors)."""
+    return np.linalg.svd(face_jacobians(V, T, uv), compute_uv=False)
+
+
+def axis_pins(V: np.ndarray) -> tuple[int, int]:
+    """The two vertices farthest apart along the principal axis of V (pins of an LSCM)."""
+    centred = V - V.mean(axis=0)
+    axis = np.linalg.svd(centred, full_matrices=False)[2][0]
+    proj = centred @ axis
+    return int(np.argmin(proj)), int(np.argmax(proj))
+
+
+def disk_pins(surface: TriSurface) -> tuple[int, int]:
+    """Two far-apart boundary vertices of a disk ``surface`` (pins of an LSCM); DesignError if it is no disk."""
+    if not surface.is_disk:
+        raise DesignError(f"{surface.source}: a map to the plane needs a disk (one boundary loop, no handles); "
+                          f"this surface has {surface.n_boundary_loops} boundary loops and Euler characteristic "
+                          f"{surface.euler_characteristic} -- cut it first (kirigami_fab.basemesh.cut)")
+    b = np.flatnonzero(surface.boundary_vertices)
+    p = surface.vertices[b]
+    i = b[np.argmax(np.linalg.norm(p - p[0], axis=1))]
+    j = b[np.argmax(np.linalg.norm(p - surface.vertices[i], axis=1))]
+    return i, j
+
+
+def lscm(V: np.ndarray, T: np.ndarray, pins: tuple[int, int] | None = None) -> np.ndarray:
     """(n, 2) least-squares conformal map of (V, T) with two pinned vertices.
 
-    Vertex pins[0] goes to (0, 0) and pins[1] to (|V[pins[1]] - V[pins[0]]|, 0).
+    Vertex pins[0] goes to (0, 0) and pins[1] to (|V[pins[1]] - V[pins[0]]|, 0); by default the
+    pins are :func:`axis_pins` (a triangle soup has no boundary loop to pick them from).
     """
-    from scipy.sparse import bmat, diags
-
-    G1, G2, areas = array_frame_gradients(V, T)
+    G1, G2, areas = frame_gradients(V, T)
     sa = diags(np.sqrt(areas))
     # conformal: grad v = rot90 grad u -> (G1 v + G2 u) = 0, (G2 v - G1 u) = 0
     A = bmat([[sa @ G2, sa @ G1], [-sa @ G1, sa @ G2]]).tocsr()
-    i, j = (int(k) for k in pins)
+    i, j = (int(k) for k in (axis_pins(V) if pins is None else pins))
     n = len(V)
     d = float(np.linalg.norm(V[j] - V[i]))
     fixed = np.array([i, j, n + i, n + j])
@@ -68,12 +101,28 @@ def lscm_arrays(V: np.ndarray, T: np.ndarray, pins: tuple[int, int]) -> np.ndarr
     return np.column_stack([x[:n], x[n:]])
 
 
-def arap_arrays(V: np.ndarray, T: np.ndarray, uv0: np.ndarray, iterations: int) -> np.ndarray:
-    """(n, 2) ARAP map of (V, T) from the start ``uv0`` (n, 2); vertex 0 stays where uv0 has it."""
-    from scipy.sparse import diags
+def _areas(P: np.ndarray, T: np.ndarray) -> np.ndarray:
+    p = P[T]
+    a, b = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    if P.shape[1] == 2:
+        return 0.5 * np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+    return 0.5 * np.linalg.norm(np.cross(a, b), axis=1)
 
-    uv = np.array(uv0, dtype=float)
-    G1, G2, areas = array_frame_gradients(V, T)
+
+def scaled_to_area(V: np.ndarray, T: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """The map uv (n, 2) scaled so that its triangles have the total area of (V, T)."""
+    return uv * np.sqrt(_areas(V, T).sum() / _areas(uv, T).sum())
+
+
+def arap(V: np.ndarray, T: np.ndarray, initial: np.ndarray | None = None,
+         iterations: int = ARAP_ITERATIONS) -> np.ndarray:
+    """(n, 2) as-rigid-as-possible map of (V, T) to the plane: local/global iterations.
+
+    Started from ``initial`` (n, 2) as given, or by default from :func:`lscm` scaled to the area
+    of (V, T) (the LSCM's scale is set only by its two pins). Vertex 0 stays where the start has it.
+    """
+    uv = scaled_to_area(V, T, lscm(V, T)) if initial is None else np.array(initial, dtype=float)
+    G1, G2, areas = frame_gradients(V, T)
     A = diags(areas)
     L = (G1.T @ A @ G1 + G2.T @ A @ G2).tocsr()
     pin, free = 0, np.arange(1, len(V))
@@ -89,46 +138,87 @@ def arap_arrays(V: np.ndarray, T: np.ndarray, uv0: np.ndarray, iterations: int) 
     return uv
 
 
-def array_singular_values(V: np.ndarray, T: np.ndarray, uv: np.ndarray) -> np.ndarray:
-    """(t, 2) singular values sigma1 >= sigma2 of the map's Jacobian per triangle (stretch factors)."""
-    G1, G2, _ = array_frame_gradients(V, T)
-    return np.linalg.svd(_jacobians(G1, G2, uv), compute_uv=False)
+def surface_arap(surface: TriSurface, iterations: int = ARAP_ITERATIONS) -> np.ndarray:
+    """(n, 2) :func:`arap` map of a disk ``surface``, started from its LSCM pinned at :func:`disk_pins`."""
+    V, T = surface.vertices, surface.faces
+    return arap(V, T, lscm(V, T, disk_pins(surface)), iterations)
 
 
-# ---- TriSurface ----------------------------------------------------------------------------------
-def frame_gradients(surface: TriSurface):
-    """(G1, G2) (m, n) csr: the gradient components of a P1 function along e1 and e2 of each face."""
-    return array_frame_gradients(surface.vertices, surface.faces)[:2]
+# ---- the solver's initial B-bar (paper 4.1.3) -----------------------------------------------------
+def boundary_loop(T: np.ndarray) -> np.ndarray | None:
+    """The vertices of the one boundary loop of a disk-like triangulation T, in order.
+
+    None when T is not a disk (no boundary, several loops, or Euler characteristic != 1).
+    """
+    E = np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]])
+    _, inverse, counts = np.unique(np.sort(E, axis=1), axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.ravel()
+    boundary = E[counts[inverse] == 1]
+    n_vertices = len(np.unique(T))
+    if len(boundary) == 0 or n_vertices - len(counts) + len(T) != 1:
+        return None
+    following = dict(zip(boundary[:, 0].tolist(), boundary[:, 1].tolist(), strict=True))
+    if len(following) != len(boundary):
+        return None                            # a vertex on the boundary twice (pinched)
+    loop = [int(boundary[0, 0])]
+    while (nxt := following[loop[-1]]) != loop[0]:
+        loop.append(nxt)
+        if len(loop) > len(boundary):
+            return None
+    return np.array(loop) if len(loop) == len(boundary) else None
 
 
-def face_jacobians(surface: TriSurface, uv: np.ndarray) -> np.ndarray:
-    """(m, 2, 2) Jacobian of the map (face frame -> plane); rows are grad u and grad v."""
-    return _jacobians(*frame_gradients(surface), uv)
+def tutte(V: np.ndarray, T: np.ndarray, loop: np.ndarray) -> np.ndarray:
+    """(n, 2) Tutte embedding of the disk (V, T).
+
+    The boundary ``loop`` on a circle by arc length (same perimeter), every inner vertex the mean
+    of its neighbours. Injective (Tutte 1963), so an ARAP started from it cannot inherit the
+    near-critical points of a two-pin LSCM.
+    """
+    n = len(V)
+    seg = np.linalg.norm(V[np.roll(loop, -1)] - V[loop], axis=1)
+    t = 2 * np.pi * np.concatenate([[0.0], np.cumsum(seg)[:-1]]) / seg.sum()
+    uv = np.zeros((n, 2))
+    uv[loop] = seg.sum() / (2 * np.pi) * np.column_stack([np.cos(t), np.sin(t)])
+    E = np.unique(np.sort(np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]]), axis=1), axis=0)
+    W = coo_matrix((np.ones(2 * len(E)), (E.ravel(), E[:, ::-1].ravel())), shape=(n, n)).tocsr()
+    L = (diags(np.asarray(W.sum(axis=1)).ravel()) - W).tocsr()
+    inner = np.setdiff1d(np.arange(n), loop)
+    if len(inner):
+        solve = spd_factor(L[inner][:, inner].tocsc())
+        rhs = -(L[inner][:, loop] @ uv[loop])
+        uv[inner] = np.column_stack([solve(rhs[:, k]) for k in range(2)])
+    return uv
 
 
-def _require_disk(surface: TriSurface):
-    if not surface.is_disk:
-        raise DesignError(f"{surface.source}: a map to the plane needs a disk (one boundary loop, no handles); "
-                          f"this surface has {surface.n_boundary_loops} boundary loops and Euler characteristic "
-                          f"{surface.euler_characteristic} -- cut it first (kirigami_fab.basemesh.cut)")
+def scale_range(V: np.ndarray, T: np.ndarray, uv: np.ndarray) -> float:
+    """Ratio max stretch / min stretch over the triangles.
+
+    The expansion range boxes must absorb when the map is scaled to expand everywhere.
+    """
+    s = singular_values(V, T, uv)
+    return float(s[:, 0].max() / max(s[:, 1].min(), 1e-300))
 
 
-def lscm(surface: TriSurface) -> np.ndarray:
-    """(n, 2) least-squares conformal map, two far-apart boundary vertices pinned."""
-    _require_disk(surface)
-    b = np.flatnonzero(surface.boundary_vertices)
-    p = surface.vertices[b]
-    i = b[np.argmax(np.linalg.norm(p - p[0], axis=1))]
-    j = b[np.argmax(np.linalg.norm(p - surface.vertices[i], axis=1))]
-    return lscm_arrays(surface.vertices, surface.faces, (i, j))
+#: least stretch of a triangle under the LSCM-started ARAP above which the Tutte start is not tried
+SQUEEZE_LIMIT = 0.5
 
 
-def arap_parametrization(surface: TriSurface, iterations: int = 30, uv0: np.ndarray | None = None) -> np.ndarray:
-    """(n, 2) as-rigid-as-possible map to the plane, initialised by LSCM."""
-    uv = lscm(surface) if uv0 is None else uv0
-    return arap_arrays(surface.vertices, surface.faces, uv, iterations)
+def expanding_flattening(V: np.ndarray, T: np.ndarray, disk: np.ndarray | None = None) -> np.ndarray:
+    """(n, 2) ARAP map for the base correspondence.
 
-
-def distortion(surface: TriSurface, uv: np.ndarray) -> np.ndarray:
-    """(m, 2) singular values sigma1 >= sigma2 of the map's Jacobian per face."""
-    return np.linalg.svd(face_jacobians(surface, uv), compute_uv=False)
+    Started from LSCM and, when ``disk`` (a proper triangulation of the same vertices) is a disk,
+    also from its Tutte embedding; the one with the smaller :func:`scale_range` is kept. A two-pin
+    LSCM may have a near-critical point inside (on Enneper's net over [-1, 1]^2 it squeezes cells
+    to 1/60 near the centre) that ARAP keeps (1/18, measured), and no expansion of the cells can
+    undo that.
+    """
+    best = arap(V, T)
+    if singular_values(V, T, best)[:, 1].min() >= SQUEEZE_LIMIT:
+        return best                       # no cell squeezed: the second start is not needed
+    loop = boundary_loop(disk) if disk is not None else None
+    if loop is not None:
+        other = arap(V, T, initial=scaled_to_area(V, T, tutte(V, disk, loop)))
+        if scale_range(V, T, other) < scale_range(V, T, best):
+            best = other
+    return best

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mesh.quadmesh import QuadMesh
-from ..mesh.soup_arap import expanding_flattening, singular_values
+from ..mesh.arap import expanding_flattening, singular_values
 from .energies.expanding import diagonal_lengths, expanding_block, minimal_growth
 from .energies.expansion import eta_floor_block, eta_target_block, expansion_block, face_centre_block
 from .energies.orientation import signed_areas

@@ -75,12 +75,12 @@ def test_principal_noisy_scan(make_base):
 
 def test_too_curved_surfaces_are_cut():
     """A 150-degree cap (ARAP expansion 6.8 uncut) is cut open until the expansion is below 2.5."""
-    from kirigami_fab.mesh.arap import arap_parametrization
+    from kirigami_fab.mesh.arap import surface_arap
     from kirigami_fab.basemesh.cut import expansion
     from kirigami_fab.basemesh.remesh import generate_base_mesh
 
     s = sample_surfaces.sphere_cap(opening_deg=150, n=36)
-    assert expansion(s, arap_parametrization(s)) > 5.0
+    assert expansion(s, surface_arap(s)) > 5.0
     r = generate_base_mesh(s, field="principal", faces=200)
     assert r.cut_edges > 0 and r.expansion[1] <= 2.5
     check_quad_mesh(r.mesh)

@@ -70,9 +70,9 @@ def test_distortion_cuts_lower_the_expansion():
     assert better.distortion_after < better.distortion_before
     assert better.n_cut_edges > plain.n_cut_edges
     assert better.notes
-    from kirigami_fab.mesh.arap import arap_parametrization
+    from kirigami_fab.mesh.arap import surface_arap
 
-    assert expansion(better.surface, arap_parametrization(better.surface)) == pytest.approx(better.distortion_after, rel=0.05)
+    assert expansion(better.surface, surface_arap(better.surface)) == pytest.approx(better.distortion_after, rel=0.05)
 
 
 def test_two_pieces_are_refused():

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from kirigami_fab.basemesh import fields, sample_surfaces
-from kirigami_fab.mesh.arap import arap_parametrization, distortion, lscm
+from kirigami_fab.mesh.arap import disk_pins, lscm, singular_values, surface_arap
 from kirigami_fab.basemesh.param import aligned_parametrization, alignment_error
 from kirigami_fab.mesh.trisurface import TriSurface, smooth_surface
 
@@ -95,10 +95,10 @@ def test_comb_is_consistent_without_singularities():
 
 def test_arap_is_isometric_on_a_developable_patch():
     s = cylinder_patch()
-    for uv in (arap_parametrization(s), ):
-        sig = distortion(s, uv)
+    for uv in (surface_arap(s), ):
+        sig = singular_values(s.vertices, s.faces, uv)
         assert np.abs(sig - 1).max() < 1e-3
-    sig = distortion(s, lscm(s))   # conformal: sigma1 = sigma2
+    sig = singular_values(s.vertices, s.faces, lscm(s.vertices, s.faces, disk_pins(s)))   # conformal: sigma1 = sigma2
     assert np.abs(sig[:, 0] / sig[:, 1] - 1).max() < 1e-6 + 1e-3
 
 

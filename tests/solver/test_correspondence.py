@@ -76,7 +76,7 @@ WIDE_ENNEPER = "enneper:n=10,u0=-1,u1=1,v0=-1,v1=1"     # cells differ ~9x in ar
 def test_flattening_squeezes_no_cell_of_a_graded_net():
     # a two-pin LSCM start left ARAP with a cell squeezed to 1/18 near the centre (min stretch 0.056
     # on the 16 x 16 net); from the Tutte start the least stretch is 0.56
-    from kirigami_fab.mesh.soup_arap import expanding_flattening, singular_values
+    from kirigami_fab.mesh.arap import expanding_flattening, singular_values
 
     base = parse_surface(WIDE_ENNEPER).base_mesh()
     V, F = np.asarray(base.vertices), base.faces

@@ -1,0 +1,59 @@
+"""ARAP and LSCM (mesh.arap): one implementation for triangle soups and disk TriSurfaces."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kirigami_fab.errors import DesignError
+from kirigami_fab.mesh.arap import arap, disk_pins, lscm, singular_values, surface_arap
+from kirigami_fab.mesh.surfaces import parse_surface
+from kirigami_fab.mesh.trisurface import TriSurface
+from kirigami_fab.testing import flat_grid
+
+
+def _soup(mesh):
+    """Both diagonal splits of every quad, as the base correspondence flattens them."""
+    F = mesh.faces
+    return np.asarray(mesh.vertices), np.concatenate([mesh.triangles(), F[:, [0, 1, 3]], F[:, [1, 2, 3]]])
+
+
+def test_a_bent_developable_soup_flattens_isometrically():
+    flat = flat_grid(5, 4)
+    V = np.asarray(flat.vertices, dtype=float)
+    radius = np.ptp(V[:, 0])                                # roll the grid one radian around a cylinder
+    angle = V[:, 0] / radius
+    bent = np.column_stack([radius * np.sin(angle), V[:, 1], radius * (1.0 - np.cos(angle))])
+    _, T = _soup(flat)
+    s = singular_values(bent, T, arap(bent, T))
+    np.testing.assert_allclose(s, 1.0, atol=1e-6)
+
+
+def test_the_default_start_has_the_area_of_the_surface():
+    V, T = _soup(parse_surface("enneper:n=6").base_mesh())
+    uv = arap(V, T, iterations=0)
+    s = singular_values(V, T, uv)
+    areas_3d = 0.5 * np.linalg.norm(np.cross(V[T[:, 1]] - V[T[:, 0]], V[T[:, 2]] - V[T[:, 0]]), axis=1)
+    assert (s[:, 0] * s[:, 1] * areas_3d).sum() == pytest.approx(areas_3d.sum(), rel=1e-9)
+    np.testing.assert_array_equal(uv, arap(V, T, initial=uv, iterations=0))   # a given start is kept
+
+
+def test_lscm_of_a_disk_is_conformal_and_pinned():
+    flat = flat_grid(4, 4)
+    V = np.column_stack([np.asarray(flat.vertices)[:, :2] * [2.0, 1.0], np.zeros(flat.n_vertices)])
+    s = TriSurface(V, flat.triangles())
+    i, j = disk_pins(s)
+    uv = lscm(s.vertices, s.faces, (i, j))
+    np.testing.assert_allclose(uv[i], 0.0, atol=1e-12)
+    assert uv[j] == pytest.approx([np.linalg.norm(V[j] - V[i]), 0.0])
+    sig = singular_values(s.vertices, s.faces, uv)
+    np.testing.assert_allclose(sig[:, 0], sig[:, 1], rtol=1e-9)
+
+
+def test_a_surface_that_is_no_disk_is_refused_by_name():
+    grid = flat_grid(3, 3)
+    tube_faces = grid.triangles()
+    V = np.asarray(grid.vertices, dtype=float)
+    two = TriSurface(np.concatenate([V, V + [100.0, 0.0, 0.0]]),
+                     np.concatenate([tube_faces, tube_faces + grid.n_vertices]), source="two-sheets")
+    with pytest.raises(DesignError, match="two-sheets: a map to the plane needs a disk"):
+        surface_arap(two)
