@@ -1,8 +1,11 @@
-"""Sparse SPD solvers behind one interface.
+"""Sparse symmetric positive-definite solves, for the solver and the mesh tools.
 
-analyse(pattern) once, then factor(values) and solve(b) every LM trial (CHOLMOD through
-cvxopt's wheel is the portable fast choice; SciPy's SuperLU with a symmetric ordering is the
-zero-dependency fallback).
+- :func:`make_solver`: analyse(pattern) once, then factor(values) and solve(b) every LM trial;
+- :func:`spd_factor`: one matrix factored once, a ``solve(b)`` callable (real or complex
+  Hermitian; Laplacian-like systems of the mesh tools).
+
+CHOLMOD through cvxopt's wheel is the portable fast choice; SciPy's SuperLU with a symmetric
+ordering and no pivoting search is the zero-dependency fallback, and says once that it is slower.
 """
 from __future__ import annotations
 
@@ -13,8 +16,6 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .errors import SolverError
-
-
 
 
 def nested_dissection(lower: sp.csc_matrix) -> np.ndarray | None:
@@ -92,6 +93,11 @@ class CholmodSolver:
         return np.asarray(rhs).ravel()
 
 
+def _symmetric_superlu(A: sp.csc_matrix):
+    """SuperLU of the full symmetric A with MMD on A^T+A and symmetric mode (never the default COLAMD)."""
+    return spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+
+
 class SuperLUSolver:
     """SciPy SuperLU with MMD on A^T+A and symmetric mode (never the default COLAMD).
 
@@ -107,8 +113,7 @@ class SuperLUSolver:
         self.pattern.data = np.asarray(data, dtype=np.float64)
         full = (self.pattern + self.pattern.T - sp.diags(self.pattern.diagonal())).tocsc()
         try:
-            self._lu = spla.splu(full, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                                 options={"SymmetricMode": True})
+            self._lu = _symmetric_superlu(full)
         except RuntimeError as exc:
             raise np.linalg.LinAlgError(f"SuperLU: {exc}") from None
 
@@ -143,14 +148,50 @@ def _warn_once(what: str, message: str) -> None:
         warnings.warn(message, SlowSolverWarning, stacklevel=3)
 
 
+def _warn_no_cholmod() -> None:
+    _warn_once("cholmod", "cvxopt (CHOLMOD) is not installed: solving with SciPy's SuperLU, "
+                          "2-5x slower (pip install cvxopt pymetis)")
+
+
 def make_solver(pattern: sp.csc_matrix, backend: str = "auto"):
     if backend == "auto":
         backend = available_backends()[0]
         if backend == "superlu":
-            _warn_once("cholmod", "cvxopt (CHOLMOD) is not installed: solving with SciPy's SuperLU, "
-                                  "2-5x slower (pip install cvxopt pymetis)")
+            _warn_no_cholmod()
     if backend not in BACKENDS:
         raise SolverError(f"unknown linear solver {backend!r}; available: {', '.join(available_backends())}")
     if backend not in available_backends():
         raise SolverError(f"linear solver {backend!r} is not installed (pip install cvxopt)")
     return BACKENDS[backend](pattern)
+
+
+def spd_factor(A):
+    """A ``solve(b)`` callable for the sparse SPD matrix A (real, or complex Hermitian), factored once.
+
+    Real: CHOLMOD on the lower triangle when cvxopt is installed, else SuperLU on A (with the
+    warning of :func:`make_solver`). Complex Hermitian: SuperLU on the real form [[Re, -Im], [Im, Re]].
+    """
+    A = sp.csc_matrix(A)
+    if np.iscomplexobj(A.data):
+        n = A.shape[0]
+        lu = _symmetric_superlu(sp.bmat([[A.real, -A.imag], [A.imag, A.real]]).tocsc())
+
+        def solve_complex(b):
+            b = np.asarray(b, complex)
+            x = lu.solve(np.concatenate([b.real, b.imag]))
+            return x[:n] + 1j * x[n:]
+
+        return solve_complex
+    if "cholmod" not in available_backends():
+        _warn_no_cholmod()
+        return _symmetric_superlu(A).solve
+    lower = sp.tril(A, format="csc")
+    lower.sort_indices()
+    solver = CholmodSolver(lower)
+    solver.factor(lower.data)
+    return solver.solve
+
+
+def spd_solve(A, b):
+    """The solution of the sparse SPD system A x = b (see :func:`spd_factor`)."""
+    return spd_factor(A)(b)

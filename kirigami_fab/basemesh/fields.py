@@ -21,7 +21,7 @@ import numpy as np
 
 from .._arrays import frozen_array
 from ..errors import DesignError
-from ..mesh._linalg import spd_factor
+from ..linalg import spd_factor
 from ..mesh.arap import face_jacobians, surface_arap
 from ..mesh.trisurface import TriSurface
 

@@ -21,7 +21,7 @@ import numpy as np
 from scipy.sparse import coo_matrix, identity
 
 from ..errors import DesignError
-from ..mesh._linalg import spd_solve
+from ..linalg import spd_solve
 from ..mesh.combinatorics import polyline_triples
 from ..mesh.quadmesh import QuadMesh
 from .quality import Reference

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..mesh._linalg import spd_factor
+from ..linalg import spd_factor
 from ..mesh.trisurface import TriSurface
 
 

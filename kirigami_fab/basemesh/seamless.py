@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._arrays import frozen_array
-from ..mesh._linalg import spd_factor
+from ..linalg import spd_factor
 from ..mesh.trisurface import TriSurface
 
 # R^s: rotation by s quarter turns (counter-clockwise in the (u, v) plane)

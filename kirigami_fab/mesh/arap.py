@@ -13,7 +13,7 @@ import numpy as np
 from scipy.sparse import bmat, coo_matrix, csr_matrix, diags
 
 from ..errors import DesignError
-from ._linalg import spd_factor
+from ..linalg import spd_factor
 from .trisurface import TriSurface
 
 #: local/global iterations of :func:`arap` unless a caller asks for more

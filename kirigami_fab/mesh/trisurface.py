@@ -13,6 +13,7 @@ import numpy as np
 
 from .._arrays import frozen_array
 from ..errors import DesignError
+from ..linalg import spd_factor
 from ..tolerances import DEFAULT_TOLERANCES
 from .polygon_arrays import SurfaceTopology, check_edges, validated_polygon_arrays
 from .validate import nonmanifold_vertex
@@ -186,8 +187,6 @@ def smooth_surface(surface: TriSurface, length: float, weights: str = "cotan", k
         mass = np.ones(n)
     else:
         raise ValueError(f"weights must be 'cotan' or 'uniform', got {weights!r}")
-    from ._linalg import spd_factor
-
     solve = spd_factor((diags(mass) + 0.5 * length**2 * L).tocsc())
     V = np.column_stack([solve(mass * surface.vertices[:, c]) for c in range(3)])
     if keep_shape:

@@ -117,3 +117,40 @@ def test_the_assembly_without_numba_has_the_same_slots(monkeypatch):
     plain = FixedPatternAssembly(problem, jacobians)
     assert np.array_equal(compiled._slots, plain._slots) and np.array_equal(compiled.diagonal, plain.diagonal)
     assert np.array_equal(compiled.normal_matrix(jacobians), plain.normal_matrix(jacobians))
+
+
+def _laplacian_like(n: int, rng) -> sp.csc_matrix:
+    W = sp.random(n, n, density=0.2, random_state=rng)
+    W = W + W.T
+    return (sp.diags(np.asarray(W.sum(axis=1)).ravel() + 1.0) - W).tocsc()
+
+
+def test_spd_factor_solves_real_and_complex_hermitian_systems():
+    from kirigami_fab.linalg import spd_factor, spd_solve
+
+    rng = np.random.default_rng(7)
+    A = _laplacian_like(40, rng)
+    b = rng.normal(size=40)
+    assert np.linalg.norm(A @ spd_factor(A)(b) - b) <= 1e-10 * np.linalg.norm(b)
+    np.testing.assert_array_equal(spd_solve(A, b), spd_factor(A)(b))
+    H = (A + 1j * sp.triu(A, 1) - 1j * sp.tril(A, -1)).tocsc()         # Hermitian, SPD
+    z = rng.normal(size=40) + 1j * rng.normal(size=40)
+    assert np.abs(H @ spd_factor(H)(z) - z).max() <= 1e-10 * np.abs(z).max()
+
+
+def test_spd_factor_without_cholmod_says_once_that_it_is_slower(monkeypatch):
+    import warnings
+
+    from kirigami_fab import linalg
+
+    monkeypatch.setattr(linalg, "available_backends", lambda: ["superlu"])
+    monkeypatch.setattr(linalg, "_warned", set())
+    A = _laplacian_like(30, np.random.default_rng(3))
+    b = np.ones(30)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        x = linalg.spd_factor(A)(b)
+        linalg.spd_factor(A)
+    slow = [w for w in caught if issubclass(w.category, linalg.SlowSolverWarning)]
+    assert len(slow) == 1 and "slower" in str(slow[0].message)
+    assert np.linalg.norm(A @ x - b) <= 1e-10 * np.linalg.norm(b)
