@@ -18,9 +18,8 @@ from .errors import DesignError
 from .kinds import BlockInputs, KindSpec, KindWarning, build_topology, get_kind
 from .kinds.needs import check_principal, faces_off_principal, umbilic_cuts, umbilic_vertices
 from .mesh.combinatorics import polyline_triples
-from .mesh.proximity import as_proximity
+from .mesh.proximity import MeshReference, as_proximity, reference_for
 from .mesh.quadmesh import QuadMesh
-from .mesh.reference import MeshReference, reference_for
 from .mesh.surfaces import DesignSurface
 from .result import KirigamiResult
 from .solver import extras

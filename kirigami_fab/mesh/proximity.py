@@ -1,16 +1,28 @@
-"""Closest points on a triangle mesh, exact.
+"""Closest points: one engine for every triangle mesh, and the references the solver stays near.
 
-A first guess from the triangles with the nearest centroids (cKDTree), then every triangle whose
-centroid lies within (that distance + its centroid-to-corner radius) -- no other triangle can
-hold a closer point -- with the exact point-triangle distance, vectorised. The triangles are
-grouped by radius (one tree per doubling), so that a few large triangles do not widen the search
-for all (an ellipsoid patch's reference in confocal coordinates: radii up to 17x the median).
+- :class:`TriangleProximity`: exact closest points on a triangle mesh. A first guess from the
+  triangles with the nearest centroids (cKDTree), then every triangle whose centroid lies within
+  (that distance + its centroid-to-corner radius) -- no other triangle can hold a closer point --
+  with the exact point-triangle distance, vectorised. The triangles are grouped by radius (one
+  tree per doubling), so that a few large triangles do not widen the search for all (an
+  ellipsoid patch's reference in confocal coordinates: radii up to 17x the median);
+- :class:`AnalyticReference`: a built-in :class:`~kirigami_fab.mesh.surfaces.DesignSurface`; the
+  closest point is found by Gauss-Newton on the parametrisation, (u, v) kept in the patch's
+  domain and warm-started from the previous call (the solver re-projects every evaluation);
+- :class:`MeshReference`: a triangulated input, through :class:`TriangleProximity`.
+
+A reference's ``closest(points)`` returns ``(foot (k, 3), direction (k, 3))``: the direction is
+the unit gradient of the distance function at the points -- the surface normal at an interior
+foot (so ``direction . (p - foot)`` is the signed distance) and ``(p - foot) / |p - foot|`` where
+the foot lies on the patch boundary.
 """
 from __future__ import annotations
 
 from functools import cached_property
 
 import numpy as np
+
+from .surfaces import DesignSurface
 
 
 class TriangleProximity:
@@ -109,6 +121,101 @@ def as_proximity(reference) -> TriangleProximity:
     return reference if isinstance(reference, TriangleProximity) else TriangleProximity(*reference)
 
 
+def _unit(v):
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > 0, n, 1.0)
+
+
+class AnalyticReference:
+    """Closest points on an analytic design surface (parameters clamped to its domain)."""
+
+    def __init__(self, surface, uv0: np.ndarray, *, iterations: int = 12):
+        self.surface = surface
+        u0, u1, v0, v1 = surface.parameter_domain
+        self.lo = np.array([u0, v0])
+        self.hi = np.array([u1, v1])
+        self.h = 1e-6 * (self.hi - self.lo)
+        self.uv = np.array(uv0, dtype=np.float64)
+        self.iterations = iterations
+
+    def _frame(self, uv):
+        s = self.surface
+        f = s.points(uv[:, 0], uv[:, 1])
+        fu = (s.points(uv[:, 0] + self.h[0], uv[:, 1]) - s.points(uv[:, 0] - self.h[0], uv[:, 1])) / (2 * self.h[0])
+        fv = (s.points(uv[:, 0], uv[:, 1] + self.h[1]) - s.points(uv[:, 0], uv[:, 1] - self.h[1])) / (2 * self.h[1])
+        return f, fu, fv
+
+    def project(self, points: np.ndarray, uv: np.ndarray | None = None) -> np.ndarray:
+        """(k, 2) parameters of the closest points (Gauss-Newton, clamped to the domain)."""
+        uv = np.array(self.uv if uv is None else uv, dtype=np.float64)
+        lo, hi = self.lo + self.h, self.hi - self.h
+        for _ in range(self.iterations):
+            f, fu, fv = self._frame(uv)
+            d = points - f
+            a = np.einsum("ij,ij->i", fu, fu)
+            b = np.einsum("ij,ij->i", fu, fv)
+            c = np.einsum("ij,ij->i", fv, fv)
+            gu = np.einsum("ij,ij->i", fu, d)
+            gv = np.einsum("ij,ij->i", fv, d)
+            det = a * c - b * b
+            step = np.column_stack([(c * gu - b * gv) / det, (a * gv - b * gu) / det])
+            new = np.clip(uv + step, lo, hi)
+            moved = np.abs(new - uv).max(axis=1)
+            uv = new
+            if moved.max() <= 1e-13 * float((self.hi - self.lo).max()):
+                break
+        return uv
+
+    def closest(self, points: np.ndarray):
+        points = np.asarray(points, dtype=np.float64)
+        self.uv = self.project(points)
+        f, fu, fv = self._frame(self.uv)
+        normal = _unit(np.cross(fu, fv))
+        d = points - f
+        on_edge = ((self.uv <= self.lo + 1.5 * self.h) | (self.uv >= self.hi - 1.5 * self.h)).any(axis=1)
+        length = np.linalg.norm(d, axis=1)
+        tangential = np.linalg.norm(d - np.einsum("ij,ij->i", d, normal)[:, None] * normal, axis=1)
+        use_d = on_edge & (tangential > 1e-9 * np.maximum(length, 1e-300)) & (length > 0)
+        direction = np.where(use_d[:, None], _unit(d), normal)
+        return f, direction
+
+    def distance(self, points: np.ndarray) -> np.ndarray:
+        foot, _ = self.closest(points)
+        return np.linalg.norm(np.asarray(points) - foot, axis=1)
+
+
+class MeshReference:
+    """Closest points on a triangle mesh (the triangulated input)."""
+
+    def __init__(self, vertices: np.ndarray, triangles: np.ndarray):
+        self.proximity = TriangleProximity(vertices, triangles)
+
+    def closest(self, points: np.ndarray):
+        points = np.asarray(points, dtype=np.float64)
+        foot, _, tri = self.proximity.closest(points)
+        normal = self.proximity.triangle_normals[tri]
+        d = points - foot
+        length = np.linalg.norm(d, axis=1)
+        tangential = np.linalg.norm(d - np.einsum("ij,ij->i", d, normal)[:, None] * normal, axis=1)
+        use_d = (tangential > 1e-6 * np.maximum(length, 1e-300)) & (length > 0)
+        return foot, np.where(use_d[:, None], _unit(d), normal)
+
+    def distance(self, points: np.ndarray) -> np.ndarray:
+        return self.proximity.closest(points)[1]
+
+
+def reference_for(design, base, origin: np.ndarray | None = None):
+    """The reference of a design: analytic for built-in surfaces, else the triangulated base mesh."""
+    if isinstance(design, DesignSurface):
+        u, v = design.parameters()
+        uv = np.column_stack([u, v])
+        if origin is not None:
+            uv = uv[origin]
+        return AnalyticReference(design, uv)
+    vertices = np.asarray(base.vertices)
+    return MeshReference(vertices, base.triangles())
+
+
 def _closest_on_segment(P, A, B):
     ab = B - A
     t = np.clip(((P - A) * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300), 0.0, 1.0)
@@ -128,5 +235,3 @@ def _closest_on_triangles(P, A, B, C):
     k = np.argmin(d, axis=-1)
     edge_best = np.where((k == 0)[..., None], e[0], np.where((k == 1)[..., None], e[1], e[2]))
     return np.where(inside[..., None], proj, edge_best)
-
-

@@ -9,7 +9,7 @@ from kirigami_fab.geometry.curvature import (exact_face_curvature, face_field_on
 from kirigami_fab.preview import save_curvature_preview
 from kirigami_fab.geometry.gauss_bonnet import class_defects, mesh_defects, top_gap_angles, top_mesh
 from kirigami_fab.geometry.node import cb_node, is_box, node_closing_error
-from kirigami_fab.mesh.reference import AnalyticReference, MeshReference
+from kirigami_fab.mesh.proximity import AnalyticReference, MeshReference
 from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.solver.energies.hexagon import hexagon_block, hexagon_quads
 from kirigami_fab.solver.energies.pyramid_gaps import apex_gaps, pyramid_gap_block

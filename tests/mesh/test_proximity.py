@@ -27,3 +27,21 @@ def test_closest_points_match_brute_force(surface):
     np.testing.assert_allclose(np.linalg.norm(feet - q, axis=1), dist, atol=1e-12)
     if surface.startswith("ellipsoid"):
         assert len(ref._radius_groups) > 1          # triangles of very different sizes: grouped search
+
+
+def test_mesh_reference_stays_on_the_exact_engine():
+    """A triangulated reference (MeshReference) finds the brute-force closest points; its
+    direction is the triangle normal where the foot is inside, (p - foot) / |p - foot| elsewhere."""
+    from kirigami_fab.mesh.proximity import MeshReference
+
+    base = parse_surface("enneper:n=6").base_mesh()
+    V, T = np.asarray(base.vertices), base.triangles()
+    rng = np.random.default_rng(9)
+    q = V + base.mean_edge_length * rng.standard_normal(V.shape)
+    ref = MeshReference(V, T)
+    foot, direction = ref.closest(q)
+    np.testing.assert_allclose(np.linalg.norm(q - foot, axis=1), _brute_force(V, T, q), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ref.distance(q), _brute_force(V, T, q), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(direction, axis=1), 1.0, atol=1e-12)
+    signed = np.einsum("ij,ij->i", direction, q - foot)
+    np.testing.assert_allclose(np.abs(signed), np.linalg.norm(q - foot, axis=1), atol=1e-9)

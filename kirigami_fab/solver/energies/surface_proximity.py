@@ -15,7 +15,7 @@ from ..unknowns import Unknowns
 
 def surface_proximity_block(unknowns: Unknowns, base_vertex_class: np.ndarray, reference, scale: float,
                             weight: float) -> NonlinearBlock:
-    """``reference`` has ``closest(points) -> (foot, direction)`` (kirigami_fab.mesh.reference)."""
+    """``reference`` has ``closest(points) -> (foot, direction)`` (kirigami_fab.mesh.proximity)."""
     n = len(base_vertex_class)
     w = np.sqrt(weight) / scale
     cols = unknowns.columns("M", base_vertex_class).ravel()
