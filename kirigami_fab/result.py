@@ -9,6 +9,7 @@ import numpy as np
 from ._arrays import frozen_array
 from .mesh.quadmesh import QuadMesh
 from .topology.model import KirigamiTopology
+from .vectors import quad_normals, unit
 
 
 @dataclass(frozen=True)
@@ -114,24 +115,15 @@ class KirigamiResult:
                 "(valence >= 6, see kinds.needs.umbilic_cuts)")
 
 
-def face_normals_3d(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """(F, 3) unit normals from the diagonals' cross product (robust for near-planar quads)."""
-    p = points[faces]
-    n = np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
-    length = np.linalg.norm(n, axis=1, keepdims=True)
-    return n / np.where(length > 0, length, 1.0)
-
-
 def fold_angles(M: np.ndarray, topology: KirigamiTopology) -> np.ndarray:
     """See :attr:`KirigamiResult.fold_angles`."""
     edges, edge_faces = topology.edges, topology.edge_faces
     angles = np.zeros(len(edges))
     fold = topology.fold_edges
-    n = face_normals_3d(M, topology.faces)
+    n = quad_normals(M[topology.faces])
     f1, f2 = edge_faces[fold, 0], edge_faces[fold, 1]
     a, b = edges[fold, 0], edges[fold, 1]
-    e = M[b] - M[a]
-    e /= np.maximum(np.linalg.norm(e, axis=1, keepdims=True), 1e-300)
+    e = unit(M[b] - M[a])
     n1, n2 = n[f1], n[f2]
     angles[fold] = np.arctan2(np.einsum("ij,ij->i", np.cross(n1, n2), e), np.einsum("ij,ij->i", n1, n2))
     return angles

@@ -22,6 +22,7 @@ import numpy as np
 from ..mesh.quadmesh import QuadMesh
 from ..mesh.proximity import TriangleProximity
 from ..mesh.trisurface import TriSurface
+from ..vectors import unit
 
 
 @dataclass(frozen=True)
@@ -111,7 +112,7 @@ class Reference:
         w = np.clip(np.column_stack([1 - w1 - w2, w1, w2]), 0.0, 1.0)
         vn = self.surface.vertex_normals[self.surface.faces[faces]]
         out = (w[:, :, None] * vn).sum(1)
-        return out / np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-300)
+        return unit(out)
 
     def closest(self, points: np.ndarray):
         """(closest (k,3), distance (k,), face (k,))."""
@@ -130,8 +131,7 @@ def conjugacy(mesh_vertices: np.ndarray, faces: np.ndarray, reference: Reference
     n = reference.surface.face_normals[f]
     mu = mu - (mu * n).sum(1, keepdims=True) * n
     mv = mv - (mv * n).sum(1, keepdims=True) * n
-    mu /= np.maximum(np.linalg.norm(mu, axis=1, keepdims=True), 1e-300)
-    mv /= np.maximum(np.linalg.norm(mv, axis=1, keepdims=True), 1e-300)
+    mu, mv = unit(mu), unit(mv)
     gap = np.maximum(k1 - k2, 1e-300)
     psi = 0.5 * np.degrees(np.arcsin(np.clip(2 * np.abs(T.second_form(mu, mv, f)) / gap, 0.0, 1.0)))
     defined = (k1 - k2) > 0.3 * (kappa + 1.0 / reference.surface.bbox_diagonal)

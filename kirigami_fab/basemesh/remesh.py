@@ -33,6 +33,7 @@ import numpy as np
 from ..errors import DesignError
 from ..mesh.quadmesh import QuadMesh
 from ..mesh.trisurface import TriSurface, smooth_surface
+from ..vectors import unit
 from . import extract, fields, param
 from .cut import CutSurface, cut_to_disk
 from .optimize_net import NetWeights, optimize_net
@@ -196,7 +197,7 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
     flat = TriSurface(points, disk.faces, name=surface.name, source=surface.source)
     n = flat.face_normals
     X = X - (X * n).sum(1, keepdims=True) * n
-    X /= np.maximum(np.linalg.norm(X, axis=1, keepdims=True), 1e-300)
+    X = unit(X)
     Y = np.cross(n, X)
     seam_residual = 0.0
     if opt.seams == "close":

@@ -12,6 +12,7 @@ import numpy as np
 from ..solver.verify import box_heights
 from ..topology.boxes import box_topology
 from ..topology.closing import box_sides, close_kind, copy_pairs
+from ..vectors import quad_normals
 from .registry import BaseNeeds, KindSpec, register
 
 
@@ -31,8 +32,7 @@ def reflect_tops(topology, base_faces, B, M0):
     fb = topology.top_face[tops]
     p = B[base_faces[fb]]
     centre = p.mean(axis=1)
-    normal = np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
-    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+    normal = quad_normals(p)
     height = np.einsum("ij,ij->i", M0[tops] - centre, normal)
     M0[tops] -= 2 * height[:, None] * normal
     return M0

@@ -22,6 +22,7 @@ from functools import cached_property
 
 import numpy as np
 
+from ..vectors import unit
 from .surfaces import DesignSurface
 
 
@@ -42,8 +43,7 @@ class TriangleProximity:
     @cached_property
     def triangle_normals(self) -> np.ndarray:
         p = self.vertices[self.triangles]
-        n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-        return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+        return unit(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
 
     @cached_property
     def _radius(self) -> float:
@@ -121,11 +121,6 @@ def as_proximity(reference) -> TriangleProximity:
     return reference if isinstance(reference, TriangleProximity) else TriangleProximity(*reference)
 
 
-def _unit(v):
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    return v / np.where(n > 0, n, 1.0)
-
-
 class AnalyticReference:
     """Closest points on an analytic design surface (parameters clamped to its domain)."""
 
@@ -170,13 +165,13 @@ class AnalyticReference:
         points = np.asarray(points, dtype=np.float64)
         self.uv = self.project(points)
         f, fu, fv = self._frame(self.uv)
-        normal = _unit(np.cross(fu, fv))
+        normal = unit(np.cross(fu, fv))
         d = points - f
         on_edge = ((self.uv <= self.lo + 1.5 * self.h) | (self.uv >= self.hi - 1.5 * self.h)).any(axis=1)
         length = np.linalg.norm(d, axis=1)
         tangential = np.linalg.norm(d - np.einsum("ij,ij->i", d, normal)[:, None] * normal, axis=1)
         use_d = on_edge & (tangential > 1e-9 * np.maximum(length, 1e-300)) & (length > 0)
-        direction = np.where(use_d[:, None], _unit(d), normal)
+        direction = np.where(use_d[:, None], unit(d), normal)
         return f, direction
 
     def distance(self, points: np.ndarray) -> np.ndarray:
@@ -198,7 +193,7 @@ class MeshReference:
         length = np.linalg.norm(d, axis=1)
         tangential = np.linalg.norm(d - np.einsum("ij,ij->i", d, normal)[:, None] * normal, axis=1)
         use_d = (tangential > 1e-6 * np.maximum(length, 1e-300)) & (length > 0)
-        return foot, np.where(use_d[:, None], _unit(d), normal)
+        return foot, np.where(use_d[:, None], unit(d), normal)
 
     def distance(self, points: np.ndarray) -> np.ndarray:
         return self.proximity.closest(points)[1]

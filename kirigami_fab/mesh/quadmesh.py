@@ -8,6 +8,7 @@ import numpy as np
 
 from .._arrays import frozen_array
 from .polygon_arrays import SurfaceTopology, validated_polygon_arrays
+from ..vectors import quad_normals, unit
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,10 +45,7 @@ class QuadMesh(SurfaceTopology):
     @cached_property
     def face_normals(self) -> np.ndarray:
         """(m, 3) unit normals from the cross product of the diagonals."""
-        p = self.vertices[self.faces]
-        n = np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
-        length = np.linalg.norm(n, axis=1, keepdims=True)
-        return frozen_array(n / np.where(length > 0, length, 1.0))
+        return frozen_array(quad_normals(self.vertices[self.faces]))
 
     @cached_property
     def face_areas(self) -> np.ndarray:
@@ -63,8 +61,7 @@ class QuadMesh(SurfaceTopology):
         acc = np.zeros((self.n_vertices, 3))
         for k in range(4):
             np.add.at(acc, self.faces[:, k], n)
-        length = np.linalg.norm(acc, axis=1, keepdims=True)
-        return frozen_array(acc / np.where(length > 0, length, 1.0))
+        return frozen_array(unit(acc))
 
     def with_vertices(self, vertices) -> "QuadMesh":
         """The same combinatorics with new vertex positions (e.g. an optimised base mesh)."""

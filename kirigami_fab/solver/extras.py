@@ -15,6 +15,7 @@ from ..mesh.combinatorics import polyline_triples
 from ..mesh.quad_cuts import cut_base_mesh
 from ..mesh.quadmesh import QuadMesh
 from ..topology.model import SIDE, TOP, KirigamiTopology
+from ..vectors import quad_normals, unit
 from .collision import find_collisions
 from .energies.box_height import box_height_block
 from .energies.cut_fairness import bbar_fairness_block
@@ -69,12 +70,10 @@ def pyramid_flaps(topology: KirigamiTopology, base_faces: np.ndarray, M0: np.nda
         k = _side_index(topology, sides)
         fb = topology.face_base[sides]
         w0, w1 = Bbar[base_faces[fb, k]], Bbar[base_faces[fb, (k + 1) % 4]]
-        u = w1 - w0
-        u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-300)
+        u = unit(w1 - w0)
         out = np.column_stack([u[:, 1], -u[:, 0]])
         apex, fa, fbt = M0[quad[:, 2]], M0[quad[:, 0]], M0[quad[:, 1]]
-        e = fbt - fa
-        e /= np.maximum(np.linalg.norm(e, axis=1, keepdims=True), 1e-300)
+        e = unit(fbt - fa)
         xa = np.einsum("ij,ij->i", fa - apex, e)
         xb = np.einsum("ij,ij->i", fbt - apex, e)
         y = np.linalg.norm(fa - apex - xa[:, None] * e, axis=1)
@@ -133,8 +132,7 @@ def height_floor(topology: KirigamiTopology, unknowns, classes, base: QuadMesh, 
     tops = classes[topology.faces[is_top]]
     bases = classes[topology.base_vertex_class[base.faces[fb]]]
     p = np.asarray(base.vertices)[base.faces[fb]]
-    normal = np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
-    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+    normal = quad_normals(p)
     side = topology.options.get("box_side")
     if side is not None:
         normal = normal * np.asarray(side)[np.searchsorted(topology.box_faces, fb)][:, None]

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..topology.model import FLAT, SIDE, TOP, KirigamiTopology
+from ..vectors import quad_normals, unit
 
 _CORNER_PARAMS = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
 
@@ -91,8 +92,7 @@ def initial_kirigami(topology: KirigamiTopology, base_faces: np.ndarray, B: np.n
 
     p = B[base_faces[fb]]
     centre = p.mean(axis=1)
-    normal = np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
-    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+    normal = quad_normals(p)
     edge = a_dir[fb].mean(axis=1)
     h = box_height(edge, eta2[fb], sf[fb])
     tops = centre[:, None] + sf[fb, None, None] * (p - centre[:, None]) + (h[:, None] * normal)[:, None]
@@ -108,8 +108,7 @@ def initial_kirigami(topology: KirigamiTopology, base_faces: np.ndarray, B: np.n
         collapsed = np.linalg.norm(d3, axis=1) <= 1e-9 * np.linalg.norm(M[quad[:, 1]] - M[quad[:, 0]], axis=1)
         d3[collapsed] = M[quad[collapsed, 1]] - M[quad[collapsed, 0]]
         d2[collapsed] = Mbar[quad[collapsed, 1]] - Mbar[quad[collapsed, 0]]
-        u3 = d3 / np.maximum(np.linalg.norm(d3, axis=1, keepdims=True), 1e-300)
-        u2 = d2 / np.maximum(np.linalg.norm(d2, axis=1, keepdims=True), 1e-300)
+        u3, u2 = unit(d3), unit(d2)
         out2 = np.column_stack([u2[:, 1], -u2[:, 0]])      # right of t_k -> t_{k+1}: away from the top
         for foot in (quad[:, 0], quad[:, 1]):
             rel = M[foot] - M[t0]

@@ -8,6 +8,7 @@ from .energies.orientation import signed_areas
 from ..result import Metrics
 from ..tolerances import Tolerances
 from ..topology.model import TOP, KirigamiTopology
+from ..vectors import quad_normals
 
 
 def edge_length_error(M: np.ndarray, Mbar: np.ndarray, edges: np.ndarray) -> float:
@@ -81,8 +82,7 @@ def box_heights(M: np.ndarray, topology: KirigamiTopology, base_faces: np.ndarra
     fb = topology.face_base[topology.face_kind == TOP]
     rep = topology.base_vertex_class
     base = M[rep[base_faces[fb]]]
-    n = np.cross(base[:, 2] - base[:, 0], base[:, 3] - base[:, 1])
-    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    n = quad_normals(base)
     return np.einsum("ij,ij->i", M[tops].mean(axis=1) - base.mean(axis=1), n)
 
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..blocks import LinearBlock, linear_block
 from ..unknowns import Unknowns
+from ...vectors import unit
 
 
 def proximity_block(unknowns: Unknowns, base_vertex_class: np.ndarray, foot_points: np.ndarray,
@@ -57,8 +58,7 @@ def boundary_proximity_block(unknowns: Unknowns, base_vertex_class: np.ndarray, 
                             np.zeros(0), 0, unknowns.size, decays=False)
     a, b = boundary_edges[:, 0], boundary_edges[:, 1]
     direction = vertices[b] - vertices[a]
-    m = np.cross(direction, normals[a] + normals[b])
-    m /= np.maximum(np.linalg.norm(m, axis=1, keepdims=True), 1e-300)
+    m = unit(np.cross(direction, normals[a] + normals[b]))
     ends = np.concatenate([a, b])
     m = np.concatenate([m, m])
     n = len(ends)
