@@ -18,15 +18,7 @@ import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
-
-def face_halfedges(faces: np.ndarray, subset: np.ndarray | None = None):
-    """(h, 2) directed half-edges of the faces in ``subset`` (collapsed edges dropped), and (h,) face."""
-    idx = np.arange(len(faces)) if subset is None else np.asarray(subset, dtype=np.int64)
-    f = faces[idx]
-    he = np.stack([f, np.roll(f, -1, axis=1)], axis=2).reshape(-1, 2)
-    face_of = np.repeat(idx, f.shape[1])
-    keep = he[:, 0] != he[:, 1]
-    return he[keep], face_of[keep]
+from ..mesh.polygon_arrays import kept_halfedges
 
 
 def boundary_loops(faces: np.ndarray, points: np.ndarray, subset: np.ndarray | None = None) -> list[np.ndarray]:
@@ -36,7 +28,7 @@ def boundary_loops(faces: np.ndarray, points: np.ndarray, subset: np.ndarray | N
     vertex is on the boundary twice (a pinch), the loop turns onto the outgoing half-edge that
     makes the sharpest left turn, so loops never cross.
     """
-    he, _ = face_halfedges(faces, subset)
+    he, _ = kept_halfedges(faces, subset)
     n = int(faces.max()) + 1 if len(faces) else 0
     keys = he[:, 0] * n + he[:, 1]
     boundary = he[~np.isin(keys, he[:, 1] * n + he[:, 0])]

@@ -16,12 +16,13 @@ import shapely
 from shapely.geometry import Polygon
 
 from .._arrays import frozen_array
+from ..mesh.polygon_arrays import kept_halfedges
 from . import folds as _folds
 from .hinges import choose_membrane_side, hinge_gap, slot_polygons
 from .kerf import dilate, swallowed_edges
 from .labels import Label, face_label_texts, fit_heights, text_size
 from .layout import nest, rect_of, split_to_fit
-from .loops import face_halfedges, material_polygon, polygon_rings
+from .loops import material_polygon, polygon_rings
 from .materials import Material
 from .operations import Operation
 from .perforation import perforate
@@ -204,7 +205,7 @@ def build_part(result, material: Material, faces: np.ndarray, name: str, plan: d
     outer, inner = polygon_rings(cut_region)
     paths.extend((Operation.CUT_OUTER, r, True) for r in outer)
     paths.extend((Operation.CUT_INNER, r, True) for r in inner)
-    he, _ = face_halfedges(topo.faces, faces)
+    he, _ = kept_halfedges(topo.faces, faces)
     n = topo.n_vertices
     keys = he[:, 0] * n + he[:, 1]
     boundary = he[~np.isin(keys, he[:, 1] * n + he[:, 0])]

@@ -14,6 +14,7 @@ from scipy.sparse import bmat, coo_matrix, csr_matrix, diags
 
 from ..errors import DesignError
 from ..linalg import spd_factor
+from .polygon_arrays import unique_edges
 from .trisurface import TriSurface
 
 #: local/global iterations of :func:`arap` unless a caller asks for more
@@ -151,8 +152,7 @@ def boundary_loop(T: np.ndarray) -> np.ndarray | None:
     None when T is not a disk (no boundary, several loops, or Euler characteristic != 1).
     """
     E = np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]])
-    _, inverse, counts = np.unique(np.sort(E, axis=1), axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.ravel()
+    _, inverse, counts = unique_edges(E)
     boundary = E[counts[inverse] == 1]
     n_vertices = len(np.unique(T))
     if len(boundary) == 0 or n_vertices - len(counts) + len(T) != 1:
@@ -180,7 +180,7 @@ def tutte(V: np.ndarray, T: np.ndarray, loop: np.ndarray) -> np.ndarray:
     t = 2 * np.pi * np.concatenate([[0.0], np.cumsum(seg)[:-1]]) / seg.sum()
     uv = np.zeros((n, 2))
     uv[loop] = seg.sum() / (2 * np.pi) * np.column_stack([np.cos(t), np.sin(t)])
-    E = np.unique(np.sort(np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]]), axis=1), axis=0)
+    E = unique_edges(np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]]))[0]
     W = coo_matrix((np.ones(2 * len(E)), (E.ravel(), E[:, ::-1].ravel())), shape=(n, n)).tocsr()
     L = (diags(np.asarray(W.sum(axis=1)).ravel()) - W).tocsr()
     inner = np.setdiff1d(np.arange(n), loop)

@@ -37,6 +37,35 @@ def face_halfedges(faces: np.ndarray) -> np.ndarray:
     return frozen_array(np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2))
 
 
+def kept_halfedges(faces: np.ndarray, subset: np.ndarray | None = None):
+    """(h, 2) directed halfedges of the faces in ``subset`` (all by default) and (h,) their faces.
+
+    Face-major like :func:`face_halfedges`; collapsed edges (both ends one vertex, e.g. a pyramid
+    apex) are no halfedges and are dropped.
+    """
+    idx = np.arange(len(faces)) if subset is None else np.asarray(subset, dtype=np.int64)
+    f = faces[idx]
+    he = np.stack([f, np.roll(f, -1, axis=1)], axis=2).reshape(-1, 2)
+    face_of = np.repeat(idx, f.shape[1])
+    keep = he[:, 0] != he[:, 1]
+    return he[keep], face_of[keep]
+
+
+def halfedge_twins(halfedges: np.ndarray, halfedge_edge: np.ndarray) -> np.ndarray:
+    """(h,) the halfedge running the other way along the same edge; -1 where there is none.
+
+    An edge with one halfedge (boundary), two in the same direction or more than two has no twins.
+    """
+    twins = np.full(len(halfedges), -1, dtype=np.int64)
+    order = np.argsort(halfedge_edge, kind="stable")
+    counts = np.bincount(halfedge_edge)
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])[counts == 2]
+    h1, h2 = order[first], order[first + 1]
+    opposite = halfedges[h1, 0] == halfedges[h2, 1]
+    twins[h1[opposite]], twins[h2[opposite]] = h2[opposite], h1[opposite]
+    return twins
+
+
 def unique_edges(halfedges: np.ndarray):
     """(edges (e, 2) sorted i < j, halfedge -> edge index, halfedges per edge)."""
     edges, inverse, counts = np.unique(np.sort(halfedges, axis=1), axis=0, return_inverse=True, return_counts=True)
@@ -104,6 +133,11 @@ class PolygonEdges:
         return frozen_array(edge_faces_of(self._edge_halfedges, self._edge_data[1], self._halfedge_faces,
                                           len(self.edges)))
 
+    @cached_property
+    def halfedge_twins(self) -> np.ndarray:
+        """(h,) for every halfedge of the edges (in ``_edge_halfedges`` order) its twin, -1 if none."""
+        return frozen_array(halfedge_twins(self._edge_halfedges, self._edge_data[1]))
+
 
 class SurfaceTopology(PolygonEdges):
     """Edges, topology, lengths and angle defects of a polygon surface.
@@ -130,6 +164,11 @@ class SurfaceTopology(PolygonEdges):
     @cached_property
     def _halfedge_faces(self) -> np.ndarray:
         return np.repeat(np.arange(self.n_faces), self.faces.shape[1])
+
+    @cached_property
+    def valence(self) -> np.ndarray:
+        """(n,) number of edges at each vertex."""
+        return frozen_array(np.bincount(self.edges.ravel(), minlength=self.n_vertices))
 
     @cached_property
     def halfedge_edge(self) -> np.ndarray:

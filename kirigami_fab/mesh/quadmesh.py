@@ -31,13 +31,7 @@ class QuadMesh(SurfaceTopology):
         object.__setattr__(self, "vertices", vertices)
         object.__setattr__(self, "faces", faces)
 
-    # ---- edges (the rest: SurfaceTopology) ----------------------------------------------
-    @cached_property
-    def valence(self) -> np.ndarray:
-        """(n,) number of edges at each vertex."""
-        return frozen_array(np.bincount(self.edges.ravel(), minlength=self.n_vertices))
-
-    # ---- geometry -------------------------------------------------------------------------
+    # ---- geometry (edges and topology: SurfaceTopology) ------------------------------------ -------------------------------------------------------------------------
     @cached_property
     def face_centroids(self) -> np.ndarray:
         return frozen_array(self.vertices[self.faces].mean(axis=1))

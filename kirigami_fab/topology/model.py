@@ -7,7 +7,7 @@ from functools import cached_property
 import numpy as np
 
 from .._arrays import frozen_array
-from ..mesh.polygon_arrays import PolygonEdges, face_halfedges
+from ..mesh.polygon_arrays import PolygonEdges, kept_halfedges
 
 FACE_KINDS = ("top", "side", "flat")
 TOP, SIDE, FLAT = 0, 1, 2
@@ -69,9 +69,7 @@ class KirigamiTopology(PolygonEdges):
     # ---- edges of M-bar (edges, edge_faces: PolygonEdges, over the halfedges kept) ----------
     @cached_property
     def _halfedge_kept(self) -> tuple[np.ndarray, np.ndarray]:
-        he = face_halfedges(self.faces)
-        keep = he[:, 0] != he[:, 1]  # collapsed edges (pyramid apex) are not edges
-        return he[keep], np.repeat(np.arange(len(self.faces)), 4)[keep]
+        return kept_halfedges(self.faces)   # collapsed edges (pyramid apex) are not edges
 
     @property
     def _edge_halfedges(self) -> np.ndarray:
@@ -112,17 +110,14 @@ class KirigamiTopology(PolygonEdges):
         ids = np.arange(F * 4).reshape(F, 4)
         next_he = np.where(valid, ids - np.arange(4) + nxt, -1).ravel()
         a, b = start.ravel(), end.ravel()
-        n = self.n_vertices
-        keys = a * n + b
-        order = np.argsort(keys)
-        sorted_keys = keys[order]
+        halfedges = np.flatnonzero(valid.ravel())                   # the kept halfedges, in their order
+        twin_of = np.full(F * 4, -1, dtype=np.int64)
+        kept_twin = self.halfedge_twins
+        twin_of[halfedges] = np.where(kept_twin >= 0, halfedges[np.maximum(kept_twin, 0)], -1)
 
         def twin(h):
-            q = b[h] * n + a[h]
-            pos = np.minimum(np.searchsorted(sorted_keys, q), len(sorted_keys) - 1)
-            return np.where(sorted_keys[pos] == q, order[pos], -1)
+            return twin_of[h]
 
-        halfedges = np.flatnonzero(valid.ravel())
         boundary = halfedges[twin(halfedges) < 0]
         # turn around the end vertex until the next boundary halfedge
         succ = next_he[boundary]

@@ -1,0 +1,40 @@
+"""Edges shared by QuadMesh, TriSurface and KirigamiTopology (mesh.polygon_arrays)."""
+from __future__ import annotations
+
+import numpy as np
+
+from kirigami_fab.mesh.polygon_arrays import halfedge_twins, kept_halfedges, unique_edges
+from kirigami_fab.mesh.trisurface import TriSurface
+from kirigami_fab.testing import flat_grid
+
+
+def test_twins_run_the_other_way_and_only_inside():
+    mesh = flat_grid(3, 2)
+    he = mesh.halfedges
+    twins = mesh.halfedge_twins
+    inner = twins >= 0
+    np.testing.assert_array_equal(he[twins[inner]], he[inner][:, ::-1])
+    np.testing.assert_array_equal(twins[twins[inner]], np.flatnonzero(inner))
+    np.testing.assert_array_equal(~inner, mesh.boundary_edges[mesh.halfedge_edge])
+
+
+def test_two_halfedges_in_one_direction_are_no_twins():
+    he = np.array([[0, 1], [0, 1], [1, 2], [2, 1]])
+    _, edge_of, _ = unique_edges(he)
+    np.testing.assert_array_equal(halfedge_twins(he, edge_of), [-1, -1, 3, 2])
+
+
+def test_collapsed_edges_are_no_halfedges():
+    faces = np.array([[0, 1, 2, 2], [3, 4, 5, 6]])
+    he, face = kept_halfedges(faces)
+    assert (he[:, 0] != he[:, 1]).all() and len(he) == 7
+    np.testing.assert_array_equal(face, [0, 0, 0, 1, 1, 1, 1])
+    he, face = kept_halfedges(faces, np.array([1]))
+    np.testing.assert_array_equal(he, [[3, 4], [4, 5], [5, 6], [6, 3]])
+
+
+def test_valence_counts_the_edges_at_a_vertex_of_any_surface():
+    grid = flat_grid(2, 2)
+    np.testing.assert_array_equal(grid.valence.reshape(3, 3), [[2, 3, 2], [3, 4, 3], [2, 3, 2]])
+    tri = TriSurface(grid.vertices, grid.triangles())
+    assert tri.valence[4] == 6 and tri.valence.sum() == 2 * len(tri.edges)
