@@ -17,8 +17,8 @@ import time
 import numpy as np
 
 from kirigami_fab.geometry.holes import total_hole_area
-from kirigami_fab.basemesh import sample_surfaces
-from kirigami_fab.basemesh.quality import Reference, net_quality
+from kirigami_fab.mesh import samples
+from kirigami_fab.basemesh.quality import Reference, net_quality, torus_misalignment
 from kirigami_fab.basemesh.remesh import generate_base_mesh
 
 
@@ -36,9 +36,9 @@ def main(argv=None) -> int:
     parser.add_argument("--height", type=float, nargs="+", default=[0.3, 0.15],
                         help="box heights (fraction of the edge) for the solves")
     args = parser.parse_args(argv)
-    surfaces = {"sphere_cap": sample_surfaces.sphere_cap(), "torus_patch": sample_surfaces.torus_patch(),
-                "noisy_scan": sample_surfaces.noisy_scan()}
-    clean = Reference(sample_surfaces.noisy_scan(noise=0.0, n=100))
+    surfaces = {"sphere_cap": samples.sphere_cap(), "torus_patch": samples.torus_patch(),
+                "noisy_scan": samples.noisy_scan()}
+    clean = Reference(samples.noisy_scan(noise=0.0, n=100))
     print(f"{'surface':12s} {'field':9s} {'N':>5s} {'quads':>5s} {'orth max/mean deg':>18s} {'planarity max':>13s} "
           f"{'conj avg/p95 deg':>16s} {'torus-exact avg/max':>19s} {'Pr-Err':>8s} {'sing':>4s} {'cut':>4s} "
           f"{'field s':>7s} {'param s':>7s} {'opt s':>6s} {'total s':>7s}")
@@ -54,7 +54,7 @@ def main(argv=None) -> int:
                     f"{conj.conjugacy_avg:.2f}/{conj.conjugacy_p95:.2f}"
                 exact = ""
                 if name == "torus_patch":
-                    a = sample_surfaces.torus_misalignment(r.mesh)
+                    a = torus_misalignment(r.mesh)
                     exact = f"{a.mean():.2f}/{a.max():.2f}"
                 s = r.seconds
                 print(f"{name:12s} {field:9s} {n:5d} {q.n_faces:5d} {q.angle_dev_max:8.3f}/{q.angle_dev_mean:<9.3f} "

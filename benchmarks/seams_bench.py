@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from kirigami_fab.errors import DesignError
-from kirigami_fab.basemesh import sample_surfaces as S
+from kirigami_fab.mesh import samples as S
 from kirigami_fab.basemesh.remesh import generate_base_mesh
 from kirigami_fab import SolveOptions, solve
 

@@ -1,5 +1,5 @@
 """C kirigami at a star umbilic (a valence-6 vertex of a principal net): one sheet against the
-unfolding cut at the umbilic (kinds.needs.umbilic_cuts), on geometry.meshes.principal_star_mesh.
+unfolding cut at the umbilic (kinds.needs.umbilic_cuts), on mesh.samples.principal_star_mesh.
 
     .venv/bin/python benchmarks/umbilic_bench.py [--k 3,5,7] [--reach 0.5]
 
@@ -16,7 +16,7 @@ import numpy as np
 
 from kirigami_fab import SolveOptions, solve
 from kirigami_fab.geometry.gauss_bonnet import hole_angle_excess
-from kirigami_fab.geometry.meshes import principal_star_mesh, principal_star_reference
+from kirigami_fab.mesh.samples import principal_star_mesh, principal_star_reference
 from kirigami_fab.solver.correspondence import vertex_pieces
 
 

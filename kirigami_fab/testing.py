@@ -3,21 +3,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mesh.quadmesh import QuadMesh
+from .mesh.samples import flat_grid
 from .result import KirigamiResult, Metrics
 from .kinds import build_topology, get_kind
 from .solver.initialization import initial_kirigami
 from .tolerances import DEFAULT_TOLERANCES, Tolerances
-
-
-def flat_grid(nu: int, nv: int, edge: float = 20.0) -> QuadMesh:
-    """A flat (nu x nv)-face square grid in the xy-plane, faces counter-clockwise."""
-    x, y = np.meshgrid(np.arange(nu + 1) * edge, np.arange(nv + 1) * edge, indexing="xy")
-    vertices = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
-    i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="xy")
-    k = (j * (nu + 1) + i).ravel()
-    faces = np.column_stack([k, k + 1, k + nu + 2, k + nu + 1])
-    return QuadMesh(vertices, faces, grid_shape=(nv + 1, nu + 1), name="flat", source="flat grid")
 
 
 def flat_box_kirigami(nu: int = 3, nv: int = 3, kind: str = "B", sf: float = 0.5, edge: float = 20.0,
@@ -39,18 +29,6 @@ def flat_box_kirigami(nu: int = 3, nv: int = 3, kind: str = "B", sf: float = 0.5
     return KirigamiResult(topology=topology, base=base, M=M, Mbar=Mbar, B=base.vertices, Bbar=Bbar, metrics=metrics,
                           converged=True, failed=(), iterations=0, seconds=0.0,
                           parameters={"type": spec.name, "sf": sf, "edge": edge, "height": h})
-
-
-def fan_mesh(n: int, radius: float = 30.0, bend: float = 0.002) -> QuadMesh:
-    """Quads, n of them, around a centre vertex of valence n (an extraordinary vertex), gently curved."""
-    angles = np.arange(n) * 2 * np.pi / n
-    mids = np.column_stack([radius * np.cos(angles), radius * np.sin(angles)])
-    corners = 1.5 * radius * np.column_stack([np.cos(angles + np.pi / n), np.sin(angles + np.pi / n)])
-    xy = np.concatenate([[[0.0, 0.0]], mids, corners])
-    z = bend * (xy[:, 0] ** 2 - 0.5 * xy[:, 1] ** 2)
-    k = np.arange(n)
-    faces = np.column_stack([np.zeros(n, int), 1 + k, 1 + n + k, 1 + (k + 1) % n])
-    return QuadMesh(np.column_stack([xy, z]), faces, name=f"fan{n}", source=f"fan{n}")
 
 
 def random_rigid_motion(rng) -> tuple[np.ndarray, np.ndarray]:

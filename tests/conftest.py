@@ -6,7 +6,7 @@ import pytest
 
 from kirigami_fab.mesh.quadmesh import QuadMesh
 from kirigami_fab.mesh.surfaces import parse_surface
-from kirigami_fab.testing import fan_mesh, flat_grid
+from kirigami_fab.mesh.samples import fan_mesh, flat_grid
 
 
 DESIGNS = {

@@ -76,6 +76,26 @@ def planarity(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return np.abs(((p[:, 1] - p[:, 0]) * n).sum(1)) / np.maximum(np.linalg.norm(n, axis=1), 1e-300)
 
 
+def torus_misalignment(mesh) -> np.ndarray:
+    """(m,) degrees between a torus quad mesh's face midlines and the torus's principal directions.
+
+    The torus is about the z axis; its exact principal directions are its parallels and meridians.
+    The angle is 0 for a principal net.
+    """
+    V, F = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    mu, mv = midlines(V, F)
+    c = V[F].mean(axis=1)
+    par = np.column_stack([-c[:, 1], c[:, 0], np.zeros(len(c))])
+    par /= np.linalg.norm(par, axis=1, keepdims=True)
+
+    def angle(m):
+        m = m / np.linalg.norm(m, axis=1, keepdims=True)
+        a = np.degrees(np.arccos(np.clip(np.abs((m * par).sum(1)), 0, 1)))
+        return np.minimum(a, 90 - a)
+
+    return np.maximum(angle(mu), angle(mv))
+
+
 class Reference:
     """A reference surface with closest-point queries and a smoothed curvature tensor.
 

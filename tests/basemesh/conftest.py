@@ -5,12 +5,12 @@ import functools
 
 import pytest
 
-from kirigami_fab.basemesh import sample_surfaces
+from kirigami_fab.mesh import samples
 
 SURFACES = {
-    "sphere_cap": lambda: sample_surfaces.sphere_cap(),
-    "torus_patch": lambda: sample_surfaces.torus_patch(),
-    "noisy_scan": lambda: sample_surfaces.noisy_scan(),
+    "sphere_cap": lambda: samples.sphere_cap(),
+    "torus_patch": lambda: samples.torus_patch(),
+    "noisy_scan": lambda: samples.noisy_scan(),
 }
 
 

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 from kirigami_fab.geometry.holes import total_hole_area
-from kirigami_fab.basemesh import sample_surfaces
+from kirigami_fab.mesh import samples
 from kirigami_fab.mesh.checks import check_quad_mesh
-from kirigami_fab.basemesh.quality import Reference, midlines, net_quality
+from kirigami_fab.basemesh.quality import Reference, midlines, net_quality, torus_misalignment
 from kirigami_fab.kinds import build_topology
 
 NAMES = ("sphere_cap", "torus_patch", "noisy_scan")
@@ -56,17 +56,17 @@ def test_principal_torus_patch(make_base):
     q = r.quality
     assert q.planarity_max <= 5e-3, q.summary()
     assert q.conjugacy_coverage > 0.95 and q.conjugacy_avg <= 2.5, q.summary()
-    a = sample_surfaces.torus_misalignment(r.mesh)
+    a = torus_misalignment(r.mesh)
     assert a.mean() <= 2.0 and a.max() <= 6.0, (a.mean(), a.max())
     # a guide-field mesh on the same torus is orthogonal but not principal
-    g = sample_surfaces.torus_misalignment(make_base("torus_patch", "guide").mesh)
+    g = torus_misalignment(make_base("torus_patch", "guide").mesh)
     assert g.mean() > 3 * a.mean()
 
 
 def test_principal_noisy_scan(make_base):
     r = make_base("noisy_scan", "principal")
     assert r.denoised > 0 and any("noise" in note for note in r.notes)
-    clean = Reference(sample_surfaces.noisy_scan(noise=0.0, n=100))
+    clean = Reference(samples.noisy_scan(noise=0.0, n=100))
     q = net_quality(r.mesh, clean)
     assert q.planarity_max <= 1e-2, q.summary()
     assert q.conjugacy_avg <= 4.0 and q.conjugacy_p95 <= 10.0, q.summary()
@@ -79,13 +79,13 @@ def test_too_curved_surfaces_are_cut():
     from kirigami_fab.basemesh.cut import expansion
     from kirigami_fab.basemesh.remesh import generate_base_mesh
 
-    s = sample_surfaces.sphere_cap(opening_deg=150, n=36)
+    s = samples.sphere_cap(opening_deg=150, n=36)
     assert expansion(s, surface_arap(s)) > 5.0
     r = generate_base_mesh(s, field="principal", faces=200)
     assert r.cut_edges > 0 and r.expansion[1] <= 2.5
     check_quad_mesh(r.mesh)
     assert r.quality.angle_dev_max <= 0.5 and r.quality.irregular_vertices == 0
-    flat = generate_base_mesh(sample_surfaces.sphere_cap(), field="principal", faces=100, iterations=0)
+    flat = generate_base_mesh(samples.sphere_cap(), field="principal", faces=100, iterations=0)
     assert flat.cut_edges == 0 and flat.expansion[1] < 1.5      # a 60-degree cap stays whole
 
 
@@ -100,7 +100,7 @@ def test_faces_request_is_followed(make_sample):
 def test_guide_direction_is_followed():
     from kirigami_fab.basemesh.remesh import generate_base_mesh
 
-    s = sample_surfaces.noisy_scan(noise=0.0)
+    s = samples.noisy_scan(noise=0.0)
     for guide in ((1.0, 0.0, 0.0), (1.0, 1.0, 0.0)):
         r = generate_base_mesh(s, field="guide", guide=guide, faces=150, iterations=0)
         mu, mv = midlines(np.asarray(r.mesh.vertices), np.asarray(r.mesh.faces))
@@ -137,13 +137,13 @@ def test_improve_a_users_quad_mesh():
     i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="xy")
     k = (j * (n + 1) + i).ravel()
     mesh = QuadMesh(P, np.column_stack([k, k + 1, k + n + 2, k + n + 1]), source="user mesh")
-    reference = sample_surfaces.torus_patch(n=80, u_range=(-0.3, 0.5 * np.pi + 0.6), v_range=(-0.8 * np.pi, 0.8 * np.pi))
-    before_angle = sample_surfaces.torus_misalignment(mesh).mean()
+    reference = samples.torus_patch(n=80, u_range=(-0.3, 0.5 * np.pi + 0.6), v_range=(-0.8 * np.pi, 0.8 * np.pi))
+    before_angle = torus_misalignment(mesh).mean()
     out = improve_quad_mesh(mesh, reference, target="principal", iterations=40)
     assert out.initial_quality.angle_dev_mean > 5.0
     assert out.quality.angle_dev_max <= 0.5 and out.quality.planarity_max <= 5e-3, out.quality.summary()
     assert out.quality.surface_err_max <= 1e-3
-    assert sample_surfaces.torus_misalignment(out.mesh).mean() < 0.5 * before_angle
+    assert torus_misalignment(out.mesh).mean() < 0.5 * before_angle
     np.testing.assert_array_equal(out.mesh.faces, mesh.faces)
 
 
@@ -157,8 +157,8 @@ def test_solves_from_generated_base_meshes_converge(kind):
     cases = {"B": (("sphere_cap", "lattice"), ("torus_patch", "lattice"), ("noisy_scan", "lattice")),
              "CB": (("sphere_cap", "rectangle"), ("torus_patch", "lattice"), ("torus_patch", "rectangle"))}[kind]
     for name, boundary in cases:
-        s = {"sphere_cap": sample_surfaces.sphere_cap, "torus_patch": sample_surfaces.torus_patch,
-             "noisy_scan": sample_surfaces.noisy_scan}[name]()
+        s = {"sphere_cap": samples.sphere_cap, "torus_patch": samples.torus_patch,
+             "noisy_scan": samples.noisy_scan}[name]()
         r = generate_base_mesh(s, field="principal", faces=144, boundary=boundary)
         res = solve(r.mesh, kind, SolveOptions(reference=(np.asarray(s.vertices), np.asarray(s.faces))))
         assert res.converged, (name, boundary, kind, res.failed)
@@ -177,7 +177,7 @@ def test_arap_field_gives_smaller_holes_than_a_plain_field():
     from kirigami_fab import SolveOptions, solve
     from kirigami_fab.basemesh.remesh import generate_base_mesh
 
-    s = sample_surfaces.torus_patch()
+    s = samples.torus_patch()
     arap_mesh = generate_base_mesh(s, field="arap", faces=144).mesh
     plain_mesh = generate_base_mesh(s, field="guide", faces=144).mesh
     arap, plain = solve(arap_mesh, "B", SolveOptions(height=0.15)), solve(plain_mesh, "B", SolveOptions(height=0.15))
@@ -193,7 +193,7 @@ def test_faces_at_a_valence_6_vertex_keep_their_shape():
     # equal diagonals like the others they folded (measured: corners 1.7..179.5 deg, 20 faces with
     # a corner under 30 deg); now 59.8..104 deg
     from kirigami_fab.geometry.gauss_bonnet import corner_angles
-    from kirigami_fab.geometry.meshes import principal_star_reference
+    from kirigami_fab.mesh.samples import principal_star_reference
     from kirigami_fab.basemesh.remesh import generate_base_mesh
     from kirigami_fab.mesh.trisurface import TriSurface
     from kirigami_fab.kinds.needs import principal_net_measure

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kirigami_fab.basemesh import sample_surfaces
+from kirigami_fab.mesh import samples
 from kirigami_fab.basemesh.cut import edge_polylines
 from kirigami_fab.basemesh.remesh import generate_base_mesh, quad_expansion
 from kirigami_fab import SolveOptions, solve
@@ -29,7 +29,7 @@ def _expansion(result):
 
 @pytest.mark.slow
 def test_icosphere_extra_cuts_lower_the_expansion_and_B_converges():
-    s = sample_surfaces.icosphere()
+    s = samples.icosphere()
     plain = generate_base_mesh(s, field="arap", faces=160, max_unfolding_expansion=None)
     r = generate_base_mesh(s, field="arap", faces=160)
     before, after = _expansion(plain), _expansion(r)
@@ -48,7 +48,7 @@ def test_icosphere_extra_cuts_lower_the_expansion_and_B_converges():
 @pytest.mark.slow
 def test_torus_handles_are_cut_along_a_meridian_and_the_inner_equator():
     R, r_tube = 80.0, 30.0
-    s = sample_surfaces.closed_torus(R=R, r=r_tube)
+    s = samples.closed_torus(R=R, r=r_tube)
     res = generate_base_mesh(s, field="principal", faces=250, max_unfolding_expansion=None)
     V = np.asarray(res.mesh.vertices)
     on_cut = np.unique(np.concatenate(res.cuts))
@@ -63,7 +63,7 @@ def test_torus_handles_are_cut_along_a_meridian_and_the_inner_equator():
 @pytest.mark.slow
 @pytest.mark.parametrize("faces", [160, 250])
 def test_torus_B_converges_with_the_generator_cuts(faces):
-    s = sample_surfaces.closed_torus()
+    s = samples.closed_torus()
     r = generate_base_mesh(s, field="principal", faces=faces)
     res = solve(r.mesh, "B", SolveOptions(reference=_reference(s), cuts=list(r.cuts)))
     assert res.converged, res.failed
@@ -102,7 +102,7 @@ def _torus_lines(mesh, R):
 @pytest.mark.slow
 def test_torus_in_two_sheets_CB_converges():
     R = 80.0
-    s = sample_surfaces.closed_torus(R=R)
+    s = samples.closed_torus(R=R)
     r = generate_base_mesh(s, field="principal", faces=160, max_unfolding_expansion=None)
     m = r.mesh
     parallels, v, meridians = _torus_lines(m, R)

@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 
 from kirigami_fab.errors import DesignError
-from kirigami_fab.basemesh import sample_surfaces
+from kirigami_fab.mesh import samples
 from kirigami_fab.basemesh.cut import cut_to_disk, expansion, split_along_edges
 from kirigami_fab.mesh.trisurface import TriSurface
 
 
 def test_split_along_a_path_opens_a_slit():
-    s = sample_surfaces.torus_patch(n=12)
+    s = samples.torus_patch(n=12)
     # the interior edges of one parameter line, from the boundary inwards
     cut = np.zeros(len(s.edges), bool)
     inner = ~s.boundary_edges
@@ -26,8 +26,8 @@ def test_split_along_a_path_opens_a_slit():
     assert out.n_vertices == s.n_vertices + expected
 
 
-@pytest.mark.parametrize("make,genus", [(lambda: sample_surfaces.icosphere(subdivisions=3), 0),
-                                        (lambda: sample_surfaces.closed_torus(), 1)])
+@pytest.mark.parametrize("make,genus", [(lambda: samples.icosphere(subdivisions=3), 0),
+                                        (lambda: samples.closed_torus(), 1)])
 def test_closed_surfaces_become_disks(make, genus):
     s = make()
     assert s.genus == genus and s.n_boundary_loops == 0
@@ -39,7 +39,7 @@ def test_closed_surfaces_become_disks(make, genus):
 
 
 def test_annulus_is_joined_to_a_disk():
-    s = sample_surfaces.closed_torus(n=32, m=12)
+    s = samples.closed_torus(n=32, m=12)
     # drop a ring of faces: a torus minus a band is an annulus (two boundary loops, genus 0)
     v = np.arctan2(s.vertices[:, 2], np.hypot(s.vertices[:, 0], s.vertices[:, 1]) - 80.0)
     keep = ~(np.abs(v[s.faces]).max(axis=1) < 0.6)
@@ -51,7 +51,7 @@ def test_annulus_is_joined_to_a_disk():
 
 
 def test_cuts_reach_the_terminals():
-    s = sample_surfaces.sphere_cap()
+    s = samples.sphere_cap()
     interior = np.flatnonzero(~s.boundary_vertices)
     terminals = interior[[10, len(interior) // 2]]
     c = cut_to_disk(s, terminals)
@@ -64,7 +64,7 @@ def test_cuts_reach_the_terminals():
 
 
 def test_distortion_cuts_lower_the_expansion():
-    s = sample_surfaces.icosphere(subdivisions=3)
+    s = samples.icosphere(subdivisions=3)
     plain = cut_to_disk(s)
     better = cut_to_disk(s, max_distortion=2.0, max_cuts=3)
     assert better.distortion_after < better.distortion_before
@@ -76,7 +76,7 @@ def test_distortion_cuts_lower_the_expansion():
 
 
 def test_two_pieces_are_refused():
-    a = sample_surfaces.icosphere(subdivisions=1)
+    a = samples.icosphere(subdivisions=1)
     two = TriSurface(np.concatenate([a.vertices, a.vertices + 500.0]), np.concatenate([a.faces, a.faces + a.n_vertices]),
                      source="two spheres")
     with pytest.raises(DesignError, match="2 separate pieces"):

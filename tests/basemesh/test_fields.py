@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kirigami_fab.basemesh import fields, sample_surfaces
+from kirigami_fab.basemesh import fields
+from kirigami_fab.mesh import samples
 from kirigami_fab.mesh.arap import disk_pins, lscm, singular_values, surface_arap
 from kirigami_fab.basemesh.param import aligned_parametrization, alignment_error
 from kirigami_fab.mesh.trisurface import TriSurface, smooth_surface
@@ -12,7 +13,7 @@ from kirigami_fab.mesh.trisurface import TriSurface, smooth_surface
 
 def cylinder_patch(radius=50.0, n=24, seed=1) -> TriSurface:
     """A developable patch: ARAP must flatten it isometrically."""
-    s = sample_surfaces.torus_patch(n=n, seed=seed)   # reuse the irregular triangulation
+    s = samples.torus_patch(n=n, seed=seed)   # reuse the irregular triangulation
     rng = np.random.default_rng(seed)
     a = np.linspace(0, 1, n + 1)
     u, v = np.meshgrid(a, a, indexing="xy")
@@ -25,7 +26,7 @@ def cylinder_patch(radius=50.0, n=24, seed=1) -> TriSurface:
 
 
 def test_gradient_operator_is_exact_on_linear_functions():
-    s = sample_surfaces.torus_patch(n=10)
+    s = samples.torus_patch(n=10)
     a = np.array([0.3, -1.2, 2.0])
     f = s.vertices @ a
     g = (s.gradient_operator @ f).reshape(-1, 3)
@@ -35,7 +36,7 @@ def test_gradient_operator_is_exact_on_linear_functions():
 
 
 def test_cotangent_laplacian_is_psd_and_kills_constants():
-    s = sample_surfaces.noisy_scan(n=12)
+    s = samples.noisy_scan(n=12)
     L = s.cotangent_laplacian
     np.testing.assert_allclose(L @ np.ones(s.n_vertices), 0, atol=1e-9)
     x = np.random.default_rng(0).standard_normal(s.n_vertices)
@@ -43,16 +44,16 @@ def test_cotangent_laplacian_is_psd_and_kills_constants():
 
 
 def test_topology_of_the_samples():
-    assert sample_surfaces.sphere_cap(n=8).is_disk
-    closed = sample_surfaces.icosphere(subdivisions=2)
+    assert samples.sphere_cap(n=8).is_disk
+    closed = samples.icosphere(subdivisions=2)
     assert closed.euler_characteristic == 2 and closed.genus == 0 and closed.n_boundary_loops == 0
-    torus = sample_surfaces.closed_torus(n=16, m=8)
+    torus = samples.closed_torus(n=16, m=8)
     assert torus.genus == 1
 
 
 def test_poincare_hopf_on_a_closed_sphere():
     """Any cross field on a sphere has indices summing to the Euler characteristic 2."""
-    s = sample_surfaces.icosphere(subdivisions=3)
+    s = samples.icosphere(subdivisions=3)
     for field in (fields.guide_field(s, (1.0, 0.3, 0.2)), fields.principal_field(s)):
         idx = fields.vertex_indices(s, field.u)
         assert idx.sum() == 4 * 2
@@ -60,7 +61,7 @@ def test_poincare_hopf_on_a_closed_sphere():
 
 
 def test_guide_field_on_a_plane_is_the_guide():
-    s = sample_surfaces.noisy_scan(noise=0.0, n=10)
+    s = samples.noisy_scan(noise=0.0, n=10)
     flat = TriSurface(np.column_stack([s.vertices[:, :2], np.zeros(s.n_vertices)]), s.faces)
     g = np.array([1.0, 2.0, 0.0]) / np.sqrt(5)
     f = fields.guide_field(flat, g)
@@ -71,7 +72,7 @@ def test_guide_field_on_a_plane_is_the_guide():
 
 
 def test_principal_field_on_the_torus_follows_parallels_and_meridians():
-    s = sample_surfaces.torus_patch()
+    s = samples.torus_patch()
     f = fields.principal_field(s, alignment=1.0)
     X, _ = f.directions()
     c = s.face_centroids
@@ -84,7 +85,7 @@ def test_principal_field_on_the_torus_follows_parallels_and_meridians():
 
 
 def test_comb_is_consistent_without_singularities():
-    s = sample_surfaces.torus_patch(n=20)
+    s = samples.torus_patch(n=20)
     f = fields.principal_field(s)
     phi = fields.comb(s, f)
     inner, a, b, af, ag = fields.edge_transport(s)
@@ -103,7 +104,7 @@ def test_arap_is_isometric_on_a_developable_patch():
 
 
 def test_aligned_parametrisation_follows_the_field():
-    s = sample_surfaces.torus_patch(n=24)
+    s = samples.torus_patch(n=24)
     f = fields.principal_field(s)
     X, Y = f.directions(fields.comb(s, f))
     uv = aligned_parametrization(s, X, Y)
@@ -116,8 +117,8 @@ def test_aligned_parametrisation_follows_the_field():
 
 
 def test_smoothing_removes_noise_and_keeps_shape():
-    noisy = sample_surfaces.noisy_scan()
-    clean = sample_surfaces.noisy_scan(noise=0.0)
+    noisy = samples.noisy_scan()
+    clean = samples.noisy_scan(noise=0.0)
     h = 12.0
     # compare heights away from the boundary (the boundary curve itself is smoothed too)
     inside = (np.abs(clean.vertices[:, :2]) < 70).all(axis=1)

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from kirigami_fab.errors import DesignError
-from kirigami_fab.basemesh import fields, sample_surfaces
+from kirigami_fab.basemesh import fields
+from kirigami_fab.mesh import samples
 from kirigami_fab.mesh.checks import check_quad_mesh
 from kirigami_fab.basemesh.cut import cut_to_disk, edge_polylines
 from kirigami_fab.basemesh.remesh import generate_base_mesh
@@ -30,7 +31,7 @@ def _cut_open(result):
 
 
 def test_closed_torus_gives_a_closed_regular_quad_mesh():
-    r = generate_base_mesh(sample_surfaces.closed_torus(), field="principal", faces=250)
+    r = generate_base_mesh(samples.closed_torus(), field="principal", faces=250)
     m = check_quad_mesh(r.mesh)
     assert not m.boundary_edges.any()
     assert m.euler_characteristic == 0 and m.genus == 1
@@ -43,7 +44,7 @@ def test_closed_torus_gives_a_closed_regular_quad_mesh():
 
 
 def test_icosphere_singularities_become_irregular_vertices():
-    r = generate_base_mesh(sample_surfaces.icosphere(), field="arap", faces=250, singularities="vertices")
+    r = generate_base_mesh(samples.icosphere(), field="arap", faces=250, singularities="vertices")
     m = check_quad_mesh(r.mesh)
     assert not m.boundary_edges.any() and m.euler_characteristic == 2
     assert r.singularities == 8
@@ -52,7 +53,7 @@ def test_icosphere_singularities_become_irregular_vertices():
 
 
 def test_slits_mode_keeps_every_vertex_regular_and_vertices_mode_does_not():
-    s = sample_surfaces.sphere_cap()
+    s = samples.sphere_cap()
     slits = generate_base_mesh(s, field="arap", faces=200)
     assert slits.singularities == 4
     assert slits.quality.irregular_vertices == 0
@@ -79,7 +80,7 @@ def _seamless_setup(surface, field_fn):
 
 
 def test_seamless_map_has_integer_transitions_and_cones_on_the_lattice():
-    s = sample_surfaces.sphere_cap()
+    s = samples.sphere_cap()
     flat, X, Y, seams, cones, _ = _seamless_setup(s, fields.arap_field)
     assert seams.n_arcs > 0 and len(cones) == 4
     # the arcs from a +1/4 cone turn the frame by a quarter turn
@@ -98,7 +99,7 @@ def test_seamless_map_has_integer_transitions_and_cones_on_the_lattice():
 
 
 def test_seams_reject_bad_options():
-    s = sample_surfaces.sphere_cap(n=20)
+    s = samples.sphere_cap(n=20)
     with pytest.raises(DesignError, match="seams"):
         generate_base_mesh(s, seams="glued")
     with pytest.raises(DesignError, match="singularities"):
@@ -123,7 +124,7 @@ def test_edge_polylines_split_at_branch_points():
 def test_generator_cuts_are_closed_in_M_and_open_in_the_unfolding(kind, band, faces):
     from kirigami_fab import SolveOptions, solve
 
-    s = sample_surfaces.torus_band(**band)
+    s = samples.torus_band(**band)
     r = generate_base_mesh(s, field="principal", faces=faces)
     m = r.mesh
     assert m.n_boundary_loops == 2 and m.euler_characteristic == 0      # watertight around the ring
@@ -151,7 +152,7 @@ def test_B_converges_at_valence_3_vertices_of_a_hemisphere(opening):
     from kirigami_fab.solver.energies.expanding import diagonal_lengths
     from kirigami_fab import SolveOptions, solve
 
-    s = sample_surfaces.sphere_cap(opening_deg=opening, n=36)
+    s = samples.sphere_cap(opening_deg=opening, n=36)
     m = generate_base_mesh(s, field="arap", faces=160, singularities="vertices").mesh
     inner = ~m.boundary_vertices
     assert np.count_nonzero(m.valence[inner] == 3) == 4 and np.all(m.valence[inner] >= 3)

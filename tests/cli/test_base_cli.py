@@ -9,13 +9,13 @@ import trimesh
 
 from kirigami_fab.cli.main import main
 from kirigami_fab.io.obj import read_quad_obj, write_obj
-from kirigami_fab.basemesh import sample_surfaces
+from kirigami_fab.mesh import samples
 from kirigami_fab.io.load import load_design
 
 
 @pytest.fixture(scope="module")
 def torus_stl(tmp_path_factory):
-    s = sample_surfaces.torus_patch(n=30)
+    s = samples.torus_patch(n=30)
     path = tmp_path_factory.mktemp("in") / "torus.stl"
     trimesh.Trimesh(np.asarray(s.vertices), np.asarray(s.faces), process=False).export(path)
     return path
@@ -99,7 +99,7 @@ def test_base_writes_the_cuts_and_solve_closes_them(tmp_path, capsys):
     reads it and closes it in M (converged), the outline of M-bar is the ring cut open."""
     from kirigami_fab.io.obj import read_obj_polylines
 
-    s = sample_surfaces.torus_band(R=300.0, r=30.0, half_angle_deg=40.0)
+    s = samples.torus_band(R=300.0, r=30.0, half_angle_deg=40.0)
     stl = tmp_path / "band.stl"
     trimesh.Trimesh(np.asarray(s.vertices), np.asarray(s.faces), process=False).export(stl)
     base = tmp_path / "B.obj"
@@ -120,7 +120,7 @@ def test_base_for_cb_writes_a_mesh_cb_accepts(tmp_path):
     from kirigami_fab.io.obj import read_obj_polylines
     from kirigami_fab.kinds.kind_check import kind_problem
 
-    s = sample_surfaces.icosphere(subdivisions=3)
+    s = samples.icosphere(subdivisions=3)
     stl = tmp_path / "sphere.stl"
     trimesh.Trimesh(np.asarray(s.vertices), np.asarray(s.faces), process=False).export(stl)
     plain, for_cb = tmp_path / "B.obj", tmp_path / "B_cb.obj"

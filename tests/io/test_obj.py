@@ -3,7 +3,7 @@ import pytest
 
 from kirigami_fab.errors import DesignError
 from kirigami_fab.io.obj import format_obj, read_quad_obj, write_obj
-from kirigami_fab.testing import flat_grid
+from kirigami_fab.mesh.samples import flat_grid
 
 GOOD = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2 1 0\nf 1 2 3 4\nf 2 5 6 3\n"
 

@@ -7,7 +7,7 @@ import trimesh
 
 from kirigami_fab.errors import DesignError
 from kirigami_fab.io.trimesh_reader import read_tri_surface
-from kirigami_fab.basemesh.sample_surfaces import torus_patch
+from kirigami_fab.mesh.samples import torus_patch
 
 
 @pytest.fixture(scope="module")

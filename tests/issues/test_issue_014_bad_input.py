@@ -16,7 +16,8 @@ import kirigami_fab
 from kirigami_fab.cli.main import main
 from kirigami_fab.io.obj import format_obj, parse_obj
 from kirigami_fab.io.solved import write_solved
-from kirigami_fab.testing import flat_box_kirigami, flat_grid
+from kirigami_fab.mesh.samples import flat_grid
+from kirigami_fab.testing import flat_box_kirigami
 
 ROOT = Path(kirigami_fab.__file__).resolve().parents[1]
 

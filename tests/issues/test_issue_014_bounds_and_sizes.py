@@ -15,7 +15,8 @@ from kirigami_fab.fabrication import load_material
 from kirigami_fab.fabrication.materials import PRESET_DIRS
 from kirigami_fab.io.obj import format_obj, parse_obj
 from kirigami_fab.io.solved import write_solved
-from kirigami_fab.testing import flat_box_kirigami, flat_grid
+from kirigami_fab.mesh.samples import flat_grid
+from kirigami_fab.testing import flat_box_kirigami
 
 
 def one_error_line(err: str) -> str:

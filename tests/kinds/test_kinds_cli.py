@@ -53,7 +53,7 @@ def test_bad_kind_options_exit_2_and_write_nothing(tmp_path, capsys, args, messa
 
 @pytest.mark.parametrize("flag", [[], ["--no-umbilic-cuts"]])
 def test_c_at_a_star_umbilic_from_the_cli_is_cut_into_sheets_and_reads_back(tmp_path, capsys, flag):
-    from kirigami_fab.geometry.meshes import principal_star_mesh
+    from kirigami_fab.mesh.samples import principal_star_mesh
     from kirigami_fab.io.obj import write_obj
     from kirigami_fab.io.solved import read_solved
     from kirigami_fab.topology.boxes import checkerboard_boxes

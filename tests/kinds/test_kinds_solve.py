@@ -8,14 +8,15 @@ from kirigami_fab import LMOptions, SolveOptions, solve
 from kirigami_fab.io.sf_map import read_sf_file
 from kirigami_fab.errors import DesignError
 from kirigami_fab.geometry.holes import kite_errors, rhombus_errors
-from kirigami_fab.geometry.meshes import star_mesh, star_reference
+from kirigami_fab.mesh.samples import star_mesh, star_reference
 from kirigami_fab.io.solved import read_solved, write_solved
 from kirigami_fab.mesh.quadmesh import QuadMesh
 from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.solver.collision import find_collisions
 from kirigami_fab.solver.energies.hexagon import hexagon_quads
 from kirigami_fab.kinds import KindWarning
-from kirigami_fab.testing import assert_converged, flat_box_kirigami, flat_grid
+from kirigami_fab.mesh.samples import flat_grid
+from kirigami_fab.testing import assert_converged, flat_box_kirigami
 from kirigami_fab.topology.model import SIDE, TOP
 
 from kinds_helpers import solved

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from kirigami_fab.errors import DesignError
-from kirigami_fab.geometry.meshes import star_mesh
+from kirigami_fab.mesh.samples import star_mesh
 from kirigami_fab.mesh.combinatorics import straight_line, vertex_ring
 from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.kinds import build_topology, kind_names

@@ -1,4 +1,4 @@
-"""A true principal net with a valence-6 vertex (geometry.meshes.principal_star_mesh: Enneper's
+"""A true principal net with a valence-6 vertex (mesh.samples.principal_star_mesh: Enneper's
 surface g = z^2 around its umbilic): it is principal, B and CB converge on it, and C -- which
 needs a principal net (paper 3.3.1) -- converges once its unfolding is cut into sheets at the
 umbilic (kinds.needs.umbilic_cuts): as one sheet it does not (the xfail below)."""
@@ -9,7 +9,7 @@ import pytest
 
 from kirigami_fab import LMOptions, SolveOptions, solve
 from kirigami_fab.geometry.gauss_bonnet import hole_angle_excess
-from kirigami_fab.geometry.meshes import (enneper_z2, principal_star_mesh, principal_star_reference, star_mesh)
+from kirigami_fab.mesh.samples import (enneper_z2, principal_star_mesh, principal_star_reference, star_mesh)
 from kirigami_fab.mesh.quadmesh import QuadMesh
 from kirigami_fab.basemesh.quality import angle_deviation, planarity
 from kirigami_fab.mesh.combinatorics import straight_line

@@ -8,7 +8,7 @@ from kirigami_fab.errors import DesignError
 from kirigami_fab.mesh.arap import arap, disk_pins, lscm, singular_values, surface_arap
 from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.mesh.trisurface import TriSurface
-from kirigami_fab.testing import flat_grid
+from kirigami_fab.mesh.samples import flat_grid
 
 
 def _soup(mesh):

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from kirigami_fab.geometry.meshes import principal_star_mesh, star_mesh
+from kirigami_fab.mesh.samples import principal_star_mesh, star_mesh
 from kirigami_fab.mesh.combinatorics import straight_line, vertex_ring
 from kirigami_fab.mesh.quadmesh import QuadMesh
 from kirigami_fab.mesh.surfaces import parse_surface

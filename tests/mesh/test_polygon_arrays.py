@@ -5,7 +5,7 @@ import numpy as np
 
 from kirigami_fab.mesh.polygon_arrays import halfedge_twins, kept_halfedges, unique_edges
 from kirigami_fab.mesh.trisurface import TriSurface
-from kirigami_fab.testing import flat_grid
+from kirigami_fab.mesh.samples import flat_grid
 
 
 def test_twins_run_the_other_way_and_only_inside():

@@ -8,7 +8,7 @@ import pytest
 
 from kirigami_fab import SolveOptions, solve
 from kirigami_fab.mesh.surfaces import parse_surface
-from kirigami_fab.geometry.meshes import principal_star_reference
+from kirigami_fab.mesh.samples import principal_star_reference
 from kirigami_fab.solver.correspondence import base_correspondence
 from kirigami_fab.solver.initialization import initial_kirigami
 from kirigami_fab.kinds import build_topology

@@ -10,7 +10,8 @@ from kirigami_fab import (DesignError, LMOptions, QuadMesh, SolveOptions, build_
 from kirigami_fab.pipeline import optimise, polish, verified_result
 from kirigami_fab import DEFAULT_TOLERANCES
 from kirigami_fab.solver.verify import flipped_faces, overlapping_pairs, verify
-from kirigami_fab.testing import assert_converged, flat_box_kirigami, flat_grid
+from kirigami_fab.mesh.samples import flat_grid
+from kirigami_fab.testing import assert_converged, flat_box_kirigami
 from kirigami_fab.topology.model import TOP
 
 from kirigami_fab.testing import random_rigid_motion

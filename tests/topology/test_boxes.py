@@ -3,7 +3,7 @@ import pytest
 
 from kirigami_fab.errors import DesignError
 from kirigami_fab.mesh.quadmesh import QuadMesh
-from kirigami_fab.testing import fan_mesh, flat_grid
+from kirigami_fab.mesh.samples import fan_mesh, flat_grid
 from kirigami_fab.kinds import build_topology
 from kirigami_fab.topology.model import FLAT, SIDE, TOP
 
