@@ -9,9 +9,17 @@ def unit(v: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-300)
 
 
+def diagonal_cross(corners: np.ndarray) -> np.ndarray:
+    """(..., 3) cross product of the diagonals of quads with corners (..., 4, 3).
+
+    Twice the quad's vector area (exact for planar quads), along its normal.
+    """
+    return np.cross(corners[..., 2, :] - corners[..., 0, :], corners[..., 3, :] - corners[..., 1, :])
+
+
 def quad_normals(corners: np.ndarray) -> np.ndarray:
-    """(..., 3) unit normals of quads with corners (..., 4, 3): the cross product of the diagonals.
+    """(..., 3) unit normals of quads with corners (..., 4, 3): along the cross product of the diagonals.
 
     Robust for near-planar and non-planar quads alike; a quad whose diagonals are parallel gets 0.
     """
-    return unit(np.cross(corners[..., 2, :] - corners[..., 0, :], corners[..., 3, :] - corners[..., 1, :]))
+    return unit(diagonal_cross(corners))

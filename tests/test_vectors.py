@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from kirigami_fab.mesh.surfaces import parse_surface
 from kirigami_fab.vectors import quad_normals, unit
@@ -26,3 +27,11 @@ def test_quad_normals_are_perpendicular_to_both_diagonals():
     np.testing.assert_array_equal(mesh.face_normals, n)
     square = np.array([[[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]])
     np.testing.assert_array_equal(quad_normals(square), [[0.0, 0.0, 1.0]])   # counter-clockwise: +z
+
+
+def test_half_the_diagonal_cross_is_the_area_of_a_planar_quad():
+    from kirigami_fab.vectors import diagonal_cross
+
+    trapezoid = np.array([[0.0, 0, 0], [4, 0, 0], [3, 2, 0], [1, 2, 0]])       # area (4 + 2) / 2 * 2 = 6
+    tilted = trapezoid @ np.linalg.qr(np.random.default_rng(0).normal(size=(3, 3)))[0].T
+    assert 0.5 * np.linalg.norm(diagonal_cross(tilted)) == pytest.approx(6.0, rel=1e-14)

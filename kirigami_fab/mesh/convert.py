@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import DesignError
+from ..vectors import diagonal_cross
 from .checks import check_quad_mesh
 from .quadmesh import QuadMesh
 
@@ -126,8 +127,7 @@ def _agree_with_normals(vertices: np.ndarray, faces: np.ndarray, normals: np.nda
     m = len(faces)
     fa, fb, _ = _edge_pairs(faces)
     _, piece = connected_components(coo_matrix((np.ones(len(fa)), (fa, fb)), shape=(m, m)), directed=False)
-    p = vertices[faces]
-    own = np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
+    own = diagonal_cross(vertices[faces])
     vote = np.bincount(piece, weights=np.sign(np.einsum("ij,ij->i", own, normals)))
     reverse = vote[piece] < 0
     return np.where(reverse[:, None], faces[:, ::-1], faces)
@@ -220,7 +220,7 @@ def planar_quads(points, faces) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     centre = c.mean(axis=1)
     _, _, vt = np.linalg.svd(c - centre[:, None, :])
     normal = vt[:, 2]
-    own = np.cross(c[:, 2] - c[:, 0], c[:, 3] - c[:, 1])
+    own = diagonal_cross(c)
     normal = np.where((np.einsum("ij,ij->i", own, normal) < 0)[:, None], -normal, normal)
     offset = np.einsum("fkj,fj->fk", c - centre[:, None, :], normal)
     return c - offset[..., None] * normal[:, None, :], centre, normal

@@ -8,7 +8,7 @@ import numpy as np
 
 from .._arrays import frozen_array
 from .polygon_arrays import SurfaceTopology, validated_polygon_arrays
-from ..vectors import quad_normals, unit
+from ..vectors import diagonal_cross, quad_normals, unit
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,14 +44,12 @@ class QuadMesh(SurfaceTopology):
     @cached_property
     def face_areas(self) -> np.ndarray:
         """(m,) vector area magnitude (exact for planar quads)."""
-        p = self.vertices[self.faces]
-        return frozen_array(0.5 * np.linalg.norm(np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1]), axis=1))
+        return frozen_array(0.5 * np.linalg.norm(diagonal_cross(self.vertices[self.faces]), axis=1))
 
     @cached_property
     def vertex_normals(self) -> np.ndarray:
         """(n, 3) area-weighted unit vertex normals."""
-        p = self.vertices[self.faces]
-        n = np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1])
+        n = diagonal_cross(self.vertices[self.faces])
         acc = np.zeros((self.n_vertices, 3))
         for k in range(4):
             np.add.at(acc, self.faces[:, k], n)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...vectors import diagonal_cross
 from ..blocks import Jacobian, NonlinearBlock
 from ..unknowns import Unknowns
 
@@ -32,8 +33,7 @@ def planarity_block(unknowns: Unknowns, faces: np.ndarray, vertex_class: np.ndar
     rows = np.repeat(np.arange(n), 12)
     k = np.sqrt(weight) / scale**3
     if M_initial is not None:
-        p = M_initial[c]
-        size = np.linalg.norm(np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1]), axis=1) / scale**2
+        size = np.linalg.norm(diagonal_cross(M_initial[c]), axis=1) / scale**2
         k = k / np.clip(size, 0.01, 1.0)
 
     def evaluate(x: np.ndarray) -> Jacobian:
