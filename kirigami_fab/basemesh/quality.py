@@ -99,10 +99,8 @@ def torus_misalignment(mesh) -> np.ndarray:
 class Reference:
     """A reference surface with closest-point queries and a smoothed curvature tensor.
 
-    Closest points: the ``candidates`` triangles with the nearest centroids (cKDTree), then the
-    exact point-triangle distance to each (inside: plane projection; outside: the three
-    edges), vectorised. Exact whenever the true closest triangle is among the candidates,
-    which holds on smooth meshes for points near the surface (the use here).
+    Closest points: :class:`~kirigami_fab.mesh.proximity.TriangleProximity` (exact; ``candidates``
+    is the size of its first guess).
     """
 
     def __init__(self, surface: TriSurface, curvature_smoothing: int = 2, curvature_surface: TriSurface | None = None,
