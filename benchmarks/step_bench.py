@@ -32,7 +32,7 @@ def main(argv=None) -> int:
     parser.add_argument("--check", action="store_true", help="re-read the files and run BRepCheck (slow)")
     args = parser.parse_args(argv)
 
-    from kirigami_fab.fabrication import thicken as th
+    from kirigami_fab.fabrication import plate_joints
     from kirigami_fab.io import step
 
     t0 = time.perf_counter()
@@ -49,10 +49,10 @@ def main(argv=None) -> int:
           f"on {os.cpu_count()} cores")
 
     t = time.perf_counter()
-    recipe = th.plate_recipe(result.M, result.Mbar3, result.topology, args.thickness, side=args.side)
+    recipe = plate_joints.plate_recipe(result.M, result.Mbar3, result.topology, args.thickness, side=args.side)
     t_recipe = time.perf_counter() - t
     t = time.perf_counter()
-    _, bevelled = th.relieve_corners(result.M, result.topology, recipe)
+    _, bevelled = plate_joints.relieve_corners(result.M, result.topology, recipe)
     t_relief = time.perf_counter() - t
     print(f"plates: recipe {t_recipe:.2f} s, corner relief {t_relief:.2f} s ({bevelled} cut ends bevelled)")
 

@@ -1,8 +1,8 @@
 """STEP export of the thick model: one named solid per face, folded (on M) and flat (on M-bar).
 
-The plates come from :mod:`kirigami_fab.fabrication.thicken`. Each is an exact B-rep (planar
-faces on the plates' own planes, shared edges, one closed shell) written as a
-``MANIFOLD_SOLID_BREP`` named by its face label, all in one product per file (AP214, mm).
+The plates come from :mod:`kirigami_fab.fabrication.thicken`, their hexahedron tables from
+:mod:`kirigami_fab.fabrication.plates`. Each is an exact B-rep (planar faces on the plates' own
+planes, shared edges, one closed shell) written as a ``MANIFOLD_SOLID_BREP`` named by its face label, all in one product per file (AP214, mm).
 
 Two writers: the native one (:func:`write_plates_step`) emits those entities directly and is
 fast; the OpenCascade one (:func:`plate_solids` + :func:`write_step_file`, through OCP, the
@@ -27,6 +27,10 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..errors import DesignError, ExportError
+from ..fabrication.plate_interference import interference
+from ..fabrication.plate_joints import square_setbacks
+from ..fabrication.plates import HEX_EDGES, HEX_FACES
+from ..fabrication.thicken import thicken
 from .atomic import atomic_path
 
 FILES = {"folded": "folded.step", "flat": "flat.step", "fused": "fused.step"}
@@ -38,13 +42,10 @@ _TIMESTAMP = "2000-01-01T00:00:00"
 LENGTH_DECIMALS = 9
 DIRECTION_DECIMALS = 12
 
-# hexahedron of a plate (see thicken.Plates): 12 edges, 6 faces as loops of (edge, forward)
-_EDGES = ((0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7))
-_LOOPS_POS = ((3, 2, 1, 0), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7))
-
 
 def _loop_edges(loops):
-    index = {e: i for i, e in enumerate(_EDGES)}
+    """Per face loop of the plate hexahedron: (index in HEX_EDGES, forward) of its edges."""
+    index = {e: i for i, e in enumerate(HEX_EDGES)}
     out = []
     for loop in loops:
         row = []
@@ -54,7 +55,7 @@ def _loop_edges(loops):
     return tuple(out)
 
 
-_FACE_EDGES = {1: _loop_edges(_LOOPS_POS), -1: _loop_edges(tuple(loop[::-1] for loop in _LOOPS_POS))}
+_FACE_EDGES = {1: _loop_edges(HEX_FACES), -1: _loop_edges(tuple(loop[::-1] for loop in HEX_FACES))}
 
 
 def _on_grid(x, decimals: int) -> np.ndarray:
@@ -101,12 +102,12 @@ def plate_solids(plates, tolerance: float = 1e-7) -> list:
     forward, reversed_ = TopAbs.TopAbs_FORWARD, TopAbs.TopAbs_REVERSED
     plates = plates_on_grid(plates)
     v = np.asarray(plates.vertices)
-    a = v[:, [e[0] for e in _EDGES]]
-    d = v[:, [e[1] for e in _EDGES]] - a
+    a = v[:, [e[0] for e in HEX_EDGES]]
+    d = v[:, [e[1] for e in HEX_EDGES]] - a
     length = np.linalg.norm(d, axis=2)
     d = d / np.where(length > 0, length, 1.0)[..., None]
     normals = np.asarray(plates.normals)                         # rows: membrane, far, sides 0..3
-    points = v[:, [loop[0] for loop in _LOOPS_POS]]
+    points = v[:, [loop[0] for loop in HEX_FACES]]
     face_edges = _FACE_EDGES[int(plates.sign)]
     collapsed = np.asarray(plates.collapsed).any(axis=1)
     V, A, D, L, N, Q = (x.tolist() for x in (v, a, d, length, normals, points))
@@ -121,7 +122,7 @@ def plate_solids(plates, tolerance: float = 1e-7) -> list:
             builder.MakeVertex(vert, gp.gp_Pnt(*p), tolerance)
             vertices.append(vert)
         edges = []
-        for k, (s, e) in enumerate(_EDGES):
+        for k, (s, e) in enumerate(HEX_EDGES):
             edge = TopoDS.TopoDS_Edge()
             builder.MakeEdge(edge, Geom.Geom_Line(gp.gp_Pnt(*A[i][k]), gp.gp_Dir(*D[i][k])), tolerance)
             builder.Add(edge, vertices[s].Oriented(forward))
@@ -356,7 +357,7 @@ def _plate_lines(out: list, start: int, points, loops, edge_dir, planes) -> tupl
     return n + 1, n + 2          # the solid entity is written by the caller (it carries the name)
 
 
-_HEX_KEYS = tuple(sorted({(min(a, b), max(a, b)) for a, b in _EDGES}))
+_HEX_KEYS = tuple(sorted({(min(a, b), max(a, b)) for a, b in HEX_EDGES}))
 
 
 def _hex_strings(plates, index: np.ndarray):
@@ -364,8 +365,8 @@ def _hex_strings(plates, index: np.ndarray):
     v = np.asarray(plates.vertices)[index]
     keys = np.array(_HEX_KEYS)
     d = _unit_on_grid(v[:, keys[:, 1]] - v[:, keys[:, 0]])
-    loops = [list(loop) if plates.sign > 0 else list(loop[::-1]) for loop in _LOOPS_POS]
-    normal = np.asarray(plates.normals)[index]                   # rows 0..5 match _LOOPS_POS
+    loops = [list(loop) if plates.sign > 0 else list(loop[::-1]) for loop in HEX_FACES]
+    normal = np.asarray(plates.normals)[index]                   # rows 0..5 match HEX_FACES
     first = np.array([loop[0] for loop in loops])
     second = np.array([loop[1] for loop in loops])
     edge = v[:, second] - v[:, first]
@@ -545,7 +546,7 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
     gaps      hinge gaps of square joints (mm, a number or one per edge); default: the material's
               (membrane hinges), else the pivot gaps of ``square_setbacks``
     corner_relief  with square joints, also set the square ends at box corners back as far as
-              :func:`~kirigami_fab.fabrication.thicken.square_setbacks` says they need (the
+              :func:`~kirigami_fab.fabrication.plate_joints.square_setbacks` says they need (the
               manifest reports that amount either way); without a membrane material the fold
               gaps of square joints are the pivot gaps from the same function
     labels    one name per face of M (default: the sheets' labels, else "F<face>")
@@ -557,8 +558,6 @@ def write_step(result, material_or_thickness, out_dir, *, fused: bool = False, s
     Returns the manifest entry: files, material, plate counts, skipped faces, volumes, bounds and
     the interference of the folded plates.
     """
-    from ..fabrication.thicken import interference, square_setbacks, thicken
-
     if writer not in ("native", "occ"):
         raise DesignError(f"unknown STEP writer {writer!r}; expected native or occ")
     start = time.perf_counter()

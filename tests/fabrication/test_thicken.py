@@ -1,10 +1,14 @@
-"""Thick plates (kirigami_fab.fabrication.thicken): geometry, mitres, hinge gaps, interference."""
+"""Thick plates (fabrication.thicken and its plates, plate_joints, plate_interference): geometry, mitres, gaps, overlap."""
 from __future__ import annotations
 
+import dataclasses
 import numpy as np
 import pytest
 
 from kirigami_fab.errors import DesignError
+from kirigami_fab.fabrication.plate_interference import interference
+from kirigami_fab.fabrication.plate_joints import halfedge_edges, square_setbacks
+from kirigami_fab.fabrication.plates import FOLD, JOINTS, SIDES, Plates, place_plates
 from kirigami_fab.fabrication import thicken as th
 from kirigami_fab.fabrication.hinges import hinge_gap
 from kirigami_fab.testing import flat_box_kirigami
@@ -23,8 +27,8 @@ def _areas(points, faces):
 
 
 @pytest.mark.parametrize("kind", ["B", "CB"])
-@pytest.mark.parametrize("side", th.SIDES)
-@pytest.mark.parametrize("joint", th.JOINTS)
+@pytest.mark.parametrize("side", SIDES)
+@pytest.mark.parametrize("joint", JOINTS)
 def test_membrane_side_of_every_plate_is_its_face(designs, kind, side, joint):
     r = designs[kind]
     model = th.thicken(r, T, side=side, joint=joint)
@@ -49,7 +53,7 @@ def test_square_plates_have_volume_area_times_thickness(designs, kind):
 
 
 @pytest.mark.parametrize("kind", ["B", "CB"])
-@pytest.mark.parametrize("side", th.SIDES)
+@pytest.mark.parametrize("side", SIDES)
 def test_flat_and_folded_plates_are_the_same_solids(designs, kind, side):
     model = th.thicken(designs[kind], T, side=side)          # mitres and corner bevels included
     def distances(v):
@@ -61,7 +65,7 @@ def test_flat_and_folded_plates_are_the_same_solids(designs, kind, side):
 @pytest.mark.parametrize("kind, side", [("B", "outside"), ("B", "inside"), ("CB", "outside")])
 def test_mitred_plates_do_not_overlap(designs, kind, side):
     model = th.thicken(designs[kind], T, side=side)
-    check = th.interference(model.folded)
+    check = interference(model.folded)
     assert check.pairs_checked > len(model.folded)           # neighbours were really examined
     assert check.relative < 1e-6, check.worst
 
@@ -87,7 +91,7 @@ def test_solved_curved_design_has_no_interference(spec, kind, side):
     result = _solved(spec, kind)
     model = th.thicken(result, 1.0, side=side)      # 1 mm on ~14 mm edges, folds up to 151 degrees
     assert not model.skipped
-    check = th.interference(model.folded)
+    check = interference(model.folded)
     assert check.relative < 1e-6, check.worst
     # the membrane side stays on the faces within their planarity error
     err = np.abs(model.folded.vertices[:, :4] - result.M[result.faces[model.folded.face]]).max()
@@ -98,10 +102,10 @@ def test_neighbours_share_the_mitre_plane_exactly(designs):
     r = designs["B"]
     model = th.thicken(r, T)
     topo = r.topology
-    he_edge, other = th._halfedge_edges(topo)
+    he_edge, other = halfedge_edges(topo)
     plates = model.folded
     row = {int(f): i for i, f in enumerate(plates.face)}
-    fold = model.recipe.edge_kind == th.FOLD
+    fold = model.recipe.edge_kind == FOLD
     checked = 0
     for f, k in zip(*np.nonzero(fold), strict=True):
         g = int(other[f, k])
@@ -116,19 +120,19 @@ def test_neighbours_share_the_mitre_plane_exactly(designs):
 def test_wrong_mitre_overlaps(designs):
     r = designs["B"]
     model = th.thicken(r, T)
-    fold = model.recipe.edge_kind == th.FOLD
-    wrong = th._replace_tilt(model.recipe, np.where(fold, 0.5 * model.recipe.tilt, model.recipe.tilt))
-    check = th.interference(th.place_plates(r.M, r.topology, wrong))
+    fold = model.recipe.edge_kind == FOLD
+    wrong = dataclasses.replace(model.recipe, tilt=np.where(fold, 0.5 * model.recipe.tilt, model.recipe.tilt))
+    check = interference(place_plates(r.M, r.topology, wrong))
     assert check.relative > 1e-3
     assert check.worst and check.worst[0][2] > 0
     # square ends without hinge gaps collide at the folds that close toward the plates
-    assert th.interference(th.thicken(r, T, joint="square").folded).relative > 1e-3
+    assert interference(th.thicken(r, T, joint="square").folded).relative > 1e-3
 
 
 def test_cb_inside_reports_the_flat_faces_corner_contacts(designs):
     """Flat faces of CB meet at a corner with folds on both sides: no bevel exists, so it is reported."""
     model = th.thicken(designs["CB"], T, side="inside")
-    check = th.interference(model.folded)
+    check = interference(model.folded)
     assert check.relative > 1e-5
     faces = {int(name[1:]) for a, b, _ in check.worst for name in (a, b)}
     assert all(designs["CB"].topology.face_kind_names[f] == "flat" for f in faces)
@@ -141,8 +145,8 @@ def test_square_plates_with_hinge_gaps(designs, model_name):
     rho = np.abs(r.fold_angles)
     toward_plates = r.fold_angles < 0            # valleys close toward +z, where "outside" plates are
     gaps = np.where(r.topology.fold_edges, hinge_gap(rho, T, 0.0, ~toward_plates, model_name), 0.0)
-    check = th.interference(th.thicken(r, T, joint="square", gaps=gaps).folded)
-    half = th.interference(th.thicken(r, T, joint="square", gaps=0.5 * gaps).folded)
+    check = interference(th.thicken(r, T, joint="square", gaps=gaps).folded)
+    half = interference(th.thicken(r, T, joint="square", gaps=0.5 * gaps).folded)
     if model_name == "pivot":
         assert check.relative < 1e-6, check.worst
     else:
@@ -154,7 +158,7 @@ def test_square_plates_with_hinge_gaps(designs, model_name):
 def test_square_setbacks_clear_folds_and_box_corners(designs, kind):
     """Laser-cut plates inside the boxes collide at the box corners unless those ends are set back."""
     r = designs[kind]
-    gaps, setbacks = th.square_setbacks(r, T, side="inside")
+    gaps, setbacks = square_setbacks(r, T, side="inside")
     # at the folds: the pivot hinge gap of the fabrication layer (no membrane), where the fold closes
     # toward the plates (mountains, seen from +z, for plates below the sheet)
     fold = r.topology.fold_edges
@@ -163,10 +167,10 @@ def test_square_setbacks_clear_folds_and_box_corners(designs, kind):
     assert (setbacks[fold] == 0).all() and setbacks.max() > 0.5
     folds_only = th.thicken(r, T, side="inside", joint="square", gaps=gaps)
     both = th.thicken(r, T, side="inside", joint="square", gaps=gaps, cut_setbacks=setbacks)
-    corners = th.interference(folds_only.folded)
+    corners = interference(folds_only.folded)
     assert corners.relative > 1e-2
     assert all(r.topology.face_base[int(a[1:])] == r.topology.face_base[int(b[1:])] for a, b, _ in corners.worst)
-    assert th.interference(both.folded).relative < 1e-6
+    assert interference(both.folded).relative < 1e-6
     assert both.flat.volume < folds_only.flat.volume             # the relief is material cut away
 
 
@@ -175,10 +179,10 @@ def test_flat_mitres_are_v_grooves_of_the_pivot_gap(designs):
     r = designs["B"]
     model = th.thicken(r, T, relief=False)
     topo = r.topology
-    he_edge, _ = th._halfedge_edges(topo)
+    he_edge, _ = halfedge_edges(topo)
     plates = model.flat
     rho = np.abs(r.fold_angles)
-    fold = model.recipe.edge_kind == th.FOLD
+    fold = model.recipe.edge_kind == FOLD
     for f, k in zip(*np.nonzero(fold), strict=True):
         e = he_edge[f, k]
         a, b = r.Mbar3[r.faces[f, k]], r.Mbar3[r.faces[f, (k + 1) % 4]]
@@ -224,7 +228,7 @@ def test_plates_too_thick_for_their_face_are_skipped_not_inverted():
     assert tops <= set(model.skipped) and all("does not fit" in why for why in model.skipped.values())
     assert len(model.folded) + len(model.skipped) == r.topology.n_faces
     assert not len(model.folded.unfit) and (model.folded.volumes > 0).all()
-    assert th.interference(model.folded).total_volume == 0.0
+    assert interference(model.folded).total_volume == 0.0
 
 
 def test_intersection_volume_is_exact():
@@ -235,11 +239,11 @@ def test_intersection_volume_is_exact():
     shift = np.zeros((2, 8, 3))
     shift[1, :, 2] = T / 3                                   # the copy slides up by a third of the thickness
     sh = shift[:, 0]
-    twins = th.Plates(vertices=plates.vertices[pick] + shift, normals=plates.normals[pick],
-                      offsets=plates.offsets[pick] + np.einsum("pkj,pj->pk", plates.normals[pick], sh),
-                      face=plates.face[pick], labels=("a", "b"), collapsed=plates.collapsed[pick],
-                      thickness=T, sign=1)
-    check = th.interference(twins)
+    twins = Plates(vertices=plates.vertices[pick] + shift, normals=plates.normals[pick],
+               offsets=plates.offsets[pick] + np.einsum("pkj,pj->pk", plates.normals[pick], sh),
+               face=plates.face[pick], labels=("a", "b"), collapsed=plates.collapsed[pick],
+               thickness=T, sign=1)
+    check = interference(twins)
     assert check.total_volume == pytest.approx(plates.volumes[flat] * 2 / 3, rel=1e-9)
     assert check.worst[0][:2] == ("a", "b")
 
