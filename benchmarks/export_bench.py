@@ -22,7 +22,8 @@ def main():
     args = ap.parse_args()
 
     from kirigami_fab import parse_surface, solve
-    from kirigami_fab.fabrication import export_sheets, load_material
+    from kirigami_fab.fabrication import load_material
+    from kirigami_fab.io.export import export_sheets
     from kirigami_fab.fabrication.sheets import build_layout
 
     t = time.perf_counter()

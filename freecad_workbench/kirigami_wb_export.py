@@ -1,7 +1,7 @@
 """Exports of a Kirigami object (application side, headless): thin calls into kirigami_fab.
 
 * :func:`export_sheets` -- what ``kirigami-fab export`` writes (sheet-NN.<fmt>, manifest.json,
-  sheets.png), through the same library entry, :func:`kirigami_fab.fabrication.export_sheets`;
+  sheets.png), through the same library entry, :func:`kirigami_fab.io.export.export_sheets`;
 * :func:`export_step`   -- thick plates of the material: folded.step and flat.step, through
   :func:`kirigami_fab.io.step.write_step`.
 
@@ -49,7 +49,7 @@ def export_sheets(obj, out_dir: str, formats=DEFAULT_SHEET_FORMATS, material=Non
 
     ``material`` is a preset name or PATH.toml (default: the object's Material).
     """
-    from kirigami_fab.fabrication import export_sheets as library_export
+    from kirigami_fab.io.export import export_sheets as library_export
 
     result = _result(obj, force)
     folder = _folder(out_dir)

@@ -106,7 +106,8 @@ def load_source(args):
 
 
 def run(args) -> int:
-    from ..fabrication import export_sheets, list_materials, load_material
+    from ..fabrication import list_materials, load_material
+    from ..io.export import export_sheets
     from .main import CliError
 
     if args.list_materials:
@@ -129,7 +130,7 @@ def run(args) -> int:
         changes["layout"] = layout
     if changes:
         material = material.with_options(**changes)
-    from ..fabrication.export import parse_formats
+    from ..io.export import parse_formats
     formats = parse_formats(args.formats)
 
     quiet = args.quiet or not sys.stderr.isatty()
@@ -139,7 +140,7 @@ def run(args) -> int:
             pct = f" {100 * fraction:3.0f}%" if isinstance(fraction, (int, float)) else ""
             print(f"\rkirigami-fab export:{pct} {stage:40.40s}", end="", file=sys.stderr, flush=True)
 
-    from ..fabrication.export import export_output
+    from ..io.export import export_output
     from .solve import input_files
 
     with export_output(args.out, inputs=input_files(args)) as output:     # refused before the solve

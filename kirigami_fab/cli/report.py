@@ -48,7 +48,7 @@ def sheets_for(result, material, export_dir: Path | None = None):
     import json
 
     from ..errors import DesignError
-    from ..fabrication.export import MANIFEST, job_estimate, make_manifest
+    from ..io.export import MANIFEST, job_estimate, make_manifest
     from ..fabrication.sheets import build_layout
 
     recorded = None

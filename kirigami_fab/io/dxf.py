@@ -9,7 +9,7 @@ the header show the sheet.
 ``version="R12"`` writes POLYLINE entities instead (for shops whose software wants R12); every
 sub-path is its own entity. R12 has no units variable and no true colour: its first line is a
 comment saying the units are millimetres, and colours are colour indices only. The one warning
-about that is the exporter's (:func:`kirigami_fab.fabrication.export.export_sheets`), once per export.
+about that is the exporter's (:func:`kirigami_fab.io.export.export_sheets`), once per export.
 ``reproducible=True`` fixes the header dates and GUIDs (``ezdxf.options.write_fixed_meta_data_for_testing``)
 so the bytes depend only on the geometry.
 """

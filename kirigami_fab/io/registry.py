@@ -2,8 +2,8 @@
 
 ``render(sheet, *, reproducible) -> bytes``; the caller writes the bytes (atomically). Imports of
 heavy libraries happen inside the renderers. The ``step`` format is not a sheet writer: it is
-handled by :func:`kirigami_fab.fabrication.export.export_sheets`, which calls
-``kirigami_fab.io.step.write_step`` lazily so cadquery is imported only when asked for.
+handled by :func:`kirigami_fab.io.export.export_sheets`, which calls
+:func:`kirigami_fab.io.step.write_step` (OpenCascade is imported only by its ``occ`` writer).
 """
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ import pytest
 import kirigami_fab
 from kirigami_fab.cli.main import main
 from kirigami_fab.errors import ExportError
-from kirigami_fab.fabrication import export_sheets
+from kirigami_fab.io.export import export_sheets
 from kirigami_fab.testing import flat_box_kirigami
 
 

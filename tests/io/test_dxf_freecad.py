@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from external_tools import required_tool
 
-from kirigami_fab.fabrication.export import export_sheets
+from kirigami_fab.io.export import export_sheets
 from kirigami_fab.fabrication.materials import load_material
 from kirigami_fab.fabrication.operations import CUT_ORDER, OPERATIONS, Operation
 from kirigami_fab.testing import flat_box_kirigami

@@ -49,7 +49,7 @@ def test_r12_states_its_units_once_and_renders_silently(sheet, caplog):
 
 
 def test_r12_warning_once_per_export_not_per_sheet(tmp_path):
-    from kirigami_fab.fabrication.export import export_sheets
+    from kirigami_fab.io.export import export_sheets
     material = load_material("paper300gsm").with_options(layout={"bed_width": 150.0, "bed_height": 120.0})
     result = flat_box_kirigami(4, 4, kind="B")
     assert len(build_layout(result, material).sheets) >= 2

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from external_tools import required_tool
 
-from kirigami_fab.fabrication.export import export_sheets
+from kirigami_fab.io.export import export_sheets
 from kirigami_fab.fabrication.materials import load_material
 from kirigami_fab.fabrication.operations import CUT_ORDER, LIGHTBURN_PALETTE, OPERATIONS, OUTPUT_ORDER, Operation
 from kirigami_fab.testing import flat_box_kirigami

@@ -184,7 +184,7 @@ def test_without_opencascade_native_works_and_fused_says_what_to_install(box, tm
 
 
 def test_importing_the_step_module_does_not_load_opencascade():
-    code = ("import sys, kirigami_fab.io.step, kirigami_fab.fabrication.thicken, kirigami_fab.fabrication.export; "
+    code = ("import sys, kirigami_fab.io.step, kirigami_fab.fabrication.thicken, kirigami_fab.io.export; "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('OCP', 'cadquery')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"

@@ -118,7 +118,7 @@ def test_stale_staging_folders_are_removed(tmp_path, solved):
 
 
 def test_second_writer_is_refused_in_one_line(tmp_path, solved, capsys):
-    from kirigami_fab.fabrication.export import export_output
+    from kirigami_fab.io.export import export_output
 
     out = tmp_path / "e"
     assert main(["export", str(solved), "--out", str(out), "--quiet", "--formats", "svg", "--no-preview"]) == 0

@@ -130,7 +130,7 @@ def test_pyramids_survive_writers_and_read_back(tmp_path):
     assert np.allclose(back.M, r.M, atol=1e-6)
     report = json.loads((tmp_path / "out" / "report.json").read_text())
     assert report["metrics"]["colliding_pairs"] == 0 and report["parameters"]["pyramid"] is True
-    from kirigami_fab.fabrication import export_sheets
+    from kirigami_fab.io.export import export_sheets
 
     manifest = export_sheets(r, "paper300gsm", tmp_path / "sheets", formats=("svg",), reproducible=True,
                              preview=False)

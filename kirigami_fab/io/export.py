@@ -3,6 +3,7 @@
 Every file of the set is first written into a staging folder beside the output folder; only
 when all of them exist is the staging folder swapped with the output folder in one step
 (:mod:`kirigami_fab.io.output_set`). Any failure or kill leaves the output folder as it was.
+The set is written here, above fabrication: the sheets, checks and estimates come from there.
 """
 from __future__ import annotations
 
@@ -14,17 +15,23 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ExportError
-from ..io.output_set import OutputSet, SetKind
-from .materials import Material, load_material
-from .operations import CUT_ORDER, OUTPUT_ORDER, THROUGH_CUTS, Operation
-from .sheets import build_layout
+from ..fabrication.feasibility import check_features
+from ..fabrication.folds import fold_lines
+from ..fabrication.materials import Material, load_material
+from ..fabrication.operations import CUT_ORDER, OPERATIONS, OUTPUT_ORDER, THROUGH_CUTS, Operation
+from ..fabrication.sheets import build_layout
+from ..fabrication.toolpath import constant_speed_time, motion_time, path_length, toolpaths
+from .gcode import grbl_requirements
+from .output_set import OutputSet, SetKind
+from .registry import EXTRA_FORMATS, WRITERS
+from .report_html import REPORT_HTML, render_report_html
+from .step import write_step
 
 MANIFEST = "manifest.json"
 PREVIEW = "sheets.png"
 
 
 def parse_formats(formats) -> tuple[str, ...]:
-    from ..io.registry import EXTRA_FORMATS, WRITERS
     if isinstance(formats, str):
         formats = [f for f in formats.split(",")]
     out = []
@@ -49,9 +56,6 @@ def job_estimate(sheet) -> dict:
     ``seconds_lower_bound`` at constant speed. ``toolpath_lengths_mm`` is what the laser runs
     (kerf-offset in software kerf mode).
     """
-    from ..io.gcode import grbl_requirements
-    from .toolpath import constant_speed_time, motion_time, path_length, toolpaths
-
     m = sheet.material
     lengths, tool_lengths = {}, {}
     for op in OUTPUT_ORDER:
@@ -83,8 +87,6 @@ def render_preview(layout, path: Path, dpi: int = 110) -> None:
     matplotlib.use("Agg")
     from matplotlib.collections import LineCollection
     from matplotlib.figure import Figure
-
-    from .operations import OPERATIONS
 
     n = len(layout.sheets)
     cols = min(n, 3)
@@ -127,86 +129,17 @@ def export_output(out_dir, inputs=()) -> OutputSet:
     return OutputSet(out_dir, EXPORT_SET, inputs=inputs)
 
 
-#: an unfolding smaller than this (mm across) is far below any sheet: a unit mistake
-SMALLEST_DESIGN_MM = 10.0
-#: an unfolding larger than this many bed diagonals is far above any sheet
-LARGEST_DESIGN_BEDS = 100.0
-
-
-def face_widths(result) -> np.ndarray:
-    """(F,) width of every M-bar face: its area over its longest edge (mm)."""
-    p = np.asarray(result.Mbar)[result.faces]
-    x, y = p[..., 0], p[..., 1]
-    area = 0.5 * np.abs((x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y).sum(axis=1))
-    longest = np.linalg.norm(p - np.roll(p, -1, axis=1), axis=2).max(axis=1)
-    return np.divide(area, longest, out=np.zeros_like(area), where=longest > 0)
-
-
-def check_features(result, material: Material) -> None:
-    """Raise ExportError when the design is far from sheet size or kerf or slots erase faces.
-
-    A design far from sheet size is a --units mistake; for erased faces the message names the
-    narrowest face (the kerf or the hinge slots would erase it).
-    """
-    mbar = np.asarray(result.Mbar)
-    extent = float((mbar.max(axis=0) - mbar.min(axis=0)).max()) if len(mbar) else 0.0
-    bed = math.hypot(material.layout.bed_width, material.layout.bed_height)
-    if extent < SMALLEST_DESIGN_MM:
-        raise ExportError(f"the unfolding is {extent:.3g} mm across, far below a sheet of {material.name}; "
-                          "if the design is not in mm, give --units (cm, m, in)")
-    if extent > LARGEST_DESIGN_BEDS * bed:
-        raise ExportError(f"the unfolding is {extent:.3g} mm across, {extent / bed:.0f} times the bed diagonal; "
-                          "if the design is not in mm, give --units (cm, m, in)")
-    widths = face_widths(result)
-    real = widths > 1e-9 * extent                  # pyramid tops and other point faces have no width
-    pyramid = result.kind == "pyramid" or bool(result.parameters.get("pyramid", False))
-    if not real.all() and not pyramid:
-        face = int(np.flatnonzero(~real)[0])
-        sf = result.parameters.get("sf")
-        because = f" (sf = {sf:g} collapses the box tops)" if isinstance(sf, (int, float)) and sf <= 1e-9 else ""
-        raise ExportError(f"face {face} of the unfolding has no area{because}; the outline cannot be cut: "
-                          "solve with --sf > 0 (or pyramid boxes)")
-    if not real.any():
-        return
-    narrowest = int(np.flatnonzero(real)[np.argmin(widths[real])])
-    width = float(widths[narrowest])
-    kerf = material.geometric_kerf
-    if kerf >= width:
-        raise ExportError(f"kerf {kerf:g} mm of {material.name} would erase features: face {narrowest} of the "
-                          f"unfolding is {width:.3g} mm wide; scale the design up (--units) or use kerf_compensation "
-                          "= software / a finer kerf")
-    if material.fold.method == "membrane":
-        from .folds import fold_lines
-        from .hinges import hinge_gap
-
-        folds = fold_lines(result)
-        if len(folds.rho):
-            gaps = hinge_gap(folds.rho, material.thickness, material.fold.membrane_thickness,
-                             np.zeros(len(folds.rho), dtype=bool), material.fold.hinge_model)
-            side = np.where(real[folds.faces], widths[folds.faces], np.inf).min(axis=1)
-            erased = 0.5 * gaps >= side
-            if erased.any():
-                k = int(np.argmax(np.where(erased, 0.5 * gaps - side, -np.inf)))
-                face = int(folds.faces[k][np.argmin(widths[folds.faces[k]])])
-                raise ExportError(f"hinge slots of {material.name} (up to {gaps[k]:.3g} mm at a "
-                                  f"{np.degrees(abs(folds.rho[k])):.0f} deg fold) would erase face {face} of the "
-                                  f"unfolding ({widths[face]:.3g} mm wide); scale the design up or use a thinner "
-                                  "material")
-
-
 def export_sheets(result, material, out_dir, formats=("dxf", "svg", "lbrn2", "gcode"), reproducible: bool = False,
                   progress=None, *, preview: bool = True, step_options: dict | None = None, report: bool = True) -> dict:
     """Write ``out_dir/sheet-NN.<ext>`` for every format, ``manifest.json`` and ``sheets.png``.
 
     ``material`` is a :class:`Material` or a preset name / path. Returns the manifest dict.
     ``progress(stage: str, fraction: float)`` is called as work proceeds. Formats: see
-    :data:`kirigami_fab.io.registry.WRITERS`; ``"step"`` calls ``kirigami_fab.io.step.write_step``
-    (imported only then). ``report``: also ``report.html`` (:mod:`kirigami_fab.io.report_html`)
+    :data:`kirigami_fab.io.registry.WRITERS`; ``"step"`` calls :func:`kirigami_fab.io.step.write_step`
+    (OpenCascade is imported only for its ``occ`` writer). ``report``: also ``report.html`` (:mod:`kirigami_fab.io.report_html`)
     with these sheets. Raises ExportError / MaterialError; on error nothing is written.
     ``out_dir`` is a folder path or an open :class:`OutputSet` (then the caller closes it).
     """
-    from ..io.registry import WRITERS
-
     material = material if isinstance(material, Material) else load_material(material)
     formats = parse_formats(formats)
     if "dxf-r12" in formats:   # once per export, not per sheet
@@ -237,7 +170,6 @@ def export_sheets(result, material, out_dir, formats=("dxf", "svg", "lbrn2", "gc
                 progress(f"sheet {sheet.index}/{len(layout.sheets)} written", 0.8 + 0.15 * sheet.index / len(layout.sheets))
         step_entry = None
         if "step" in formats:
-            from ..io.step import write_step   # lazy: OpenCascade only when STEP needs it
             step_entry = write_step(result, material, stage, reproducible=reproducible, progress=progress,
                                     **(step_options or {}))
             names += sorted(str(Path(p).name) for p in step_entry["files"].values())
@@ -248,7 +180,6 @@ def export_sheets(result, material, out_dir, formats=("dxf", "svg", "lbrn2", "gc
             render_preview(layout, stage / PREVIEW)
             names.append(PREVIEW)
         if report:
-            from ..io.report_html import REPORT_HTML, render_report_html
             (stage / REPORT_HTML).write_text(render_report_html(result, layout=layout, manifest=manifest),
                                              encoding="utf-8", newline="\n")
             names.append(REPORT_HTML)
@@ -305,7 +236,6 @@ def make_manifest(result, layout, sheets_info, formats, reproducible) -> dict:
                           "travel_speed_mm_s": m.travel_speed},
     }
     if m.fold.method == "bend":
-        from .folds import fold_lines
         f = fold_lines(result)
         r, t, k = m.fold.inner_radius, m.thickness, m.fold.k_factor
         ba = (r + k * t) * f.rho
