@@ -1,7 +1,7 @@
 """``kirigami-fab export``: solve a design (or read a solved folder) and write laser files.
 
     kirigami-fab export [SOLVED_DIR | INPUT.obj | --surface NAME] --material plywood1.5 --out OUT
-                        [--formats dxf,svg,lbrn2,gcode]
+                        [--type TYPE] [--formats dxf,svg,lbrn2,gcode]
 
 With no design it exports the built-in default design (kirigami_fab.mesh.surfaces.DEFAULT_SURFACE)
 solved with default settings. Writes OUT/sheet-NN.<ext>, OUT/manifest.json, OUT/sheets.png and OUT/report.html,
@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from .options import add_units_argument
-from .solve import sf_value
+from .solve import kind_name, kinds_help, sf_value
 
 
 def add_parser(subparsers):
@@ -21,7 +21,8 @@ def add_parser(subparsers):
                               description=__doc__.split("\n\n")[0])
     p.add_argument("source", nargs="?", help="solved folder (from `kirigami-fab solve`) or a quad mesh .obj to solve first")
     p.add_argument("--surface", help="built-in design surface NAME[:params] to solve first (default: the built-in design)")
-    p.add_argument("--type", dest="kind", choices=("B", "CB"), default="B", help="kirigami type when solving (default B)")
+    p.add_argument("--type", dest="kind", type=kind_name, default="B", metavar="TYPE",
+                   help=f"when solving: {kinds_help()}")
     p.add_argument("--sf", type=sf_value, default=None, metavar="SF|FILE",
                    help="box top-size factor when solving, 0..1 (default: the solver's)")
     p.add_argument("--material", default="plywood1.5",

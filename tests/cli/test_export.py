@@ -139,3 +139,44 @@ def test_real_solver_default_export(tmp_path):
     for s in m["sheets"]:
         doc = ezdxf.readfile(out / s["files"][0])
         assert len(doc.audit().errors) == 0
+
+
+def test_export_type_takes_every_kind_of_the_registry_by_name_or_alias(monkeypatch, capsys):
+    from kirigami_fab.cli.main import build_parser
+    from kirigami_fab.kinds import all_kinds
+
+    parser = build_parser()
+    for spec in all_kinds():
+        for name in (spec.name, spec.name.lower(), *spec.aliases):
+            assert parser.parse_args(["export", "--type", name]).kind == spec.name
+    monkeypatch.setenv("COLUMNS", "2000")                 # one line per option: no words broken
+    with pytest.raises(SystemExit):
+        parser.parse_args(["export", "--help"])
+    help_text = capsys.readouterr().out
+    assert all(f"{spec.name}: {spec.description}" in help_text for spec in all_kinds())
+
+
+@pytest.mark.parametrize("kind", ["c", "support"])
+def test_export_solves_and_cuts_a_kind_other_than_B_and_CB(tmp_path, kind):
+    """The sheets are those of the kind asked for: its topology's faces, converged, every face labelled."""
+    from kirigami_fab import build_topology, parse_surface
+    from kirigami_fab.kinds import get_kind
+
+    out = tmp_path / kind
+    assert main(["export", "--surface", "ellipsoid:n=4", "--type", kind, "--material", "paper300gsm", "--out", str(out),
+                 "--formats", "svg", "--no-preview", "--no-report", "--quiet", "--reproducible"]) == 0
+    m = json.loads((out / "manifest.json").read_text())
+    topology = build_topology(parse_surface("ellipsoid:n=4").base_mesh(), kind)
+    assert m["design"]["type"] == get_kind(kind).name and m["design"]["converged"]
+    assert m["design"]["faces"] == topology.n_faces
+    assert sorted(m["files"]) == ["manifest.json", "sheet-01.svg"]
+    assert sorted(f for part in m["parts"] for f in part["faces"]) == list(range(topology.n_faces))
+
+
+def test_export_unknown_type_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["export", "--type", "hexagonal", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("kirigami-fab: error:") and len(err.splitlines()) == 1
+    assert "unknown type 'hexagonal'" in err and "support" in err
+    assert not out.exists()
