@@ -15,8 +15,7 @@ from __future__ import annotations
 
 import os
 
-SHEET_FORMATS = ("dxf", "svg", "lbrn2", "gcode")
-DEFAULT_SHEET_FORMATS = SHEET_FORMATS
+from kirigami_fab.io.registry import DEFAULT_FORMATS
 
 
 def _result(obj, force: bool):
@@ -43,10 +42,11 @@ def _folder(out_dir: str) -> str:
     return folder
 
 
-def export_sheets(obj, out_dir: str, formats=DEFAULT_SHEET_FORMATS, material=None, *,
+def export_sheets(obj, out_dir: str, formats=DEFAULT_FORMATS, material=None, *,
                   reproducible: bool = False, force: bool = False) -> list[str]:
     """Write the sheets of a Kirigami object into ``out_dir`` for ``material``; return the paths.
 
+    ``formats``: names of the library's sheet writers (:data:`kirigami_fab.io.registry.WRITERS`).
     ``material`` is a preset name or PATH.toml (default: the object's Material).
     """
     from kirigami_fab.io.export import export_sheets as library_export

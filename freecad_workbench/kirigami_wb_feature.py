@@ -25,10 +25,12 @@ import tempfile
 import zipfile
 
 import FreeCAD
+from kirigami_fab.fabrication.materials import DEFAULT_MATERIAL, list_materials
+from kirigami_fab.kinds import all_kinds, defaults_help, kind_names
+from kirigami_fab.mesh.surfaces import DEFAULT_SURFACE as LIBRARY_SURFACE
 
 GROUP_INPUT, GROUP_FOLD, GROUP_METRICS = "Kirigami", "Fold", "Metrics"
-DEFAULT_SURFACE = "enneper:n=8"
-DEFAULT_MATERIAL = "plywood1.5"
+DEFAULT_SURFACE = f"{LIBRARY_SURFACE}:n=8"   # the library's default design, coarse enough to solve at once
 
 # (property, type, Metrics field or result attribute, tooltip)
 METRIC_PROPERTIES = (
@@ -66,8 +68,6 @@ def default_surface() -> str:
 
 
 def material_names() -> list[str]:
-    from kirigami_fab.fabrication.materials import list_materials
-
     return list_materials()
 
 
@@ -113,8 +113,6 @@ class KirigamiFeature:
              "faces along u when Base is one curved face", (8, 1, 500, 1))
         _add(obj, "App::PropertyIntegerConstraint", "SamplesV", GROUP_INPUT,
              "faces along v when Base is one curved face", (8, 1, 500, 1))
-        from kirigami_fab.kinds import all_kinds, defaults_help, kind_names
-
         KINDS = kind_names()
         _add(obj, "App::PropertyEnumeration", "KirigamiType", GROUP_INPUT,
              "; ".join(f"{spec.name}: {spec.description}" for spec in all_kinds()))
@@ -123,7 +121,8 @@ class KirigamiFeature:
             obj.KirigamiType = list(KINDS)            # documents saved with fewer kinds keep their choice
             obj.KirigamiType = current if current in KINDS else "B"
         _add(obj, "App::PropertyIntegerConstraint", "CheckerboardParity", GROUP_INPUT,
-             "CB only: which colour of the checkerboard carries the boxes (0 or 1)", (0, 0, 1, 1))
+             f"{', '.join(s.name for s in all_kinds() if s.checkerboard)} only: which colour of the checkerboard "
+             "carries the boxes (0 or 1)", (0, 0, 1, 1))
         _add(obj, "App::PropertyFloatConstraint", "TopSize", GROUP_INPUT,
              "box-top size factor s_f (top edge / face edge)", (0.5, 0.05, 0.95, 0.05))
         _add(obj, "App::PropertyFloat", "FairnessWeight", GROUP_INPUT,

@@ -356,14 +356,14 @@ class ExportSheetsTaskPanel(_ExportPanel):
     ICON = "ExportSheets"
 
     def __init__(self, obj, folder: str | None = None):
-        import kirigami_wb_export
+        from kirigami_fab.io.registry import DEFAULT_FORMATS, WRITERS
 
         super().__init__(obj, folder)
         row = QtGui.QHBoxLayout()
         self.formats = {}
-        for name in kirigami_wb_export.SHEET_FORMATS:
+        for name in WRITERS:                       # the library's sheet writers
             box = QtGui.QCheckBox(name)
-            box.setChecked(name in kirigami_wb_export.DEFAULT_SHEET_FORMATS)
+            box.setChecked(name in DEFAULT_FORMATS)
             self.formats[name] = box
             row.addWidget(box)
         self.layout.addRow("Formats", row)

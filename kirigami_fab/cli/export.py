@@ -12,6 +12,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..fabrication.materials import DEFAULT_MATERIAL
+from ..io.registry import DEFAULT_FORMATS, EXTRA_FORMATS, WRITERS
 from .options import add_units_argument
 from .solve import kind_name, kinds_help, sf_value
 
@@ -25,11 +27,11 @@ def add_parser(subparsers):
                    help=f"when solving: {kinds_help()}")
     p.add_argument("--sf", type=sf_value, default=None, metavar="SF|FILE",
                    help="box top-size factor when solving, 0..1 (default: the solver's)")
-    p.add_argument("--material", default="plywood1.5",
-                   help="preset name or PATH.toml (default plywood1.5; --list-materials shows the presets)")
+    p.add_argument("--material", default=DEFAULT_MATERIAL,
+                   help=f"preset name or PATH.toml (default {DEFAULT_MATERIAL}; --list-materials shows the presets)")
     p.add_argument("--out", help="output folder (created; files of an earlier export there are replaced)")
-    p.add_argument("--formats", default="dxf,svg,lbrn2,gcode",
-                   help="comma-separated: dxf, dxf-r12, svg, lbrn2, gcode, step (default dxf,svg,lbrn2,gcode)")
+    p.add_argument("--formats", default=",".join(DEFAULT_FORMATS),
+                   help=f"comma-separated: {', '.join([*WRITERS, *EXTRA_FORMATS])} (default {','.join(DEFAULT_FORMATS)})")
     p.add_argument("--kerf-mode", choices=("geometry", "software"),
                    help="geometry: offset cuts by kerf/2 here; software: kerf 0, the laser software compensates")
     p.add_argument("--glue-tabs", dest="glue_tabs", action="store_true", default=None, help="glue tabs on split edges")

@@ -26,6 +26,8 @@ MAX_LENGTH_MM = 1000.0       # fold cuts, bridges, label heights, margins
 MAX_BED_MM = 1e5
 MAX_SPEED = 1e5              # mm/s
 MAX_PASSES = 100
+#: the preset the CLI and the workbench start from
+DEFAULT_MATERIAL = "plywood1.5"
 LASER_KEYS = ("engrave", "fold_mountain", "fold_valley", "hinge_slot", "cut_inner", "cut_outer")
 
 

@@ -23,7 +23,7 @@ from ..fabrication.sheets import build_layout
 from ..fabrication.toolpath import constant_speed_time, motion_time, path_length, toolpaths
 from .gcode import grbl_requirements
 from .output_set import OutputSet, SetKind
-from .registry import EXTRA_FORMATS, WRITERS
+from .registry import DEFAULT_FORMATS, EXTRA_FORMATS, WRITERS
 from .report_html import REPORT_HTML, render_report_html
 from .step import write_step
 
@@ -129,7 +129,7 @@ def export_output(out_dir, inputs=()) -> OutputSet:
     return OutputSet(out_dir, EXPORT_SET, inputs=inputs)
 
 
-def export_sheets(result, material, out_dir, formats=("dxf", "svg", "lbrn2", "gcode"), reproducible: bool = False,
+def export_sheets(result, material, out_dir, formats=DEFAULT_FORMATS, reproducible: bool = False,
                   progress=None, *, preview: bool = True, step_options: dict | None = None, report: bool = True) -> dict:
     """Write ``out_dir/sheet-NN.<ext>`` for every format, ``manifest.json`` and ``sheets.png``.
 

@@ -233,6 +233,10 @@ def main():
 
         def test_06_export_sheets_panel(self):
             panel, folder = self._export_panel("KirigamiFab_ExportSheets", "gui-sheets", "paper300gsm")
+            from kirigami_fab.io.registry import DEFAULT_FORMATS, WRITERS
+
+            self.assertEqual(list(panel.formats), list(WRITERS))        # every sheet writer of the library
+            self.assertEqual([n for n, box in panel.formats.items() if box.isChecked()], list(DEFAULT_FORMATS))
             for name, box in panel.formats.items():
                 box.setChecked(name in ("svg", "dxf"))
             self.assertTrue(panel.accept())
