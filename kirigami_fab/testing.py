@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from .mesh.quadmesh import QuadMesh
 from .result import KirigamiResult, Metrics
 from .kinds import build_topology, get_kind
+from .solver.blocks import LinearBlock
 from .solver.initialization import initial_kirigami
 from .tolerances import DEFAULT_TOLERANCES, Tolerances
 
@@ -102,6 +104,43 @@ def assert_converged(result: KirigamiResult, tolerances: Tolerances = DEFAULT_TO
         problems.append(f"box height {m.box_height_min:.2e} <= {tolerances.min_box_height:.0e}")
     if problems:
         raise AssertionError("; ".join(problems))
+
+
+def check_jacobian(block, x, *, rtol: float = 1e-6, step: float = 1e-6) -> None:
+    """The block's Jacobian at ``x`` equals central finite differences of its residual.
+
+    ``block`` is a :class:`~kirigami_fab.solver.blocks.NonlinearBlock` (its COO Jacobian, whose
+    residual must have ``n_rows`` entries) or a :class:`~kirigami_fab.solver.blocks.LinearBlock`
+    (its matrix ``A``). Every entry must agree within ``rtol`` times the largest finite-difference
+    entry, which must not be zero: at a point where the block is flat any Jacobian would pass.
+    Raises AssertionError naming the worst entry.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    n = len(x)
+    if isinstance(block, LinearBlock):
+        J, residual = block.A.toarray(), block.residual
+    else:
+        jac = block.evaluate(x)
+        if jac.r.shape != (block.n_rows,):
+            raise AssertionError(f"{block.name}: residual of shape {jac.r.shape}, expected ({block.n_rows},)")
+        J = sp.coo_matrix((jac.vals, (jac.rows, jac.cols)), shape=(block.n_rows, n)).toarray()
+
+        def residual(y):
+            return block.evaluate(y).r
+    columns = []
+    for k in range(n):
+        e = np.zeros(n)
+        e[k] = step
+        columns.append((residual(x + e) - residual(x - e)) / (2 * step))
+    J_fd = np.column_stack(columns)
+    scale = float(np.abs(J_fd).max())
+    if not scale > 0:
+        raise AssertionError(f"{block.name}: the finite-difference Jacobian is zero at x; test where the block acts")
+    error = np.abs(J - J_fd)
+    if not error.max() <= rtol * scale:
+        i, j = np.unravel_index(np.argmax(error), error.shape)
+        raise AssertionError(f"{block.name}: Jacobian entry ({i}, {j}) is {J[i, j]:.6e}, finite differences give "
+                             f"{J_fd[i, j]:.6e} (difference {error[i, j]:.1e} > {rtol:g} x {scale:.1e})")
 
 
 # ---- fault inputs: mesh files the readers accept, and degenerate ones (issue 14 fuzz tests) ----

@@ -57,7 +57,7 @@ def page_requests(net_log: Path) -> list[tuple[str, str]]:
 def faulty_kirigami():
     """A flat box kirigami with one face of M-bar turned inside out: (result, the face)."""
     from kirigami_fab.solver.verify import verify
-    from kirigami_fab.tolerances import Tolerances
+    from kirigami_fab.tolerances import DEFAULT_TOLERANCES
 
     good = flat_box_kirigami(3, 3)
     topo = good.topology
@@ -66,7 +66,7 @@ def faulty_kirigami():
     p = Mbar[topo.faces[face]]
     Mbar[topo.faces[face][0]] = p[2] + 0.6 * (p[2] - p[0])      # corner 0 pulled past corner 2
     reference = (np.asarray(good.base.vertices), np.asarray(good.base.triangles()))
-    metrics, failed, planarity = verify(good.M, Mbar, topo, good.base.faces, reference, Tolerances())
+    metrics, failed, planarity = verify(good.M, Mbar, topo, good.base.faces, reference, DEFAULT_TOLERANCES)
     bad = dataclasses.replace(good, Mbar=Mbar, metrics=metrics, failed=failed, converged=not failed,
                               face_planarity=planarity)
     return bad, face

@@ -10,6 +10,7 @@ import pytest
 from kirigami_fab.cli.main import main
 from kirigami_fab.io.solved import write_solved
 from kirigami_fab.testing import flat_box_kirigami
+from kirigami_fab.tolerances import DEFAULT_TOLERANCES
 
 
 def one_error_line(err: str) -> str:
@@ -168,7 +169,7 @@ def test_non_convergence_still_exits_1_naming_the_tolerance_and_writes_the_set(t
     assert main(["solve", "--surface", "enneper:n=4", "--iterations", "0", "--out", str(out), "--quiet",
                  "--no-preview"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "did not converge (L-Err" in err[0] and "> 1e-05" in err[0]
+    assert len(err) == 1 and "did not converge (L-Err" in err[0] and f"> {DEFAULT_TOLERANCES.l_err:.0e}" in err[0]
     assert sorted(p.name for p in out.iterdir()) == ["B.obj", "Bbar.obj", "M.obj", "Mbar.obj", "report.html",
                                                      "report.json"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]

@@ -1,7 +1,6 @@
 """The geometry the kirigami must reproduce, against exact references (paper 3.2-3.4)."""
 import numpy as np
 import pytest
-import scipy.sparse as sp
 
 from kirigami_fab.geometry import combescure as cs
 from kirigami_fab.geometry.curvature import (exact_face_curvature, face_field_on_M, liouville_curvature,
@@ -16,6 +15,7 @@ from kirigami_fab.solver.energies.pyramid_gaps import apex_gaps, pyramid_gap_blo
 from kirigami_fab.solver.energies.surface_proximity import surface_proximity_block
 from kirigami_fab.solver.unknowns import Unknowns, kirigami_unknowns
 from kirigami_fab.kinds import build_topology
+from kirigami_fab.testing import check_jacobian
 
 from kinds_helpers import solved
 
@@ -232,26 +232,13 @@ def test_mesh_closest_point_signed_distance():
     assert np.allclose(np.einsum("ij,ij->i", direction, p - foot), np.linalg.norm(p - foot, axis=1))
 
 
-def _check_jacobian(block, x, n, rtol=1e-5):
-    jac = block.evaluate(x)
-    J = sp.coo_matrix((jac.vals, (jac.rows, jac.cols)), shape=(block.n_rows, n)).toarray()
-    h = 1e-6
-    cols = []
-    for k in range(n):
-        e = np.zeros(n)
-        e[k] = h
-        cols.append((block.evaluate(x + e).r - block.evaluate(x - e).r) / (2 * h))
-    J_fd = np.column_stack(cols)
-    assert np.abs(J - J_fd).max() <= rtol * max(np.abs(J_fd).max(), 1e-12)
-
-
 def test_hexagon_jacobian():
     base = parse_surface("ellipsoid:n=3,size=60").base_mesh()
     t = build_topology(base, "double", hexagons=True)
     classes = t.closing_classes
     unknowns = kirigami_unknowns(t, classes)
     x = np.random.default_rng(3).normal(scale=20.0, size=unknowns.size)
-    _check_jacobian(hexagon_block(unknowns, hexagon_quads(t), classes, base.mean_edge_length), x, unknowns.size)
+    check_jacobian(hexagon_block(unknowns, hexagon_quads(t), classes, base.mean_edge_length), x, rtol=1e-5)
 
 
 def test_pyramid_gap_jacobian():
@@ -260,7 +247,7 @@ def test_pyramid_gap_jacobian():
     unknowns = Unknowns((("M", 2, 3), ("Mbar", t.n_vertices, 2)))
     x = np.random.default_rng(4).normal(scale=20.0, size=unknowns.size)
     block = pyramid_gap_block(unknowns, apex_gaps(t), margin=2.0)    # every gap active
-    _check_jacobian(block, x, unknowns.size)
+    check_jacobian(block, x, rtol=1e-5)
 
 
 def test_surface_proximity_jacobian_is_the_distance_gradient():
@@ -272,7 +259,7 @@ def test_surface_proximity_jacobian_is_the_distance_gradient():
     unknowns = Unknowns((("M", int(interior.sum()), 3),))
     block = surface_proximity_block(unknowns, np.arange(int(interior.sum())), ref, base.mean_edge_length, 1.0)
     x = (np.asarray(base.vertices)[interior] + 0.3).ravel()
-    _check_jacobian(block, x, unknowns.size, rtol=1e-4)
+    check_jacobian(block, x, rtol=1e-4)
 
 
 def test_cut_sides_jacobian():
@@ -289,7 +276,7 @@ def test_cut_sides_jacobian():
     block = cut_sides_block(unknowns, pairs, 15.0)
     r = block.evaluate(x).r
     assert (r > 0).any() and (r == 0).any()              # a random sheet crosses some of the lines
-    _check_jacobian(block, x, unknowns.size)
+    check_jacobian(block, x, rtol=1e-5)
 
 
 def test_box_height_floor_jacobian():
@@ -303,7 +290,7 @@ def test_box_height_floor_jacobian():
     block = box_height_block(unknowns, tops, bases, normals, h_min=50.0, scale=10.0)
     x = rng.normal(scale=5.0, size=unknowns.size)
     assert (block.evaluate(x).r < 0).all()                # all below the floor: active
-    _check_jacobian(block, x, unknowns.size)
+    check_jacobian(block, x, rtol=1e-5)
     assert (box_height_block(unknowns, tops, bases, normals, h_min=-1e3, scale=10.0).evaluate(x).r == 0).all()
 
 

@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from kirigami_fab import LMOptions, SolveOptions, solve
+from kirigami_fab import DEFAULT_TOLERANCES, LMOptions, SolveOptions, solve
 from kirigami_fab.io.sf_map import read_sf_file
 from kirigami_fab.errors import DesignError
 from kirigami_fab.geometry.holes import kite_errors, rhombus_errors
@@ -18,7 +18,7 @@ from kirigami_fab.kinds import KindWarning
 from kirigami_fab.testing import assert_converged, flat_box_kirigami, flat_grid
 from kirigami_fab.topology.model import SIDE, TOP
 
-from kinds_helpers import solved
+from kinds_helpers import solved, top_rigidity_error
 
 CASES = [
     ("C", {}, "ellipsoid:n=6"), ("C", {}, "torus:n=6"),
@@ -53,27 +53,36 @@ def test_c_holes_are_rhombi_and_cb_holes_kites():
     assert plain_cb.converged and kite_errors(plain_cb).max() < 1e-3 and rhombus_errors(plain_cb).max() > 1e-2
 
 
-def test_c_shares_top_corners_in_M():
+def test_c_tops_meet_in_M_and_part_round_a_hole_in_M_bar():
+    """Over each base vertex the box tops share one corner of M (one closing class), lie apart in
+    the unfolding (its rhombic holes), and each top folds as a rigid copy of its unfolding."""
     r = solved("torus:n=6", "C")
     t = r.topology
+    s = r.base.mean_edge_length
     tops = np.flatnonzero(t.top_face >= 0)
     over = r.base.faces[t.top_face[tops], t.top_corner[tops]]
-    for v in np.unique(over):
-        p = r.M[tops[over == v]]
-        assert np.abs(p - p[0]).max() == 0.0
+    shared = [tops[over == v] for v in np.unique(over) if np.count_nonzero(over == v) > 1]
+    assert shared
+    for corners in shared:
+        assert len(set(t.closing_classes[corners].tolist())) == 1
+        assert np.ptp(r.Mbar[corners], axis=0).max() > 1e-2 * s
+    assert top_rigidity_error(r) <= DEFAULT_TOLERANCES.l_err
 
 
 def test_support_tops_form_one_quad_mesh():
     r = solved("ellipsoid:n=6", "support")
     t = r.topology
     tops = t.faces[t.face_kind == TOP]
-    # consecutive tops across an inner base edge share the two corners over it, exactly
+    # consecutive tops across an inner base edge share the two corners over it (one closing class)
     corners = {}
     for f, q in zip(t.face_base[t.face_kind == TOP], tops, strict=False):
         for k in range(4):
-            corners.setdefault(int(r.base.faces[f, k]), []).append(r.M[q[k]])
-    for _v, pts in corners.items():
-        assert np.ptp(np.array(pts), axis=0).max() == 0.0
+            corners.setdefault(int(r.base.faces[f, k]), []).append(int(q[k]))
+    assert max(len(c) for c in corners.values()) > 1
+    for shared in corners.values():
+        assert len(set(t.closing_classes[shared].tolist())) == 1
+    # and the top mesh folds from rigid copies of the unfolded tops
+    assert top_rigidity_error(r) <= DEFAULT_TOLERANCES.l_err
 
 
 @pytest.mark.parametrize("surface", ["ellipsoid:n=6", "torus:n=6"])
@@ -89,7 +98,7 @@ def test_gsupport_flaps_meet_only_at_their_top_corner(surface):
         for k in range(4):
             before, here = r.M[t.faces[box[k - 1]]], r.M[t.faces[box[k]]]
             top = here[3]
-            assert np.abs(before[2] - top).max() == 0.0             # the top corner is shared
+            assert t.closing_classes[t.faces[box[k - 1]][2]] == t.closing_classes[t.faces[box[k]][3]]   # shared
             for foot, other in ((before[1], here), (here[0], before)):
                 n = np.cross(other[2] - other[0], other[3] - other[1])
                 assert n @ (top - foot) / np.linalg.norm(n) > 0.9 * FLAP_GAP * s

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from kirigami_fab.testing import assert_converged
 from kirigami_fab.errors import DesignError
 from kirigami_fab.mesh import fields, sample_surfaces
 from kirigami_fab.mesh.checks import check_quad_mesh
@@ -161,7 +162,4 @@ def test_B_converges_at_valence_3_vertices_of_a_hemisphere(opening):
              / diagonal_lengths(V, C, m.edges, m.edge_faces))
     assert ratio.min() >= 1.0              # B -> B-bar expanding (paper 4.1.2)
     res = solve(m, "B", SolveOptions(reference=(np.asarray(s.vertices), np.asarray(s.faces))))
-    assert res.converged, res.failed
-    assert res.metrics.l_err <= 1e-5 and res.metrics.planarity_max <= 1e-3
-    assert res.metrics.flipped_faces == 0 and res.metrics.overlapping_pairs == 0
-    assert res.metrics.colliding_pairs == 0
+    assert_converged(res)

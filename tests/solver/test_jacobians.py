@@ -1,4 +1,4 @@
-"""Finite-difference checks of every energy's Jacobian (central differences)."""
+"""Finite-difference checks of every energy's Jacobian (central differences, testing.check_jacobian)."""
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -15,34 +15,12 @@ from kirigami_fab.solver.energies.orthogonality import orthogonality_block
 from kirigami_fab.solver.energies.proximity import proximity_block
 from kirigami_fab.solver.unknowns import Unknowns, kirigami_unknowns
 from kirigami_fab.kinds import build_topology
-
-
-def dense_jacobian(block, x, n):
-    jac = block.evaluate(x)
-    return sp.coo_matrix((jac.vals, (jac.rows, jac.cols)), shape=(block.n_rows, n)).toarray(), jac.r
-
-
-def fd_jacobian(residual, x, h=1e-6):
-    cols = []
-    for k in range(len(x)):
-        e = np.zeros_like(x)
-        e[k] = h
-        cols.append((residual(x + e) - residual(x - e)) / (2 * h))
-    return np.column_stack(cols)
+from kirigami_fab.testing import check_jacobian
 
 
 @pytest.fixture
 def base():
     return parse_surface("heightfield:n=3,size=60").base_mesh()
-
-
-def check(block, x, n, rtol=1e-6):
-    J, r = dense_jacobian(block, x, n)
-    J_fd = fd_jacobian(lambda y: block.evaluate(y).r, x)
-    scale = np.abs(J_fd).max()
-    assert scale > 0
-    np.testing.assert_allclose(J, J_fd, atol=rtol * scale)
-    assert r.shape == (block.n_rows,)
 
 
 @pytest.mark.parametrize("kind", ["B", "CB"])
@@ -51,7 +29,7 @@ def test_isometry(base, kind, rng):
     classes = topology.closing_classes
     unknowns = kirigami_unknowns(topology, classes)
     x = rng.normal(scale=10.0, size=unknowns.size)
-    check(isometry_block(unknowns, topology.faces, classes, base.mean_edge_length), x, unknowns.size)
+    check_jacobian(isometry_block(unknowns, topology.faces, classes, base.mean_edge_length), x)
 
 
 @pytest.mark.parametrize("kind", ["B", "CB"])
@@ -63,15 +41,15 @@ def test_expansion_and_orthogonality(base, kind, rng):
                          ("eta2", len(topology.box_faces), 1)))
     x = rng.normal(scale=20.0, size=unknowns.size)
     s = base.mean_edge_length
-    check(expansion_block(unknowns, np.asarray(base.vertices), np.asarray(base.face_centroids), base.edges,
-                          base.edge_faces, face_eta, s), x, unknowns.size)
-    check(orthogonality_block(unknowns, base.edges, base.edge_faces, s), x, unknowns.size)
+    check_jacobian(expansion_block(unknowns, np.asarray(base.vertices), np.asarray(base.face_centroids), base.edges,
+                                   base.edge_faces, face_eta, s), x)
+    check_jacobian(orthogonality_block(unknowns, base.edges, base.edge_faces, s), x)
     floor = np.full(len(topology.box_faces), 5.0)
     y = x.copy()
     unknowns.view(y, "eta2")[:, 0] = rng.uniform(-10, 20, len(topology.box_faces))  # both sides of the hinge
-    check(eta_floor_block(unknowns, floor, s), y, unknowns.size)
+    check_jacobian(eta_floor_block(unknowns, floor, s), y)
     centre = face_centre_block(unknowns, base.faces, s, 1e-3)
-    linear_fd(centre, x)
+    check_jacobian(centre, x, rtol=1e-7)
     # zero where every face vertex of C-bar is its cell's centroid
     unknowns.view(y, "Cbar")[:] = unknowns.view(y, "Bbar")[base.faces].mean(axis=1)
     np.testing.assert_allclose(centre.residual(y), 0.0, atol=1e-12)
@@ -92,16 +70,11 @@ def test_expanding_guard(base, kind, rng):
     x = unknowns.pack(Bbar=flat + rng.normal(scale=0.05 * s, size=flat.shape), Cbar=flat[base.faces].mean(axis=1))
     r = block.evaluate(x).r
     assert (r > 0).any() and (r == 0).any()
-    check(block, x, unknowns.size)
+    check_jacobian(block, x)
     # residual = weighted shortfall of every row below its rest length plus growth
     rest = diagonal_lengths(V, C, base.edges, base.edge_faces) + growth
     now = diagonal_lengths(unknowns.view(x, "Bbar"), unknowns.view(x, "Cbar"), base.edges, base.edge_faces)
     np.testing.assert_allclose(r, np.sqrt(100.0) / s * np.maximum(rest - now, 0.0), rtol=1e-12)
-
-
-def linear_fd(block, x):
-    J_fd = fd_jacobian(block.residual, x)
-    np.testing.assert_allclose(block.A.toarray(), J_fd, atol=1e-7 * max(np.abs(J_fd).max(), 1e-12))
 
 
 def b_problem(base, rng):
@@ -121,7 +94,7 @@ def test_linear_blocks(base, rng):
     close = closure_block(unknowns, topology.closing_pairs, np.arange(topology.n_vertices) % len(classes), s)
     for block in (fair, prox, close):
         assert block.n_rows > 0
-        linear_fd(block, x)
+        check_jacobian(block, x, rtol=1e-7)
     # fairness vanishes on an affine image of a regular grid, proximity on the reference itself
     unknowns2 = Unknowns((("eta2", 3, 1),))
     target = eta_target_block(unknowns2, np.array([1.0, 2.0, 3.0]), s, 1.0)
@@ -143,13 +116,13 @@ def test_planarity_and_orientation(base, rng):
 
     topology, classes, unknowns, x = b_problem(base, rng)
     s = base.mean_edge_length
-    check(planarity_block(unknowns, topology.faces, classes, s), x, unknowns.size)
+    check_jacobian(planarity_block(unknowns, topology.faces, classes, s), x)
     areas = signed_areas(unknowns.view(x, "Mbar"), topology.faces)
     # a floor between the areas: some faces active, some not; every row differentiable away from the hinge
     floor = np.abs(areas) * rng.uniform(0.5, 1.5, len(areas))
     block = orientation_block(unknowns, topology.faces, floor, s)
     assert 0 < np.count_nonzero(block.evaluate(x).r) < block.n_rows
-    check(block, x, unknowns.size)
+    check_jacobian(block, x)
 
 
 def test_planarity_vanishes_on_planar_faces_only(rng):
@@ -210,8 +183,8 @@ def test_unfolding_fit(base, rng):
     topology = build_topology(base, "CB")
     unknowns = Unknowns((("Mbar", topology.n_vertices, 2),))
     M = rng.normal(scale=10.0, size=(topology.n_vertices, 3))
-    check(unfolding_fit_block(unknowns, topology.faces, M, base.mean_edge_length),
-          rng.normal(scale=10.0, size=unknowns.size), unknowns.size)
+    check_jacobian(unfolding_fit_block(unknowns, topology.faces, M, base.mean_edge_length),
+                   rng.normal(scale=10.0, size=unknowns.size))
 
 
 def test_lagged_blocks_enter_the_normal_matrix_by_their_diagonal(base, rng):
@@ -256,7 +229,7 @@ def test_c_shape_blocks(rng):
     vert = vertical_fairness_block(unknowns, triples, top, rep, s, 1e-2)
     for block in (disp, vert):
         assert block.n_rows > 0
-        linear_fd(block, rng.normal(scale=10.0, size=unknowns.size))
+        check_jacobian(block, rng.normal(scale=10.0, size=unknowns.size), rtol=1e-7)
     M = rng.normal(scale=10.0, size=(unknowns.view(np.zeros(unknowns.size), "M").shape))
     M[rep] = B + [1.0, -2.0, 3.0]
     M[top[has]] = B[has] + [0.5, 0.5, 4.0]
@@ -282,8 +255,29 @@ def test_flap_gaps(rng):
     s = base.mean_edge_length
     block = flap_gap_block(unknowns, rows, apex, s, margin=1e3)    # every row active
     assert (block.evaluate(x).r < 0).all()
-    check(block, x, unknowns.size)
+    check_jacobian(block, x)
     block = flap_gap_block(unknowns, rows, apex, s, margin=0.0)    # a random M: some feet across, some not
     r = block.evaluate(x).r
     assert (r < 0).any() and (r == 0).any()
-    check(block, x, unknowns.size)
+    check_jacobian(block, x)
+
+
+def test_check_jacobian_catches_a_wrong_entry_and_a_flat_point(base, rng):
+    from dataclasses import replace
+
+    from kirigami_fab.solver.blocks import Jacobian
+
+    topology, classes, unknowns, x = b_problem(base, rng)
+    block = isometry_block(unknowns, topology.faces, classes, base.mean_edge_length)
+    check_jacobian(block, x)
+
+    def off_by_one_percent(y):
+        jac = block.evaluate(y)
+        vals = jac.vals.copy()
+        vals[0] *= 1.01
+        return Jacobian(jac.r, jac.rows, jac.cols, vals)
+    with pytest.raises(AssertionError, match=r"isometry.*Jacobian entry"):
+        check_jacobian(replace(block, evaluate=off_by_one_percent), x)
+    floor = eta_floor_block(Unknowns((("eta2", 3, 1),)), np.full(3, 5.0), 1.0)
+    with pytest.raises(AssertionError, match="zero at x"):
+        check_jacobian(floor, np.full(3, 10.0))                    # above the floor: the guard is flat

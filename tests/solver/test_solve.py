@@ -90,10 +90,14 @@ def test_solver_converges_on_a_moved_input(rng):
 
 
 def test_boxes_stand_on_the_normal_side():
+    """Every box top of M lies above its base face along the design's own face normal."""
     result = solve(parse_surface("heightfield:n=6"), "B")
-    tops = result.topology.face_kind == TOP
-    assert result.metrics.box_height_min > 0
-    assert np.count_nonzero(tops) == 36
+    t, base = result.topology, result.base
+    tops = t.face_kind == TOP
+    under = t.face_base[tops]
+    rise = result.M[t.faces[tops]].mean(axis=1) - np.asarray(base.face_centroids)[under]
+    height = np.einsum("ij,ij->i", rise, np.asarray(base.face_normals)[under]) / base.mean_edge_length
+    assert len(height) == base.n_faces and height.min() > DEFAULT_TOLERANCES.min_box_height
 
 
 def test_verification_catches_a_flipped_and_overlapping_unfolding():
