@@ -14,13 +14,19 @@ report does not (it is where a failed design shows where it failed).
 from __future__ import annotations
 
 import os
+import tempfile
 
+from kirigami_fab.cli.report import sheets_for
+from kirigami_fab.errors import ExportError, KirigamiError
+from kirigami_fab.fabrication import load_material
+from kirigami_fab.io.export import export_sheets as library_export
 from kirigami_fab.io.registry import DEFAULT_FORMATS
+from kirigami_fab.io.report_html import REPORT_HTML, write_report_html
+from kirigami_fab.io.step import write_step
 
 
 def _result(obj, force: bool):
     import kirigami_wb_feature
-    from kirigami_fab.errors import ExportError
 
     if not kirigami_wb_feature.is_kirigami(obj):
         raise TypeError(f"{getattr(obj, 'Label', obj)!r} is not a Kirigami object")
@@ -32,8 +38,6 @@ def _result(obj, force: bool):
 
 
 def _folder(out_dir: str) -> str:
-    from kirigami_fab.errors import ExportError
-
     folder = os.path.abspath(os.path.expanduser(out_dir))
     try:
         os.makedirs(folder, exist_ok=True)
@@ -49,8 +53,6 @@ def export_sheets(obj, out_dir: str, formats=DEFAULT_FORMATS, material=None, *,
     ``formats``: names of the library's sheet writers (:data:`kirigami_fab.io.registry.WRITERS`).
     ``material`` is a preset name or PATH.toml (default: the object's Material).
     """
-    from kirigami_fab.io.export import export_sheets as library_export
-
     result = _result(obj, force)
     folder = _folder(out_dir)
     manifest = library_export(result, material or obj.Material, folder, tuple(formats), reproducible=reproducible)
@@ -63,8 +65,6 @@ def export_step(obj, out_dir: str, material=None, *, fused: bool = False, reprod
 
     One solid per face; with ``fused`` also fused.step. Returns the paths written.
     """
-    from kirigami_fab.io.step import write_step
-
     result = _result(obj, force)
     folder = _folder(out_dir)
     entry = write_step(result, material or obj.Material, folder, fused=fused, reproducible=reproducible)
@@ -79,8 +79,6 @@ def report_folder(obj) -> str:
     ``<document name>-<Label>-report`` beside the saved document, in the temporary folder for an
     unsaved one.
     """
-    import tempfile
-
     doc = obj.Document
     parent = os.path.dirname(doc.FileName) if doc.FileName else tempfile.gettempdir()
     return os.path.join(parent, f"{doc.Name}-{obj.Label}-report")
@@ -93,10 +91,6 @@ def write_report(obj, out_dir: str | None = None, material=None, *, sheets: bool
     ``sheets`` is False or they cannot be laid out. Returns the page's path.
     """
     import kirigami_wb_feature
-    from kirigami_fab.cli.report import sheets_for
-    from kirigami_fab.errors import KirigamiError
-    from kirigami_fab.fabrication import load_material
-    from kirigami_fab.io.report_html import REPORT_HTML, write_report_html
 
     if not kirigami_wb_feature.is_kirigami(obj):
         raise TypeError(f"{getattr(obj, 'Label', obj)!r} is not a Kirigami object")

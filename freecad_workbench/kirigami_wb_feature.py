@@ -25,9 +25,17 @@ import tempfile
 import zipfile
 
 import FreeCAD
+import numpy as np
+
+from kirigami_fab import SolveOptions, solve
+from kirigami_fab.boundary import error_boundary
+from kirigami_fab.errors import KirigamiError
 from kirigami_fab.fabrication.materials import DEFAULT_MATERIAL, list_materials
-from kirigami_fab.kinds import all_kinds, defaults_help, kind_names
+from kirigami_fab.fold_path import FoldPath
+from kirigami_fab.io.solved import read_solved, write_solved
+from kirigami_fab.kinds import all_kinds, defaults_help, get_kind, kind_names
 from kirigami_fab.mesh.surfaces import DEFAULT_SURFACE as LIBRARY_SURFACE
+from kirigami_fab.scale import solve_at_nominal_scale
 
 GROUP_INPUT, GROUP_FOLD, GROUP_METRICS = "Kirigami", "Fold", "Metrics"
 DEFAULT_SURFACE = f"{LIBRARY_SURFACE}:n=8"   # the library's default design, coarse enough to solve at once
@@ -156,8 +164,6 @@ class KirigamiFeature:
 
     def solve_options(self, obj) -> dict:
         """The solve() options the properties set; the type's defaults (kirigami_fab.kinds) for the rest."""
-        from kirigami_fab.kinds import get_kind
-
         spec = get_kind(obj.KirigamiType)
         options = {}
         if obj.FairnessWeight > 0:
@@ -173,8 +179,6 @@ class KirigamiFeature:
     def solve_key(self, obj, design) -> str:
         h = hashlib.sha1()
         if hasattr(design, "vertices"):
-            import numpy as np
-
             h.update(np.ascontiguousarray(design.vertices).tobytes())
             h.update(np.ascontiguousarray(design.faces).tobytes())
         else:
@@ -198,10 +202,6 @@ class KirigamiFeature:
         return self._solve(obj, design, key)
 
     def _solve(self, obj, design, key):
-        from kirigami_fab import SolveOptions, solve
-        from kirigami_fab.boundary import error_boundary
-        from kirigami_fab.scale import solve_at_nominal_scale
-
         progress = _status_bar_progress(obj.Label) if FreeCAD.GuiUp else None
         with error_boundary(obj.Label):           # one line in the report view, never a traceback
             result = solve_at_nominal_scale(solve, design, obj.KirigamiType,
@@ -220,8 +220,6 @@ class KirigamiFeature:
             obj.FaceKinds = kinds
 
     def _store(self, obj, result, key):
-        from kirigami_fab.io.solved import write_solved
-
         with tempfile.TemporaryDirectory(prefix="kirigami-") as tmp:
             folder = os.path.join(tmp, "solved")
             os.mkdir(folder)
@@ -234,9 +232,6 @@ class KirigamiFeature:
         obj.SolveKey = key
 
     def _restore(self, obj):
-        from kirigami_fab.errors import KirigamiError
-        from kirigami_fab.io.solved import read_solved
-
         tmp = tempfile.mkdtemp(prefix="kirigami-")
         try:
             with zipfile.ZipFile(obj.SolvedData) as z:
@@ -262,8 +257,6 @@ class KirigamiFeature:
             FreeCAD.Console.PrintWarning(f"{obj.Label}: {result.summary()}\n")
 
     def fold_path(self, obj):
-        from kirigami_fab.fold_path import FoldPath
-
         result = self.result(obj)
         if self._path is None:
             self._path = FoldPath.from_result(result)

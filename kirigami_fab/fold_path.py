@@ -23,6 +23,9 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import breadth_first_order, connected_components
+from scipy.spatial.transform import Rotation
 
 from ._arrays import frozen_array
 from .errors import DesignError
@@ -49,8 +52,6 @@ def kabsch(source: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarr
 
 def rotation_log(rot: np.ndarray) -> np.ndarray:
     """(..., 3) rotation vectors (axis * angle, angle in [0, pi]) of rotations (..., 3, 3)."""
-    from scipy.spatial.transform import Rotation
-
     flat = rot.reshape(-1, 3, 3)
     return Rotation.from_matrix(flat).as_rotvec().reshape(rot.shape[:-2] + (3,))
 
@@ -117,9 +118,6 @@ class FoldPath:
     @cached_property
     def _tree(self):
         """(parent (F,), levels: list of face index arrays, root first)."""
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import breadth_first_order, connected_components
-
         f = self.faces
         n_f = len(f)
         he = np.stack([f, np.roll(f, -1, axis=1)], axis=2).reshape(-1, 2)

@@ -1,6 +1,8 @@
 """Preview pictures: M and M-bar side by side, faces coloured by an error (matplotlib, Agg)."""
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 
 from .geometry.curvature import face_field_on_M, unfolding_curvature
@@ -25,8 +27,8 @@ def save_preview(result: KirigamiResult, path, *, field: np.ndarray | None = Non
     """
     plt = _figure()
     from matplotlib import colors
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
     from matplotlib.collections import PolyCollection
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     faces = result.faces
     values = result.face_planarity if field is None else np.asarray(field)
@@ -74,8 +76,6 @@ def save_preview(result: KirigamiResult, path, *, field: np.ndarray | None = Non
     title = f"{verdict}   L-Err {m.l_err:.1e}  Pl-Err {m.planarity_max:.1e}  Pr-Err {m.surface_err_max:.1e}"
     diagnosis = result.parameters.get("diagnosis")
     if diagnosis:
-        import textwrap
-
         title += "\n" + "\n".join(textwrap.wrap(f"{diagnosis['summary']} (faces at fault outlined in red)", 160))
     fig.suptitle(title, fontsize=9)
     with atomic_path(path) as tmp:

@@ -14,6 +14,7 @@ import warnings
 import numpy as np
 
 from .errors import DesignError
+from .mesh.quadmesh import QuadMesh
 
 #: bounding-box diagonals (mm) solved as they are; designs outside are rescaled for the solve
 NOMINAL_DIAGONAL_MM = (1.0, 1e5)
@@ -25,8 +26,6 @@ PLAUSIBLE_EXTENT_MM = (1.0, 1e5)
 
 def scale_design(design, factor: float, reference=None, *, centre=None):
     """(design, reference) with coordinates mapped x -> (x - centre) * factor."""
-    from .mesh.quadmesh import QuadMesh
-
     centre = np.zeros(3) if centre is None else np.asarray(centre, dtype=np.float64)
     if isinstance(design, QuadMesh):
         vertices = (np.asarray(design.vertices) - centre) * factor
@@ -62,8 +61,6 @@ def solve_at_nominal_scale(solve, design, kind: str = "B", options=None, **kwarg
     Run at SOLVE_DIAGONAL_MM when the design's diagonal is outside NOMINAL_DIAGONAL_MM (the options'
     reference scaled with it); the result is scaled back to the design's size.
     """
-    from .mesh.quadmesh import QuadMesh
-
     if isinstance(design, QuadMesh):
         vertices = np.asarray(design.vertices, dtype=np.float64)
         centre = 0.5 * (vertices.max(axis=0) + vertices.min(axis=0))

@@ -1,12 +1,16 @@
 """Exact reference kirigami for tests of everything downstream of the solver."""
 from __future__ import annotations
 
+import os
+import struct
+from pathlib import Path
+
 import numpy as np
 import scipy.sparse as sp
 
+from .kinds import build_topology, get_kind
 from .mesh.quadmesh import QuadMesh
 from .result import KirigamiResult, Metrics
-from .kinds import build_topology, get_kind
 from .solver.blocks import LinearBlock
 from .solver.initialization import initial_kirigami
 from .tolerances import DEFAULT_TOLERANCES, Tolerances
@@ -69,9 +73,6 @@ def assert_matches_golden(data: bytes, path) -> None:
     With KIRIGAMI_FAB_UPDATE_GOLDEN=1 the file is rewritten first (after a deliberate change:
     check the diff).
     """
-    import os
-    from pathlib import Path
-
     path = Path(path)
     if os.environ.get("KIRIGAMI_FAB_UPDATE_GOLDEN") == "1":
         path.write_bytes(data)
@@ -156,8 +157,6 @@ def fault_mesh_file(nu: int, nv: int, *, bumps: float = 0.0, scale: float = 1.0,
 
     Written as ``fmt`` (quads as OBJ, or triangles as OBJ / ASCII STL / binary STL).
     """
-    import struct
-
     rng = np.random.default_rng(seed)
     grid = flat_grid(nu, nv, edge=1.0)
     vertices = np.asarray(grid.vertices, dtype=np.float64).copy()

@@ -12,10 +12,15 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..errors import DesignError
+from ..fabrication import list_materials, load_material
 from ..fabrication.materials import DEFAULT_MATERIAL
 from ..io.registry import DEFAULT_FORMATS, EXTRA_FORMATS, WRITERS
-from .options import add_units_argument
-from .solve import kind_name, kinds_help, sf_value
+from ..io.solved import read_solved
+from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
+from ..scale import solve_at_nominal_scale
+from .options import add_units_argument, finite_number
+from .solve import input_files, kind_name, kinds_help, load_input, sf_value
 
 
 def add_parser(subparsers):
@@ -55,7 +60,6 @@ BED_LIMIT_MM = 1e5
 def _parse_bed(text: str, margin: float):
     """--bed WxH in mm; each side must leave room inside the material's margin."""
     from .main import CliError
-    from .options import finite_number
 
     parts = text.lower().split("x")
     try:
@@ -80,8 +84,7 @@ def load_design(args, progress=None, design=None):
         design = load_source(args)
     if not isinstance(design, tuple):
         return design                             # a solved folder
-    from .. import SolveOptions, solve      # looked up on the package at call time (tests replace solve)
-    from ..scale import solve_at_nominal_scale
+    from .. import SolveOptions, solve  # looked up on the package at call time (tests replace solve)
 
     mesh, reference, cuts = design
     options = SolveOptions(sf=args.sf, reference=reference, cuts=tuple(cuts) or None)
@@ -90,27 +93,22 @@ def load_design(args, progress=None, design=None):
 
 def load_source(args):
     """A solved folder's KirigamiResult, or (design, reference, cuts) to solve (like ``solve``)."""
-    from ..errors import DesignError
     from .main import CliError
 
     source = Path(args.source) if args.source else None
     if source is not None and args.surface:
         raise CliError("give either a SOLVED_DIR / INPUT.obj or --surface, not both")
     if source is not None and source.is_dir():
-        from ..io.solved import read_solved
         return read_solved(source)
     if source is not None:
         if not source.is_file():
             raise DesignError(f"{source}: no such file or folder")
-        from .solve import load_input
         return load_input(source, args.units)
-    from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
     return parse_surface(args.surface or DEFAULT_SURFACE), None, ()
 
 
 def run(args) -> int:
-    from ..fabrication import list_materials, load_material
-    from ..io.export import export_sheets
+    from ..io.export import export_output, export_sheets, parse_formats   # shapely, the writers: not for --help
     from .main import CliError
 
     if args.list_materials:
@@ -133,7 +131,6 @@ def run(args) -> int:
         changes["layout"] = layout
     if changes:
         material = material.with_options(**changes)
-    from ..io.export import parse_formats
     formats = parse_formats(args.formats)
 
     quiet = args.quiet or not sys.stderr.isatty()
@@ -142,9 +139,6 @@ def run(args) -> int:
         if not quiet:
             pct = f" {100 * fraction:3.0f}%" if isinstance(fraction, (int, float)) else ""
             print(f"\rkirigami-fab export:{pct} {stage:40.40s}", end="", file=sys.stderr, flush=True)
-
-    from ..io.export import export_output
-    from .solve import input_files
 
     with export_output(args.out, inputs=input_files(args)) as output:     # refused before the solve
         design = load_source(args)

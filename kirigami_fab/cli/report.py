@@ -9,7 +9,13 @@ and cut length). With ``--material`` the sheets are laid out for that preset ins
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
+
+from ..errors import DesignError, KirigamiError
+from ..fabrication import load_material
+from ..io.report_html import REPORT_HTML, write_report_html
+from ..io.solved import read_solved
 
 
 def add_parser(subparsers) -> None:
@@ -24,9 +30,6 @@ def add_parser(subparsers) -> None:
 
 
 def _material_of_manifest(manifest: dict, where: Path):
-    from ..errors import DesignError, KirigamiError
-    from ..fabrication import load_material
-
     entry = manifest.get("material") or {}
     try:
         material = load_material(entry["name"])
@@ -45,11 +48,8 @@ def _material_of_manifest(manifest: dict, where: Path):
 
 def sheets_for(result, material, export_dir: Path | None = None):
     """(layout, manifest) of ``result`` for ``material``; with ``export_dir`` checked against its manifest."""
-    import json
-
-    from ..errors import DesignError
+    from ..fabrication.sheets import build_layout       # shapely and the writers: only when laying out sheets
     from ..io.export import MANIFEST, job_estimate, make_manifest
-    from ..fabrication.sheets import build_layout
 
     recorded = None
     if export_dir is not None:
@@ -79,10 +79,6 @@ def sheets_for(result, material, export_dir: Path | None = None):
 
 
 def run(args) -> int:
-    from ..fabrication import load_material
-    from ..io.report_html import REPORT_HTML, write_report_html
-    from ..io.solved import read_solved
-
     folder = Path(args.folder)
     result = read_solved(folder)
     layout = manifest = None

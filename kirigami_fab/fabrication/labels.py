@@ -20,19 +20,18 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from HersheyFonts import HersheyFonts
 
 CAP_LINE, BASE_LINE = -12.0, 9.0   # Hershey font units (y down)
 
 
 @lru_cache(maxsize=None)
 def available_fonts() -> tuple[str, ...]:
-    from HersheyFonts import HersheyFonts
     return tuple(HersheyFonts().default_font_names)
 
 
 @lru_cache(maxsize=None)
 def _font(name: str):
-    from HersheyFonts import HersheyFonts
     font = HersheyFonts()
     font.load_default_font(name)
     return font

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import rectpack
 import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
@@ -98,8 +99,6 @@ def nest(sizes: np.ndarray, W: float, H: float) -> list[tuple[int, float, float,
 
     Returns per rectangle (bin, x, y, rotated90). Deterministic.
     """
-    import rectpack
-
     scale = 100.0  # rectpack works best with integers: 0.01 mm units
     rects = [(int(math.ceil(w * scale)), int(math.ceil(h * scale))) for w, h in sizes]
     Wi, Hi = int(math.floor(W * scale)), int(math.floor(H * scale))

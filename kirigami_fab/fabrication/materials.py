@@ -7,12 +7,14 @@ Presets are TOML files (``templates/materials/NAME.toml``); a user copies one an
 from __future__ import annotations
 
 import math
-import tomllib
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from types import MappingProxyType
 
+import tomllib
+
 from ..errors import MaterialError
+from .labels import available_fonts
 
 #: folders searched for ``NAME.toml`` (the repository's templates, then a packaged copy)
 PRESET_DIRS: tuple[Path, ...] = (
@@ -117,7 +119,6 @@ class Material:
 
     def as_dict(self) -> dict:
         """The preset as TOML-shaped data (inverse of :func:`material_from_dict`)."""
-        from dataclasses import asdict
         return {
             "material": {"name": self.name, "description": self.description, "thickness": self.thickness,
                          "kerf": self.kerf, "kerf_compensation": self.kerf_compensation,
@@ -277,7 +278,6 @@ def material_from_dict(data: dict, source: str = "<material>") -> Material:
                        clearance=lab.number("clearance", 0.5, strict=False, high=MAX_LENGTH_MM))
     if labels.height_max < labels.height_min:
         raise MaterialError(f"{source}: labels.height_max ({labels.height_max:g}) is below labels.height_min ({labels.height_min:g})")
-    from .labels import available_fonts
     if labels.font not in available_fonts():
         raise MaterialError(f"{source}: labels.font {labels.font!r} is not a Hershey font (try futural, rowmans, timesr)")
     lab.finish()

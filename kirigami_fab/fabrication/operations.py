@@ -42,7 +42,7 @@ def lightburn_layer_name(index: int) -> str:
 @functools.lru_cache(maxsize=None)
 def nearest_aci(rgb: tuple[int, int, int]) -> int:
     """The AutoCAD colour index (1..255, not 7: black or white by background) nearest to ``rgb``."""
-    from ezdxf.colors import aci2rgb
+    from ezdxf.colors import aci2rgb       # ezdxf takes most of a second to import: only for DXF
     return min((sum((a - b) ** 2 for a, b in zip(aci2rgb(i), rgb, strict=False)), i) for i in range(1, 256) if i != 7)[1]
 
 

@@ -19,10 +19,10 @@ from .._arrays import frozen_array
 from . import folds as _folds
 from .hinges import choose_membrane_side, hinge_gap, slot_polygons
 from .kerf import dilate, swallowed_edges
-from .labels import Label, face_label_texts, fit_heights, text_size
+from .labels import Label, face_label_texts, fit_heights, text_size, text_strokes
 from .layout import nest, rect_of, split_to_fit
 from .loops import face_halfedges, material_polygon, polygon_rings
-from .materials import Material
+from .materials import Material, load_material
 from .operations import Operation
 from .perforation import perforate
 
@@ -318,7 +318,6 @@ def _order_paths(items: list[SheetItem], band: float = 25.0) -> list[SheetItem]:
 
 def build_layout(result, material: Material, progress=None) -> Layout:
     """Split, build, nest and place: the sheets to cut (see module docstring)."""
-    from .materials import load_material
     material = load_material(material)
     topo = result.topology
     lay = material.layout
@@ -408,7 +407,6 @@ def build_layout(result, material: Material, progress=None) -> Layout:
 
 def _reference_items(material: Material) -> list[SheetItem]:
     """100 mm bar with 10 mm ticks at the sheet's bottom-left, material and kerf written beside it."""
-    from .labels import text_strokes
     m = material.layout.margin
     usable = material.layout.bed_width - 2 * m
     bar_len = 100.0 if usable >= 100.0 else 50.0

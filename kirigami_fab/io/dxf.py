@@ -17,8 +17,12 @@ from __future__ import annotations
 
 import contextlib
 import io
+import logging
+from collections import OrderedDict
 
+import ezdxf
 import numpy as np
+from ezdxf import units
 
 from ..fabrication.operations import CUT_ORDER, OPERATIONS
 
@@ -28,7 +32,6 @@ R12_UNITS_COMMENT = "kirigami_fab: units millimetres (DXF R12 has no $INSUNITS)"
 
 @contextlib.contextmanager
 def _fixed_metadata(on: bool):
-    import ezdxf
     old = ezdxf.options.write_fixed_meta_data_for_testing
     ezdxf.options.write_fixed_meta_data_for_testing = bool(on) or old
     try:
@@ -39,7 +42,6 @@ def _fixed_metadata(on: bool):
 
 @contextlib.contextmanager
 def _quiet_ezdxf(on: bool):
-    import logging
     log = logging.getLogger("ezdxf")
     old = log.level
     if on:
@@ -65,9 +67,6 @@ def drawing_extents(sheet) -> tuple[tuple[float, float], tuple[float, float]]:
 
 
 def _render(sheet, version: str) -> bytes:
-    import ezdxf
-    from ezdxf import units
-
     r12 = version.upper() == "R12"
     with _quiet_ezdxf(r12):   # ezdxf.new warns that R12 has no $INSUNITS: the exporter says so once
         doc = ezdxf.new(version, setup=False, units=units.MM)
@@ -94,7 +93,6 @@ def _render(sheet, version: str) -> bytes:
     if ezdxf.options.write_fixed_meta_data_for_testing and not r12:
         # ezdxf adds CLASS entries for the entity types in use in set order (varies with the hash
         # seed): add them now, sort them, and the write below adds nothing new
-        from collections import OrderedDict
         doc.classes.add_required_classes(doc.dxfversion)
         doc.update_all()
         doc.classes.classes = OrderedDict(sorted(doc.classes.classes.items()))

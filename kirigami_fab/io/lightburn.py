@@ -24,6 +24,9 @@ import base64
 import io
 from xml.sax.saxutils import quoteattr
 
+import numpy as np
+from PIL import Image, ImageDraw
+
 from ..fabrication.operations import CUT_ORDER, OPERATIONS
 
 #: the LightBurn version whose files this writer's structure follows
@@ -52,9 +55,6 @@ def thumbnail_png(sheet, size: int = THUMBNAIL_PX) -> bytes:
     Every path in its layer's palette colour on white, cropped to the drawing and scaled to fit
     (LightBurn's own thumbnails are cropped to the art).
     """
-    import numpy as np
-    from PIL import Image, ImageDraw
-
     img = Image.new("RGBA", (size, size), (0, 0, 0, 0))
     draw = ImageDraw.Draw(img)
     pts_all = np.vstack([it.points for it in sheet.items]) if sheet.items else np.array([[0.0, 0.0], [sheet.width, sheet.height]])

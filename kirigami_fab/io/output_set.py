@@ -27,6 +27,7 @@ import glob
 import os
 import shutil
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable
@@ -253,8 +254,6 @@ FAULT_PAUSE_VARIABLE = "KIRIGAMI_FAB_FAULT_PAUSE"
 def _fault_pause() -> None:
     text = os.environ.get(FAULT_PAUSE_VARIABLE)
     if text:
-        import time
-
         time.sleep(min(float(text), 10.0))
 
 

@@ -23,8 +23,17 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import breadth_first_order
 
+from ..fabrication.folds import fold_lines
+from ..fabrication.labels import face_label_texts
+from ..fabrication.operations import CUT_ORDER, hex_colour
+from ..fold_path import FoldPath
 from ..result import KirigamiResult
+from ..solver.collision import find_collisions
+from ..solver.verify import face_planarity, flipped_faces, overlapping_pairs, surface_distances
+from ..tolerances import Tolerances
 from .atomic import write_text
 
 #: fields the faces can be coloured by: key -> (label, scale)
@@ -85,8 +94,6 @@ def face_fields(result: KirigamiResult, reference=None) -> dict[str, np.ndarray]
     triangulated base mesh ``result.base`` (the input base mesh right after a solve; the
     optimised B when read back from a solved folder).
     """
-    from ..solver.verify import face_planarity, surface_distances
-
     topo = result.topology
     mean_edge = _mean_edge(result)
     planarity = result.face_planarity if result.face_planarity is not None else \
@@ -111,9 +118,6 @@ def face_fields(result: KirigamiResult, reference=None) -> dict[str, np.ndarray]
 
 def faulty_faces(result: KirigamiResult, *, collisions: bool = True) -> dict[str, np.ndarray]:
     """Sorted face indices at fault (see :data:`FAULTS`); a check the metrics report as clean is skipped."""
-    from ..solver.verify import flipped_faces, overlapping_pairs
-    from ..tolerances import Tolerances
-
     m = result.metrics
     faces = result.faces
     out = {name: np.zeros(0, dtype=np.int64) for name in FAULTS}
@@ -123,8 +127,6 @@ def faulty_faces(result: KirigamiResult, *, collisions: bool = True) -> dict[str
     if m.overlapping_pairs:
         out["overlapping"] = np.unique(overlapping_pairs(result.Mbar, faces))
     if m.colliding_pairs and collisions:
-        from ..solver.collision import find_collisions
-
         out["colliding"] = np.unique(find_collisions(result.M, result.topology).face_pairs)
     return out
 
@@ -132,9 +134,6 @@ def faulty_faces(result: KirigamiResult, *, collisions: bool = True) -> dict[str
 # ---- assembly guide ----------------------------------------------------------------------------
 def _base_face_rings(result: KirigamiResult, start: int) -> np.ndarray:
     """(n_base_faces,) BFS ring of every base face from ``start`` over shared base edges (-1: unreached)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import breadth_first_order
-
     faces = np.asarray(result.base.faces)
     n = len(faces)
     he = np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2)
@@ -159,9 +158,6 @@ def assembly_guide(result: KirigamiResult, path, layout=None) -> dict:
 
     Returns {"steps": [{"title", "text"}], "step_of_face": (F,) int, "side_up": str, "joints": [...]}.
     """
-    from ..fabrication.folds import fold_lines
-    from ..fabrication.labels import face_label_texts
-
     topo = result.topology
     parent, levels = path.spanning_tree
     root_face = int(levels[0][0])
@@ -244,8 +240,6 @@ def sheets_section(result: KirigamiResult, layout, manifest: dict, faults: dict[
     The SVG is in mm with true proportions, one group per layer, faults overlaid, and the faces of
     each assembly step as a hidden path the page shows when the step is picked.
     """
-    from ..fabrication.operations import CUT_ORDER, hex_colour
-
     faulty = np.unique(np.concatenate([f for f in faults.values()])) if faults else np.zeros(0, dtype=np.int64)
     part_of_face = {}
     for k, part in enumerate(layout.parts):
@@ -314,9 +308,7 @@ def _probe_vertices(n: int) -> list[int]:
 def report_data(result: KirigamiResult, *, layout=None, manifest: dict | None = None, reference=None,
                 title: str | None = None) -> dict:
     """Everything the page shows, as JSON-ready data (arrays base64)."""
-    from ..fabrication.folds import fold_lines
-    from ..fold_path import FoldPath
-    from .solved import report_dict
+    from .solved import report_dict       # io.solved imports this module
 
     topo = result.topology
     path = FoldPath.from_result(result)

@@ -9,12 +9,15 @@ import numpy as np
 
 from ..boundary import error_boundary
 from ..errors import DesignError
+from ..geometry.curvature import curvature_report
+from ..kinds import build_topology, kind_names
 from ..mesh.checks import check_quad_mesh
 from ..mesh.quadmesh import QuadMesh
+from ..preview import save_curvature_preview, save_preview
 from ..result import KirigamiResult, Metrics
-from ..kinds import build_topology
 from .obj import format_obj, obj_text, parse_obj, read_input_file
 from .output_set import OutputSet, SetKind
+from .report_html import REPORT_HTML, write_report_html
 
 
 def report_dict(result: KirigamiResult) -> dict:
@@ -41,8 +44,6 @@ def report_dict(result: KirigamiResult) -> dict:
 
 def _kind_fields(result: KirigamiResult) -> dict:
     """Fields of the further kinds: the Gauss curvature read off the unfolding (C, support)."""
-    from ..geometry.curvature import curvature_report
-
     curvature = curvature_report(result)
     return {} if curvature is None else {"gauss_curvature": curvature}
 
@@ -95,18 +96,12 @@ def _write_solved_files(result: KirigamiResult, stage: Path, *, preview: bool, r
         (stage / name).write_text(text, encoding="utf-8", newline="\n")
         written.append(name)
     if preview:
-        from ..preview import save_preview
-
         save_preview(result, stage / "preview.png")
         written.append("preview.png")
         if "gauss_curvature" in _kind_fields(result):
-            from ..preview import save_curvature_preview
-
             save_curvature_preview(result, stage / "curvature.png")
             written.append("curvature.png")
     if report:
-        from .report_html import REPORT_HTML, write_report_html
-
         write_report_html(stage / REPORT_HTML, result)
         written.append(REPORT_HTML)
     return written
@@ -114,8 +109,6 @@ def _write_solved_files(result: KirigamiResult, stage: Path, *, preview: bool, r
 
 def _report(folder: Path) -> dict:
     """report.json of a solved folder, checked: an object with a known type and known keys."""
-    from ..kinds import kind_names
-
     path = folder / "report.json"
     text = read_input_file(path, what="a report", text=True,
                            missing=f"{folder}: not a solved folder (no report.json)")

@@ -27,9 +27,12 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..errors import DesignError, ExportError
+from ..fabrication.labels import face_label_texts
+from ..fabrication.materials import load_material
 from ..fabrication.plate_interference import interference
 from ..fabrication.plate_joints import square_setbacks
 from ..fabrication.plates import HEX_EDGES, HEX_FACES
+from ..fabrication.sheets import hinge_plan
 from ..fabrication.thicken import thicken
 from .atomic import atomic_path
 
@@ -503,8 +506,6 @@ def _material(material_or_thickness):
     if hasattr(material_or_thickness, "thickness"):
         return material_or_thickness, float(material_or_thickness.thickness)
     if isinstance(material_or_thickness, (str, os.PathLike)):
-        from ..fabrication.materials import load_material
-
         material = load_material(material_or_thickness)
         return material, float(material.thickness)
     raise DesignError(f"STEP export: expected a material or a thickness in mm, got {material_or_thickness!r}")
@@ -514,17 +515,11 @@ def _hinges(result, material):
     """(membrane side or None, per-edge hinge gaps or None) from the fabrication layer."""
     if material is None or getattr(material.fold, "method", None) != "membrane":
         return None, None
-    from ..fabrication.sheets import hinge_plan
-
     plan = hinge_plan(result, material)
     return plan["side"], np.asarray(plan["gap"], dtype=np.float64)
 
 
 def _labels(result):
-    try:
-        from ..fabrication.labels import face_label_texts
-    except ImportError:
-        return None
     texts, _ = face_label_texts(result.topology)
     return texts if len(set(texts)) == len(texts) else None
 

@@ -8,6 +8,8 @@ explicit ``M ... L ... Z`` polyline; no dash styles (laser software ignores them
 """
 from __future__ import annotations
 
+import svgwrite
+
 from ..fabrication.operations import CUT_ORDER, hex_colour
 
 HAIRLINE = 0.025   # mm (about 0.001 in, read as a vector line by every cutter driver)
@@ -19,8 +21,6 @@ def _num(v: float) -> str:
 
 
 def render_svg(sheet, *, reproducible: bool = False) -> bytes:
-    import svgwrite
-
     W, H = sheet.width, sheet.height
     dwg = svgwrite.Drawing(size=(f"{_num(W)}mm", f"{_num(H)}mm"), viewBox=f"0 0 {_num(W)} {_num(H)}",
                            profile="full", debug=False)
