@@ -43,14 +43,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="kirigami-fab", description="Freeform quad-based box kirigami: solve, verify, fabricate.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for _name, module_name in COMMANDS.items():
-        try:
-            module = importlib.import_module(f"{__package__}.{module_name}")
-        except ModuleNotFoundError as exc:
-            if exc.name and exc.name.startswith(f"{__package__}.{module_name}"):
-                continue  # subcommand not built yet
-            raise
-        module.add_parser(sub)
+    for module_name in COMMANDS.values():
+        importlib.import_module(f"{__package__}.{module_name}").add_parser(sub)
     return parser
 
 

@@ -1,4 +1,4 @@
-"""Normal equations J^T J + A^T A on a pattern fixed once per problem (numerics.md section 2).
+"""Normal equations J^T J + A^T A on a pattern fixed once per problem.
 
 Every nonlinear block has k Jacobian entries per row (rows = repeat(arange(n), k)), so J^T J is a
 sum of k x k outer products per row. Their places in the lower triangle of the (CSC) pattern are

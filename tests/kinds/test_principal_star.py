@@ -59,8 +59,7 @@ def test_the_centre_has_valence_6_and_every_other_inner_vertex_4():
 @pytest.mark.parametrize("k", [3, 6])
 def test_principal_star_is_orthogonal_with_planar_faces(k):
     angle, plan, centre = _net(principal_star_mesh(k))
-    # measured: k = 3: 0.93 deg, 8.6e-5; k = 6: 0.99 deg, 4.1e-5 (the faces next to the umbilic
-    # keep their shape under refinement, the curvature-line parametrisation being singular there)
+    # the faces next to the umbilic keep their shape under refinement (docs/decisions.md, umbilics)
     assert angle[~centre].max() < 1.2 and plan.max() < 1.5e-4
     # the six faces at the centre are kites with ~60 deg there: their midlines are off 90 deg by a
     # fixed 13.1 deg, the reason the principal-net check leaves them out
@@ -110,7 +109,7 @@ def test_the_principal_check_accepts_it_and_still_rejects_the_dome_star():
     assert principal_net_measure(star_mesh(6, 3))["principal"] is False
 
 
-# CB's height 0.3 at a valence-6 vertex (KindSpec.umbilic_height): 0.5 stalls at k = 5, 7 (L-Err 3e-3)
+# CB's height 0.3 at a valence-6 vertex (KindSpec.umbilic_height; docs/decisions.md, umbilics)
 @pytest.mark.parametrize("kind,sides,k", [("B", 12, 3), ("CB", 6, 3), ("B", 12, 5), ("CB", 6, 5)])
 def test_b_and_cb_converge_at_the_valence_6_vertex(kind, sides, k):
     r = _solved(kind, k)
@@ -140,7 +139,7 @@ def _sectors(k: int, sectors) -> QuadMesh:
 
 def test_c_converges_on_half_the_star():
     # three of the six sectors: the same faces at the umbilic (3 of its 6 kites, 16.6 deg from circular),
-    # the umbilic on the boundary; C converges with upright boxes (measured L-Err 2.6e-6, heights >= 0.30)
+    # the umbilic on the boundary; C converges with upright boxes
     half = _sectors(3, (0, 1, 2))
     assert (np.asarray(half.faces) == 0).any(axis=1).sum() == 3 and half.boundary_vertices[0]
     with warnings.catch_warnings():
@@ -188,7 +187,6 @@ def test_the_cut_c_has_more_angle_at_the_umbilic_than_one_sheet_could_hold():
     on_cut = np.zeros(len(excess), dtype=bool)
     on_cut[[v for line in r.parameters["umbilic_cuts"] for v in line]] = True
     inner = ~np.isnan(excess)
-    # measured: +52.4 deg at the umbilic, 16..22 deg on the cut lines, <= 9e-4 deg elsewhere
     assert excess[0] > 10.0
     assert np.abs(excess[inner & ~on_cut]).max() < 1e-2
 
@@ -200,12 +198,8 @@ def test_c_keeps_one_sheet_when_asked_and_says_it_did_not_converge():
     assert not any("one sheet" in w for w in _warnings("C", umbilic_cuts=False))
 
 
-@pytest.mark.xfail(strict=True, reason="C as one sheet at the valence-6 vertex stalls at L-Err 3e-3..8e-3 (measured "
-                   "k = 3..7, reach 0.3..0.5, height 0.3..1, 1500 iterations): it brings the umbilic's hole angle "
-                   "excess (geometry.gauss_bonnet.hole_angle_excess) to -1.5 deg but leaves 1..9 deg elsewhere, "
-                   "where one sheet needs 0; every cut solution found has +17..+52 deg at the umbilic; isometry + "
-                   "planarity alone find one sheet (|r| 3e-7) only with 8 of 27 boxes upside down. Whether an "
-                   "upright one-sheet C exists there is open")
+@pytest.mark.xfail(strict=True, reason="C as one sheet does not converge at a valence-6 umbilic; whether an upright "
+                   "one-sheet C exists there is open (docs/decisions.md, umbilics)")
 def test_c_converges_at_the_valence_6_vertex_as_one_sheet():
     r = _solved("C", umbilic_cuts=False)
     assert_converged(r)
@@ -213,7 +207,7 @@ def test_c_converges_at_the_valence_6_vertex_as_one_sheet():
 
 def test_c_converges_on_the_generators_principal_net_of_the_monkey_saddle():
     # triangles in, C out: the generator's principal net of the triangulated surface has a
-    # valence-6 vertex on the umbilic; C cuts its unfolding there and converges (measured L-Err 2.9e-6)
+    # valence-6 vertex on the umbilic; C cuts its unfolding there and converges
     from kirigami_fab.mesh.remesh import generate_base_mesh
     from kirigami_fab.mesh.trisurface import TriSurface
 

@@ -34,8 +34,7 @@ def _corner_angles(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 
 def test_b_bar_cells_keep_the_shape_of_their_base_faces(monkey_net):
-    # without C-bar's face vertices tied to their cells the fit sheared the cells to 27..153 deg
-    # corners over square faces (median change 57 deg, 30 LM steps); measured now 0.9 deg, 4 steps
+    # C-bar's face vertices are tied to their cells, or the fit shears them (docs/decisions.md)
     base, _ = monkey_net
     topology = build_topology(base, "B")
     corr = base_correspondence(base, topology.box_faces, np.full(base.n_faces, 0.5))
@@ -47,7 +46,7 @@ def test_b_bar_cells_keep_the_shape_of_their_base_faces(monkey_net):
 
 
 def test_initial_side_faces_agree_in_m_and_m_bar(monkey_net):
-    # the vertical edges of the side faces: median |M0| - |M-bar0| was 0.15 edge lengths, now 0.008
+    # the vertical edges of the side faces (docs/decisions.md, the correspondence on the monkey saddle)
     base, _ = monkey_net
     topology = build_topology(base, "B")
     sf = np.full(base.n_faces, 0.5)
@@ -60,7 +59,7 @@ def test_initial_side_faces_agree_in_m_and_m_bar(monkey_net):
 
 
 def test_b_converges_on_the_generators_monkey_saddle_net_at_the_defaults(monkey_net):
-    # failed before (L-Err 8.9e-4, Pl-Err 4.7e-2 after 50 iterations); measured now 9 iterations
+    # a regression test: it failed before the cells were tied (docs/decisions.md)
     base, surface = monkey_net
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

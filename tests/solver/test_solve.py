@@ -68,10 +68,8 @@ def test_verification_is_invariant_under_rigid_motion(rng):
                      (ref_v, ref_t), DEFAULT_TOLERANCES)
     b, _, _ = verify(result.M @ R.T + t, result.Mbar @ R2.T + 7.0, result.topology, result.base.faces,
                      (ref_v @ R.T + t, ref_t), DEFAULT_TOLERANCES)
-    for name, value in a.as_dict().items():
-        # closest points on the reference come from trimesh's search: equal to 1e-5 of the diagonal
-        tol = 1e-5 if name.startswith("surface") else 1e-12
-        assert getattr(b, name) == pytest.approx(value, rel=1e-6, abs=tol), name
+    for name, value in a.as_dict().items():          # closest points are exact (mesh.proximity): round-off only
+        assert getattr(b, name) == pytest.approx(value, rel=1e-6, abs=1e-12), name
 
 
 def test_solver_converges_on_a_moved_input(rng):

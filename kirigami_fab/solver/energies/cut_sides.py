@@ -10,10 +10,9 @@ lie on the right of (or on) the other flap's foot line,
 The half-plane test only means "crossing" where the two flaps are near each other (the sides of a
 slit near its tip). Where they lie far apart in M-bar (a cut that joins two boundaries or runs
 round a handle: its sides end up on opposite ends of the sheet, or on different sheets) it is an
-arbitrary constraint pulling one side of the sheet onto a line through the other: measured on the
-icosphere, the error concentrated at the faces of that cut (mean 3.8e-3 against 4.7e-4 at slits)
-and B stalled at L-Err 1e-3. So a foot counts only within ``REACH`` foot-edge lengths of the line's
-foot edge.
+arbitrary constraint pulling one side of the sheet onto a line through the other, which stalls the
+solve (docs/decisions.md, reach of the cut-side guard). So a foot counts only within ``REACH``
+foot-edge lengths of the line's foot edge.
 """
 from __future__ import annotations
 

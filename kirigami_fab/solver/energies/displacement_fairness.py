@@ -5,8 +5,7 @@ Second differences, along the base polylines, of (B - B0) in M, r = sqrt(w) D (B
 Plain E_fair (D B) pulls every polyline straight, i.e. flattens the surface; this term leaves the
 initial principal net's own bending alone and penalises only rough sliding of B. C kirigami need
 it: without it the solve slides B tangentially in a rough pattern that keeps every constraint but
-destroys the metric the Gauss curvature is read from (3.3.3; measured on Enneper 16x16: K of B off
-by a median 190 %, with it 2.5 %).
+destroys the metric the Gauss curvature is read from (3.3.3; docs/decisions.md, displacement fairness).
 """
 from __future__ import annotations
 

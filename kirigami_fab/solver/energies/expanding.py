@@ -3,7 +3,7 @@
 Constraints (4)-(5) are more rows than unknowns (about m - 1.5 b_e more for m quads and b_e
 boundary edges), so they only hold in the least-squares sense. On strongly curved surfaces with
 irregular vertices (a hemisphere with four valence-3 vertices) the fit shrinks the cells inside
-the cones (B-bar edges 0.88 of B's, measured) and the eta^2 there run into their floor; no box
+the cones (docs/decisions.md, expanding guard) and the eta^2 there run into their floor; no box
 unfolding fits a cell smaller than its base face. This one-sided guard asks every diagonal of
 C-bar -- the edges of B-bar and the face-centre diagonals across them -- to grow at least by a
 given amount, independently of the eta^2 unknowns:

@@ -49,8 +49,8 @@ def boundary_proximity_block(unknowns: Unknowns, base_vertex_class: np.ndarray, 
 
     Both ends of every boundary edge stay on the line through their start perpendicular to the edge
     within the surface, r = m . (p - p0) / s with m = edge direction x surface normal. The
-    tangent-plane term alone lets boundary vertices slide off the design (up to 1.2 % of its size on
-    CB, measured, while inner vertices stayed within 0.07 %); along the boundary they stay free.
+    tangent-plane term alone lets boundary vertices slide off the design (docs/decisions.md, boundary
+    proximity); along the boundary they stay free.
     """
     if len(boundary_edges) == 0:
         return linear_block("boundary_proximity", np.zeros((0, 3), int), np.zeros((0, 3), int), np.zeros((0, 3)),
