@@ -25,10 +25,20 @@ import tempfile
 import zipfile
 
 import FreeCAD
+import numpy as np
+
+from kirigami_fab import SolveOptions, solve
+from kirigami_fab.boundary import error_boundary
+from kirigami_fab.errors import KirigamiError
+from kirigami_fab.fabrication.materials import DEFAULT_MATERIAL, list_materials
+from kirigami_fab.fold_path import FoldPath
+from kirigami_fab.io.solved import read_solved, write_solved
+from kirigami_fab.kinds import all_kinds, defaults_help, get_kind, kind_names
+from kirigami_fab.mesh.surfaces import DEFAULT_SURFACE as LIBRARY_SURFACE
+from kirigami_fab.scale import solve_at_nominal_scale
 
 GROUP_INPUT, GROUP_FOLD, GROUP_METRICS = "Kirigami", "Fold", "Metrics"
-DEFAULT_SURFACE = "enneper:n=8"
-DEFAULT_MATERIAL = "plywood1.5"
+DEFAULT_SURFACE = f"{LIBRARY_SURFACE}:n=8"   # the library's default design, coarse enough to solve at once
 
 # (property, type, Metrics field or result attribute, tooltip)
 METRIC_PROPERTIES = (
@@ -66,8 +76,6 @@ def default_surface() -> str:
 
 
 def material_names() -> list[str]:
-    from kirigami_fab.fabrication.materials import list_materials
-
     return list_materials()
 
 
@@ -113,8 +121,6 @@ class KirigamiFeature:
              "faces along u when Base is one curved face", (8, 1, 500, 1))
         _add(obj, "App::PropertyIntegerConstraint", "SamplesV", GROUP_INPUT,
              "faces along v when Base is one curved face", (8, 1, 500, 1))
-        from kirigami_fab.kinds import all_kinds, defaults_help, kind_names
-
         KINDS = kind_names()
         _add(obj, "App::PropertyEnumeration", "KirigamiType", GROUP_INPUT,
              "; ".join(f"{spec.name}: {spec.description}" for spec in all_kinds()))
@@ -123,7 +129,8 @@ class KirigamiFeature:
             obj.KirigamiType = list(KINDS)            # documents saved with fewer kinds keep their choice
             obj.KirigamiType = current if current in KINDS else "B"
         _add(obj, "App::PropertyIntegerConstraint", "CheckerboardParity", GROUP_INPUT,
-             "CB only: which colour of the checkerboard carries the boxes (0 or 1)", (0, 0, 1, 1))
+             f"{', '.join(s.name for s in all_kinds() if s.checkerboard)} only: which colour of the checkerboard "
+             "carries the boxes (0 or 1)", (0, 0, 1, 1))
         _add(obj, "App::PropertyFloatConstraint", "TopSize", GROUP_INPUT,
              "box-top size factor s_f (top edge / face edge)", (0.5, 0.05, 0.95, 0.05))
         _add(obj, "App::PropertyFloat", "FairnessWeight", GROUP_INPUT,
@@ -157,8 +164,6 @@ class KirigamiFeature:
 
     def solve_options(self, obj) -> dict:
         """The solve() options the properties set; the type's defaults (kirigami_fab.kinds) for the rest."""
-        from kirigami_fab.kinds import get_kind
-
         spec = get_kind(obj.KirigamiType)
         options = {}
         if obj.FairnessWeight > 0:
@@ -174,8 +179,6 @@ class KirigamiFeature:
     def solve_key(self, obj, design) -> str:
         h = hashlib.sha1()
         if hasattr(design, "vertices"):
-            import numpy as np
-
             h.update(np.ascontiguousarray(design.vertices).tobytes())
             h.update(np.ascontiguousarray(design.faces).tobytes())
         else:
@@ -199,10 +202,6 @@ class KirigamiFeature:
         return self._solve(obj, design, key)
 
     def _solve(self, obj, design, key):
-        from kirigami_fab import SolveOptions, solve
-        from kirigami_fab.boundary import error_boundary
-        from kirigami_fab.scale import solve_at_nominal_scale
-
         progress = _status_bar_progress(obj.Label) if FreeCAD.GuiUp else None
         with error_boundary(obj.Label):           # one line in the report view, never a traceback
             result = solve_at_nominal_scale(solve, design, obj.KirigamiType,
@@ -221,8 +220,6 @@ class KirigamiFeature:
             obj.FaceKinds = kinds
 
     def _store(self, obj, result, key):
-        from kirigami_fab.io.solved import write_solved
-
         with tempfile.TemporaryDirectory(prefix="kirigami-") as tmp:
             folder = os.path.join(tmp, "solved")
             os.mkdir(folder)
@@ -235,9 +232,6 @@ class KirigamiFeature:
         obj.SolveKey = key
 
     def _restore(self, obj):
-        from kirigami_fab.errors import KirigamiError
-        from kirigami_fab.io.solved import read_solved
-
         tmp = tempfile.mkdtemp(prefix="kirigami-")
         try:
             with zipfile.ZipFile(obj.SolvedData) as z:
@@ -263,8 +257,6 @@ class KirigamiFeature:
             FreeCAD.Console.PrintWarning(f"{obj.Label}: {result.summary()}\n")
 
     def fold_path(self, obj):
-        from kirigami_fab.fold_path import FoldPath
-
         result = self.result(obj)
         if self._path is None:
             self._path = FoldPath.from_result(result)

@@ -1,7 +1,7 @@
 """``kirigami-fab export``: solve a design (or read a solved folder) and write laser files.
 
     kirigami-fab export [SOLVED_DIR | INPUT.obj | --surface NAME] --material plywood1.5 --out OUT
-                        [--formats dxf,svg,lbrn2,gcode]
+                        [--type TYPE] [--formats dxf,svg,lbrn2,gcode]
 
 With no design it exports the built-in default design (kirigami_fab.mesh.surfaces.DEFAULT_SURFACE)
 solved with default settings. Writes OUT/sheet-NN.<ext>, OUT/manifest.json, OUT/sheets.png and OUT/report.html,
@@ -12,8 +12,15 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .options import add_units_argument
-from .solve import sf_value
+from ..errors import DesignError
+from ..fabrication import list_materials, load_material
+from ..fabrication.materials import DEFAULT_MATERIAL
+from ..io.registry import DEFAULT_FORMATS, EXTRA_FORMATS, WRITERS
+from ..io.solved import read_solved
+from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
+from ..scale import solve_at_nominal_scale
+from .options import add_units_argument, finite_number
+from .solve import input_files, kind_name, kinds_help, load_input, sf_value
 
 
 def add_parser(subparsers):
@@ -21,14 +28,15 @@ def add_parser(subparsers):
                               description=__doc__.split("\n\n")[0])
     p.add_argument("source", nargs="?", help="solved folder (from `kirigami-fab solve`) or a quad mesh .obj to solve first")
     p.add_argument("--surface", help="built-in design surface NAME[:params] to solve first (default: the built-in design)")
-    p.add_argument("--type", dest="kind", choices=("B", "CB"), default="B", help="kirigami type when solving (default B)")
+    p.add_argument("--type", dest="kind", type=kind_name, default="B", metavar="TYPE",
+                   help=f"when solving: {kinds_help()}")
     p.add_argument("--sf", type=sf_value, default=None, metavar="SF|FILE",
                    help="box top-size factor when solving, 0..1 (default: the solver's)")
-    p.add_argument("--material", default="plywood1.5",
-                   help="preset name or PATH.toml (default plywood1.5; --list-materials shows the presets)")
+    p.add_argument("--material", default=DEFAULT_MATERIAL,
+                   help=f"preset name or PATH.toml (default {DEFAULT_MATERIAL}; --list-materials shows the presets)")
     p.add_argument("--out", help="output folder (created; files of an earlier export there are replaced)")
-    p.add_argument("--formats", default="dxf,svg,lbrn2,gcode",
-                   help="comma-separated: dxf, dxf-r12, svg, lbrn2, gcode, step (default dxf,svg,lbrn2,gcode)")
+    p.add_argument("--formats", default=",".join(DEFAULT_FORMATS),
+                   help=f"comma-separated: {', '.join([*WRITERS, *EXTRA_FORMATS])} (default {','.join(DEFAULT_FORMATS)})")
     p.add_argument("--kerf-mode", choices=("geometry", "software"),
                    help="geometry: offset cuts by kerf/2 here; software: kerf 0, the laser software compensates")
     p.add_argument("--glue-tabs", dest="glue_tabs", action="store_true", default=None, help="glue tabs on split edges")
@@ -52,7 +60,6 @@ BED_LIMIT_MM = 1e5
 def _parse_bed(text: str, margin: float):
     """--bed WxH in mm; each side must leave room inside the material's margin."""
     from .main import CliError
-    from .options import finite_number
 
     parts = text.lower().split("x")
     try:
@@ -77,8 +84,7 @@ def load_design(args, progress=None, design=None):
         design = load_source(args)
     if not isinstance(design, tuple):
         return design                             # a solved folder
-    from .. import SolveOptions, solve      # looked up on the package at call time (tests replace solve)
-    from ..scale import solve_at_nominal_scale
+    from .. import SolveOptions, solve  # looked up on the package at call time (tests replace solve)
 
     mesh, reference, cuts = design
     options = SolveOptions(sf=args.sf, reference=reference, cuts=tuple(cuts) or None)
@@ -87,26 +93,22 @@ def load_design(args, progress=None, design=None):
 
 def load_source(args):
     """A solved folder's KirigamiResult, or (design, reference, cuts) to solve (like ``solve``)."""
-    from ..errors import DesignError
     from .main import CliError
 
     source = Path(args.source) if args.source else None
     if source is not None and args.surface:
         raise CliError("give either a SOLVED_DIR / INPUT.obj or --surface, not both")
     if source is not None and source.is_dir():
-        from ..io.solved import read_solved
         return read_solved(source)
     if source is not None:
         if not source.is_file():
             raise DesignError(f"{source}: no such file or folder")
-        from .solve import load_input
         return load_input(source, args.units)
-    from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
     return parse_surface(args.surface or DEFAULT_SURFACE), None, ()
 
 
 def run(args) -> int:
-    from ..fabrication import export_sheets, list_materials, load_material
+    from ..io.export import export_output, export_sheets, parse_formats   # shapely, the writers: not for --help
     from .main import CliError
 
     if args.list_materials:
@@ -129,7 +131,6 @@ def run(args) -> int:
         changes["layout"] = layout
     if changes:
         material = material.with_options(**changes)
-    from ..fabrication.export import parse_formats
     formats = parse_formats(args.formats)
 
     quiet = args.quiet or not sys.stderr.isatty()
@@ -138,9 +139,6 @@ def run(args) -> int:
         if not quiet:
             pct = f" {100 * fraction:3.0f}%" if isinstance(fraction, (int, float)) else ""
             print(f"\rkirigami-fab export:{pct} {stage:40.40s}", end="", file=sys.stderr, flush=True)
-
-    from ..fabrication.export import export_output
-    from .solve import input_files
 
     with export_output(args.out, inputs=input_files(args)) as output:     # refused before the solve
         design = load_source(args)

@@ -7,12 +7,14 @@ Presets are TOML files (``templates/materials/NAME.toml``); a user copies one an
 from __future__ import annotations
 
 import math
-import tomllib
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from types import MappingProxyType
 
+import tomllib
+
 from ..errors import MaterialError
+from .labels import available_fonts
 
 #: folders searched for ``NAME.toml`` (the repository's templates, then a packaged copy)
 PRESET_DIRS: tuple[Path, ...] = (
@@ -26,6 +28,8 @@ MAX_LENGTH_MM = 1000.0       # fold cuts, bridges, label heights, margins
 MAX_BED_MM = 1e5
 MAX_SPEED = 1e5              # mm/s
 MAX_PASSES = 100
+#: the preset the CLI and the workbench start from
+DEFAULT_MATERIAL = "plywood1.5"
 LASER_KEYS = ("engrave", "fold_mountain", "fold_valley", "hinge_slot", "cut_inner", "cut_outer")
 
 
@@ -115,7 +119,6 @@ class Material:
 
     def as_dict(self) -> dict:
         """The preset as TOML-shaped data (inverse of :func:`material_from_dict`)."""
-        from dataclasses import asdict
         return {
             "material": {"name": self.name, "description": self.description, "thickness": self.thickness,
                          "kerf": self.kerf, "kerf_compensation": self.kerf_compensation,
@@ -275,7 +278,6 @@ def material_from_dict(data: dict, source: str = "<material>") -> Material:
                        clearance=lab.number("clearance", 0.5, strict=False, high=MAX_LENGTH_MM))
     if labels.height_max < labels.height_min:
         raise MaterialError(f"{source}: labels.height_max ({labels.height_max:g}) is below labels.height_min ({labels.height_min:g})")
-    from .labels import available_fonts
     if labels.font not in available_fonts():
         raise MaterialError(f"{source}: labels.font {labels.font!r} is not a Hershey font (try futural, rowmans, timesr)")
     lab.finish()

@@ -10,6 +10,7 @@ import pytest
 from kirigami_fab.cli.main import main
 from kirigami_fab.io.solved import write_solved
 from kirigami_fab.testing import flat_box_kirigami
+from kirigami_fab.tolerances import DEFAULT_TOLERANCES
 
 
 def one_error_line(err: str) -> str:
@@ -118,7 +119,7 @@ def test_stale_staging_folders_are_removed(tmp_path, solved):
 
 
 def test_second_writer_is_refused_in_one_line(tmp_path, solved, capsys):
-    from kirigami_fab.fabrication.export import export_output
+    from kirigami_fab.io.export import export_output
 
     out = tmp_path / "e"
     assert main(["export", str(solved), "--out", str(out), "--quiet", "--formats", "svg", "--no-preview"]) == 0
@@ -168,7 +169,7 @@ def test_non_convergence_still_exits_1_naming_the_tolerance_and_writes_the_set(t
     assert main(["solve", "--surface", "enneper:n=4", "--iterations", "0", "--out", str(out), "--quiet",
                  "--no-preview"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "did not converge (L-Err" in err[0] and "> 1e-05" in err[0]
+    assert len(err) == 1 and "did not converge (L-Err" in err[0] and f"> {DEFAULT_TOLERANCES.l_err:.0e}" in err[0]
     assert sorted(p.name for p in out.iterdir()) == ["B.obj", "Bbar.obj", "M.obj", "Mbar.obj", "report.html",
                                                      "report.json"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]
