@@ -1,4 +1,4 @@
-"""solve(): design -> :func:`build_problem` -> :func:`optimise` -> :func:`polish` -> :func:`verified_result`.
+"""solve(): design -> :func:`build_problem` -> :func:`optimise` -> :func:`polish` -> :func:`repair` -> :func:`verified_result`.
 
 build_problem makes the topology, correspondence, initial M and M-bar and energy blocks.
 
@@ -25,6 +25,8 @@ from .mesh.surfaces import DesignSurface
 from .result import KirigamiResult
 from .solver import extras
 from .solver import timings as _timings
+from .solver.auto_cut import AutoCuts, distortion_cuts
+from .solver.repair import repair_defects
 from .solver.correspondence import Correspondence, base_correspondence
 from .solver.energies.closure import closure_block
 from .solver.energies.fairness import fairness_block, hole_centre_operator
@@ -74,6 +76,7 @@ class Problem:
     reference: object                    # closest points on the reference surface (mesh.proximity)
     x0: np.ndarray
     boundary_hold: LinearBlock | None = None   # added from the second proximity round (KindSpec.boundary_proximity)
+    distortion_cuts: AutoCuts | None = None    # the cuts against distortion (solver.auto_cut), among ``cuts``
 
     def positions(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(M (V, 3), M-bar (V, 2)) of the unknowns ``x``."""
@@ -106,6 +109,7 @@ class Iterate:
     iterations: int
     history: tuple
     lm: object
+    repair: str | None = None      # what the local repair did (solver.repair), if it ran
 
 
 @_timings.recorded
@@ -124,6 +128,7 @@ def solve(design, kind: str = "B", options: SolveOptions | None = None, *,
     problem = build_problem(design, kind, options, progress=progress)
     state = optimise(problem, progress=progress)
     state = polish(problem, state, progress=progress)
+    state = repair(problem, state, progress=progress)
     return verified_result(problem, state, time.perf_counter() - start)
 
 
@@ -195,7 +200,10 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
                       f"its unfolding is cut along {len(auto_cuts)} mesh lines "
                       f"({sum(len(c) - 1 for c in auto_cuts)} edges), closed again in M "
                       "(umbilic_cuts=False, --no-umbilic-cuts, keeps one sheet)", KindWarning, stacklevel=3)
-    cuts = given_cuts + auto_cuts
+    distortion = distortion_cuts(original_base, spec.auto_cut_expansion if options.auto_cuts else None,
+                                 given_cuts + auto_cuts)
+    _timings.lap("auto_cuts")
+    cuts = given_cuts + auto_cuts + (distortion.cuts if distortion is not None else ())
     at_umbilic = bool(auto_cuts) if spec.umbilic_cuts else len(umbilic_vertices(original_base)) > 0
     options = resolve_options(spec, options, original_base, at_umbilic)
     base, origin = extras.cut_design(original_base, list(cuts))
@@ -256,7 +264,7 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
                    topology=topology, sf=sf, cuts=cuts, auto_cuts=auto_cuts, origin=origin, principal=principal,
                    correspondence=corr, classes=classes, unknowns=unknowns, scale=scale,
                    least_squares=least_squares, reference=reference, x0=unknowns.pack(M=M_class0, Mbar=Mbar0),
-                   boundary_hold=boundary_hold)
+                   boundary_hold=boundary_hold, distortion_cuts=distortion)
 
 
 def _class_means(M0: np.ndarray, classes: np.ndarray) -> np.ndarray:
@@ -388,6 +396,26 @@ def polish(problem: Problem, state: Iterate, *, progress: ProgressCallback | Non
     return Iterate(x=x, iterations=total, history=tuple(history), lm=lm)
 
 
+def repair(problem: Problem, state: Iterate, *, progress: ProgressCallback | None = None) -> Iterate:
+    """A few flipped or overlapping faces of M-bar re-seeded and optimised again (:mod:`.solver.repair`)."""
+    if not problem.options.repair_defects:
+        return state
+
+    def run_lm(x, iterations, stop):
+        lm = problem.options.lm
+        return levenberg_marquardt(problem.least_squares, x, max_iterations=iterations, backend=lm.backend,
+                                   progress=_stage_progress(progress, "repair"), stop=stop,
+                                   penalty_decay=lm.penalty_decay, penalty_floor=lm.penalty_floor,
+                                   stop_at_start=False)
+
+    x, iterations, note = repair_defects(problem, state.x, run_lm)
+    _timings.lap("repair")
+    if note is None:
+        return state
+    return Iterate(x=x, iterations=state.iterations + iterations, history=state.history, lm=state.lm,
+                   repair=note)
+
+
 def verified_result(problem: Problem, state: Iterate, seconds: float) -> KirigamiResult:
     """Verify M and M-bar a posteriori (verify, the kind's checks, collisions) and report."""
     options, topology, base, spec = problem.options, problem.topology, problem.base, problem.spec
@@ -412,10 +440,14 @@ def verified_result(problem: Problem, state: Iterate, seconds: float) -> Kirigam
                       **kind_report)
     if problem.principal is not None:
         parameters["principal_net"] = problem.principal
+    if state.repair is not None:
+        parameters["repair"] = state.repair
     if problem.origin is not None:
         parameters["cuts"] = [np.asarray(c).tolist() for c in problem.cuts]
         if problem.auto_cuts:
             parameters["umbilic_cuts"] = [np.asarray(c).tolist() for c in problem.auto_cuts]
+        if problem.distortion_cuts is not None:
+            parameters["auto_cuts"] = problem.distortion_cuts.as_dict()
         parameters["cut_origin"] = problem.origin.tolist()
     rep = topology.base_vertex_class
     result = KirigamiResult(topology=topology, base=base, M=M, Mbar=Mbar, B=M[rep], Bbar=Bbar, metrics=metrics,

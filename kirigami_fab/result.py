@@ -106,12 +106,19 @@ class KirigamiResult:
         return f"\nwhat to change -- {diagnosis['summary']}" if diagnosis else ""
 
     def _cut_summary(self) -> str:
+        text = ""
         lines = self.parameters.get("umbilic_cuts")
-        if not lines:
-            return ""
-        vertices = sorted({int(line[0]) for line in lines})
-        return (f"; M-bar cut along {len(lines)} mesh lines at vertex {', '.join(map(str, vertices))} "
-                "(valence >= 6, see kinds.needs.umbilic_cuts)")
+        if lines:
+            vertices = sorted({int(line[0]) for line in lines})
+            text = (f"; M-bar cut along {len(lines)} mesh lines at vertex {', '.join(map(str, vertices))} "
+                    "(valence >= 6, see kinds.needs.umbilic_cuts)")
+        automatic = self.parameters.get("auto_cuts")
+        if automatic:
+            text += f"\nautomatic cuts -- {automatic['summary']}"
+        repair = self.parameters.get("repair")
+        if repair:
+            text += f"\n{repair}"
+        return text
 
 
 def face_normals_3d(points: np.ndarray, faces: np.ndarray) -> np.ndarray:

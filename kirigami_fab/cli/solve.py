@@ -37,6 +37,14 @@ def add_design_arguments(parser) -> None:
     parser.add_argument("--no-umbilic-cuts", action="store_true",
                         help="C: keep the unfolding one sheet at inner vertices of valence >= 6 (it does not "
                              "converge there; by default it is cut along every other mesh line from them)")
+    cutting = ", ".join(f"{spec.name} {spec.auto_cut_expansion:g}x" for spec in all_kinds()
+                        if spec.auto_cut_expansion is not None)
+    parser.add_argument("--no-auto-cuts", action="store_true",
+                        help="keep the unfolding one sheet even where it expands more than the boxes absorb (by "
+                             f"default {cutting} over the least expanded cell: cut along mesh lines, closed in M)")
+    parser.add_argument("--no-repair", action="store_true",
+                        help="leave a few flipped or overlapping faces of the unfolding as the optimisation left them "
+                             "(by default they are re-seeded and optimised again)")
     parser.add_argument("--proximity", default="plane", choices=["plane", "surface"],
                         help="reference term: tangent planes re-projected between rounds (plane) or closest points "
                              "on the original surface at every evaluation (surface)")
@@ -169,6 +177,7 @@ def solve_options(args, reference=None, cuts=()):
                         w_planarity=args.wplanarity, pyramid=args.pyramid, hexagons=args.hexagons,
                         cuts=tuple(cuts) or None, reference=reference, proximity=args.proximity,
                         collisions=not args.no_collisions, umbilic_cuts=not args.no_umbilic_cuts,
+                        auto_cuts=not args.no_auto_cuts, repair_defects=not args.no_repair,
                         lm=LMOptions(iterations=args.iterations, backend=args.backend))
 
 

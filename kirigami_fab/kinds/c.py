@@ -15,6 +15,7 @@ from ..solver.energies.displacement_fairness import displacement_fairness_block
 from ..solver.energies.vertical_fairness import vertical_fairness_block
 from ..topology.boxes import box_topology, checkerboard_boxes
 from ..topology.closing import close_kind, copy_pairs, merge_top_corners
+from ..solver.auto_cut import AUTO_CUT_EXPANSION
 from .registry import BaseNeeds, KindSpec, SolverDefaults, register
 from .support import top_classes
 
@@ -61,4 +62,7 @@ SPEC = register(KindSpec(
     expansion_floor=0.1, boundary_proximity=False,
     # one sheet does not unfold at a star umbilic: cut there, with taller boxes (docs/decisions.md, umbilics)
     umbilic_cuts=True, umbilic_height=0.6,
-    shape_blocks=SHAPE_BLOCKS, extra_blocks=extra_blocks))
+    shape_blocks=SHAPE_BLOCKS, extra_blocks=extra_blocks,
+    # the flat faces cannot take up distortion: cut where the unfolding expands more (solver.auto_cut;
+    # docs/decisions.md, automatic cuts)
+    auto_cut_expansion=AUTO_CUT_EXPANSION))

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from ..topology.boxes import box_topology, checkerboard_boxes
 from ..topology.closing import close_kind, copy_pairs
+from ..solver.auto_cut import AUTO_CUT_EXPANSION
 from .registry import BaseNeeds, KindSpec, SolverDefaults, register
 
 
@@ -22,4 +23,7 @@ SPEC = register(KindSpec(
     expansion_floor=0.1,
     user_top_size=True, hole_corners=1,
     # lower boxes over an inner vertex of valence >= 6 (docs/decisions.md, umbilics)
-    umbilic_height=0.3))
+    umbilic_height=0.3,
+    # the flat faces cannot take up distortion: cut where the unfolding expands more (solver.auto_cut;
+    # docs/decisions.md, automatic cuts)
+    auto_cut_expansion=AUTO_CUT_EXPANSION))

@@ -48,7 +48,10 @@ class SolveOptions:
     Pr-Err is measured against (default: the analytic surface, or the base mesh), with
     ``proximity="surface"`` their closest points on it at every evaluation ("plane": tangent
     planes, re-projected between ``reprojection_rounds``); ``umbilic_cuts`` cuts the unfolding
-    open where the kind cannot be one sheet (C at inner vertices of valence >= 6).
+    open where the kind cannot be one sheet (C at inner vertices of valence >= 6); ``auto_cuts``
+    cuts it along mesh lines where its unfolding expands more than the kind's boxes absorb
+    (:mod:`kirigami_fab.solver.auto_cut`); ``repair_defects`` re-seeds and re-optimises a few
+    flipped or overlapping faces of M-bar left after the optimisation (:mod:`kirigami_fab.solver.repair`).
     """
 
     sf: float | np.ndarray | Callable | None = None
@@ -66,6 +69,8 @@ class SolveOptions:
     proximity: str = "plane"
     collisions: bool = True
     umbilic_cuts: bool = True
+    auto_cuts: bool = True
+    repair_defects: bool = True
     merge_closing: bool = True
     prefit_iterations: int | None = None     # LM steps fitting M-bar to the initial M; None: the kind's
     reprojection_rounds: int = 3

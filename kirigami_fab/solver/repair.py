@@ -1,0 +1,192 @@
+"""Repair of local defects: a few faces of M-bar flipped or overlapping after the joint optimisation.
+
+The LM stops once L-Err and planarity are within tolerance; a face that flipped on the way (the
+orientation term only pushes back faces shrinking towards a flip, it does not pull a flipped one
+through) stays flipped, and a large solve then fails on a handful of faces. The repair takes the
+base faces at fault and ``RING`` rings of base faces around them, puts their part of M-bar back
+where the initial guess had it (:func:`reseed_region`: the initial unfolding, fitted by a
+similarity to where the sheet is now around the region), and runs the LM again with a stronger
+orientation floor on the region's faces (:func:`repair_orientation_block`) until the region is
+free of defects and the tolerances hold. The result is
+kept only when it has fewer defects and no error beyond its tolerance that the solve had not
+(docs/decisions.md, local defect repair).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.sparse import coo_matrix
+
+from .energies.orientation import orientation_block
+from .verify import flipped_faces, overlapping_pairs
+
+#: rings of base faces (sharing a vertex) around the faces at fault that are re-seeded
+RING = 2
+#: at most this many base faces at fault (and this share of all) count as local
+MAX_FAULT_FACES, MAX_FAULT_SHARE = 40, 0.1
+#: the region's faces are pushed back below this share of their initial area ...
+REPAIR_AREA_SHARE = 0.5
+#: ... with this weight (the solve's orientation term has 1)
+REPAIR_WEIGHT = 100.0
+#: LM iterations with the floor, then without it
+REPAIR_ITERATIONS = 40
+#: rounds of repair at most (each on the defects the last one left)
+ROUNDS = 3
+
+
+@dataclass(frozen=True)
+class Defects:
+    """Faces of M-bar at fault: flipped ones and overlapping pairs (topology face indices)."""
+
+    flipped: np.ndarray
+    overlapping: np.ndarray          # (k, 2)
+
+    @property
+    def faces(self) -> np.ndarray:
+        return np.unique(np.concatenate([self.flipped, self.overlapping.ravel()])).astype(np.int64)
+
+    @property
+    def count(self) -> int:
+        return len(self.flipped) + len(self.overlapping)
+
+
+def find_defects(problem, x: np.ndarray) -> Defects:
+    """The flipped faces and overlapping face pairs of M-bar at ``x``, as the verification counts them."""
+    _, Mbar = problem.positions(x)
+    faces = problem.topology.faces
+    zero = problem.options.tolerances.zero_area * problem.scale**2
+    return Defects(np.flatnonzero(flipped_faces(Mbar, faces, zero)), overlapping_pairs(Mbar, faces))
+
+
+def grow_base_faces(base, seeds: np.ndarray, rings: int) -> np.ndarray:
+    """(m,) bool: base faces within ``rings`` rings (sharing a vertex) of the ``seeds``."""
+    m, n = base.n_faces, base.n_vertices
+    incidence = coo_matrix((np.ones(base.faces.size), (np.repeat(np.arange(m), 4), base.faces.ravel())),
+                           shape=(m, n)).tocsr()
+    inside = np.zeros(m, dtype=bool)
+    inside[seeds] = True
+    for _ in range(rings):
+        inside = (incidence @ (incidence.T @ inside.astype(float)) > 0) | inside
+    return inside
+
+
+def _similarity(source: np.ndarray, target: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """(s, R, t) with target ~ s R source + t, least squares (Umeyama, no reflection)."""
+    mu_s, mu_t = source.mean(axis=0), target.mean(axis=0)
+    a, b = source - mu_s, target - mu_t
+    u, sigma, vt = np.linalg.svd(b.T @ a)
+    d = np.sign(np.linalg.det(u @ vt))
+    D = np.diag([1.0, d])
+    R = u @ D @ vt
+    s = float((sigma * np.diag(D)).sum() / max((a * a).sum(), 1e-300))
+    return s, R, mu_t - s * (R @ mu_s)
+
+
+def reseed_region(problem, x: np.ndarray, region_faces: np.ndarray) -> np.ndarray:
+    """``x`` with the M-bar vertices inside the region taken from the initial unfolding ``problem.x0``.
+
+    Fitted by a similarity to the region's rim (its vertices that faces outside the region share),
+    which stay where they are.
+    """
+    topology, unknowns = problem.topology, problem.unknowns
+    inside = np.zeros(topology.n_vertices, dtype=bool)
+    inside[topology.faces[region_faces].ravel()] = True
+    outside_faces = np.setdiff1d(np.arange(len(topology.faces)), region_faces)
+    rim = np.zeros(topology.n_vertices, dtype=bool)
+    rim[topology.faces[outside_faces].ravel()] = True
+    rim &= inside
+    moved = inside & ~rim
+    if rim.sum() < 2 or not moved.any():
+        return x
+    start, now = unknowns.view(problem.x0, "Mbar"), unknowns.view(x, "Mbar")
+    s, R, t = _similarity(start[rim], now[rim])
+    out = np.array(x)
+    unknowns.view(out, "Mbar")[moved] = s * start[moved] @ R.T + t
+    return out
+
+
+def face_areas_3d(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(F,) area of every quad (half the cross product of its diagonals)."""
+    p = points[faces]
+    return 0.5 * np.linalg.norm(np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1]), axis=1)
+
+
+def repair_orientation_block(problem, region_faces: np.ndarray):
+    """A one-sided orientation floor on the region's faces: REPAIR_AREA_SHARE of their area in the initial M.
+
+    M's, not M-bar's: the initial unfolding may start a face flipped already (a flat corner face
+    next to a box at a corner of valence 2), and M-bar is to be isometric to M.
+    """
+    topology = problem.topology
+    M0, _ = problem.positions(problem.x0)
+    floor = np.zeros(len(topology.faces))
+    floor[region_faces] = REPAIR_AREA_SHARE * face_areas_3d(M0, topology.faces[region_faces])
+    return replace(orientation_block(problem.unknowns, topology.faces, floor, problem.scale, REPAIR_WEIGHT),
+                   name="orientation_repair")
+
+
+def repair_defects(problem, x: np.ndarray, run_lm, *, reseed: bool = False, rounds: int = ROUNDS):
+    """Repair a few flipped or overlapping faces of M-bar at ``x``: (x, iterations, note or None).
+
+    ``run_lm(x, iterations, stop)`` runs the solve's LM on ``problem.least_squares``. Nothing is done
+    (note None) when there are no defects, or too many to be local. Up to ``rounds`` rounds, each
+    on the defects the last one left; the best round is kept when it beats ``x``.
+    """
+    defects = find_defects(problem, x)
+    if not defects.count:
+        return x, 0, None
+    topology, base = problem.topology, problem.base
+    limit = min(MAX_FAULT_FACES, max(4, MAX_FAULT_SHARE * base.n_faces))
+    start_outside = problem.outside_tolerances(x)
+    best, best_count, total, current, current_defects = x, defects.count, 0, x, defects
+    first_faults, regions = None, 0
+    for _ in range(rounds):
+        at_fault = np.unique(topology.face_base[current_defects.faces])
+        if len(at_fault) > limit:
+            break
+        first_faults = at_fault if first_faults is None else first_faults
+        region_base = grow_base_faces(base, at_fault, RING)
+        regions = max(regions, int(region_base.sum()))
+        trial, iterations = _repair_round(problem, current, np.flatnonzero(region_base[topology.face_base]), run_lm,
+                                          reseed)
+        total += iterations
+        current, current_defects = trial, find_defects(problem, trial)
+        if current_defects.count < best_count and (start_outside or not problem.outside_tolerances(trial)):
+            best, best_count = trial, current_defects.count
+        if not current_defects.count:
+            break
+    if first_faults is None:
+        return x, 0, None
+    kept = best is not x
+    note = (f"local repair of {len(first_faults)} base faces at fault (up to {regions} re-optimised): "
+            f"{defects.count} flipped or overlapping faces of M-bar -> {best_count if kept else current_defects.count}"
+            + ("" if kept else " (not kept)"))
+    return best, total, note
+
+
+def _repair_round(problem, x, region, run_lm, reseed):
+    """One round: the region re-seeded (or not), then the LM with its orientation floor: (x, iterations)."""
+    topology = problem.topology
+    least_squares = problem.least_squares
+    nonlinear = list(least_squares.nonlinear)
+    trial = reseed_region(problem, x, region) if reseed else np.array(x)
+    zero = problem.options.tolerances.zero_area * problem.scale**2
+    faces = topology.faces[region]
+
+    def done(y):
+        if not problem.satisfied(y):
+            return False
+        _, Mbar = problem.positions(y)
+        return not flipped_faces(Mbar, faces, zero).any() and not len(overlapping_pairs(Mbar, faces))
+
+    # the floor stays on to the end (it is one-sided: zero once the faces are large enough); without
+    # it the faces flipped back (Enneper [-1, 1]^2, CB, cut: 24 defects -> 5 -> 23)
+    least_squares.nonlinear = nonlinear + [repair_orientation_block(problem, region)]
+    least_squares.n_nonlinear_rows = sum(b.n_rows for b in least_squares.nonlinear)
+    try:
+        lm = run_lm(trial, REPAIR_ITERATIONS, done)
+    finally:
+        least_squares.nonlinear = nonlinear
+        least_squares.n_nonlinear_rows = sum(b.n_rows for b in nonlinear)
+    return lm.x, lm.iterations
