@@ -8,7 +8,8 @@ in M (closing pairs) and open in M-bar, as ``--cut`` does.
 
 Which lines: the straight mesh lines through the inner vertices of the most extreme area
 distortion (the most expanded and the most compressed; that is where the Gauss curvature
-sits), either from the vertex to the boundary (a slit) or across the whole patch. Every candidate
+sits), either from the vertex to the boundary (a slit) or across the whole patch (boundary to
+boundary, crossing no cut). Every candidate
 is flattened again and the one with the least expansion whose flattening stays one-to-one is kept,
 if it lowers the expansion by a tenth at least; then the next, up to ``max_cuts``.
 """
@@ -41,6 +42,8 @@ class Flattening:
     log_area: np.ndarray              # (n,) log area factor at every vertex of the cut mesh
     origin: np.ndarray                # (n,) original vertex of every vertex of the cut mesh
     overlaps: int                     # faces of the flattening flipped, and pairs that overlap
+    flat: np.ndarray | None = None    # (n, 2) the map
+    faces: np.ndarray | None = None   # (m, 4) the faces of the cut mesh
 
 
 @dataclass(frozen=True)
@@ -74,6 +77,10 @@ def _triangles(faces: np.ndarray) -> np.ndarray:
     return np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]], faces[:, [0, 1, 3]], faces[:, [1, 2, 3]]])
 
 
+def _expansion(stretch: np.ndarray) -> float:
+    return float(np.percentile(stretch[:, 0], 99) / max(np.percentile(stretch[:, 1], 1), 1e-12))
+
+
 def unfolding_expansion(base: QuadMesh, cuts=(), *, check_overlaps: bool = True) -> Flattening:
     """The flattening of ``base`` cut along ``cuts`` (the correspondence's ARAP start) and its expansion."""
     from .correspondence import _flatten
@@ -87,17 +94,17 @@ def unfolding_expansion(base: QuadMesh, cuts=(), *, check_overlaps: bool = True)
     triangles = _triangles(faces)
     flat = _flatten(V, triangles, faces, mesh.mean_edge_length)
     s = singular_values(V, triangles, flat)
-    expansion = float(np.percentile(s[:, 0], 99) / max(np.percentile(s[:, 1], 1), 1e-12))
+    expansion = _expansion(s)
     log_area = np.log(np.maximum(s[:, 0] * s[:, 1], 1e-12))
     per_vertex = np.bincount(triangles.ravel(), np.repeat(log_area, 3), minlength=len(V))
     per_vertex /= np.maximum(np.bincount(triangles.ravel(), minlength=len(V)), 1)
     overlaps = (int(flipped_faces(flat, faces, 0.0).sum()) + len(overlapping_pairs(flat, faces, relative=1e-3))
                 if check_overlaps else 0)
-    return Flattening(expansion, per_vertex, origin, overlaps)
+    return Flattening(expansion, per_vertex, origin, overlaps, flat, faces)
 
 
 def candidate_lines(base: QuadMesh, vertex: int, on_cut: set) -> list[np.ndarray]:
-    """The straight mesh lines from inner ``vertex``: each half-line that reaches the boundary or a cut.
+    """The straight mesh lines from inner ``vertex``: each half-line that reaches the boundary (a slit).
 
     And every whole line through it (two opposite halves joined).
     """
@@ -105,7 +112,10 @@ def candidate_lines(base: QuadMesh, vertex: int, on_cut: set) -> list[np.ndarray
     halves = {}
     for w in ring.tolist():
         line, end = straight_line(base, vertex, int(w), on_cut - {vertex})
-        if end in ("boundary", "stop") and not on_cut.intersection(line[:1].tolist()):
+        # not to another cut: on Enneper's net over [-1, 1]^2 (CB) a line ending on the first cut
+        # flattened better than a second whole line (1.29x either way) and solved far worse (81
+        # overlapping pairs against 16)
+        if end == "boundary":
             halves[int(w)] = line
     out = [h[::-1].copy() for h in halves.values()]     # from the boundary in, as the diagnosis gives them
     if len(ring) == 4:

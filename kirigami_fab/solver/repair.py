@@ -140,7 +140,7 @@ def repair_defects(problem, x: np.ndarray, run_lm, *, reseed: bool = False, roun
     limit = min(MAX_FAULT_FACES, max(4, MAX_FAULT_SHARE * base.n_faces))
     start_outside = problem.outside_tolerances(x)
     best, best_count, total, current, current_defects = x, defects.count, 0, x, defects
-    first_faults, regions = None, 0
+    first_faults, regions, last_count = None, 0, defects.count
     for _ in range(rounds):
         at_fault = np.unique(topology.face_base[current_defects.faces])
         if len(at_fault) > limit:
@@ -151,7 +151,11 @@ def repair_defects(problem, x: np.ndarray, run_lm, *, reseed: bool = False, roun
         trial, iterations = _repair_round(problem, current, np.flatnonzero(region_base[topology.face_base]), run_lm,
                                           reseed)
         total += iterations
-        current, current_defects = trial, find_defects(problem, trial)
+        progress = find_defects(problem, trial)
+        last_count = progress.count
+        if progress.count >= current_defects.count:
+            break                         # the round did not help: another one would not either
+        current, current_defects = trial, progress
         if current_defects.count < best_count and (start_outside or not problem.outside_tolerances(trial)):
             best, best_count = trial, current_defects.count
         if not current_defects.count:
@@ -160,7 +164,7 @@ def repair_defects(problem, x: np.ndarray, run_lm, *, reseed: bool = False, roun
         return x, 0, None
     kept = best is not x
     note = (f"local repair of {len(first_faults)} base faces at fault (up to {regions} re-optimised): "
-            f"{defects.count} flipped or overlapping faces of M-bar -> {best_count if kept else current_defects.count}"
+            f"{defects.count} flipped or overlapping faces of M-bar -> {best_count if kept else last_count}"
             + ("" if kept else " (not kept)"))
     return best, total, note
 
