@@ -1,4 +1,6 @@
-"""solve(): design -> :func:`build_problem` -> :func:`optimise` -> :func:`polish` -> :func:`repair` -> :func:`verified_result`.
+"""solve(): design -> :func:`build_problem` -> :func:`optimise` -> :func:`polish` -> :func:`verified_result`.
+
+A result with flipped or overlapping faces of M-bar goes through :func:`repair` and is verified again.
 
 build_problem makes the topology, correspondence, initial M and M-bar and energy blocks.
 
@@ -128,8 +130,15 @@ def solve(design, kind: str = "B", options: SolveOptions | None = None, *,
     problem = build_problem(design, kind, options, progress=progress)
     state = optimise(problem, progress=progress)
     state = polish(problem, state, progress=progress)
-    state = repair(problem, state, progress=progress)
-    return verified_result(problem, state, time.perf_counter() - start)
+    result = verified_result(problem, state, time.perf_counter() - start)
+    if result.converged or not (result.metrics.flipped_faces or result.metrics.overlapping_pairs):
+        return result
+    repaired = repair(problem, state, progress=progress)
+    if repaired.x is state.x:                       # nothing to repair, or the repair not kept
+        if repaired.repair is not None:
+            result.parameters["repair"] = repaired.repair
+        return result
+    return verified_result(problem, repaired, time.perf_counter() - start)
 
 
 # ---- the problem -----------------------------------------------------------------------------------
