@@ -28,7 +28,7 @@ from .result import KirigamiResult
 from .solver import extras
 from .solver import timings as _timings
 from .solver.auto_cut import AutoCuts, distortion_cuts
-from .solver.repair import repair_defects
+from .solver.repair import repair_defects, unfold_flipped_starts
 from .solver.correspondence import Correspondence, base_correspondence
 from .solver.energies.closure import closure_block
 from .solver.energies.fairness import fairness_block, hole_centre_operator
@@ -244,6 +244,8 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
     scale = base.mean_edge_length
     # faces of M-bar may not flip: pushed back when they lose most of their initial area
     min_area = 0.25 * np.maximum(signed_areas(Mbar0, topology.faces), 0.0)
+    if options.repair_defects:
+        min_area = unfold_flipped_starts(min_area, M0, Mbar0, topology.faces)
     inputs = BlockInputs(topology, unknowns, classes, base, scale, options.w_fair, options.w_prox)
     nonlinear, linear = common_blocks(inputs, options, M_class0, min_area)
     reference_object = None

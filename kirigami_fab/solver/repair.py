@@ -18,7 +18,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.sparse import coo_matrix
 
-from .energies.orientation import orientation_block
+from .energies.orientation import orientation_block, signed_areas
 from .verify import flipped_faces, overlapping_pairs
 
 #: rings of base faces (sharing a vertex) around the faces at fault that are re-seeded
@@ -110,6 +110,19 @@ def face_areas_3d(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(F,) area of every quad (half the cross product of its diagonals)."""
     p = points[faces]
     return 0.5 * np.linalg.norm(np.cross(p[:, 2] - p[:, 0], p[:, 3] - p[:, 1]), axis=1)
+
+
+def unfold_flipped_starts(min_area: np.ndarray, M0: np.ndarray, Mbar0: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """The orientation floor of the solve, with faces the initial unfolding starts flipped pushed out too.
+
+    Their floor is a quarter of their area in the initial M (the others keep theirs, a quarter of
+    their initial area in M-bar). Without it a face that starts flipped is left out of the
+    orientation term and ends flipped (the corner face of the 50 x 50 ellipsoid patch, CB).
+    """
+    flipped = signed_areas(Mbar0, faces) <= 0
+    out = np.array(min_area)
+    out[flipped] = 0.25 * face_areas_3d(M0, faces[flipped])
+    return out
 
 
 def repair_orientation_block(problem, region_faces: np.ndarray):
