@@ -27,7 +27,7 @@ from .mesh.surfaces import DesignSurface
 from .result import KirigamiResult
 from .solver import extras
 from .solver import timings as _timings
-from .solver.auto_cut import AutoCuts, distortion_cuts
+from .solver.auto_cut import CUT_ORIENTATION_SHARE, AutoCuts, distortion_cuts
 from .solver.repair import repair_defects, unfold_flipped_starts
 from .solver.correspondence import Correspondence, base_correspondence
 from .solver.energies.closure import closure_block
@@ -228,6 +228,7 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
     lm = options.lm
     corr = base_correspondence(base, topology.box_faces, sf, height=options.height,
                                minimal_height=options.minimal_height, floor_share=spec.expansion_floor,
+                               orientation_share=CUT_ORIENTATION_SHARE if distortion is not None else 0.0,
                                backend=lm.backend,
                                progress=_stage_progress(progress, "correspondence"))
     _timings.lap("correspondence")

@@ -26,6 +26,10 @@ from ..mesh.soup_arap import singular_values
 
 #: the expansion beyond which the checkerboard kinds cut (KindSpec.auto_cut_expansion; docs/decisions.md)
 AUTO_CUT_EXPANSION = 1.6
+#: with automatic cuts the correspondence pushes back cells of B-bar shrinking below this share of
+#: their flattened area: along a cut through the most curved region, (4)-(5) alone flipped 10 cells
+#: of B-bar (Enneper [-1, 1]^2 16 x 16, CB; docs/decisions.md, automatic cuts)
+CUT_ORIENTATION_SHARE = 0.5
 #: once cutting, cut on while the expansion is above this share of the limit (and a cut lowers it)
 TARGET_SHARE = 0.85
 #: a cut is kept when it lowers the expansion to this share or less

@@ -20,7 +20,7 @@ from ..mesh.quadmesh import QuadMesh
 from ..mesh.soup_arap import expanding_flattening, singular_values
 from .energies.expanding import diagonal_lengths, expanding_block, minimal_growth
 from .energies.expansion import eta_floor_block, eta_target_block, expansion_block, face_centre_block
-from .energies.orientation import signed_areas
+from .energies.orientation import orientation_block, signed_areas
 from .energies.orthogonality import orthogonality_block
 from .initialization import expansion_for_height
 from .lm import LeastSquaresProblem, levenberg_marquardt
@@ -95,13 +95,16 @@ def _flatten(V: np.ndarray, triangles: np.ndarray, faces: np.ndarray, scale: flo
 
 def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *, height: float = 0.3,
                         target_weight: float = 1e-2, minimal_height: bool = False, iterations: int = 30,
-                        floor_share: float = FLOOR_SHARE, backend: str = "auto", progress=None) -> Correspondence:
+                        floor_share: float = FLOOR_SHARE, orientation_share: float = 0.0, backend: str = "auto",
+                        progress=None) -> Correspondence:
     """Compute B-bar and eta^2 for a base mesh whose faces ``box_faces`` carry boxes.
 
     ``height`` is the wished box height as a fraction of the mean edge length: it sets the target
     expansion eta^2 of every box (Fig. 13) that the low-weight target term keeps the solution near.
     With ``minimal_height`` the target is 0 (paper 5.1): boxes only as high as the surface needs.
     Every box keeps at least ``floor_share`` of the target (0.02 of it with ``minimal_height``).
+    With ``orientation_share`` > 0 a cell of B-bar is pushed back when it shrinks below that share of
+    its area in the (expanded) flattening (solver.auto_cut: along cuts, (4)-(5) alone flip cells).
     """
     V = np.asarray(base.vertices)
     faces = base.faces
@@ -144,6 +147,9 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     # either way); CB and C on the monkey-saddle net converge either way
     if has_box.all():
         linear.append(face_centre_block(unknowns, faces, scale, CENTRE_WEIGHT))
+    if orientation_share > 0:
+        blocks.append(orientation_block(unknowns, faces, orientation_share * np.maximum(signed_areas(Bbar0, faces), 0.0),
+                                        scale, unknown="Bbar", name="bbar_orientation"))
     problem = LeastSquaresProblem(unknowns.size, blocks, linear)
     x0 = unknowns.pack(Bbar=Bbar0, Cbar=Cbar0, eta2=eta2_0)
     lm_options = dict(max_iterations=iterations, backend=backend, progress=progress,

@@ -20,18 +20,21 @@ def signed_areas(Mbar: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 
 def orientation_block(unknowns: Unknowns, faces: np.ndarray, min_area: np.ndarray, scale: float,
-                      weight: float = 1.0) -> NonlinearBlock:
-    """``min_area`` (F,) the area below which a face is pushed back (0 disables a face)."""
+                      weight: float = 1.0, unknown: str = "Mbar", name: str = "orientation") -> NonlinearBlock:
+    """``min_area`` (F,) the area below which a face is pushed back (0 disables a face).
+
+    ``unknown`` the 2-D points the faces index (M-bar; B-bar in the correspondence).
+    """
     active_faces = np.flatnonzero(min_area > 0)
     f = faces[active_faces]
     floor = min_area[active_faces]
     n = len(f)
-    cols = unknowns.columns("Mbar", f).reshape(n, 8)            # x0 y0 x1 y1 ...
+    cols = unknowns.columns(unknown, f).reshape(n, 8)            # x0 y0 x1 y1 ...
     rows = np.repeat(np.arange(n), 8)
     k = np.sqrt(weight) / scale**2
 
     def evaluate(x: np.ndarray) -> Jacobian:
-        p = unknowns.view(x, "Mbar")[f]                          # (n, 4, 2)
+        p = unknowns.view(x, unknown)[f]                         # (n, 4, 2)
         xs, ys = p[..., 0], p[..., 1]
         area = 0.5 * (xs * np.roll(ys, -1, axis=1) - np.roll(xs, -1, axis=1) * ys).sum(axis=1)
         active = (area < floor).astype(float)
@@ -40,4 +43,4 @@ def orientation_block(unknowns: Unknowns, faces: np.ndarray, min_area: np.ndarra
         vals = np.stack([d_x, d_y], axis=2).reshape(n, 8) * (k * active)[:, None]
         return Jacobian(k * active * (area - floor), rows, cols.ravel(), vals.ravel())
 
-    return NonlinearBlock("orientation", n, evaluate)
+    return NonlinearBlock(name, n, evaluate)
