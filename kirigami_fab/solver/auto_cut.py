@@ -27,8 +27,7 @@ from ..mesh.soup_arap import singular_values
 #: the expansion beyond which the checkerboard kinds cut (KindSpec.auto_cut_expansion; docs/decisions.md)
 AUTO_CUT_EXPANSION = 1.6
 #: with automatic cuts the correspondence pushes back cells of B-bar shrinking below this share of
-#: their flattened area: along a cut through the most curved region, (4)-(5) alone flipped 10 cells
-#: of B-bar (Enneper [-1, 1]^2 16 x 16, CB; docs/decisions.md, automatic cuts)
+#: their flattened area: along such a cut (4)-(5) alone flip cells (docs/decisions.md, automatic cuts)
 CUT_ORIENTATION_SHARE = 0.5
 #: once cutting, cut on while the expansion is above this share of the limit (and a cut lowers it)
 TARGET_SHARE = 0.85
@@ -116,9 +115,7 @@ def candidate_lines(base: QuadMesh, vertex: int, on_cut: set) -> list[np.ndarray
     halves = {}
     for w in ring.tolist():
         line, end = straight_line(base, vertex, int(w), on_cut - {vertex})
-        # not to another cut: on Enneper's net over [-1, 1]^2 (CB) a line ending on the first cut
-        # flattened better than a second whole line (1.29x either way) and solved far worse (81
-        # overlapping pairs against 16)
+        # not to another cut: such lines flattened well and solved worse (docs/decisions.md, automatic cuts)
         if end == "boundary":
             halves[int(w)] = line
     out = [h[::-1].copy() for h in halves.values()]     # from the boundary in, as the diagnosis gives them
@@ -131,7 +128,7 @@ def candidate_lines(base: QuadMesh, vertex: int, on_cut: set) -> list[np.ndarray
 
 
 def _seeds(base: QuadMesh, flattening: Flattening, on_cut: set) -> list[int]:
-    """Inner vertices (not on a cut) of the largest and of the least area factor, of distinct neighbourhoods."""
+    """The SEEDS inner vertices (not on a cut) of the largest and the SEEDS of the least area factor."""
     inner = ~np.asarray(base.boundary_vertices)
     values = np.full(base.n_vertices, np.nan)
     # a vertex's log area factor: the mean over its copies in the cut mesh

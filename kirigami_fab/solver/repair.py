@@ -2,13 +2,13 @@
 
 The LM stops once L-Err and planarity are within tolerance; a face that flipped on the way (the
 orientation term only pushes back faces shrinking towards a flip, it does not pull a flipped one
-through) stays flipped, and a large solve then fails on a handful of faces. The repair takes the
-base faces at fault and ``RING`` rings of base faces around them, puts their part of M-bar back
-where the initial guess had it (:func:`reseed_region`: the initial unfolding, fitted by a
-similarity to where the sheet is now around the region), and runs the LM again with a stronger
-orientation floor on the region's faces (:func:`repair_orientation_block`) until the region is
-free of defects and the tolerances hold. The result is
-kept only when it has fewer defects and no error beyond its tolerance that the solve had not
+through) stays flipped, and a large solve then fails on a handful of faces. Faces that start
+flipped get a floor from their area in the initial M (:func:`unfold_flipped_starts`). After the
+solve, the repair takes the base faces at fault and ``RING`` rings of base faces around them and
+runs the LM again with a stronger orientation floor on the region's faces
+(:func:`repair_orientation_block`) until the region is free of defects and the tolerances hold
+(optionally from the initial unfolding there, :func:`reseed_region`; off by default). The result
+is kept only when it has fewer defects and no error beyond its tolerance that the solve had not
 (docs/decisions.md, local defect repair).
 """
 from __future__ import annotations
@@ -21,7 +21,7 @@ from scipy.sparse import coo_matrix
 from .energies.orientation import orientation_block, signed_areas
 from .verify import flipped_faces, overlapping_pairs
 
-#: rings of base faces (sharing a vertex) around the faces at fault that are re-seeded
+#: rings of base faces (sharing a vertex) around the faces at fault that are re-optimised
 RING = 2
 #: at most this many base faces at fault (and this share of all) count as local
 MAX_FAULT_FACES, MAX_FAULT_SHARE = 40, 0.1
@@ -29,7 +29,7 @@ MAX_FAULT_FACES, MAX_FAULT_SHARE = 40, 0.1
 REPAIR_AREA_SHARE = 0.5
 #: ... with this weight (the solve's orientation term has 1)
 REPAIR_WEIGHT = 100.0
-#: LM iterations with the floor, then without it
+#: LM iterations of a round (the floor stays on: docs/decisions.md, local defect repair)
 REPAIR_ITERATIONS = 40
 #: rounds of repair at most (each on the defects the last one left)
 ROUNDS = 3
@@ -197,8 +197,7 @@ def _repair_round(problem, x, region, run_lm, reseed):
         _, Mbar = problem.positions(y)
         return not flipped_faces(Mbar, faces, zero).any() and not len(overlapping_pairs(Mbar, faces))
 
-    # the floor stays on to the end (it is one-sided: zero once the faces are large enough); without
-    # it the faces flipped back (Enneper [-1, 1]^2, CB, cut: 24 defects -> 5 -> 23)
+    # the floor stays on to the end (one-sided: zero once the faces are large enough)
     least_squares.nonlinear = nonlinear + [repair_orientation_block(problem, region)]
     least_squares.n_nonlinear_rows = sum(b.n_rows for b in least_squares.nonlinear)
     try:
