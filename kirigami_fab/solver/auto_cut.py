@@ -22,7 +22,7 @@ import numpy as np
 from ..mesh.combinatorics import straight_line, vertex_ring
 from ..mesh.quad_cuts import cut_base_mesh
 from ..mesh.quadmesh import QuadMesh
-from ..mesh.soup_arap import singular_values
+from ..mesh.arap import singular_values
 
 #: the expansion beyond which the checkerboard kinds cut (KindSpec.auto_cut_expansion; docs/decisions.md)
 AUTO_CUT_EXPANSION = 1.6
