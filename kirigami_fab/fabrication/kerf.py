@@ -34,9 +34,13 @@ def swallowed_edges(segments: np.ndarray, dilated, kerf: float) -> np.ndarray:
     if kerf <= 0 or len(segments) == 0:
         return np.zeros(len(segments), dtype=bool)
     mid = shapely.points(segments.mean(axis=1))
-    depth = shapely.distance(mid, shapely.boundary(dilated))   # kerf/2 for an edge whose cut survived
+    boundary = shapely.boundary(dilated)
+    shapely.prepare(boundary)     # indexed distance: one query per point, not a scan of the boundary
+    shapely.prepare(dilated)
+    # a surviving cut's midpoint is kerf/2 from the dilated boundary
+    near = shapely.dwithin(boundary, mid, 0.75 * kerf)
     inside = shapely.contains(dilated, mid)
-    return inside & (depth > 0.75 * kerf)
+    return inside & ~near
 
 
 def shorten(segments: np.ndarray, amount: float) -> tuple[np.ndarray, np.ndarray]:

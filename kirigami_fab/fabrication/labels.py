@@ -38,20 +38,53 @@ def _font(name: str):
     return font
 
 
-@lru_cache(maxsize=4096)
+@lru_cache(maxsize=None)
+def _glyph_strokes(font: str, char: str) -> tuple[np.ndarray, np.ndarray, tuple[int, ...], float]:
+    """One character's strokes of two or more points, x relative to its left side, render options
+    applied: (x, y) of all points, the stroke lengths, and the advance.
+
+    The same arithmetic as ``HersheyFonts.strokes_for_text``, so a text put together from its
+    characters has bit-identical points.
+    """
+    f = _font(font)
+    opts = f.render_options
+    glyph = next(iter(f.glyphs_for_text(char)), None)
+    if glyph is None:
+        return np.zeros(0), np.zeros(0), (), 0
+    xs, ys, lengths = [], [], []
+    for stroke in glyph.strokes:
+        if len(stroke) >= 2:
+            p = np.asarray(stroke).reshape(-1, 2)
+            xs.append((p[:, 0] - glyph.left_offset) * opts.scalex)
+            ys.append(opts.yofs + p[:, 1] * opts.scaley)
+            lengths.append(len(p))
+    if not lengths:
+        return np.zeros(0), np.zeros(0), (), opts.spacing + opts.scalex * glyph.char_width
+    return (np.concatenate(xs), np.concatenate(ys), tuple(lengths),
+            opts.spacing + opts.scalex * glyph.char_width)
+
+
+@lru_cache(maxsize=65536)
 def text_strokes(text: str, font: str = "futural") -> tuple[tuple[np.ndarray, ...], float, float]:
     """Strokes of ``text`` at cap height 1, ink box centred on the origin; returns (strokes, w, h)."""
-    strokes = [np.asarray(s, dtype=np.float64) for s in _font(font).strokes_for_text(text) if len(s) >= 2]
-    if not strokes:
+    xs, ys, lengths = [], [], []
+    xofs = _font(font).render_options.xofs
+    for char in text:
+        x, y, n, advance = _glyph_strokes(font, char)
+        if n:
+            xs.append(xofs + x)
+            ys.append(y)
+            lengths.extend(n)
+        xofs += advance
+    if not lengths:
         return (), 0.0, 0.0
     scale = 1.0 / (BASE_LINE - CAP_LINE)
-    strokes = [np.column_stack([s[:, 0], -s[:, 1]]) * scale for s in strokes]
-    allp = np.concatenate(strokes)
+    allp = np.column_stack([np.concatenate(xs).astype(np.float64), -np.concatenate(ys).astype(np.float64)]) * scale
     lo, hi = allp.min(axis=0), allp.max(axis=0)
-    centre = (lo + hi) / 2
-    out = tuple(s - centre for s in strokes)
-    for s in out:
-        s.flags.writeable = False
+    allp -= (lo + hi) / 2
+    allp.flags.writeable = False
+    ends = np.cumsum(lengths).tolist()
+    out = tuple(allp[e - k:e] for e, k in zip(ends, lengths, strict=True))
     return out, float(hi[0] - lo[0]), float(hi[1] - lo[1])
 
 

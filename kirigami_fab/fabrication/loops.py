@@ -84,10 +84,35 @@ def face_polygons(points: np.ndarray, faces: np.ndarray, subset=None) -> np.ndar
 
 
 def material_polygon(points: np.ndarray, faces: np.ndarray, subset=None, extra=()) -> MultiPolygon:
-    """The sheet region covered by the faces in ``subset`` (plus ``extra`` polygons, e.g. glue tabs)."""
-    geoms = list(face_polygons(points, faces, subset)) + list(extra)
-    union = shapely.union_all(geoms)
-    return as_multipolygon(union)
+    """The sheet region covered by the faces in ``subset`` (plus ``extra`` polygons, e.g. glue tabs).
+
+    Normalised (:func:`shapely.normalize`), so the rings' start points and order do not depend on
+    how the union was computed.
+    """
+    union = union_of_faces(face_polygons(points, faces, subset))
+    if len(extra):
+        union = shapely.union_all([union, *extra])
+    return as_multipolygon(shapely.normalize(union))
+
+
+def union_of_faces(polygons: np.ndarray):
+    """Union of face polygons that tile a region (shared edges bit-identical, no overlaps).
+
+    A coverage union only drops the shared edges, several times cheaper than an overlay. It is
+    exact for a valid coverage; where the result shows faces overlapping (invalid, or area not
+    the sum of the faces'), the full overlay (``union_all``) decides.
+    """
+    polygons = np.asarray(polygons)
+    if len(polygons) < 2:
+        return shapely.union_all(polygons)
+    try:
+        union = shapely.coverage_union_all(polygons)
+    except shapely.errors.GEOSException:
+        return shapely.union_all(polygons)
+    total = float(shapely.area(polygons).sum())
+    if not shapely.is_valid(union) or abs(float(shapely.area(union)) - total) > 1e-9 * max(total, 1e-300):
+        return shapely.union_all(polygons)
+    return union
 
 
 def as_multipolygon(geom) -> MultiPolygon:

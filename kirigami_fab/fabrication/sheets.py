@@ -53,7 +53,7 @@ class Part:
     faces: np.ndarray
     paths: tuple                # ((Operation, (k,2) array, closed), ...)
     labels: tuple               # Label, ...
-    footprint: object           # shapely geometry of everything the laser touches
+    footprint: object           # shapely convex hull of everything the laser touches
     joints: tuple = ()          # joint ids on this part
     unlabelled: tuple = ()      # faces that got no label (no room)
 
@@ -214,8 +214,10 @@ def build_part(result, material: Material, faces: np.ndarray, name: str, plan: d
         paths.extend((Operation.HINGE_SLOT, s, False) for s in seg[lost])
 
     labels, unlabelled = _part_labels(result, material, faces, mask, plan, joint_id, texts, hole_texts)
-    footprint = shapely.union_all([cut_region] + [shapely.buffer(shapely.linestrings(p), max(kerf, 1e-3) / 2)
-                                                  for op, p, closed in paths if not closed])
+    open_paths = np.array([shapely.linestrings(p) for op, p, closed in paths if not closed], dtype=object)
+    touched = shapely.buffer(open_paths, max(kerf, 1e-3) / 2)
+    # nesting needs only the convex hull: that of the pieces is that of their union, without the overlay
+    footprint = shapely.convex_hull(shapely.geometrycollections([cut_region, *touched]))
     joints = tuple(sorted(joint_id[e] for e in joint_id if mask[topo.edge_faces[e]].any()))
     return Part(name=name, faces=np.sort(faces), paths=tuple(paths), labels=tuple(labels), footprint=footprint,
                 joints=joints, unlabelled=tuple(unlabelled))
@@ -291,8 +293,9 @@ def _hole_texts(result) -> tuple[dict, dict]:
     P = np.asarray(result.Mbar)
     areas = shapely.area(shapely.polygons(P[topo.faces]))
     out, holes = {}, {}
-    for k, loop in enumerate(topo.holes):
-        touching = np.flatnonzero(np.isin(topo.faces, loop).any(axis=1))
+    touching_faces = _faces_touching(topo, topo.holes)
+    for k, _loop in enumerate(topo.holes):
+        touching = touching_faces[k]
         if not len(touching):
             continue
         order = touching[np.argsort(-areas[touching], kind="stable")]
@@ -301,6 +304,24 @@ def _hole_texts(result) -> tuple[dict, dict]:
         out[face] = (out[face] + " " + text) if face in out else text
         holes[text] = {"hole": k, "base_vertex": int(topo.hole_base_vertex[k]), "face": face}
     return out, holes
+
+
+def _faces_touching(topology, loops) -> list[np.ndarray]:
+    """For each vertex loop, the sorted ids of the faces with a corner on it."""
+    from scipy.sparse import csr_matrix
+
+    if not len(loops):
+        return []
+    lengths = np.array([len(loop) for loop in loops])
+    loop_vertex = csr_matrix((np.ones(lengths.sum()), (np.repeat(np.arange(len(loops)), lengths),
+                                                       np.concatenate([np.asarray(loop, dtype=np.int64) for loop in loops]))),
+                             shape=(len(loops), topology.n_vertices))
+    f = topology.faces
+    vertex_face = csr_matrix((np.ones(f.size), (f.ravel(), np.repeat(np.arange(len(f)), f.shape[1]))),
+                             shape=(topology.n_vertices, len(f)))
+    touching = (loop_vertex @ vertex_face).tocsr()
+    touching.sort_indices()
+    return [touching.indices[touching.indptr[k]:touching.indptr[k + 1]].astype(np.int64) for k in range(len(loops))]
 
 
 # ---- placing parts on sheets ------------------------------------------------------------------

@@ -82,15 +82,14 @@ def _render(sheet, version: str) -> bytes:
             layer.dxf.true_color = style.true_color
         if not op.output:
             layer.dxf.plot = 0
-    for item in sheet.items:
-        style = item.op.style
-        points = [(round(float(x), 6), round(float(y), 6)) for x, y in item.points]
-        attribs = {"layer": style.layer, "color": style.aci}
-        if r12:
-            msp.add_polyline2d(points, close=item.closed, dxfattribs=attribs)
-        else:
-            attribs["true_color"] = style.true_color
-            msp.add_lwpolyline(points, format="xy", close=item.closed, dxfattribs=attribs)
+    entities = ""
+    if r12:
+        for item in sheet.items:
+            style = item.op.style
+            msp.add_polyline2d(_rounded_points(item.points), close=item.closed,
+                               dxfattribs={"layer": style.layer, "color": style.aci})
+    else:
+        entities = _lwpolylines(sheet.items, doc.entitydb, msp.layout_key)
     if ezdxf.options.write_fixed_meta_data_for_testing and not r12:
         # ezdxf adds CLASS entries for the entity types in use in set order (varies with the hash
         # seed): add them now, sort them, and the write below adds nothing new
@@ -102,4 +101,37 @@ def _render(sheet, version: str) -> bytes:
     if r12:
         stream.write(f"999\n{R12_UNITS_COMMENT}\n")
     doc.write(stream)
-    return stream.getvalue().encode("utf-8")
+    text = stream.getvalue()
+    if entities:
+        head, sep, tail = text.partition(_ENTITIES_HEADER)
+        text = head + sep + entities + tail
+    return text.encode("utf-8")
+
+
+_ENTITIES_HEADER = "  0\nSECTION\n  2\nENTITIES\n"
+
+
+def _rounded_points(points: np.ndarray) -> list[tuple[float, float]]:
+    return [(round(x, 6), round(y, 6)) for x, y in np.asarray(points, dtype=np.float64).tolist()]
+
+
+def _lwpolylines(items, entitydb, owner: str) -> str:
+    """The LWPOLYLINE entities of ``items`` as ezdxf writes them (same tags, handles, number format).
+
+    Written as text: ezdxf's entity objects cost about a millisecond per polyline. Handles are
+    taken from the document's entity database in item order, as ``add_lwpolyline`` would, so the
+    objects ezdxf creates afterwards keep their handles. The text goes into the (otherwise empty)
+    ENTITIES section.
+    """
+    out = []
+    for item in items:
+        style = item.op.style
+        handle = entitydb.next_handle()
+        points = _rounded_points(item.points)
+        if not points:      # ezdxf skips a polyline without vertices, after giving it a handle
+            continue
+        out.append(f"  0\nLWPOLYLINE\n  5\n{handle}\n330\n{owner}\n100\nAcDbEntity\n  8\n{style.layer}\n"
+                   f" 62\n{style.aci}\n420\n{style.true_color}\n100\nAcDbPolyline\n 90\n{len(points)}\n"
+                   f" 70\n{1 if item.closed else 0}\n")
+        out.append("".join(f" 10\n{x!r}\n 20\n{y!r}\n" for x, y in points))
+    return "".join(out)

@@ -212,3 +212,20 @@ def test_split_parts_fit_the_bed_with_matching_joint_labels_and_tabs():
         inner = sum(shapely.Polygon(p).area for op, p, c in part.paths if op is Operation.CUT_INNER)
         grown += (outer - inner) > faces_area + 5.0
     assert grown >= 1
+
+
+def test_union_of_faces_is_the_overlay_union(box3, cb3):
+    from kirigami_fab.fabrication.loops import face_polygons, union_of_faces
+
+    for result in (box3, cb3):
+        polys = face_polygons(np.asarray(result.Mbar), result.topology.faces)
+        fast, overlay = union_of_faces(polys), shapely.union_all(polys)
+        assert shapely.equals_exact(shapely.normalize(fast), shapely.normalize(overlay), 0.0)
+
+
+def test_union_of_overlapping_faces_falls_back_to_the_overlay():
+    from kirigami_fab.fabrication.loops import union_of_faces
+
+    squares = shapely.polygons(np.array([[[0, 0], [2, 0], [2, 2], [0, 2]], [[1, 1], [3, 1], [3, 3], [1, 3]]], float))
+    union = union_of_faces(squares)
+    assert union.is_valid and union.area == pytest.approx(7.0)

@@ -7,7 +7,7 @@
 ;   $30=1000 spindle max = the S value of full power in this file
 ;   $110>=12000 $111>=12000 X/Y max rate, mm/min (fastest feed or travel here; lower and GRBL runs the job slower without a message)
 ;   $120/$121 = 1000 mm/s^2 X/Y acceleration and $11 = 0.01 mm junction deviation are what the time estimate assumes
-; estimated time 51.9 s with acceleration (trapezoidal moves); lower bound 22.5 s at constant speed
+; estimated time 51.9 s with acceleration (trapezoidal moves); lower bound 22.4 s at constant speed
 G21
 G90
 G17
@@ -648,8 +648,13 @@ G1 X32.707 Y67.048 F3000 S140
 M5 S0
 ; --- CUT_INNER: 1 paths, 50 mm/s, 14 %, 1 pass(es)
 M4 S0
-G0 X29.408 Y44.686 S0
-G1 X29.413 Y44.699 F3000 S140
+G0 X32.727 Y41.408 S0
+G1 X32.714 Y41.413 F3000 S140
+G1 X32.699 Y41.413
+G1 X32.686 Y41.408
+G1 X24.49 Y36.49
+G1 X29.408 Y44.686
+G1 X29.413 Y44.699
 G1 X29.413 Y44.714
 G1 X29.408 Y44.727
 G1 X24.49 Y52.923
@@ -664,11 +669,6 @@ G1 X36.001 Y44.699
 G1 X36.006 Y44.686
 G1 X40.923 Y36.49
 G1 X32.727 Y41.408
-G1 X32.714 Y41.413
-G1 X32.699 Y41.413
-G1 X32.686 Y41.408
-G1 X24.49 Y36.49
-G1 X29.408 Y44.686
 M5 S0
 ; --- CUT_OUTER: 1 paths, 50 mm/s, 14 %, 1 pass(es)
 M4 S0

@@ -60,3 +60,45 @@ def test_r12_warning_once_per_export_not_per_sheet(tmp_path):
     r12 = [w for w in caught if "R12" in str(w.message)]
     assert len(manifest["sheets"]) >= 2 and len(r12) == 1
     assert str(r12[0].message).count("millimetres") == 1
+
+
+def _dxf_through_ezdxf_entities(sheet) -> bytes:
+    """The reference: every polyline added as an ezdxf LWPOLYLINE entity (the writer's former path)."""
+    from collections import OrderedDict
+
+    import ezdxf
+    from ezdxf import units
+
+    from kirigami_fab.fabrication.operations import CUT_ORDER, OPERATIONS
+    from kirigami_fab.io.dxf import _fixed_metadata, drawing_extents
+
+    with _fixed_metadata(True):
+        doc = ezdxf.new("R2010", setup=False, units=units.MM)
+        msp = doc.modelspace()
+        lo, hi = drawing_extents(sheet)
+        msp.reset_extents((lo[0], lo[1], 0.0), (hi[0], hi[1], 0.0))
+        msp.reset_limits((0.0, 0.0), (float(sheet.width), float(sheet.height)))
+        for op in CUT_ORDER:
+            style = OPERATIONS[op]
+            layer = doc.layers.add(style.layer, color=style.aci)
+            layer.dxf.true_color = style.true_color
+            if not op.output:
+                layer.dxf.plot = 0
+        for item in sheet.items:
+            style = item.op.style
+            msp.add_lwpolyline([(round(float(x), 6), round(float(y), 6)) for x, y in item.points], format="xy",
+                               close=item.closed,
+                               dxfattribs={"layer": style.layer, "color": style.aci, "true_color": style.true_color})
+        doc.classes.add_required_classes(doc.dxfversion)
+        doc.update_all()
+        doc.classes.classes = OrderedDict(sorted(doc.classes.classes.items()))
+        stream = io.StringIO()
+        doc.write(stream)
+    return stream.getvalue().encode("utf-8")
+
+
+@pytest.mark.parametrize("material", ["paper300gsm", "plywood1.5", "cardboard1"])
+def test_polylines_written_as_text_equal_ezdxf_entities(material):
+    result = flat_box_kirigami(3, 3, kind="B")
+    for sheet in build_layout(result, load_material(material)).sheets:
+        assert WRITERS["dxf"].render(sheet, reproducible=True) == _dxf_through_ezdxf_entities(sheet)
