@@ -39,9 +39,9 @@ def _font(name: str):
 
 
 @lru_cache(maxsize=None)
-def _glyph_strokes(font: str, char: str) -> tuple[np.ndarray, np.ndarray, tuple[int, ...], float]:
-    """One character's strokes of two or more points, x relative to its left side, render options
-    applied: (x, y) of all points, the stroke lengths, and the advance.
+def _glyph_strokes(font: str, char: str) -> tuple[np.ndarray, tuple[int, ...], float]:
+    """One character's strokes of two or more points: (x, -y) of all points with x relative to its
+    left side and the render options applied, the stroke lengths, and the advance.
 
     The same arithmetic as ``HersheyFonts.strokes_for_text``, so a text put together from its
     characters has bit-identical points.
@@ -50,42 +50,42 @@ def _glyph_strokes(font: str, char: str) -> tuple[np.ndarray, np.ndarray, tuple[
     opts = f.render_options
     glyph = next(iter(f.glyphs_for_text(char)), None)
     if glyph is None:
-        return np.zeros(0), np.zeros(0), (), 0
-    xs, ys, lengths = [], [], []
+        return np.zeros((0, 2)), (), 0
+    points, lengths = [], []
     for stroke in glyph.strokes:
         if len(stroke) >= 2:
             p = np.asarray(stroke).reshape(-1, 2)
-            xs.append((p[:, 0] - glyph.left_offset) * opts.scalex)
-            ys.append(opts.yofs + p[:, 1] * opts.scaley)
+            xy = np.column_stack([(p[:, 0] - glyph.left_offset) * opts.scalex,
+                                  opts.yofs + p[:, 1] * opts.scaley]).astype(np.float64)
+            xy[:, 1] = -xy[:, 1]      # negated as a float, as the reference does (0 -> -0.0)
+            points.append(xy)
             lengths.append(len(p))
-    if not lengths:
-        return np.zeros(0), np.zeros(0), (), opts.spacing + opts.scalex * glyph.char_width
-    return (np.concatenate(xs), np.concatenate(ys), tuple(lengths),
-            opts.spacing + opts.scalex * glyph.char_width)
+    advance = opts.spacing + opts.scalex * glyph.char_width
+    return (np.concatenate(points) if points else np.zeros((0, 2))), tuple(lengths), advance
 
 
 @lru_cache(maxsize=65536)
 def text_strokes(text: str, font: str = "futural") -> tuple[tuple[np.ndarray, ...], float, float]:
     """Strokes of ``text`` at cap height 1, ink box centred on the origin; returns (strokes, w, h)."""
-    xs, ys, lengths = [], [], []
+    pieces, lengths = [], []
     xofs = _font(font).render_options.xofs
     for char in text:
-        x, y, n, advance = _glyph_strokes(font, char)
+        points, n, advance = _glyph_strokes(font, char)
         if n:
-            xs.append(xofs + x)
-            ys.append(y)
-            lengths.extend(n)
+            pieces.append(points + (xofs, -0.0))    # adding -0.0 leaves every y as it is
+            lengths += n
         xofs += advance
     if not lengths:
         return (), 0.0, 0.0
-    scale = 1.0 / (BASE_LINE - CAP_LINE)
-    allp = np.column_stack([np.concatenate(xs).astype(np.float64), -np.concatenate(ys).astype(np.float64)]) * scale
+    allp = np.concatenate(pieces) * (1.0 / (BASE_LINE - CAP_LINE))
     lo, hi = allp.min(axis=0), allp.max(axis=0)
     allp -= (lo + hi) / 2
     allp.flags.writeable = False
-    ends = np.cumsum(lengths).tolist()
-    out = tuple(allp[e - k:e] for e, k in zip(ends, lengths, strict=True))
-    return out, float(hi[0] - lo[0]), float(hi[1] - lo[1])
+    out, end = [], 0
+    for k in lengths:
+        out.append(allp[end:end + k])
+        end += k
+    return tuple(out), float(hi[0] - lo[0]), float(hi[1] - lo[1])
 
 
 def text_size(texts, font: str) -> tuple[np.ndarray, np.ndarray]:

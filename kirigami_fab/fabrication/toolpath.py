@@ -14,6 +14,7 @@ only at the start and the end. :func:`constant_speed_time` ignores acceleration:
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,11 +98,14 @@ def _plan(points: np.ndarray, nominal: np.ndarray, accel: float, deviation: floa
     csum = np.concatenate([[0.0], np.cumsum(length)])
     ahead = csum[np.minimum(np.arange(n + 1) + PLANNER_BLOCKS, n)] - csum
     v = np.minimum(v, np.sqrt(2 * accel * ahead))
+    # the two sweeps are sequential: Python floats (sqrt is correctly rounded in both math and
+    # numpy, so the speeds are the same as with numpy scalars, several times faster)
+    speeds, reach = v.tolist(), (2 * accel * length).tolist()
     for i in range(n):                       # forward: what acceleration allows
-        v[i + 1] = min(v[i + 1], np.sqrt(v[i] ** 2 + 2 * accel * length[i]))
+        speeds[i + 1] = min(speeds[i + 1], math.sqrt(speeds[i] ** 2 + reach[i]))
     for i in range(n - 1, -1, -1):           # backward: what deceleration allows
-        v[i] = min(v[i], np.sqrt(v[i + 1] ** 2 + 2 * accel * length[i]))
-    return v, length, nominal
+        speeds[i] = min(speeds[i], math.sqrt(speeds[i + 1] ** 2 + reach[i]))
+    return np.array(speeds), length, nominal
 
 
 def _trapezoid_time(length: np.ndarray, v0: np.ndarray, v1: np.ndarray, vmax, accel: float) -> float:

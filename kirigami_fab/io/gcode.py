@@ -75,11 +75,12 @@ def render_gcode(sheet, *, reproducible: bool = False) -> bytes:
             lines.append("M4 S0")
             power = round(s.power / 100.0 * m.s_max)
             feed = s.feed
+        points = p.points.tolist()
         for _ in range(p.passes):
-            x0, y0 = p.points[0]
+            x0, y0 = points[0]
             lines.append(f"G0 X{_num(x0)} Y{_num(y0)} S0")
             first = True
-            for x, y in p.points[1:]:
+            for x, y in points[1:]:
                 if first:
                     lines.append(f"G1 X{_num(x)} Y{_num(y)} F{_num(feed)} S{power}")
                     first = False

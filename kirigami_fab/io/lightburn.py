@@ -67,7 +67,7 @@ def thumbnail_png(sheet, size: int = THUMBNAIL_PX) -> bytes:
     ty = lambda y: oy + (float(hi[1]) - float(y)) * scale   # noqa: E731
     order = {op: i for i, op in enumerate(CUT_ORDER)}
     for item in sorted(sheet.items, key=lambda it: order[it.op]):
-        pts = [(tx(x), ty(y)) for x, y in item.points]
+        pts = [(tx(x), ty(y)) for x, y in item.points.tolist()]
         if item.closed:
             pts.append(pts[0])
         if len(pts) >= 2:
@@ -111,7 +111,7 @@ def render_lbrn2(sheet, *, reproducible: bool = False) -> bytes:
     order = {op: i for i, op in enumerate(used)}
     for shape_id, item in enumerate(sorted(sheet.items, key=lambda it: order[it.op]), start=1):
         pts = item.points
-        verts = "".join(f"V{_num(x)} {_num(y)}c0x1c1x1" for x, y in pts)
+        verts = "".join(f"V{_num(x)} {_num(y)}c0x1c1x1" for x, y in pts.tolist())
         n = len(pts)
         prims = "".join(f"L{i} {i + 1}" for i in range(n - 1)) + (f"L{n - 1} 0" if item.closed else "")
         out.append(f'    <Shape Type="Path" CutIndex="{item.op.style.lightburn_index}" VertID="{shape_id}" '

@@ -36,7 +36,6 @@ def render_svg(sheet, *, reproducible: bool = False) -> bytes:
         if key not in layers:
             layers[key] = groups[item.part].add(dwg.g(id=f"{item.part}-{item.op.style.layer}", fill="none",
                                                       stroke=hex_colour(item.op), stroke_width=_num(HAIRLINE)))
-        pts = item.points
-        d = "M" + " L".join(f"{_num(x)} {_num(H - y)}" for x, y in pts) + (" Z" if item.closed else "")
+        d = "M" + " L".join(f"{_num(x)} {_num(H - y)}" for x, y in item.points.tolist()) + (" Z" if item.closed else "")
         layers[key].add(dwg.path(d=d))
     return dwg.tostring().encode("utf-8") + b"\n"

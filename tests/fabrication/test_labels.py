@@ -30,7 +30,7 @@ def test_text_strokes_bit_identical_to_the_font_package(font):
         assert (w, h) == (ref_w, ref_h), text
         assert len(strokes) == len(ref), text
         for a, b in zip(strokes, ref, strict=True):
-            assert np.array_equal(a, b), text
+            assert a.shape == b.shape and a.tobytes() == b.tobytes(), text    # bit for bit, signed zeros too
             assert not a.flags.writeable
 
 
