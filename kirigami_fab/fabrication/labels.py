@@ -88,9 +88,43 @@ def text_strokes(text: str, font: str = "futural") -> tuple[tuple[np.ndarray, ..
     return tuple(out), float(hi[0] - lo[0]), float(hi[1] - lo[1])
 
 
+@lru_cache(maxsize=None)
+def _glyph_box(font: str, char: str) -> tuple[float, float, float, float] | None:
+    """(xmin, xmax, ymin, ymax) of one character's stroke points (as in _glyph_strokes), or None."""
+    points, n, _ = _glyph_strokes(font, char)
+    if not n:
+        return None
+    lo, hi = points.min(axis=0).tolist(), points.max(axis=0).tolist()
+    return lo[0], hi[0], lo[1], hi[1]
+
+
+@lru_cache(maxsize=65536)
+def text_box(text: str, font: str = "futural") -> tuple[float, float]:
+    """(w, h) of text_strokes(text, font), without building the strokes.
+
+    Scaling and shifting are monotone in floating point, so the extremes of the scaled points are
+    the scaled extremes: the same numbers as text_strokes returns.
+    """
+    xofs = _font(font).render_options.xofs
+    xmin = xmax = ymin = ymax = None
+    for char in text:
+        box = _glyph_box(font, char)
+        if box is not None:
+            x0, x1 = xofs + box[0], xofs + box[1]
+            xmin = x0 if xmin is None else min(xmin, x0)
+            xmax = x1 if xmax is None else max(xmax, x1)
+            ymin = box[2] if ymin is None else min(ymin, box[2])
+            ymax = box[3] if ymax is None else max(ymax, box[3])
+        xofs += _glyph_strokes(font, char)[2]
+    if xmin is None:
+        return 0.0, 0.0
+    scale = 1.0 / (BASE_LINE - CAP_LINE)
+    return float(xmax * scale - xmin * scale), float(ymax * scale - ymin * scale)
+
+
 def text_size(texts, font: str) -> tuple[np.ndarray, np.ndarray]:
     """(w, h) arrays of the ink box of each text at cap height 1."""
-    sizes = np.array([text_strokes(t, font)[1:] for t in texts], dtype=np.float64).reshape(-1, 2)
+    sizes = np.array([text_box(t, font) for t in texts], dtype=np.float64).reshape(-1, 2)
     return sizes[:, 0], np.maximum(sizes[:, 1], 1e-9)
 
 

@@ -39,3 +39,11 @@ def test_text_size_is_the_ink_box():
     strokes = np.concatenate(text_strokes("12.3", "futural")[0])
     assert w[0] == strokes[:, 0].max() - strokes[:, 0].min() and h[0] == strokes[:, 1].max() - strokes[:, 1].min()
     assert w[1] == 0.0 and h[1] > 0
+
+
+@pytest.mark.parametrize("font", available_fonts())
+def test_text_box_is_the_box_of_the_strokes(font):
+    from kirigami_fab.fabrication.labels import text_box
+
+    for text in TEXTS + ["-1", "10.12 H3", "WWW iii"]:
+        assert text_box(text, font) == text_strokes(text, font)[1:], text
