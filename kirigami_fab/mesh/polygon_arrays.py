@@ -37,9 +37,18 @@ def face_halfedges(faces: np.ndarray) -> np.ndarray:
     return frozen_array(np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2))
 
 
+def _pair_keys(pairs: np.ndarray) -> tuple[np.ndarray, int]:
+    """One int64 per (i, j) pair ordered as the pairs are lexicographically (i * n + j), and n."""
+    n = int(pairs.max()) + 1 if len(pairs) else 1
+    return pairs[:, 0].astype(np.int64) * n + pairs[:, 1], n
+
+
 def unique_edges(halfedges: np.ndarray):
     """(edges (e, 2) sorted i < j, halfedge -> edge index, halfedges per edge)."""
-    edges, inverse, counts = np.unique(np.sort(halfedges, axis=1), axis=0, return_inverse=True, return_counts=True)
+    # 1-D keys: the same result as np.unique(axis=0), several times faster on large meshes
+    keys, n = _pair_keys(np.sort(halfedges, axis=1))
+    unique, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
+    edges = np.column_stack([unique // n, unique % n]).astype(halfedges.dtype, copy=False)
     return edges, inverse.reshape(-1), counts
 
 
@@ -53,9 +62,11 @@ def check_edges(halfedges: np.ndarray, halfedge_edge: np.ndarray, edges: np.ndar
         faces = np.unique(face_of_he[halfedge_edge == e])
         i, j = edges[e]
         raise DesignError(f"{at(int(faces[-1]))}: edge ({i}, {j}) is non-manifold (shared by faces {faces.tolist()})")
-    directed, dcounts = np.unique(halfedges, axis=0, return_counts=True)
+    keys, n = _pair_keys(halfedges)
+    directed, dcounts = np.unique(keys, return_counts=True)
     if (dcounts > 1).any():
-        i, j = directed[int(np.flatnonzero(dcounts > 1)[0])]
+        key = int(directed[int(np.flatnonzero(dcounts > 1)[0])])
+        i, j = key // n, key % n
         faces = face_of_he[(halfedges[:, 0] == i) & (halfedges[:, 1] == j)]
         raise DesignError(f"{at(int(faces[-1]))}: orientation inconsistent with face {int(faces[0])} along edge ({i}, {j})")
 

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import DesignError
-from . import extract, fields, param
+from . import decimate, extract, fields, param
 from .cut import CutSurface, cut_to_disk
 from .optimize_net import NetWeights, optimize_net
 from .quadmesh import QuadMesh
@@ -140,12 +140,18 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
     timings = {}
     notes = []
     t0 = time.perf_counter()
+    rough = roughness(surface)
+    # a dense input (a scan) is worked on decimated; it stays what the result is measured against
+    decimation = decimate.for_base_mesh(surface, opt.faces)
+    if decimation.decimated:
+        notes.append(decimation.note())
+    surface = decimation.surface
+    timings["decimate"] = time.perf_counter() - t0
     h = np.sqrt(surface.area / opt.faces)           # target edge length
     if surface.mean_edge_length > 0.7 * h:
         notes.append(f"the input triangles (mean edge {surface.mean_edge_length:.3g}) are coarse for "
                      f"{opt.faces} quads (edge {h:.3g}); the result follows the flat triangles")
     # reference: denoised when the input is rough (a scan)
-    rough = roughness(surface)
     noisy = rough > 0.04
     if opt.denoise == "auto":
         denoise = 2.0 * h if noisy else 0.0
@@ -215,8 +221,13 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
     if opt.iterations > 0:
         mesh, hist = optimize_net(quads, reference, target=target, iterations=opt.iterations, weights=opt.weights)
         history = tuple(hist)
+    if decimation.decimated and not denoise:
+        mesh = replace(mesh, vertices=decimate.onto_surface(mesh.vertices, decimation.input))
+        notes.append("the vertices are projected back onto the input")
     timings["optimise"] = time.perf_counter() - t
     quality = net_quality(mesh, Reference(surface, curvature_surface=dir_surface))
+    if decimation.decimated:      # Pr-Err against the input itself
+        quality = replace(quality, **decimate.surface_errors(mesh.vertices, decimation.input))
     cuts = ()
     if opt.seams == "close":
         t = time.perf_counter()
