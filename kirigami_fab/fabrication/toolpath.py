@@ -15,6 +15,7 @@ only at the start and the end. :func:`constant_speed_time` ignores acceleration:
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,7 +48,19 @@ def _offset_loop(points: np.ndarray, op: Operation, kerf: float) -> np.ndarray |
     return np.vstack([ring[start:-1], ring[:start + 1]])
 
 
+#: sheet -> its tool paths (sheets are immutable; the G-code writer and the job estimate both ask)
+_SHEET_PATHS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def toolpaths(sheet) -> list[ToolPath]:
+    """Every output path of ``sheet`` in cutting order (see the module docstring)."""
+    cached = _SHEET_PATHS.get(sheet)
+    if cached is None:
+        cached = _SHEET_PATHS[sheet] = tuple(_toolpaths(sheet))
+    return list(cached)
+
+
+def _toolpaths(sheet) -> list[ToolPath]:
     m = sheet.material
     software = m.kerf_compensation == "software" and m.kerf > 0
     out = []
