@@ -74,8 +74,9 @@ def main():
         layout, t_layout = timed(build_layout, result, mat)
         writers = {}
         for fmt in FORMATS:
-            _, writers[fmt] = timed(lambda f=fmt: [WRITERS[f].render(s, reproducible=True) for s in layout.sheets])
-        _, t_job = timed(lambda: [job_estimate(s) for s in layout.sheets])
+            _, writers[fmt] = timed(lambda f=fmt, sheets=layout.sheets: [WRITERS[f].render(s, reproducible=True)
+                                                                         for s in sheets])
+        _, t_job = timed(lambda sheets=layout.sheets: [job_estimate(s) for s in sheets])
         with tempfile.TemporaryDirectory() as tmp:
             _, t_png = timed(render_preview, layout, Path(tmp) / "sheets.png")
             manifest, t_files = timed(export_sheets, result, mat, f"{tmp}/files", formats=FORMATS, reproducible=True,

@@ -40,10 +40,10 @@ def _font(name: str):
 
 @lru_cache(maxsize=None)
 def _glyph_strokes(font: str, char: str) -> tuple[np.ndarray, tuple[int, ...], float]:
-    """One character's strokes of two or more points: (x, -y) of all points with x relative to its
-    left side and the render options applied, the stroke lengths, and the advance.
+    """One character's strokes of two or more points: their points, stroke lengths and advance.
 
-    The same arithmetic as ``HersheyFonts.strokes_for_text``, so a text put together from its
+    Points are (x, -y), x relative to the character's left side, the render options applied. The
+    same arithmetic as ``HersheyFonts.strokes_for_text``, so a text put together from its
     characters has bit-identical points.
     """
     f = _font(font)

@@ -116,8 +116,10 @@ def onto_surface(vertices: np.ndarray, surface: TriSurface) -> np.ndarray:
 
 
 def surface_errors(vertices: np.ndarray, surface: TriSurface) -> dict:
-    """{"surface_err_max", "surface_err_avg"}: distances of ``vertices`` to ``surface`` over its
-    bounding-box diagonal (the NetQuality fields)."""
+    """The NetQuality fields surface_err_max and surface_err_avg of ``vertices`` on ``surface``.
+
+    Distances to ``surface`` over its bounding-box diagonal.
+    """
     from .proximity import TriangleProximity
 
     _, d, _ = TriangleProximity(surface.vertices, surface.faces).closest(vertices)
