@@ -29,13 +29,23 @@ def render_svg(sheet, *, reproducible: bool = False) -> bytes:
     groups = {}
     for part in dict.fromkeys(it.part for it in sheet.items):
         groups[part] = dwg.add(dwg.g(id=part))
-    layers = {}
+    layers, paths = {}, {}
     order = {op: i for i, op in enumerate(CUT_ORDER)}
     for item in sorted(sheet.items, key=lambda it: order[it.op]):   # stable: keeps cutting order in a layer
         key = (item.part, item.op)
         if key not in layers:
             layers[key] = groups[item.part].add(dwg.g(id=f"{item.part}-{item.op.style.layer}", fill="none",
                                                       stroke=hex_colour(item.op), stroke_width=_num(HAIRLINE)))
+            # one placeholder element per layer: svgwrite's element per path costs more than the drawing
+            paths[key] = []
+            layers[key].add(dwg.path(d=_placeholder(len(paths) - 1)))
         d = "M" + " L".join(f"{_num(x)} {_num(H - y)}" for x, y in item.points.tolist()) + (" Z" if item.closed else "")
-        layers[key].add(dwg.path(d=d))
-    return dwg.tostring().encode("utf-8") + b"\n"
+        paths[key].append(f'<path d="{d}" />')     # numbers and M L Z only: nothing to escape
+    text = dwg.tostring()
+    for k, elements in enumerate(paths.values()):
+        text = text.replace(f'<path d="{_placeholder(k)}" />', "".join(elements), 1)
+    return text.encode("utf-8") + b"\n"
+
+
+def _placeholder(k: int) -> str:
+    return f"\ue000{k}\ue000"      # a private-use character: in no title, id or number

@@ -150,3 +150,34 @@ def test_no_orphaned_golden_files():
                 for f in ("dxf", "svg", "lbrn2", "gcode")}
     present = {p.name for p in GOLDEN.iterdir() if p.name.startswith("box2x2-")}
     assert present == expected
+
+
+def _svg_through_svgwrite_elements(sheet) -> bytes:
+    """The reference: one svgwrite element per path (the writer's former path)."""
+    import svgwrite
+
+    from kirigami_fab.fabrication.operations import CUT_ORDER, hex_colour
+    from kirigami_fab.io.svg import HAIRLINE, _num
+
+    W, H = sheet.width, sheet.height
+    dwg = svgwrite.Drawing(size=(f"{_num(W)}mm", f"{_num(H)}mm"), viewBox=f"0 0 {_num(W)} {_num(H)}",
+                           profile="full", debug=False)
+    dwg.set_desc(title=sheet.title, desc=(f"material {sheet.material.name}; thickness {sheet.material.thickness:g} mm; "
+                                          f"kerf {sheet.material.kerf:g} mm ({sheet.material.kerf_compensation}); units mm"))
+    groups = {part: dwg.add(dwg.g(id=part)) for part in dict.fromkeys(it.part for it in sheet.items)}
+    layers = {}
+    order = {op: i for i, op in enumerate(CUT_ORDER)}
+    for item in sorted(sheet.items, key=lambda it: order[it.op]):
+        key = (item.part, item.op)
+        if key not in layers:
+            layers[key] = groups[item.part].add(dwg.g(id=f"{item.part}-{item.op.style.layer}", fill="none",
+                                                      stroke=hex_colour(item.op), stroke_width=_num(HAIRLINE)))
+        d = "M" + " L".join(f"{_num(x)} {_num(H - y)}" for x, y in item.points) + (" Z" if item.closed else "")
+        layers[key].add(dwg.path(d=d))
+    return dwg.tostring().encode("utf-8") + b"\n"
+
+
+@pytest.mark.parametrize("material", ["paper300gsm", "plywood1.5", "cardboard1"])
+def test_svg_paths_written_as_text_equal_svgwrite_elements(material):
+    for sheet in build_layout(flat_box_kirigami(3, 3, kind="B"), material).sheets:
+        assert WRITERS["svg"].render(sheet, reproducible=True) == _svg_through_svgwrite_elements(sheet)
