@@ -37,26 +37,93 @@ def _font(name: str):
     return font
 
 
-@lru_cache(maxsize=4096)
+@lru_cache(maxsize=None)
+def _glyph_strokes(font: str, char: str) -> tuple[np.ndarray, tuple[int, ...], float]:
+    """One character's strokes of two or more points: their points, stroke lengths and advance.
+
+    Points are (x, -y), x relative to the character's left side, the render options applied. The
+    same arithmetic as ``HersheyFonts.strokes_for_text``, so a text put together from its
+    characters has bit-identical points.
+    """
+    f = _font(font)
+    opts = f.render_options
+    glyph = next(iter(f.glyphs_for_text(char)), None)
+    if glyph is None:
+        return np.zeros((0, 2)), (), 0
+    points, lengths = [], []
+    for stroke in glyph.strokes:
+        if len(stroke) >= 2:
+            p = np.asarray(stroke).reshape(-1, 2)
+            xy = np.column_stack([(p[:, 0] - glyph.left_offset) * opts.scalex,
+                                  opts.yofs + p[:, 1] * opts.scaley]).astype(np.float64)
+            xy[:, 1] = -xy[:, 1]      # negated as a float, as the reference does (0 -> -0.0)
+            points.append(xy)
+            lengths.append(len(p))
+    advance = opts.spacing + opts.scalex * glyph.char_width
+    return (np.concatenate(points) if points else np.zeros((0, 2))), tuple(lengths), advance
+
+
+@lru_cache(maxsize=65536)
 def text_strokes(text: str, font: str = "futural") -> tuple[tuple[np.ndarray, ...], float, float]:
     """Strokes of ``text`` at cap height 1, ink box centred on the origin; returns (strokes, w, h)."""
-    strokes = [np.asarray(s, dtype=np.float64) for s in _font(font).strokes_for_text(text) if len(s) >= 2]
-    if not strokes:
+    pieces, lengths = [], []
+    xofs = _font(font).render_options.xofs
+    for char in text:
+        points, n, advance = _glyph_strokes(font, char)
+        if n:
+            pieces.append(points + (xofs, -0.0))    # adding -0.0 leaves every y as it is
+            lengths += n
+        xofs += advance
+    if not lengths:
         return (), 0.0, 0.0
-    scale = 1.0 / (BASE_LINE - CAP_LINE)
-    strokes = [np.column_stack([s[:, 0], -s[:, 1]]) * scale for s in strokes]
-    allp = np.concatenate(strokes)
+    allp = np.concatenate(pieces) * (1.0 / (BASE_LINE - CAP_LINE))
     lo, hi = allp.min(axis=0), allp.max(axis=0)
-    centre = (lo + hi) / 2
-    out = tuple(s - centre for s in strokes)
-    for s in out:
-        s.flags.writeable = False
-    return out, float(hi[0] - lo[0]), float(hi[1] - lo[1])
+    allp -= (lo + hi) / 2
+    allp.flags.writeable = False
+    out, end = [], 0
+    for k in lengths:
+        out.append(allp[end:end + k])
+        end += k
+    return tuple(out), float(hi[0] - lo[0]), float(hi[1] - lo[1])
+
+
+@lru_cache(maxsize=None)
+def _glyph_box(font: str, char: str) -> tuple[float, float, float, float] | None:
+    """(xmin, xmax, ymin, ymax) of one character's stroke points (as in _glyph_strokes), or None."""
+    points, n, _ = _glyph_strokes(font, char)
+    if not n:
+        return None
+    lo, hi = points.min(axis=0).tolist(), points.max(axis=0).tolist()
+    return lo[0], hi[0], lo[1], hi[1]
+
+
+@lru_cache(maxsize=65536)
+def text_box(text: str, font: str = "futural") -> tuple[float, float]:
+    """(w, h) of text_strokes(text, font), without building the strokes.
+
+    Scaling and shifting are monotone in floating point, so the extremes of the scaled points are
+    the scaled extremes: the same numbers as text_strokes returns.
+    """
+    xofs = _font(font).render_options.xofs
+    xmin = xmax = ymin = ymax = None
+    for char in text:
+        box = _glyph_box(font, char)
+        if box is not None:
+            x0, x1 = xofs + box[0], xofs + box[1]
+            xmin = x0 if xmin is None else min(xmin, x0)
+            xmax = x1 if xmax is None else max(xmax, x1)
+            ymin = box[2] if ymin is None else min(ymin, box[2])
+            ymax = box[3] if ymax is None else max(ymax, box[3])
+        xofs += _glyph_strokes(font, char)[2]
+    if xmin is None:
+        return 0.0, 0.0
+    scale = 1.0 / (BASE_LINE - CAP_LINE)
+    return float(xmax * scale - xmin * scale), float(ymax * scale - ymin * scale)
 
 
 def text_size(texts, font: str) -> tuple[np.ndarray, np.ndarray]:
     """(w, h) arrays of the ink box of each text at cap height 1."""
-    sizes = np.array([text_strokes(t, font)[1:] for t in texts], dtype=np.float64).reshape(-1, 2)
+    sizes = np.array([text_box(t, font) for t in texts], dtype=np.float64).reshape(-1, 2)
     return sizes[:, 0], np.maximum(sizes[:, 1], 1e-9)
 
 

@@ -2,8 +2,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from kirigami_fab.mesh.polygon_arrays import halfedge_twins, kept_halfedges, unique_edges
+from kirigami_fab.mesh import samples
+from kirigami_fab.mesh.polygon_arrays import face_halfedges, halfedge_twins, kept_halfedges, unique_edges
 from kirigami_fab.mesh.trisurface import TriSurface
 from kirigami_fab.mesh.samples import flat_grid
 
@@ -38,3 +40,13 @@ def test_valence_counts_the_edges_at_a_vertex_of_any_surface():
     np.testing.assert_array_equal(grid.valence.reshape(3, 3), [[2, 3, 2], [3, 4, 3], [2, 3, 2]])
     tri = TriSurface(grid.vertices, grid.triangles())
     assert tri.valence[4] == 6 and tri.valence.sum() == 2 * len(tri.edges)
+
+
+@pytest.mark.parametrize("surface", [samples.noisy_scan(n=40), samples.icosphere(subdivisions=2),
+                                     samples.closed_torus(n=12, m=6)], ids=["scan", "icosphere", "torus"])
+def test_unique_edges_equal_numpy_unique_of_the_rows(surface):
+    he = face_halfedges(np.asarray(surface.faces))
+    edges, inverse, counts = unique_edges(he)
+    ref_edges, ref_inverse, ref_counts = np.unique(np.sort(he, axis=1), axis=0, return_inverse=True, return_counts=True)
+    assert np.array_equal(edges, ref_edges) and edges.dtype == ref_edges.dtype
+    assert np.array_equal(inverse, ref_inverse.reshape(-1)) and np.array_equal(counts, ref_counts)
