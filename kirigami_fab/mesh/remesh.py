@@ -33,6 +33,7 @@ import numpy as np
 from ..errors import DesignError
 from . import extract, fields, param
 from .cut import CutSurface, cut_to_disk
+from .denoise import is_faceted, scan_reference
 from .optimize_net import NetWeights, optimize_net
 from .quadmesh import QuadMesh
 from .quality import NetQuality, Reference, net_quality
@@ -146,7 +147,7 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
                      f"{opt.faces} quads (edge {h:.3g}); the result follows the flat triangles")
     # reference: denoised when the input is rough (a scan)
     rough = roughness(surface)
-    noisy = rough > 0.04
+    noisy = rough > 0.04 and not is_faceted(surface)
     if opt.denoise == "auto":
         denoise = 2.0 * h if noisy else 0.0
         if denoise:
@@ -155,7 +156,7 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
         denoise = float(opt.denoise)
         if not denoise >= 0:
             raise DesignError(f"denoise must be a length >= 0 (mm) or 'auto', got {opt.denoise!r}")
-    ref_surface = smooth_surface(surface, denoise, keep_shape=True) if denoise > 0 else surface
+    ref_surface = scan_reference(surface, denoise) if denoise > 0 else surface
     field_smoothing = (2.0 if noisy else 1.0) if opt.field_smoothing == "auto" else float(opt.field_smoothing)
     dir_surface = smooth_surface(surface, field_smoothing * h, opt.field_weights) if field_smoothing > 0 else surface
     timings["prepare"] = time.perf_counter() - t0

@@ -156,7 +156,8 @@ def check_tri_surface(surface: TriSurface, *, face_name=None) -> TriSurface:
 
 
 
-def smooth_surface(surface: TriSurface, length: float, weights: str = "cotan", keep_shape: bool = False) -> TriSurface:
+def smooth_surface(surface: TriSurface, length: float, weights: str = "cotan", keep_shape: bool = False,
+                   order: int = 1) -> TriSurface:
     """A denoised copy (same faces).
 
     One implicit smoothing step (M + t L) x' = M x, t = length^2/2, so features much smaller than
@@ -168,6 +169,8 @@ def smooth_surface(surface: TriSurface, length: float, weights: str = "cotan", k
     on very noisy triangles, but drifts tangentially; used only to estimate directions).
     ``keep_shape``: return 2 S(x) - S(S(x)) instead of S(x): the same noise removal with the
     shrinkage cancelled to first order (filter response 1 - O((t lambda)^2) at low frequencies).
+    ``order`` k: the residual smoothed k times, x_k = x_{k-1} + S(x - x_{k-1}) (x_1 = S(x);
+    ``keep_shape`` is k = 2): response 1 - (1 - s)^k, shrinkage O((t lambda)^k), noise gain k s.
     """
     from scipy.sparse import coo_matrix, diags
 
@@ -189,8 +192,10 @@ def smooth_surface(surface: TriSurface, length: float, weights: str = "cotan", k
     from ._linalg import spd_factor
 
     solve = spd_factor((diags(mass) + 0.5 * length**2 * L).tocsc())
-    V = np.column_stack([solve(mass * surface.vertices[:, c]) for c in range(3)])
-    if keep_shape:
-        VV = np.column_stack([solve(mass * V[:, c]) for c in range(3)])
-        V = 2 * V - VV
+    order = max(int(order), 2 if keep_shape else 1)
+    X = np.asarray(surface.vertices)
+    V = np.zeros_like(X)
+    for _ in range(order):
+        residual = X - V
+        V = V + np.column_stack([solve(mass * residual[:, c]) for c in range(3)])
     return TriSurface(V, surface.faces, name=surface.name, source=surface.source)

@@ -7,10 +7,47 @@ import pytest
 
 from kirigami_fab.mesh import sample_surfaces
 
+def noisy_cap(noise: float = 0.003, seed: int = 1):
+    """A sphere cap (radius 100 mm, half-angle 80 deg) scanned with normal noise of ``noise`` x its size."""
+    import numpy as np
+
+    from kirigami_fab.mesh.trisurface import TriSurface
+
+    cap = sample_surfaces.sphere_cap(radius=100.0, opening_deg=80.0, n=48)
+    size = float(np.ptp(cap.vertices, axis=0).max())
+    offset = noise * size * np.random.default_rng(seed).standard_normal(cap.n_vertices)
+    return TriSurface(cap.vertices + offset[:, None] * cap.vertex_normals, cap.faces, name="noisy_cap",
+                      source="sample noisy_cap")
+
+
+def cad_revolve():
+    """A cadquery part of revolution (spline profile), tessellated and split to 1/25 of its size, as a CAD export."""
+    import numpy as np
+
+    cq = pytest.importorskip("cadquery")
+    trimesh = pytest.importorskip("trimesh")
+    from kirigami_fab.mesh.trisurface import TriSurface
+
+    profile = (cq.Workplane("XZ").moveTo(0, 0).lineTo(30, 0)
+               .spline([(45, 30), (25, 60), (35, 90)], includeCurrent=True).lineTo(0, 90).close())
+    V, T, offset = [], [], 0
+    for face in profile.revolve(180, (0, 0, 0), (0, 1, 0)).faces("not(%PLANE)").vals():
+        points, triangles = face.tessellate(0.6, 0.3)
+        V.append([(p.x, p.y, p.z) for p in points])
+        T.append(np.asarray(triangles) + offset)
+        offset += len(points)
+    mesh = trimesh.Trimesh(np.concatenate(V), np.concatenate(T), process=True)
+    mesh.merge_vertices()
+    vertices, faces = trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, np.ptp(mesh.vertices, axis=0).max() / 25)
+    return TriSurface(vertices, faces, name="cad_revolve", source="cadquery revolve")
+
+
 SURFACES = {
     "sphere_cap": lambda: sample_surfaces.sphere_cap(),
     "torus_patch": lambda: sample_surfaces.torus_patch(),
     "noisy_scan": lambda: sample_surfaces.noisy_scan(),
+    "noisy_cap": noisy_cap,
+    "cad_revolve": cad_revolve,
 }
 
 
