@@ -71,13 +71,14 @@ def add_parser(subparsers) -> None:
 
 def run(args) -> int:
     import json
+    from dataclasses import replace
     from pathlib import Path
 
     from ..errors import DesignError, ExportError
     from ..io.atomic import check_writable, write_text
     from ..io.obj import write_obj
     from ..io.trimesh_reader import read_tri_surface
-    from ..io.load import read_quad_design, read_tri_design, scaled_mesh
+    from ..io.load import read_quad_design, read_tri_design_repaired, scaled_mesh
     from ..mesh.remesh import TARGET_OF_FIELD, BaseMeshOptions, generate_base_mesh, improve_quad_mesh
     from ..scale import warn_implausible_size
     from .options import UNITS
@@ -104,7 +105,7 @@ def run(args) -> int:
         result = improve_quad_mesh(mesh, reference, target=args.target or TARGET_OF_FIELD[args.field],
                                    iterations=args.iterations)
     else:
-        surface = read_tri_design(args.input, units)
+        surface, repairs = read_tri_design_repaired(args.input, units)
         warn_implausible_size(surface.vertices, str(args.input))
         options = BaseMeshOptions(field=args.field, faces=args.faces, guide=args.guide, target=args.target,
                                   iterations=args.iterations, denoise=args.denoise, max_distortion=args.max_distortion,
@@ -113,6 +114,8 @@ def run(args) -> int:
         result = generate_base_mesh(surface, options)
         if args.kind:
             result = _for_kind(result, surface, options, args.kind)
+        if repairs:
+            result = replace(result, notes=tuple(repairs) + tuple(result.notes))
     if quads is not None and args.kind:
         from ..kinds.kind_check import kind_problem
 

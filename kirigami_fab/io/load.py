@@ -88,6 +88,18 @@ def read_tri_design(path, units_per_mm: float = 1.0):
     return surface
 
 
+def read_tri_design_repaired(path, units_per_mm: float = 1.0):
+    """(triangle surface, repair notes): :func:`read_tri_design` after the repairs ``base`` makes
+    (:func:`~kirigami_fab.io.trimesh_reader.read_tri_surface_repaired`)."""
+    from ..mesh.validate import check_enough_faces
+    from .trimesh_reader import read_tri_surface_repaired
+
+    surface, notes = read_tri_surface_repaired(path)
+    surface = scaled_mesh(surface, units_per_mm)
+    check_enough_faces(surface.n_faces, str(path), minimum=2, what="triangles to make a base mesh on")
+    return surface, notes
+
+
 def load_design_with_cuts(path, *, field: str = "principal", faces: int = 400, units_per_mm: float = 1.0,
                           **options) -> LoadedDesign:
     """:func:`load_design_and_reference` plus the cuts.

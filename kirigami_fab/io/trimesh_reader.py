@@ -123,9 +123,8 @@ def _weld(vertices, faces):
     return vertices[first], inverse.reshape(-1)[faces]
 
 
-def read_tri_surface(path) -> TriSurface:
-    """Read STL/OBJ/PLY as a validated triangle surface (polygons fan-triangulated)."""
-    path = Path(path)
+def _triangles(path: Path):
+    """(vertices, triangles, face_name) of a mesh file: polygons fan-triangulated, STL welded, unused vertices dropped."""
     vertices, polys, label = read_polygons(path)
     sizes = _validate_polygons(path, vertices, polys, label)
     # fan triangulation, vectorised per polygon size
@@ -146,10 +145,27 @@ def read_tri_surface(path) -> TriSurface:
         remap = np.full(len(vertices), -1, dtype=np.int64)
         remap[used] = np.arange(len(used))
         vertices, faces = vertices[used], remap[faces]
-    surface = TriSurface(vertices, faces, name=path.stem, source=str(path))
 
     def face_name(tri: int) -> str:
         k = int(owner[tri])
         return f"face {k}{label(k)}"
 
-    return check_tri_surface(surface, face_name=face_name)
+    return vertices, faces, face_name
+
+
+def read_tri_surface(path) -> TriSurface:
+    """Read STL/OBJ/PLY as a validated triangle surface (polygons fan-triangulated)."""
+    path = Path(path)
+    vertices, faces, face_name = _triangles(path)
+    return check_tri_surface(TriSurface(vertices, faces, name=path.stem, source=str(path)), face_name=face_name)
+
+
+def read_tri_surface_repaired(path) -> tuple[TriSurface, tuple]:
+    """(validated triangle surface, notes): :func:`read_tri_surface` after the repairs of
+    :mod:`kirigami_fab.mesh.repair` (collapsed triangles dropped, non-manifold vertices split,
+    small separate pieces dropped), each said in a note."""
+    from ..mesh.repair import repair_triangles
+
+    path = Path(path)
+    vertices, faces, face_name = _triangles(path)
+    return repair_triangles(vertices, faces, name=path.stem, source=str(path), face_name=face_name)

@@ -212,8 +212,11 @@ def cut_graph(surface: TriSurface, terminals=(), *, shortest_handles: bool = Fal
     from scipy.sparse.csgraph import connected_components
 
     if surface.n_components != 1:
-        raise DesignError(f"{surface.source}: the surface has {surface.n_components} separate pieces; "
-                          "give one connected surface")
+        count, label = connected_components(surface.face_adjacency_matrix, directed=False)
+        areas = np.bincount(label, getattr(surface, "face_areas", np.ones(surface.n_faces)), minlength=count)
+        shares = ", ".join(f"{100 * a:.0f} %" for a in sorted(areas / areas.sum(), reverse=True)[:4])
+        raise DesignError(f"{surface.source}: the surface has {surface.n_components} separate pieces ({shares} of the "
+                          "area); give one connected surface (one kirigami sheet per piece: export each on its own)")
     graph = _edge_graph(surface)
     e = surface.edges
     cut = np.zeros(len(e), bool)

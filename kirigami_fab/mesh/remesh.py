@@ -34,6 +34,7 @@ from ..errors import DesignError
 from . import extract, fields, param
 from .cut import CutSurface, cut_to_disk
 from .denoise import is_faceted, scan_reference
+from .repair import split_long_edges
 from .optimize_net import NetWeights, optimize_net
 from .quadmesh import QuadMesh
 from .quality import NetQuality, Reference, net_quality
@@ -148,6 +149,10 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
     # reference: denoised when the input is rough (a scan)
     rough = roughness(surface)
     noisy = rough > 0.04 and not is_faceted(surface)
+    refined = split_long_edges(surface, h)
+    if refined.n_faces != surface.n_faces:
+        notes.append(f"triangles longer than a quad edge ({h:.3g}) split: {surface.n_faces} -> {refined.n_faces}")
+        surface = refined
     if opt.denoise == "auto":
         denoise = 2.0 * h if noisy else 0.0
         if denoise:

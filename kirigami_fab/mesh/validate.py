@@ -67,11 +67,12 @@ def check_zero_length_edges(vertices: np.ndarray, faces: np.ndarray, at) -> None
         raise DesignError(f"{at(f)}: corners {i} and {j} are at one point (zero-length edge)")
 
 
-def nonmanifold_vertex(mesh) -> int:
-    """First vertex whose incident faces form more than one edge-connected fan, or -1.
+def corner_fans(mesh) -> np.ndarray:
+    """(m, k) fan label of every face corner: corners at one vertex joined across inner edges share a label.
 
-    Such fans are faces meeting only in that vertex. ``mesh`` has ``faces`` (m, k), ``edges``, ``edge_faces``, ``n_vertices``
-    (QuadMesh, TriSurface).
+    A vertex whose corners carry more than one label is non-manifold (faces meeting there in a
+    single vertex only). ``mesh`` has ``faces`` (m, k), ``edges``, ``edge_faces``, ``n_vertices``
+    (QuadMesh, TriSurface) and manifold edges.
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
@@ -96,7 +97,16 @@ def nonmanifold_vertex(mesh) -> int:
         cols.append(corner(ef[inner, 1], v))
     rows, cols = np.concatenate(rows), np.concatenate(cols)
     graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(k * m, k * m))
-    _, labels = connected_components(graph, directed=False)
+    return connected_components(graph, directed=False)[1].reshape(m, k)
+
+
+def nonmanifold_vertex(mesh) -> int:
+    """First vertex whose incident faces form more than one edge-connected fan, or -1.
+
+    Such fans are faces meeting only in that vertex (see :func:`corner_fans`).
+    """
+    corner_v = np.asarray(mesh.faces).ravel()
+    labels = corner_fans(mesh).ravel()
     fans = np.zeros(mesh.n_vertices, dtype=np.int64)
     np.add.at(fans, np.unique(np.column_stack([corner_v, labels]), axis=0)[:, 0], 1)
     bad = np.flatnonzero(fans > 1)

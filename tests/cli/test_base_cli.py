@@ -130,3 +130,27 @@ def test_base_for_cb_writes_a_mesh_cb_accepts(tmp_path):
     assert kind_problem(read_quad_obj(for_cb), read_obj_polylines(for_cb), "CB") is None
     assert main(["solve", str(for_cb), "--type", "CB", "--iterations", "0", "--out", str(tmp_path / "out"),
                  "--no-preview", "--quiet"]) in (0, 1)       # accepted (not refused with exit 2)
+
+
+def test_non_manifold_vertex_and_collapsed_triangle_are_repaired_with_a_note(tmp_path, capsys):
+    """Models from the web with one non-manifold vertex (and CAD tessellations with a collapsed
+    triangle) get a base mesh, each repair said in a note; before, `base` refused them."""
+    n = 12
+    s = np.linspace(-60.0, 60.0, n + 1)
+    x, y = np.meshgrid(s, s, indexing="xy")
+    V = np.column_stack([x.ravel(), y.ravel(), 0.004 * (x.ravel() ** 2 + y.ravel() ** 2)])
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="xy")
+    k = (j * (n + 1) + i).ravel()
+    cells = np.column_stack([k, k + 1, k + n + 2, k + n + 1])
+    centre = (n // 2) * (n + 1) + n // 2
+    cells = cells[(cells[:, 0] != centre) & (cells[:, 2] != centre)]      # two fans meet at the centre only
+    T = np.concatenate([cells[:, [0, 1, 2]], cells[:, [0, 2, 3]], [[5, 5, 6]]])
+    path = tmp_path / "pinched.obj"
+    path.write_text("".join(f"v {a} {b} {c}\n" for a, b, c in V) + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in T))
+    out = tmp_path / "B.obj"
+    assert main(["base", str(path), "--faces", "60", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "split 1 non-manifold vertex" in printed
+    assert f"dropped 1 collapsed triangle (a corner used twice, first face {len(T) - 1} (line {len(V) + len(T)}))" \
+        in printed
+    assert read_quad_obj(out).n_faces >= 40
