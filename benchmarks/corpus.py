@@ -235,7 +235,9 @@ def cad_fillet_box():
 
 def cad_fillet_face():
     import cadquery as cq
-    return cq.Workplane("XY").box(100, 100, 60).edges(">Z and |X").fillet(40).faces("not(>Z or <Z or |X or |Y)")
+    # one of the two fillets (both together are two separate pieces, which `base` refuses)
+    return cq.Workplane("XY").box(100, 100, 60).edges(">Z and |X").fillet(40).faces("not(>Z or <Z or |X or |Y)") \
+        .faces(">Y")
 
 
 def _bspline_grid(samples=12):
