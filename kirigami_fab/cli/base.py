@@ -110,7 +110,8 @@ def run(args) -> int:
         options = BaseMeshOptions(field=args.field, faces=args.faces, guide=args.guide, target=args.target,
                                   iterations=args.iterations, denoise=args.denoise, max_distortion=args.max_distortion,
                                   max_unfolding_expansion=args.max_unfolding_expansion or None,
-                                  boundary=args.boundary, seams=args.seams, singularities=args.singularities)
+                                  boundary=args.boundary, seams=args.seams, singularities=args.singularities,
+                                  checkerboard=_needs_checkerboard(args.kind))
         result = generate_base_mesh(surface, options)
         if args.kind:
             result = _for_kind(result, surface, options, args.kind)
@@ -137,6 +138,15 @@ def run(args) -> int:
     return 0
 
 
+def _needs_checkerboard(kind: str | None) -> bool:
+    """Whether the kind's boxes sit on one colour of a checkerboard (the seams must keep the colours)."""
+    if kind is None:
+        return False
+    from ..kinds import get_kind
+
+    return bool(get_kind(kind).needs.two_colourable)
+
+
 def _for_kind(result, surface, options, kind: str):
     """The first of the generator's seam / singularity layouts whose mesh serves ``kind``.
 
@@ -151,10 +161,12 @@ def _for_kind(result, surface, options, kind: str):
 
     problem = kind_problem(result.mesh, result.cuts, kind)
     tried = [f"{options.seams or 'default'} seams, {options.singularities}: {problem}"]
-    # the layout decides the colouring across seams and slits; for a kind that needs a principal net
-    # the other layouts would only hide the faces at irregular vertices from its check
+    # the layout decides the colouring across seams and slits. A kind that needs a principal net
+    # gets no irregular vertices (their faces are off a principal net by construction, and would only
+    # be hidden from its check); one chart with open slits keeps every vertex regular
     needs = get_kind(kind).needs
-    layouts = [("close", "vertices"), ("open", "slits")] if needs.two_colourable and not needs.principal else []
+    layouts = [] if not needs.two_colourable else [("open", "slits")] if needs.principal else \
+        [("close", "vertices"), ("open", "slits")]
     for seams, singularities in layouts:
         if problem is None:
             break

@@ -63,6 +63,7 @@ class BaseMeshOptions:
     seams: str | None = None            # close (seamless, watertight) | open (slits; every vertex regular);
                                         # default: close, open for boundary="rectangle" (a single grid)
     singularities: str = "slits"        # seams="close": slits (cut ends, every vertex regular) | vertices (irregular)
+    checkerboard: bool = False          # seams="close": transitions keep the cells' checkerboard colours (CB, C)
     weights: NetWeights = NetWeights()
 
 
@@ -301,7 +302,8 @@ def _seamless_quads(surface, flat, disk, X, Y, cone_copies, cone_path_edges, poi
         cone_copies = cone_copies[:0]
 
     def make(scale, offset):
-        sm = seamless_parametrization(flat, X, Y, seams, scale, cones=cone_copies, offset=offset)
+        sm = seamless_parametrization(flat, X, Y, seams, scale, cones=cone_copies, offset=offset,
+                                      checkerboard=opt.checkerboard)
         q = extract.trace_quads(sm, disk.faces, points, flat.face_normals, spacing3d=1.0 / scale,
                                 cone_points=points[cone_copies], name=surface.name,
                                 source=f"base mesh of {surface.source}")

@@ -159,12 +159,39 @@ class SeamlessMap:
     cone_residual: float          # max distance of a cone from its lattice point
 
 
+def checkerboard_parity(rotation: np.ndarray, offset) -> np.ndarray:
+    """(A,) the parity t_u + t_v (mod 2) a translation needs so that its transition keeps the
+    checkerboard colours of the lattice cells (cell centres Z^2 + offset + (1/2, 1/2), colour the
+    parity of their sum).
+
+    A cell centre c goes to R c + t; with c = o + h + k (h = (1/2, 1/2), k integer) that is
+    o + h + R k + m, m = R (o + h) + t - (o + h), and the colour changes by the parity of m's sum
+    (R k keeps the parity of k's sum). So t_u + t_v must have the parity of the sum of
+    (o + h) - R (o + h).
+    """
+    centre = np.asarray(offset, float) + 0.5
+    moved = np.einsum("acd,d->ac", ROTATIONS[np.asarray(rotation, dtype=np.int64)], centre)
+    return np.mod(np.rint((centre - moved).sum(axis=1)).astype(np.int64), 2)
+
+
+def _nearest_with_parity(values: np.ndarray, parity: int) -> np.ndarray:
+    """The integer pair nearest ``values`` (2,) whose sum has ``parity``."""
+    r = np.rint(values)
+    if int(r.sum() - parity) % 2:
+        k = int(np.argmax(np.abs(values - r)))
+        r[k] += 1.0 if values[k] >= r[k] else -1.0
+    return r
+
+
 def seamless_parametrization(disk: TriSurface, X: np.ndarray, Y: np.ndarray, seams: Seams, scale: float, *,
-                             cones=(), offset=(0.5, 0.5), beta: float = 20.0, stiffness: float = 1e7) -> SeamlessMap:
+                             cones=(), offset=(0.5, 0.5), beta: float = 20.0, stiffness: float = 1e7,
+                             checkerboard: bool = False) -> SeamlessMap:
     """(u, v) in lattice units (scale lattice cells per unit length) with grad u ~ X, grad v ~ Y.
 
     Seamless across ``seams`` with integer translations and the ``cones`` (disk vertices) on
-    lattice points Z^2 + offset.
+    lattice points Z^2 + offset. ``checkerboard``: every translation keeps the checkerboard
+    colours of the cells (:func:`checkerboard_parity`), so the quads can be 2-coloured across
+    the seams (CB and C kirigami).
     """
     from scipy.sparse import block_diag, coo_matrix, diags
 
@@ -208,20 +235,29 @@ def seamless_parametrization(disk: TriSurface, X: np.ndarray, Y: np.ndarray, sea
     # (so each rounding sees the ones before it: joint constraints such as the loop around a
     # branch of the cut stay feasible). Ones already integer are fixed together.
     cones = np.unique(np.asarray(cones, dtype=np.int64))
-    t_vars = 2 * n + (2 * np.unique(seams.pair_arc)[:, None] + np.arange(2)).ravel()   # opened arcs: none
-    groups = [np.array([c, n + c]) for c in cones] + [np.array([i]) for i in t_vars]
-    shifts = [off for _ in cones] + [np.zeros(1) for _ in t_vars]
+    arcs = np.unique(seams.pair_arc)                                                  # opened arcs: none
+    groups = [np.array([c, n + c]) for c in cones]
+    nearest = [lambda v: np.rint(v - off) + off for _ in cones]
+    if checkerboard:
+        # both coordinates of a translation at once, on the coset of the lattice that keeps the colours
+        parity = checkerboard_parity(seams.rotation, offset)
+        groups += [2 * n + 2 * a + np.arange(2) for a in arcs]
+        nearest += [lambda v, p=int(parity[a]): _nearest_with_parity(v, p) for a in arcs]
+    else:
+        t_vars = 2 * n + (2 * arcs[:, None] + np.arange(2)).ravel()
+        groups += [np.array([i]) for i in t_vars]
+        nearest += [np.rint for _ in t_vars]
     free = list(range(len(groups)))
     x = solve()
     while free:
         # cones before translations: a translation rounded first could force a cone off the lattice
         stage = [g for g in free if g < len(cones)] or free
-        dist = np.array([np.abs(x[groups[g]] - shifts[g] - np.rint(x[groups[g]] - shifts[g])).max() for g in stage])
+        dist = np.array([np.abs(x[groups[g]] - nearest[g](x[groups[g]])).max() for g in stage])
         settled = [g for g, d in zip(stage, dist, strict=True) if d < 1e-6]
         chosen = settled if settled else [stage[int(np.argmin(dist))]]
         for g in chosen:
             fixed_index.append(groups[g])
-            fixed_value.append(np.rint(x[groups[g]] - shifts[g]) + shifts[g])
+            fixed_value.append(nearest[g](x[groups[g]]))
         free = [g for g in free if g not in chosen]
         x = solve()
     uv = np.column_stack([x[:n], x[n:2 * n]])

@@ -154,3 +154,56 @@ def test_non_manifold_vertex_and_collapsed_triangle_are_repaired_with_a_note(tmp
     assert f"dropped 1 collapsed triangle (a corner used twice, first face {len(T) - 1} (line {len(V) + len(T)}))" \
         in printed
     assert read_quad_obj(out).n_faces >= 40
+
+
+def _checkerboard_problem(mesh) -> str | None:
+    """Independent of the library's check: an interior vertex of odd valence, or two faces of one
+    colour across an edge, in the mesh as written (the uncut mesh: seams and cuts are closed)."""
+    from collections import deque
+
+    odd = np.flatnonzero(~mesh.boundary_vertices & (mesh.valence % 2 == 1))
+    if len(odd):
+        return f"vertex {odd[0]} has odd valence"
+    ef = np.asarray(mesh.edge_faces)
+    inner = ef[(ef >= 0).all(axis=1)]
+    neighbours = [[] for _ in range(mesh.n_faces)]
+    for f, g in inner:
+        neighbours[f].append(g)
+        neighbours[g].append(f)
+    colour = np.full(mesh.n_faces, -1)
+    for start in range(mesh.n_faces):
+        if colour[start] >= 0:
+            continue
+        colour[start] = 0
+        queue = deque([start])
+        while queue:
+            f = queue.popleft()
+            for g in neighbours[f]:
+                if colour[g] < 0:
+                    colour[g] = 1 - colour[f]
+                    queue.append(g)
+    clash = inner[colour[inner[:, 0]] == colour[inner[:, 1]]]
+    return f"faces {clash[0].tolist()} share an edge and a colour" if len(clash) else None
+
+
+@pytest.mark.parametrize("shape", ["sphere", "torus"])
+@pytest.mark.parametrize("kind", ["CB", "C"])
+def test_base_for_a_checkerboard_kind_is_two_colourable_with_even_valences_across_seams_and_cuts(tmp_path, shape, kind):
+    """Closed surfaces (seams across the whole lattice, cuts to open them): ``--for CB|C`` writes a mesh
+    that is 2-colourable with even valences as M will be (seams and cuts closed), and solve accepts it.
+
+    Before, the seams' integer translations ignored the colours: on the torus the default layout
+    failed, CB fell back to open seams (no cuts) and C (no other layout tried) was refused."""
+    from kirigami_fab.io.obj import read_obj_polylines
+
+    s = sample_surfaces.icosphere(subdivisions=3) if shape == "sphere" else sample_surfaces.closed_torus()
+    stl = tmp_path / f"{shape}.stl"
+    trimesh.Trimesh(np.asarray(s.vertices), np.asarray(s.faces), process=False).export(stl)
+    out = tmp_path / "B.obj"
+    assert main(["base", str(stl), "--faces", "200", "--for", kind, "--out", str(out)]) == 0
+    mesh = read_quad_obj(out)
+    assert _checkerboard_problem(mesh) is None
+    if kind == "CB":        # the watertight layout serves CB now: the cuts open it for the unfolding
+        assert read_obj_polylines(out) and not (shape == "torus" and mesh.boundary_edges.any())
+    assert main(["solve", str(out), "--type", kind, "--iterations", "0", "--out", str(tmp_path / "out"),
+                 "--no-preview", "--quiet"]) in (0, 1)       # accepted (not refused with exit 2)
