@@ -29,6 +29,7 @@ import FreeCAD
 GROUP_INPUT, GROUP_FOLD, GROUP_METRICS = "Kirigami", "Fold", "Metrics"
 DEFAULT_SURFACE = "enneper:n=8"
 DEFAULT_MATERIAL = "plywood1.5"
+BASE_MESH_MODES = ("auto", "principal", "grid")
 
 # (property, type, Metrics field or result attribute, tooltip)
 METRIC_PROPERTIES = (
@@ -98,6 +99,7 @@ class KirigamiFeature:
         self._result = None
         self._key = None
         self._path = None
+        self._remeshed = None
         self.solve_count = 0
         self.ensure_properties(obj)
 
@@ -113,6 +115,15 @@ class KirigamiFeature:
              "faces along u when Base is one curved face", (8, 1, 500, 1))
         _add(obj, "App::PropertyIntegerConstraint", "SamplesV", GROUP_INPUT,
              "faces along v when Base is one curved face", (8, 1, 500, 1))
+        _add(obj, "App::PropertyEnumeration", "BaseMesh", GROUP_INPUT,
+             "one curved face or a mesh: auto remeshes along the principal curvature lines when the type needs a "
+             "principal net (CB, C, support, ...; kirigami-fab base --field principal --for TYPE), else takes the "
+             "face's parameter grid (SamplesU x SamplesV) or the mesh's quads; principal / grid force one")
+        if not obj.getEnumerationsOfProperty("BaseMesh"):
+            obj.BaseMesh = list(BASE_MESH_MODES)
+            obj.BaseMesh = "auto"
+        _add(obj, "App::PropertyIntegerConstraint", "BaseFaces", GROUP_INPUT,
+             "target number of quads of a principal remeshing", (200, 4, 200000, 10))
         from kirigami_fab.kinds import all_kinds, defaults_help, kind_names
 
         KINDS = kind_names()
@@ -149,11 +160,32 @@ class KirigamiFeature:
 
     # ---- inputs ----------------------------------------------------------------------------
     def design(self, obj):
-        """(design, description) from Base / Surface, see kirigami_wb_shapes.design_from_inputs."""
+        """(design, description) from Base / Surface (see :meth:`design_and_cuts`)."""
+        return self.design_and_cuts(obj)[:2]
+
+    def design_and_cuts(self, obj):
+        """(design, description, cut polylines) from Base / Surface.
+
+        kirigami_wb_shapes.remeshed_design when BaseMesh asks for principal remeshing (auto: the type
+        needs a principal net) and Base is one curved face or a mesh, else design_from_inputs (no cuts).
+        """
         import kirigami_wb_shapes
+        from kirigami_fab.kinds.kind_check import needs_principal_net
 
         base, subs = (obj.Base[0], tuple(obj.Base[1])) if obj.Base else (None, ())
-        return kirigami_wb_shapes.design_from_inputs(base, subs, obj.Surface, (obj.SamplesU, obj.SamplesV))
+        mode = getattr(obj, "BaseMesh", "auto")
+        principal = mode == "principal" or (mode == "auto" and needs_principal_net(obj.KirigamiType))
+        if principal and kirigami_wb_shapes.remeshable(base, subs):
+            key = (base.Name, subs, obj.KirigamiType, int(obj.BaseFaces), _input_fingerprint(base, subs))
+            if self._remeshed is None or self._remeshed[0] != key:
+                mesh, text, cuts, notes = kirigami_wb_shapes.remeshed_design(base, subs, obj.KirigamiType,
+                                                                            int(obj.BaseFaces))
+                for note in notes:
+                    FreeCAD.Console.PrintMessage(f"{obj.Label}: {note}\n")
+                self._remeshed = (key, (mesh, text, cuts))
+            return self._remeshed[1]
+        design, text = kirigami_wb_shapes.design_from_inputs(base, subs, obj.Surface, (obj.SamplesU, obj.SamplesV))
+        return design, text, ()
 
     def solve_options(self, obj) -> dict:
         """The solve() options the properties set; the type's defaults (kirigami_fab.kinds) for the rest."""
@@ -171,8 +203,10 @@ class KirigamiFeature:
             options["iterations"] = int(obj.Iterations)
         return options
 
-    def solve_key(self, obj, design) -> str:
+    def solve_key(self, obj, design, cuts=()) -> str:
         h = hashlib.sha1()
+        for cut in cuts:
+            h.update(repr([int(v) for v in cut]).encode())
         if hasattr(design, "vertices"):
             import numpy as np
 
@@ -186,8 +220,8 @@ class KirigamiFeature:
     # ---- the solved result -----------------------------------------------------------------
     def result(self, obj):
         """The solved KirigamiResult of the current inputs: cached, restored from the document, or solved now."""
-        design, _ = self.design(obj)
-        key = self.solve_key(obj, design)
+        design, _, cuts = self.design_and_cuts(obj)
+        key = self.solve_key(obj, design, cuts)
         if self._result is not None and self._key == key:
             return self._result
         if key == obj.SolveKey and obj.SolvedData:
@@ -196,9 +230,9 @@ class KirigamiFeature:
                 self._result, self._key, self._path = restored, key, None
                 self._set_kinds(obj, restored)
                 return restored
-        return self._solve(obj, design, key)
+        return self._solve(obj, design, key, cuts)
 
-    def _solve(self, obj, design, key):
+    def _solve(self, obj, design, key, cuts=()):
         from kirigami_fab import SolveOptions, solve
         from kirigami_fab.boundary import error_boundary
         from kirigami_fab.scale import solve_at_nominal_scale
@@ -206,7 +240,8 @@ class KirigamiFeature:
         progress = _status_bar_progress(obj.Label) if FreeCAD.GuiUp else None
         with error_boundary(obj.Label):           # one line in the report view, never a traceback
             result = solve_at_nominal_scale(solve, design, obj.KirigamiType,
-                                            SolveOptions.from_settings(**self.solve_options(obj)), progress=progress)
+                                            SolveOptions.from_settings(**self.solve_options(obj), cuts=cuts or None),
+                                            progress=progress)
         self.solve_count += 1
         self._result, self._key, self._path = result, key, None
         self._store(obj, result, key)
@@ -293,6 +328,7 @@ class KirigamiFeature:
         self._result = None
         self._key = None
         self._path = None
+        self._remeshed = None
         self.solve_count = 0
 
     def dumps(self):
@@ -360,6 +396,18 @@ class UnfoldingFeature:
 
     __getstate__ = dumps
     __setstate__ = loads
+
+
+def _input_fingerprint(base, subelements) -> str:
+    """Text that changes when the geometry of a mesh or Part input changes (the remeshing's cache key)."""
+    if hasattr(base, "Mesh") and base.isDerivedFrom("Mesh::Feature"):
+        points, facets = base.Mesh.Topology
+        return hashlib.sha1(repr(([tuple(p) for p in points], facets)).encode()).hexdigest()
+    shape = base.Shape
+    face = shape.getElement(subelements[0]) if subelements else shape
+    box = face.BoundBox
+    return repr((round(face.Area, 9), box.XMin, box.YMin, box.ZMin, box.XMax, box.YMax, box.ZMax,
+                 [tuple(v.Point) for v in face.Vertexes]))
 
 
 def _status_bar_progress(label: str):

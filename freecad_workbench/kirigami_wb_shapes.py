@@ -4,7 +4,10 @@ No geometry of its own:
 
 * FreeCAD inputs -> a design for :func:`kirigami_fab.solve` (a built-in surface string, a
   Mesh feature made of split quads, a Part face sampled on its parameter grid, or a Part
-  shell of four-sided faces), through :mod:`kirigami_fab.mesh.convert`;
+  shell of four-sided faces), through :mod:`kirigami_fab.mesh.convert`; or, for a kind that
+  needs a principal net, a Part face's tessellation or a mesh's triangles remeshed by the
+  library's generator (:func:`kirigami_fab.kinds.kind_check.base_mesh_from_triangles`, what
+  ``kirigami-fab base --field principal --for KIND`` does);
 * arrays -> Part shapes: every quad one planar Part face (corners from
   :func:`kirigami_fab.mesh.convert.planar_quads`), collected in a compound in face order, so
   face i of the shape is face i of the kirigami.
@@ -57,6 +60,45 @@ def design_from_inputs(base, subelements, surface: str, samples: tuple[int, int]
     if len(faces) == 1 and not (len(faces[0].Vertexes) == 4 and _is_planar(faces[0])):
         return face_design(faces[0], samples, where), f"face {where} sampled {samples[0]}x{samples[1]}"
     return shell_design(faces, where), f"shell {where} ({len(faces)} quads)"
+
+
+def remeshable(base, subelements) -> bool:
+    """Whether principal remeshing applies to this input: one curved Part face, or a mesh."""
+    if base is None:
+        return False
+    if hasattr(base, "Mesh") and base.isDerivedFrom("Mesh::Feature"):
+        return True
+    shape = getattr(base, "Shape", None)
+    if shape is None or shape.isNull():
+        return False
+    faces = [shape.getElement(s) for s in subelements if s.startswith("Face")] if subelements else shape.Faces
+    return len(faces) == 1 and not (len(faces[0].Vertexes) == 4 and _is_planar(faces[0]))
+
+
+def remeshed_design(base, subelements, kind: str, faces: int):
+    """(base mesh, description, cut polylines, notes): the input remeshed along its principal field.
+
+    By the library, for ``kind``; a Part face is tessellated at 1/1000 of its size first.
+    """
+    from kirigami_fab.kinds.kind_check import base_mesh_from_triangles
+
+    label = base.Label
+    if hasattr(base, "Mesh") and base.isDerivedFrom("Mesh::Feature"):
+        points, facets = base.Mesh.Topology
+        if not facets:
+            raise InputError(f"{label}: the mesh is empty")
+        where, what = label, f"mesh {label}"
+    else:
+        shape = base.Shape
+        face = shape.getElement(subelements[0]) if subelements else shape.Faces[0]
+        where = f"{label}.{subelements[0]}" if subelements else label
+        points, facets = face.tessellate(1e-3 * face.BoundBox.DiagonalLength)
+        what = f"face {where}"
+    vertices = np.array([(p.x, p.y, p.z) for p in points], dtype=np.float64)
+    result, notes = base_mesh_from_triangles(vertices, np.array(facets, dtype=np.int64), kind, faces,
+                                             name=where, source=what)
+    text = f"{what} remeshed along its principal curvature lines ({result.mesh.n_faces} quads for {kind})"
+    return result.mesh, text, tuple(result.cuts), notes
 
 
 def _is_planar(face) -> bool:

@@ -79,6 +79,7 @@ def run(args) -> int:
     from ..io.obj import write_obj
     from ..io.trimesh_reader import read_tri_surface
     from ..io.load import read_quad_design, read_tri_design_repaired, scaled_mesh
+    from ..kinds.kind_check import base_mesh_for_kind, needs_checkerboard
     from ..mesh.remesh import TARGET_OF_FIELD, BaseMeshOptions, generate_base_mesh, improve_quad_mesh
     from ..scale import warn_implausible_size
     from .options import UNITS
@@ -111,10 +112,8 @@ def run(args) -> int:
                                   iterations=args.iterations, denoise=args.denoise, max_distortion=args.max_distortion,
                                   max_unfolding_expansion=args.max_unfolding_expansion or None,
                                   boundary=args.boundary, seams=args.seams, singularities=args.singularities,
-                                  checkerboard=_needs_checkerboard(args.kind))
-        result = generate_base_mesh(surface, options)
-        if args.kind:
-            result = _for_kind(result, surface, options, args.kind)
+                                  checkerboard=needs_checkerboard(args.kind))
+        result = base_mesh_for_kind(surface, options, args.kind) if args.kind else generate_base_mesh(surface, options)
         if repairs:
             result = replace(result, notes=tuple(repairs) + tuple(result.notes))
     if quads is not None and args.kind:
@@ -136,54 +135,3 @@ def run(args) -> int:
     for note in result.notes:
         print(f"  note: {note}")
     return 0
-
-
-def _needs_checkerboard(kind: str | None) -> bool:
-    """Whether the kind's boxes sit on one colour of a checkerboard (the seams must keep the colours)."""
-    if kind is None:
-        return False
-    from ..kinds import get_kind
-
-    return bool(get_kind(kind).needs.two_colourable)
-
-
-def _for_kind(result, surface, options, kind: str):
-    """The first of the generator's seam / singularity layouts whose mesh serves ``kind``.
-
-    When none does, a DesignError saying why.
-    """
-    from dataclasses import replace
-
-    from ..errors import DesignError
-    from ..kinds import get_kind
-    from ..kinds.kind_check import kind_problem
-    from ..mesh.remesh import generate_base_mesh
-
-    problem = kind_problem(result.mesh, result.cuts, kind)
-    tried = [f"{options.seams or 'default'} seams, {options.singularities}: {problem}"]
-    # the layout decides the colouring across seams and slits. A kind that needs a principal net
-    # gets no irregular vertices (their faces are off a principal net by construction, and would only
-    # be hidden from its check); one chart with open slits keeps every vertex regular
-    needs = get_kind(kind).needs
-    layouts = [] if not needs.two_colourable else [("open", "slits")] if needs.principal else \
-        [("close", "vertices"), ("open", "slits")]
-    for seams, singularities in layouts:
-        if problem is None:
-            break
-        if (seams, singularities) == (options.seams, options.singularities):
-            continue
-        try:
-            candidate = generate_base_mesh(surface, replace(options, seams=seams, singularities=singularities))
-        except (DesignError, ValueError) as exc:
-            tried.append(f"{seams} seams, {singularities}: {exc}")
-            continue
-        problem = kind_problem(candidate.mesh, candidate.cuts, kind)
-        tried.append(f"{seams} seams, {singularities}: {problem}")
-        if problem is None:
-            result = replace(candidate, notes=tuple(candidate.notes) + (
-                f"for {kind}: seams {seams}, singularities {singularities} (the defaults do not serve it)",))
-    if problem is not None:
-        raise DesignError(f"no base mesh for {kind} kirigami from this surface ({'; '.join(tried)}); its principal "
-                          f"field has singularities a {kind} kirigami cannot follow: use B or C kirigami, or cut "
-                          "the surface into patches free of them")
-    return result

@@ -89,8 +89,10 @@ def read_tri_design(path, units_per_mm: float = 1.0):
 
 
 def read_tri_design_repaired(path, units_per_mm: float = 1.0):
-    """(triangle surface, repair notes): :func:`read_tri_design` after the repairs ``base`` makes
-    (:func:`~kirigami_fab.io.trimesh_reader.read_tri_surface_repaired`)."""
+    """(triangle surface, repair notes): :func:`read_tri_design` after the repairs ``base`` makes.
+
+    See :func:`~kirigami_fab.io.trimesh_reader.read_tri_surface_repaired`.
+    """
     from ..mesh.validate import check_enough_faces
     from .trimesh_reader import read_tri_surface_repaired
 

@@ -161,9 +161,11 @@ def read_tri_surface(path) -> TriSurface:
 
 
 def read_tri_surface_repaired(path) -> tuple[TriSurface, tuple]:
-    """(validated triangle surface, notes): :func:`read_tri_surface` after the repairs of
-    :mod:`kirigami_fab.mesh.repair` (collapsed triangles dropped, non-manifold vertices split,
-    small separate pieces dropped), each said in a note."""
+    """(validated triangle surface, notes): :func:`read_tri_surface` after the repairs.
+
+    Those of :mod:`kirigami_fab.mesh.repair` (collapsed triangles dropped, non-manifold vertices
+    split, small separate pieces dropped), each said in a note.
+    """
     from ..mesh.repair import repair_triangles
 
     path = Path(path)

@@ -37,3 +37,76 @@ def kind_problem(mesh: QuadMesh, cuts, kind: str) -> str | None:
             return (f"not a principal net (orthogonality off by up to {measure['angle_dev_regular_max_deg']:.1f} deg, "
                     f"planarity up to {measure['planarity_max']:.1e})")
     return None
+
+
+def needs_checkerboard(kind: str | None) -> bool:
+    """Whether the kind's boxes sit on one colour of a checkerboard (the seams must keep the colours)."""
+    return kind is not None and bool(get_kind(kind).needs.two_colourable)
+
+
+def needs_principal_net(kind: str) -> bool:
+    """Whether the kind needs (or is advised) a principal curvature net as its base mesh."""
+    needs = get_kind(kind).needs
+    return bool(needs.principal or needs.principal_advised)
+
+
+def base_mesh_for_kind(surface, options, kind: str):
+    """The base mesh of ``surface`` that serves ``kind``: the generator's first layout that does.
+
+    :func:`~kirigami_fab.mesh.remesh.generate_base_mesh` with ``options``, then its other seam /
+    singularity layouts. When none does, a DesignError saying why. ``kirigami-fab base --for KIND`` and the FreeCAD
+    workbench's principal remeshing.
+    """
+    from dataclasses import replace
+
+    from ..mesh.remesh import generate_base_mesh
+
+    if needs_checkerboard(kind) and not options.checkerboard:
+        options = replace(options, checkerboard=True)
+    result = generate_base_mesh(surface, options)
+    problem = kind_problem(result.mesh, result.cuts, kind)
+    tried = [f"{options.seams or 'default'} seams, {options.singularities}: {problem}"]
+    # the layout decides the colouring across seams and slits. A kind that needs a principal net
+    # gets no irregular vertices (their faces are off a principal net by construction, and would only
+    # be hidden from its check); one chart with open slits keeps every vertex regular
+    needs = get_kind(kind).needs
+    layouts = [] if not needs.two_colourable else [("open", "slits")] if needs.principal else \
+        [("close", "vertices"), ("open", "slits")]
+    for seams, singularities in layouts:
+        if problem is None:
+            break
+        if (seams, singularities) == (options.seams, options.singularities):
+            continue
+        try:
+            candidate = generate_base_mesh(surface, replace(options, seams=seams, singularities=singularities))
+        except (DesignError, ValueError) as exc:
+            tried.append(f"{seams} seams, {singularities}: {exc}")
+            continue
+        problem = kind_problem(candidate.mesh, candidate.cuts, kind)
+        tried.append(f"{seams} seams, {singularities}: {problem}")
+        if problem is None:
+            result = replace(candidate, notes=tuple(candidate.notes) + (
+                f"for {kind}: seams {seams}, singularities {singularities} (the defaults do not serve it)",))
+    if problem is not None:
+        raise DesignError(f"no base mesh for {kind} kirigami from this surface ({'; '.join(tried)}); its principal "
+                          f"field has singularities a {kind} kirigami cannot follow: use B or C kirigami, or cut "
+                          "the surface into patches free of them")
+    return result
+
+
+def base_mesh_from_triangles(vertices, triangles, kind: str, faces: int = 200, *, name: str = "surface",
+                             source: str = "<memory>"):
+    """(base mesh result, notes) from a triangle surface for ``kind``.
+
+    The repairs ``kirigami-fab base`` makes (:func:`~kirigami_fab.mesh.repair.repair_triangles`),
+    then the principal-field generator (:func:`base_mesh_for_kind`): what ``kirigami-fab base INPUT
+    --field principal --faces N --for KIND`` does to a mesh file, for callers that hold the
+    triangles (the FreeCAD workbench).
+    """
+    from ..mesh.remesh import BaseMeshOptions
+    from ..mesh.repair import repair_triangles
+
+    surface, repairs = repair_triangles(vertices, triangles, name=name, source=source)
+    options = BaseMeshOptions(field="principal", faces=int(faces), checkerboard=needs_checkerboard(kind))
+    result = base_mesh_for_kind(surface, options, kind)
+    return result, tuple(repairs) + tuple(result.notes)

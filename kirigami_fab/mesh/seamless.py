@@ -160,10 +160,9 @@ class SeamlessMap:
 
 
 def checkerboard_parity(rotation: np.ndarray, offset) -> np.ndarray:
-    """(A,) the parity t_u + t_v (mod 2) a translation needs so that its transition keeps the
-    checkerboard colours of the lattice cells (cell centres Z^2 + offset + (1/2, 1/2), colour the
-    parity of their sum).
+    """(A,) the parity t_u + t_v (mod 2) a translation needs to keep the cells' checkerboard colours.
 
+    Cell centres are Z^2 + offset + (1/2, 1/2), coloured by the parity of their sum.
     A cell centre c goes to R c + t; with c = o + h + k (h = (1/2, 1/2), k integer) that is
     o + h + R k + m, m = R (o + h) + t - (o + h), and the colour changes by the parity of m's sum
     (R k keeps the parity of k's sum). So t_u + t_v must have the parity of the sum of

@@ -321,6 +321,67 @@ def main():
             self.assertEqual(design.n_faces, 9)
             self.assertTrue(any("trimmed" in w and name in w for w in rec.warnings), rec.warnings)
 
+        def test_part_face_is_remeshed_along_its_principal_lines_when_the_type_needs_them(self):
+            """The issue's wavy B-spline face (interpolated through an 11 x 11 grid): its parameter grid is a
+            principal net only by accident. For CB (auto) the base mesh is the library's generator run on the
+            face's tessellation, the same mesh ``kirigami-fab base --field principal --for CB`` makes; for B
+            it stays the parameter grid."""
+            import kirigami_wb_feature
+            from kirigami_fab.kinds.kind_check import base_mesh_from_triangles
+            from kirigami_fab.kinds.needs import principal_net_measure
+
+            x = np.linspace(0, 200, 11)
+            rows = [[FreeCAD.Vector(float(a), float(b), float(25 * np.sin(a / 200 * 2.2 * np.pi) *
+                                                               np.cos(b / 200 * 1.4 * np.pi))) for a in x] for b in x]
+            surface = Part.BSplineSurface()
+            surface.interpolate(rows)
+            feature = self.doc.addObject("Part::Feature", "Wavy")
+            feature.Shape = surface.toShape()
+            obj = kirigami_wb_feature.make_kirigami(self.doc, base=feature, subelements=["Face1"], KirigamiType="CB",
+                                                    BaseFaces=120)
+            design, text, cuts = obj.Proxy.design_and_cuts(obj)
+            self.assertIn("remeshed", text)
+            self.assertLess(abs(design.n_faces - 120), 20)
+            face = feature.Shape.Faces[0]
+            points, facets = face.tessellate(1e-3 * face.BoundBox.DiagonalLength)
+            library, _ = base_mesh_from_triangles(np.array([tuple(p) for p in points]), np.array(facets), "CB", 120)
+            np.testing.assert_array_equal(design.faces, library.mesh.faces)
+            np.testing.assert_allclose(design.vertices, library.mesh.vertices, atol=1e-9)
+            self.assertEqual([list(c) for c in cuts], [list(c) for c in library.cuts])
+            diagonal = face.BoundBox.DiagonalLength
+            for v in design.vertices[::7]:
+                self.assertLess(face.distToShape(Part.Vertex(FreeCAD.Vector(*v)))[0], 1e-3 * diagonal)
+            self.assertTrue(principal_net_measure(design)["principal"])
+            obj.BaseMesh = "grid"                                  # the parameter grid, as before
+            grid, text, cuts = obj.Proxy.design_and_cuts(obj)
+            self.assertEqual((grid.n_faces, cuts), (obj.SamplesU * obj.SamplesV, ()))
+            self.assertIn("sampled", text)
+            obj.BaseMesh = "auto"
+            obj.KirigamiType = "B"                                 # B needs no principal net: the grid
+            self.assertIn("sampled", obj.Proxy.design(obj)[1])
+
+        def test_triangle_mesh_is_remeshed_for_a_principal_type(self):
+            """A mesh of plain triangles (not split quads) was refused; for C it gets a principal base mesh."""
+            import kirigami_wb_feature
+            import Mesh
+
+            sphere = Part.makeSphere(80, FreeCAD.Vector(), FreeCAD.Vector(0, 0, 1), 30, 90)
+            cap = next(f for f in sphere.Faces if f.Surface.__class__.__name__ == "Sphere")
+            points, facets = cap.tessellate(0.2)
+            feature = self.doc.addObject("Mesh::Feature", "Cap")
+            feature.Mesh = Mesh.Mesh([[points[i] for i in tri] for tri in facets])
+            obj = kirigami_wb_feature.make_kirigami(self.doc, base=feature, KirigamiType="C", BaseFaces=80)
+            design, text, _ = obj.Proxy.design_and_cuts(obj)
+            self.assertIn("remeshed", text)
+            self.assertLess(abs(design.n_faces - 80), 16)
+            r = np.linalg.norm(design.vertices, axis=1)
+            np.testing.assert_allclose(r, 80, rtol=2e-3)
+            obj.KirigamiType = "B"                                 # B takes the mesh as quads: it has none
+            from kirigami_fab.errors import DesignError
+
+            with self.assertRaises(DesignError):
+                obj.Proxy.design(obj)
+
         def test_part_shell_of_quads_becomes_the_base_mesh(self):
             import kirigami_wb_feature
             from kirigami_fab.mesh.surfaces import parse_surface
