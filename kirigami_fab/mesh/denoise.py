@@ -2,9 +2,10 @@
 
 Mean-curvature smoothing shrinks a curved surface. With the shrinkage cancelled to first order
 (``keep_shape``) a scanned sphere cap still sank by more than its noise, and base vertices that
-follow the smoothed surface ended off the scan by more than the solver's Pr-Err tolerance
-(docs/corpus.md). Smoothing the residual again, :data:`SMOOTHING_ORDER` times in all, leaves a
-shrinkage of order (t lambda)^4 while the noise removal is nearly the same.
+follow the smoothed surface ended off the scan by more than the solver's Pr-Err tolerance.
+Smoothing the residual again, :data:`SMOOTHING_ORDER` times in all, leaves a shrinkage of order
+(t lambda)^4 while the noise removal is nearly the same (docs/decisions.md, the reference of a
+noisy scan).
 
 A tessellated CAD part is not noisy, although its facets look rough to
 :func:`~kirigami_fab.mesh.remesh.roughness` (creases between flat facets): most of its interior
