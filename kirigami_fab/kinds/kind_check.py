@@ -87,11 +87,37 @@ def base_mesh_for_kind(surface, options, kind: str):
         if problem is None:
             result = replace(candidate, notes=tuple(candidate.notes) + (
                 f"for {kind}: seams {seams}, singularities {singularities} (the defaults do not serve it)",))
+    if problem is None and tried[1:] == [] and needs.two_colourable and not surface.is_disk \
+            and (options.seams, options.singularities) != ("open", "slits"):
+        # closed surfaces and handles: the colour-keeping seams can cost the net its quality (the
+        # translations rounded to every other lattice point); one chart with open slits has no seams
+        result = _better_net(result, surface, replace(options, seams="open", singularities="slits"), kind)
     if problem is not None:
         raise DesignError(f"no base mesh for {kind} kirigami from this surface ({'; '.join(tried)}); its principal "
                           f"field has singularities a {kind} kirigami cannot follow: use B or C kirigami, or cut "
                           "the surface into patches free of them")
     return result
+
+
+def _better_net(result, surface, options, kind: str):
+    """``result``, or the base mesh made with ``options`` when it serves ``kind`` and is the better net.
+
+    Better: a smaller largest planarity error (the principal net CB and C solve for).
+    """
+    from dataclasses import replace
+
+    from ..mesh.remesh import generate_base_mesh
+
+    try:
+        candidate = generate_base_mesh(surface, options)
+    except (DesignError, ValueError):
+        return result
+    if kind_problem(candidate.mesh, candidate.cuts, kind) is not None \
+            or not candidate.quality.planarity_max < result.quality.planarity_max:
+        return result
+    return replace(candidate, notes=tuple(candidate.notes) + (
+        f"for {kind}: seams {options.seams}, singularities {options.singularities} (a better principal net: "
+        f"planarity {candidate.quality.planarity_max:.2e} against {result.quality.planarity_max:.2e})",))
 
 
 def base_mesh_from_triangles(vertices, triangles, kind: str, faces: int = 200, *, name: str = "surface",

@@ -192,10 +192,8 @@ def test_base_for_a_checkerboard_kind_is_two_colourable_with_even_valences_acros
     """Closed surfaces (seams across the whole lattice, cuts to open them): ``--for CB|C`` writes a mesh
     that is 2-colourable with even valences as M will be (seams and cuts closed), and solve accepts it.
 
-    Before, the seams' integer translations ignored the colours: on the torus the default layout
-    failed, CB fell back to open seams (no cuts) and C (no other layout tried) was refused."""
-    from kirigami_fab.io.obj import read_obj_polylines
-
+    Before, C (no other layout tried) was refused on the torus, whose watertight layout could not be
+    coloured (tests/mesh/test_seamless_checkerboard.py)."""
     s = sample_surfaces.icosphere(subdivisions=3) if shape == "sphere" else sample_surfaces.closed_torus()
     stl = tmp_path / f"{shape}.stl"
     trimesh.Trimesh(np.asarray(s.vertices), np.asarray(s.faces), process=False).export(stl)
@@ -203,7 +201,5 @@ def test_base_for_a_checkerboard_kind_is_two_colourable_with_even_valences_acros
     assert main(["base", str(stl), "--faces", "200", "--for", kind, "--out", str(out)]) == 0
     mesh = read_quad_obj(out)
     assert _checkerboard_problem(mesh) is None
-    if kind == "CB":        # the watertight layout serves CB now: the cuts open it for the unfolding
-        assert read_obj_polylines(out) and not (shape == "torus" and mesh.boundary_edges.any())
     assert main(["solve", str(out), "--type", kind, "--iterations", "0", "--out", str(tmp_path / "out"),
                  "--no-preview", "--quiet"]) in (0, 1)       # accepted (not refused with exit 2)

@@ -25,3 +25,21 @@ def test_translations_of_the_parity_keep_the_colours_and_the_others_swap_them(of
             moved = centres @ ROTATIONS[s].T + np.asarray(t, float)
             kept = np.array_equal(colour(moved), colour(centres))
             assert kept == ((t[0] + t[1]) % 2 == parity), (s, t)
+
+
+@pytest.mark.parametrize("checkerboard", [False, True])
+def test_the_watertight_lattice_of_a_closed_torus_keeps_its_colours_across_the_seams(checkerboard):
+    """The closed torus's seamless lattice (seams around both handles, cuts to open it): with
+    ``checkerboard`` its faces can be 2-coloured with even valences as M will be (seams and cuts closed).
+    Without it (as before) a seam's translation swapped the colours."""
+    from kirigami_fab.kinds.kind_check import kind_problem
+    from kirigami_fab.mesh import sample_surfaces
+    from kirigami_fab.mesh.remesh import generate_base_mesh
+
+    result = generate_base_mesh(sample_surfaces.closed_torus(), faces=200, checkerboard=checkerboard)
+    assert result.options.seams == "close" and result.cuts and not result.mesh.boundary_edges.any()
+    problem = kind_problem(result.mesh, result.cuts, "CB")
+    if checkerboard:
+        assert problem is None
+    else:
+        assert "checkerboard" in problem
