@@ -69,7 +69,7 @@ def main():
     ap.add_argument("--inputs", default="scan,clean,head")
     args = ap.parse_args()
 
-    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
     from kirigami_fab.mesh.trisurface import TriSurface, check_tri_surface
 
     print(f"load average {' '.join(f'{v:.2f}' for v in os.getloadavg())}")

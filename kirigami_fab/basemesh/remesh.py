@@ -35,6 +35,8 @@ from ..mesh.quadmesh import QuadMesh
 from ..mesh.trisurface import TriSurface, smooth_surface
 from ..vectors import unit
 from ..mesh import decimate
+from ..mesh.denoise import is_faceted, scan_reference
+from ..mesh.repair import split_long_edges
 from . import extract, fields, param
 from .cut import CutSurface, cut_to_disk
 from .optimize_net import NetWeights, optimize_net
@@ -63,6 +65,7 @@ class BaseMeshOptions:
     seams: str | None = None            # close (seamless, watertight) | open (slits; every vertex regular);
                                         # default: close, open for boundary="rectangle" (a single grid)
     singularities: str = "slits"        # seams="close": slits (cut ends, every vertex regular) | vertices (irregular)
+    checkerboard: bool = False          # seams="close": transitions keep the cells' checkerboard colours (CB, C)
     weights: NetWeights = NetWeights()
 
 
@@ -142,7 +145,7 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
     timings = {}
     notes = []
     t0 = time.perf_counter()
-    rough = roughness(surface)
+    rough, faceted = roughness(surface), is_faceted(surface)
     # a dense input (a scan) is worked on decimated; it stays what the result is measured against
     decimation = decimate.for_base_mesh(surface, opt.faces)
     if decimation.decimated:
@@ -154,7 +157,11 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
         notes.append(f"the input triangles (mean edge {surface.mean_edge_length:.3g}) are coarse for "
                      f"{opt.faces} quads (edge {h:.3g}); the result follows the flat triangles")
     # reference: denoised when the input is rough (a scan)
-    noisy = rough > 0.04
+    noisy = rough > 0.04 and not faceted
+    refined = split_long_edges(surface, h)
+    if refined.n_faces != surface.n_faces:
+        notes.append(f"triangles longer than a quad edge ({h:.3g}) split: {surface.n_faces} -> {refined.n_faces}")
+        surface = refined
     if opt.denoise == "auto":
         denoise = 2.0 * h if noisy else 0.0
         if denoise:
@@ -163,7 +170,7 @@ def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = No
         denoise = float(opt.denoise)
         if not denoise >= 0:
             raise DesignError(f"denoise must be a length >= 0 (mm) or 'auto', got {opt.denoise!r}")
-    ref_surface = smooth_surface(surface, denoise, keep_shape=True) if denoise > 0 else surface
+    ref_surface = scan_reference(surface, denoise) if denoise > 0 else surface
     field_smoothing = (2.0 if noisy else 1.0) if opt.field_smoothing == "auto" else float(opt.field_smoothing)
     dir_surface = smooth_surface(surface, field_smoothing * h, opt.field_weights) if field_smoothing > 0 else surface
     timings["prepare"] = time.perf_counter() - t0
@@ -308,7 +315,8 @@ def _seamless_quads(surface, flat, disk, X, Y, cone_copies, cone_path_edges, poi
         cone_copies = cone_copies[:0]
 
     def make(scale, offset):
-        sm = seamless_parametrization(flat, X, Y, seams, scale, cones=cone_copies, offset=offset)
+        sm = seamless_parametrization(flat, X, Y, seams, scale, cones=cone_copies, offset=offset,
+                                      checkerboard=opt.checkerboard)
         q = extract.trace_quads(sm, disk.faces, points, flat.face_normals, spacing3d=1.0 / scale,
                                 cone_points=points[cone_copies], name=surface.name,
                                 source=f"base mesh of {surface.source}")

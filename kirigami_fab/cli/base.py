@@ -71,13 +71,15 @@ def add_parser(subparsers) -> None:
 
 def run(args) -> int:
     import json
+    from dataclasses import replace
     from pathlib import Path
 
     from ..errors import DesignError, ExportError
     from ..io.atomic import check_writable, write_text
     from ..io.obj import write_obj
     from ..io.trimesh_reader import read_tri_surface
-    from ..io.load import read_quad_design, read_tri_design, scaled_mesh
+    from ..io.load import read_quad_design, read_tri_design_repaired, scaled_mesh
+    from ..kinds.kind_check import base_mesh_for_kind, needs_checkerboard
     from ..basemesh.remesh import TARGET_OF_FIELD, BaseMeshOptions, generate_base_mesh, improve_quad_mesh
     from ..scale import warn_implausible_size
     from .options import UNITS
@@ -104,15 +106,16 @@ def run(args) -> int:
         result = improve_quad_mesh(mesh, reference, target=args.target or TARGET_OF_FIELD[args.field],
                                    iterations=args.iterations)
     else:
-        surface = read_tri_design(args.input, units)
+        surface, repairs = read_tri_design_repaired(args.input, units)
         warn_implausible_size(surface.vertices, str(args.input))
         options = BaseMeshOptions(field=args.field, faces=args.faces, guide=args.guide, target=args.target,
                                   iterations=args.iterations, denoise=args.denoise, max_distortion=args.max_distortion,
                                   max_unfolding_expansion=args.max_unfolding_expansion or None,
-                                  boundary=args.boundary, seams=args.seams, singularities=args.singularities)
-        result = generate_base_mesh(surface, options)
-        if args.kind:
-            result = _for_kind(result, surface, options, args.kind)
+                                  boundary=args.boundary, seams=args.seams, singularities=args.singularities,
+                                  checkerboard=needs_checkerboard(args.kind))
+        result = base_mesh_for_kind(surface, options, args.kind) if args.kind else generate_base_mesh(surface, options)
+        if repairs:
+            result = replace(result, notes=tuple(repairs) + tuple(result.notes))
     if quads is not None and args.kind:
         from ..kinds.kind_check import kind_problem
 
@@ -132,43 +135,3 @@ def run(args) -> int:
     for note in result.notes:
         print(f"  note: {note}")
     return 0
-
-
-def _for_kind(result, surface, options, kind: str):
-    """The first of the generator's seam / singularity layouts whose mesh serves ``kind``.
-
-    When none does, a DesignError saying why.
-    """
-    from dataclasses import replace
-
-    from ..errors import DesignError
-    from ..kinds import get_kind
-    from ..kinds.kind_check import kind_problem
-    from ..basemesh.remesh import generate_base_mesh
-
-    problem = kind_problem(result.mesh, result.cuts, kind)
-    tried = [f"{options.seams or 'default'} seams, {options.singularities}: {problem}"]
-    # the layout decides the colouring across seams and slits; for a kind that needs a principal net
-    # the other layouts would only hide the faces at irregular vertices from its check
-    needs = get_kind(kind).needs
-    layouts = [("close", "vertices"), ("open", "slits")] if needs.two_colourable and not needs.principal else []
-    for seams, singularities in layouts:
-        if problem is None:
-            break
-        if (seams, singularities) == (options.seams, options.singularities):
-            continue
-        try:
-            candidate = generate_base_mesh(surface, replace(options, seams=seams, singularities=singularities))
-        except (DesignError, ValueError) as exc:
-            tried.append(f"{seams} seams, {singularities}: {exc}")
-            continue
-        problem = kind_problem(candidate.mesh, candidate.cuts, kind)
-        tried.append(f"{seams} seams, {singularities}: {problem}")
-        if problem is None:
-            result = replace(candidate, notes=tuple(candidate.notes) + (
-                f"for {kind}: seams {seams}, singularities {singularities} (the defaults do not serve it)",))
-    if problem is not None:
-        raise DesignError(f"no base mesh for {kind} kirigami from this surface ({'; '.join(tried)}); its principal "
-                          f"field has singularities a {kind} kirigami cannot follow: use B or C kirigami, or cut "
-                          "the surface into patches free of them")
-    return result

@@ -130,3 +130,76 @@ def test_base_for_cb_writes_a_mesh_cb_accepts(tmp_path):
     assert kind_problem(read_quad_obj(for_cb), read_obj_polylines(for_cb), "CB") is None
     assert main(["solve", str(for_cb), "--type", "CB", "--iterations", "0", "--out", str(tmp_path / "out"),
                  "--no-preview", "--quiet"]) in (0, 1)       # accepted (not refused with exit 2)
+
+
+def test_non_manifold_vertex_and_collapsed_triangle_are_repaired_with_a_note(tmp_path, capsys):
+    """Models from the web with one non-manifold vertex (and CAD tessellations with a collapsed
+    triangle) get a base mesh, each repair said in a note; before, `base` refused them."""
+    n = 12
+    s = np.linspace(-60.0, 60.0, n + 1)
+    x, y = np.meshgrid(s, s, indexing="xy")
+    V = np.column_stack([x.ravel(), y.ravel(), 0.004 * (x.ravel() ** 2 + y.ravel() ** 2)])
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="xy")
+    k = (j * (n + 1) + i).ravel()
+    cells = np.column_stack([k, k + 1, k + n + 2, k + n + 1])
+    centre = (n // 2) * (n + 1) + n // 2
+    cells = cells[(cells[:, 0] != centre) & (cells[:, 2] != centre)]      # two fans meet at the centre only
+    T = np.concatenate([cells[:, [0, 1, 2]], cells[:, [0, 2, 3]], [[5, 5, 6]]])
+    path = tmp_path / "pinched.obj"
+    path.write_text("".join(f"v {a} {b} {c}\n" for a, b, c in V) + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in T))
+    out = tmp_path / "B.obj"
+    assert main(["base", str(path), "--faces", "60", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "split 1 non-manifold vertex" in printed
+    assert f"dropped 1 collapsed triangle (a corner used twice, first face {len(T) - 1} (line {len(V) + len(T)}))" \
+        in printed
+    assert read_quad_obj(out).n_faces >= 40
+
+
+def _checkerboard_problem(mesh) -> str | None:
+    """Independent of the library's check: an interior vertex of odd valence, or two faces of one
+    colour across an edge, in the mesh as written (the uncut mesh: seams and cuts are closed)."""
+    from collections import deque
+
+    odd = np.flatnonzero(~mesh.boundary_vertices & (mesh.valence % 2 == 1))
+    if len(odd):
+        return f"vertex {odd[0]} has odd valence"
+    ef = np.asarray(mesh.edge_faces)
+    inner = ef[(ef >= 0).all(axis=1)]
+    neighbours = [[] for _ in range(mesh.n_faces)]
+    for f, g in inner:
+        neighbours[f].append(g)
+        neighbours[g].append(f)
+    colour = np.full(mesh.n_faces, -1)
+    for start in range(mesh.n_faces):
+        if colour[start] >= 0:
+            continue
+        colour[start] = 0
+        queue = deque([start])
+        while queue:
+            f = queue.popleft()
+            for g in neighbours[f]:
+                if colour[g] < 0:
+                    colour[g] = 1 - colour[f]
+                    queue.append(g)
+    clash = inner[colour[inner[:, 0]] == colour[inner[:, 1]]]
+    return f"faces {clash[0].tolist()} share an edge and a colour" if len(clash) else None
+
+
+@pytest.mark.parametrize("shape", ["sphere", "torus"])
+@pytest.mark.parametrize("kind", ["CB", "C"])
+def test_base_for_a_checkerboard_kind_is_two_colourable_with_even_valences_across_seams_and_cuts(tmp_path, shape, kind):
+    """Closed surfaces (seams across the whole lattice, cuts to open them): ``--for CB|C`` writes a mesh
+    that is 2-colourable with even valences as M will be (seams and cuts closed), and solve accepts it.
+
+    Before, C (no other layout tried) was refused on the torus, whose watertight layout could not be
+    coloured (tests/mesh/test_seamless_checkerboard.py)."""
+    s = samples.icosphere(subdivisions=3) if shape == "sphere" else samples.closed_torus()
+    stl = tmp_path / f"{shape}.stl"
+    trimesh.Trimesh(np.asarray(s.vertices), np.asarray(s.faces), process=False).export(stl)
+    out = tmp_path / "B.obj"
+    assert main(["base", str(stl), "--faces", "200", "--for", kind, "--out", str(out)]) == 0
+    mesh = read_quad_obj(out)
+    assert _checkerboard_problem(mesh) is None
+    assert main(["solve", str(out), "--type", kind, "--iterations", "0", "--out", str(tmp_path / "out"),
+                 "--no-preview", "--quiet"]) in (0, 1)       # accepted (not refused with exit 2)

@@ -55,7 +55,7 @@ def test_projection_onto_the_input(dense):
 
 
 def test_base_mesh_of_a_dense_input_has_the_asked_count_and_lies_on_the_input(dense):
-    from kirigami_fab.mesh.remesh import generate_base_mesh
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
 
     r = generate_base_mesh(dense, faces=100)
     assert abs(r.mesh.n_faces - 100) <= 10
