@@ -38,10 +38,13 @@ SHRINK_ALLOWED = 0.05
 CENTRE_WEIGHT = 1e-4
 
 
-#: share of the wished expansion every box keeps at least, unless the kind says otherwise
-#: (KindSpec.expansion_floor): at a tenth, the least expanded cells of a graded net get boxes so flat
-#: that their side faces overlap in M-bar; at a half, boxes along a slit grow into each other across it
-FLOOR_SHARE = 0.3
+#: share of the expansion that boxes of the wished height need on their own cell which every box keeps
+#: at least, unless the kind says otherwise (KindSpec.expansion_floor; docs/decisions.md, expansion floor)
+FLOOR_SHARE = 0.1
+#: a box whose fitted expansion falls below DIP_SHARE of the mean of the boxes around it (sharing a
+#: vertex) is refitted with a floor at NEIGHBOUR_FLOOR_SHARE of that mean: a flat box amid tall ones
+#: overlaps them in M-bar, while a region whose expansion is low all over unfolds as it is
+DIP_SHARE, NEIGHBOUR_FLOOR_SHARE = 0.5, 0.7
 
 
 @dataclass(frozen=True)
@@ -62,6 +65,22 @@ def vertex_pieces(faces: np.ndarray, n: int) -> np.ndarray:
     ring = np.roll(faces, -1, axis=1)
     graph = coo_matrix((np.ones(faces.size), (faces.ravel(), ring.ravel())), shape=(n, n))
     return connected_components(graph, directed=False)[1]
+
+
+def neighbour_mean(faces: np.ndarray, n_vertices: int, has_box: np.ndarray, value: np.ndarray) -> np.ndarray:
+    """(m,) mean of ``value`` (m,) over the boxes that share a vertex with each face (0 where none do)."""
+    from scipy.sparse import csr_matrix
+
+    m = len(faces)
+    incidence = csr_matrix((np.ones(faces.size), (np.repeat(np.arange(m), faces.shape[1]), faces.ravel())),
+                           shape=(m, n_vertices))
+    adjacent = (incidence @ incidence.T).tocsr()
+    adjacent.setdiag(0)
+    adjacent.eliminate_zeros()
+    adjacent.data[:] = 1.0
+    boxes = has_box.astype(np.float64)
+    count = adjacent @ boxes
+    return (adjacent @ (boxes * value)) / np.maximum(count, 1.0)
 
 
 def _flatten(V: np.ndarray, triangles: np.ndarray, faces: np.ndarray, scale: float) -> np.ndarray:
@@ -101,7 +120,9 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     ``height`` is the wished box height as a fraction of the mean edge length: it sets the target
     expansion eta^2 of every box (Fig. 13) that the low-weight target term keeps the solution near.
     With ``minimal_height`` the target is 0 (paper 5.1): boxes only as high as the surface needs.
-    Every box keeps at least ``floor_share`` of the target (0.02 of it with ``minimal_height``).
+    Every box keeps at least ``floor_share`` (0.02 with ``minimal_height``) of the expansion that a
+    box of the wished height needs on its own cell, and a box far below the boxes around it a share
+    of theirs (DIP_SHARE, NEIGHBOUR_FLOOR_SHARE: the fit is redone from there).
     """
     V = np.asarray(base.vertices)
     faces = base.faces
@@ -134,8 +155,12 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     blocks = [expansion_block(unknowns, V, np.asarray(base.face_centroids), base.edges, base.edge_faces,
                               face_eta, scale),
               orthogonality_block(unknowns, base.edges, base.edge_faces, scale)]
-    # boxes keep at least a share of the wished expansion (a box of zero height is no box)
-    floor = (0.02 if minimal_height else floor_share) * target_eta2
+    # boxes keep at least a share of the expansion a box of the wished height needs on its own cell
+    # (a box of zero height is no box)
+    cell_edge = base.edge_lengths[base.halfedge_edge].reshape(faces.shape).mean(axis=1)[box_faces]
+    cell_eta2 = expansion_for_height(cell_edge, height * cell_edge, sf[box_faces])
+    floor = (0.02 if minimal_height else floor_share) * cell_eta2
+    floor_index = len(blocks)
     blocks.append(eta_floor_block(unknowns, floor, scale))
     linear = [eta_target_block(unknowns, 0.0 * target_eta2 if minimal_height else target_eta2, scale, target_weight)]
     # C-bar's face vertices stay at their cells' centres (else the fit shears B-bar, see face_centre_block).
@@ -156,15 +181,25 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     # need (the floor alone does not suffice on a hemisphere; docs/decisions.md, shrink guard)
     ratio = diagonal_lengths(unknowns.view(result.x, "Bbar"), unknowns.view(result.x, "Cbar"), base.edges,
                              base.edge_faces) / diagonal_lengths(V, centroids, base.edges, base.edge_faces)
-    shrunk = ratio < 1.0 - SHRINK_ALLOWED
     # only where every face carries a box (B and its variants): on CB the refit does not help and can
     # hurt (docs/decisions.md, shrink guard)
-    if shrunk.any() and has_box.all():
+    shrunk = (ratio < 1.0 - SHRINK_ALLOWED).any() and has_box.all()
+    # boxes far flatter than the boxes around them get a floor at a share of theirs
+    fitted = np.zeros(base.n_faces)
+    fitted[box_faces] = unknowns.view(result.x, "eta2")[:, 0]
+    around = neighbour_mean(faces, base.n_vertices, has_box, fitted)[box_faces]
+    dips = fitted[box_faces] < DIP_SHARE * around
+    refit = list(blocks)
+    if dips.any():
+        floor = np.where(dips, np.maximum(floor, NEIGHBOUR_FLOOR_SHARE * around), floor)
+        refit[floor_index] = eta_floor_block(unknowns, floor, scale)
+    if shrunk:
         eta_face = np.zeros(base.n_faces)
         eta_face[box_faces] = floor if minimal_height else target_eta2
         growth = minimal_growth(base.edge_faces, eta_face, share == 2.0)
-        guard = expanding_block(unknowns, V, centroids, base.edges, base.edge_faces, growth, scale)
-        problem = LeastSquaresProblem(unknowns.size, blocks + [guard], linear)
+        refit.append(expanding_block(unknowns, V, centroids, base.edges, base.edge_faces, growth, scale))
+    if shrunk or dips.any():
+        problem = LeastSquaresProblem(unknowns.size, refit, linear)
         result = levenberg_marquardt(problem, result.x, **lm_options)
         n_iterations, seconds = n_iterations + result.iterations, seconds + result.seconds["total"]
     Bbar = unknowns.view(result.x, "Bbar").copy()

@@ -86,20 +86,44 @@ def test_flattening_squeezes_no_cell_of_a_graded_net():
     assert stretch[:, 0].max() / stretch[:, 1].min() < 3.0
 
 
-def test_every_box_keeps_a_share_of_the_wished_expansion():
-    # at a tenth of it the least expanded cells of the graded net got 0.009 of their edge and the
-    # side faces of their boxes overlapped in M-bar (52 pairs on the 16 x 16 net)
-    from kirigami_fab.solver.correspondence import FLOOR_SHARE
-    from kirigami_fab.solver.energies.orientation import signed_areas
+def _cell_expansion(base, height: float, sf: np.ndarray) -> np.ndarray:
+    """(m,) expansion of a box of the wished height on each face's own cell."""
     from kirigami_fab.solver.initialization import expansion_for_height
+
+    edge = base.edge_lengths[base.halfedge_edge].reshape(base.faces.shape).mean(axis=1)
+    return expansion_for_height(edge, height * edge, sf)
+
+
+def test_every_box_keeps_a_share_of_its_own_cells_expansion_and_of_its_neighbours():
+    # with a floor of a tenth of the expansion on the mean edge, the least expanded cells of the graded
+    # net (16 x 16) got 0.009 of their edge and the side faces of their boxes overlapped in M-bar
+    # (52 pairs); at 10 x 10 a box then had 0.11 of the mean expansion of the boxes around it, and
+    # 0.29 with the floor at 0.3 (measured); now 0.40
+    from kirigami_fab.solver.correspondence import FLOOR_SHARE, neighbour_mean
+    from kirigami_fab.solver.energies.orientation import signed_areas
 
     base = parse_surface(WIDE_ENNEPER).base_mesh()
     sf = np.full(base.n_faces, 0.5)
     corr = base_correspondence(base, np.arange(base.n_faces), sf, height=0.3)
-    scale = base.mean_edge_length
-    assert FLOOR_SHARE >= 0.3
-    assert (corr.eta2 >= FLOOR_SHARE * expansion_for_height(scale, 0.3 * scale, sf) * (1 - 1e-9)).all()
+    assert (corr.eta2 >= FLOOR_SHARE * _cell_expansion(base, 0.3, sf) * (1 - 1e-9)).all()
+    around = neighbour_mean(base.faces, base.n_vertices, np.ones(base.n_faces, dtype=bool), corr.eta2)
+    assert (corr.eta2 >= around / 3.0).all()
     assert (signed_areas(corr.Bbar, base.faces) > 0).all()
+
+
+def test_no_floor_is_lifted_over_a_region_whose_expansion_is_low_all_over():
+    # the crest of the revolution surface's bulge wants little expansion. A floor at 0.3 of the wished
+    # expansion everywhere held 261 of its 6241 boxes at 50k (79 x 79) and B then needed 103 LM
+    # iterations instead of 13 (benchmarks/solve_bench.py); at 24 x 24 it held every box at >= 0.3
+    base = parse_surface("revolution:n=24").base_mesh()
+    sf = np.full(base.n_faces, 0.5)
+    corr = base_correspondence(base, np.arange(base.n_faces), sf, height=0.3)
+    share = corr.eta2 / _cell_expansion(base, 0.3, sf)
+    assert (share < 0.2).sum() >= 10
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = solve(parse_surface("revolution:n=24"), "B", SolveOptions(collisions=False))
+    assert result.converged, result.failed
 
 
 def test_b_converges_on_a_net_whose_cells_differ_ninefold():
