@@ -37,12 +37,17 @@ from .solver.blocks import LinearBlock
 from .solver.lm import LeastSquaresProblem, levenberg_marquardt
 from .solver.options import LMOptions, SolveOptions
 from .solver.unknowns import Unknowns, kirigami_unknowns
-from .solver.verify import closest_points, edge_length_error, face_planarity, surface_distances, verify
+from .solver.verify import (closest_points, edge_length_error, face_planarity, mean_edge_length, surface_distances,
+                            verify)
 from .topology.model import KirigamiTopology
 
 ProgressCallback = Callable[[str, int, float], None]
 #: the polish of kinds with shape terms (KindSpec.shape_blocks): its rounds and iterations per round
 POLISH_ROUNDS, POLISH_ITERATIONS = 10, 10
+#: the weight of the terms the polish re-centres drops by this factor per round
+POLISH_WEIGHT_DECAY = 0.3
+#: besides the kind's shape terms, the polish re-centres these (they then keep the correction tangential)
+POLISH_RECENTRED = ("proximity", "boundary_proximity")
 
 __all__ = ["LMOptions", "Problem", "SolveOptions", "build_problem", "optimise", "polish", "solve", "verified_result"]
 
@@ -79,20 +84,24 @@ class Problem:
         """(M (V, 3), M-bar (V, 2)) of the unknowns ``x``."""
         return self.unknowns.view(x, "M")[self.classes], self.unknowns.view(x, "Mbar")
 
+    def errors(self, x: np.ndarray) -> tuple[float, float]:
+        """(L-Err, Pl-Err max) at ``x``, measured as the verification measures them."""
+        M, Mbar = self.positions(x)
+        edges = self.topology.edges
+        planarity = face_planarity(M, self.topology.faces, mean_edge_length(M, edges))
+        return edge_length_error(M, Mbar, edges), float(planarity.max())
+
     def satisfied(self, x: np.ndarray) -> bool:
         """The LM may stop: well inside the tolerances of L-Err and planarity."""
-        M, Mbar = self.positions(x)
+        l_err, planarity = self.errors(x)
         tolerances = self.options.tolerances
-        if edge_length_error(M, Mbar, self.topology.edges) > 0.1 * tolerances.l_err:
-            return False
-        return float(face_planarity(M, self.topology.faces, self.scale).max()) <= 0.5 * tolerances.planarity_max
+        return l_err <= 0.1 * tolerances.l_err and planarity <= 0.5 * tolerances.planarity_max
 
     def outside_tolerances(self, x: np.ndarray) -> bool:
         """L-Err or planarity beyond its tolerance."""
-        M, Mbar = self.positions(x)
+        l_err, planarity = self.errors(x)
         tolerances = self.options.tolerances
-        return (edge_length_error(M, Mbar, self.topology.edges) > tolerances.l_err
-                or float(face_planarity(M, self.topology.faces, self.scale).max()) > tolerances.planarity_max)
+        return l_err > tolerances.l_err or planarity > tolerances.planarity_max
 
 
 @dataclass(frozen=True, eq=False)
@@ -326,8 +335,9 @@ def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> I
     When base vertices have slid off the reference along the fixed tangent planes, the proximity
     foot points are re-projected onto it, boundary vertices are held across the boundary
     (``Problem.boundary_hold``) and the LM goes on. A round the hold leaves outside the L-Err or
-    planarity tolerance is run again without it (on a 110 degree sphere cap it cost B its planarity,
-    Pl-Err 1.6e-2).
+    planarity tolerance gets re-centred rounds of the soft terms (:func:`_recentred_rounds`), and where
+    they do not reach the tolerances either, it is run again without the hold (on a 110 degree sphere
+    cap it cost B its planarity, Pl-Err 1.6e-2).
     """
     options, unknowns, classes = problem.options, problem.unknowns, problem.classes
     rep = problem.topology.base_vertex_class
@@ -344,10 +354,19 @@ def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> I
         lm = _run_lm(problem, x, budget, "optimisation", progress, stop_at_start=round_index == 0)
         hold = problem.boundary_hold
         if (round_index and hold is not None and any(b.name == hold.name for b in problem.least_squares.linear)
-                and problem.outside_tolerances(lm.x)):
+                and not problem.spec.shape_blocks and problem.outside_tolerances(lm.x)):
+            # first the soft terms re-centred (they then only shape the correction), else without the hold
+            hold_round, kept = lm, list(problem.least_squares.linear)
+            recentred = _recentred_rounds(problem, hold_round.x, POLISH_RECENTRED, progress)
+            problem.least_squares.set_linear(kept)
+            total += hold_round.iterations + recentred.iterations
+            if not problem.outside_tolerances(recentred.x):
+                history.extend(hold_round.history[1:])
+                history.extend(recentred.history)
+                x, lm = recentred.x, recentred.lm or hold_round
+                break
             problem.least_squares.set_linear([b for b in problem.least_squares.linear if b.name != hold.name])
             problem = replace(problem, boundary_hold=None)
-            total += lm.iterations
             lm = _run_lm(problem, x, budget, "optimisation", progress, stop_at_start=False)
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history if not history else lm.history[1:])
@@ -358,29 +377,45 @@ def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> I
     return Iterate(x=x, iterations=total, history=tuple(history), lm=lm)
 
 
-def polish(problem: Problem, state: Iterate, *, progress: ProgressCallback | None = None) -> Iterate:
-    """Kinds with shape terms (``KindSpec.shape_blocks``, C): iterated Tikhonov.
+def _recentred_rounds(problem: Problem, x: np.ndarray, names, progress) -> Iterate:
+    """Iterated Tikhonov on the linear blocks named ``names``.
 
-    The kept shape terms hold the constraints at ~1e-5; re-centred on the current x they keep the
-    correction fair and only its size shrinks round by round. Where that stalls, the last resort
-    drops them (and K read off M-bar is no longer to be trusted). See docs/decisions.md, the polish
-    of C.
+    Re-centred on the current x they only shape the correction, which shrinks round by round, faster
+    as their weight drops (POLISH_WEIGHT_DECAY per round). Returns the last x, the iterations, the
+    cost history and the last LM result (None when x was satisfied already); the blocks stay as the
+    last round left them.
     """
     least_squares = problem.least_squares
-    shape = [b for b in least_squares.linear if b.name in problem.spec.shape_blocks]
-    if not shape:
-        return state
-    x, total, history, lm = state.x, state.iterations, list(state.history), state.lm
-    for _ in range(POLISH_ROUNDS):
+    blocks = [b for b in least_squares.linear if b.name in names]
+    total, history, lm = 0, [], None
+    for round_index in range(POLISH_ROUNDS):
         if problem.satisfied(x):
             break
-        for block in shape:
-            least_squares.replace_linear(replace(block, b=block.A @ x))
+        weight = POLISH_WEIGHT_DECAY ** (0.5 * round_index)
+        for block in blocks:
+            least_squares.replace_linear(replace(block, A=weight * block.A, b=weight * (block.A @ x)))
         lm = _run_lm(problem, x, POLISH_ITERATIONS, "polish", progress, stop_at_start=False)
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history[1:])
+    return Iterate(x=x, iterations=total, history=tuple(history), lm=lm)
+
+
+def polish(problem: Problem, state: Iterate, *, progress: ProgressCallback | None = None) -> Iterate:
+    """Kinds with shape terms (``KindSpec.shape_blocks``, C): iterated Tikhonov.
+
+    The kept shape terms and the proximity terms hold the constraints at ~1e-5; re-centred on the
+    current x (:func:`_recentred_rounds`) they keep the correction fair and tangential. Where that
+    stalls, the last resort drops the shape terms (and K read off M-bar is no longer to be trusted).
+    See docs/decisions.md, the polish of C.
+    """
+    least_squares, shape_names = problem.least_squares, problem.spec.shape_blocks
+    if not any(b.name in shape_names for b in least_squares.linear):
+        return state
+    rounds = _recentred_rounds(problem, state.x, shape_names + POLISH_RECENTRED, progress)
+    x, total = rounds.x, state.iterations + rounds.iterations
+    history, lm = list(state.history) + list(rounds.history), rounds.lm or state.lm
     if problem.outside_tolerances(x):
-        least_squares.set_linear([b for b in least_squares.linear if b.name not in problem.spec.shape_blocks])
+        least_squares.set_linear([b for b in least_squares.linear if b.name not in shape_names])
         lm = _run_lm(problem, x, 3 * POLISH_ITERATIONS, "polish", progress, stop_at_start=False)
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history[1:])

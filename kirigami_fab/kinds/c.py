@@ -53,12 +53,14 @@ SPEC = register(KindSpec(
     name="C", position=2, build=build, aliases=("checkerboard",),
     description="checkerboard: CB with adjacent boxes sharing an edge, rhombic holes (needs a principal net)",
     # far more constrained than CB (3.2.2): isometry alone enforces planarity only to second order,
-    # so planarity carries a large weight, fairness a larger one, and the solve more iterations
-    defaults=SolverDefaults(sf=1.0, w_fair=1e-3, w_planarity=10.0, iterations=300, lag_regularisers=False),
+    # so planarity carries a large weight, fairness a larger one, the solve more iterations; boxes
+    # on half the faces take all the distortion, so they are as tall as CB's (docs/decisions.md, C)
+    defaults=SolverDefaults(sf=1.0, w_fair=1e-3, w_planarity=10.0, iterations=300, height=0.5,
+                            lag_regularisers=False),
     needs=BaseNeeds(principal=True, two_colourable=True, even_valence=True), checkerboard=True,
     allows_pyramid=False, seamless_tops=True, hole_corners=1,
-    # flat faces between the boxes, as CB; no boundary hold (docs/decisions.md, expansion floor, boundary hold)
-    expansion_floor=0.1, boundary_proximity=False,
+    # flat faces between the boxes, as CB (docs/decisions.md, expansion floor)
+    expansion_floor=0.1,
     # one sheet does not unfold at a star umbilic: cut there, with taller boxes (docs/decisions.md, umbilics)
     umbilic_cuts=True, umbilic_height=0.6,
     shape_blocks=SHAPE_BLOCKS, extra_blocks=extra_blocks))

@@ -98,11 +98,16 @@ def surface_distances(points: np.ndarray, reference) -> np.ndarray:
     return as_proximity(reference).closest(points)[1]
 
 
+def mean_edge_length(M: np.ndarray, edges: np.ndarray) -> float:
+    """Mean length of the edges of M that do not collapse: the length Pl-Err and closure are relative to."""
+    L = np.linalg.norm(M[edges[:, 1]] - M[edges[:, 0]], axis=1)
+    return float(L[L > 0].mean())
+
+
 def verify(M, Mbar, topology: KirigamiTopology, base_faces: np.ndarray, reference, tolerances: Tolerances):
     """Return (Metrics, failed tuple of names, per-face planarity)."""
     edges = topology.edges
-    L = np.linalg.norm(M[edges[:, 1]] - M[edges[:, 0]], axis=1)
-    mean_edge = float(L[L > 0].mean())
+    mean_edge = mean_edge_length(M, edges)
     planarity = face_planarity(M, topology.faces, mean_edge)
     B = M[topology.base_vertex_class]
     reference = as_proximity(reference)

@@ -203,3 +203,59 @@ def test_assert_converged_names_what_disagrees_with_the_tolerances():
     failed = dataclasses.replace(exact, converged=False, failed=("Pl-Err 2e-3 > 1e-3",))
     with pytest.raises(AssertionError, match="not converged: Pl-Err"):
         assert_converged(failed)
+
+
+# ---- convergence classes of the corpus (benchmarks/corpus.py, issue 12) -------------------------------
+def _graded(lo, hi, n, strength, kind):
+    t = np.linspace(0.0, 1.0, n + 1)
+    t = (np.exp(strength * t) - 1) / (np.exp(strength) - 1) if kind == "geometric" \
+        else 0.5 * (np.tanh(strength * (2 * t - 1)) / np.tanh(strength) + 1)
+    return lo + (hi - lo) * t
+
+
+def _grid_mesh(points: np.ndarray) -> QuadMesh:
+    nv, nu = points.shape[0] - 1, points.shape[1] - 1
+    i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="xy")
+    k = (j * (nu + 1) + i).ravel()
+    return QuadMesh(points.reshape(-1, 3), np.column_stack([k, k + 1, k + nu + 2, k + nu + 1]))
+
+
+def _graded_torus_patch() -> QuadMesh:
+    """The corpus's torus_graded: a (2, 1) torus patch, spacing growing geometrically along u, finer at both ends along v."""
+    u, v = np.meshgrid(_graded(0, np.pi / 2, 10, 1.2, "geometric"), _graded(-np.pi / 2, np.pi / 2, 12, 1.5, "both"),
+                       indexing="xy")
+    return _grid_mesh(100.0 * np.stack([(2 + np.cos(v)) * np.cos(u), (2 + np.cos(v)) * np.sin(u), np.sin(v)], -1))
+
+
+def _graded_ellipsoid_patch() -> QuadMesh:
+    """The corpus's ellipsoid_graded: a curvature-line patch of the (4, 2, 1) ellipsoid on graded confocal coordinates."""
+    a, b, c = 4.0, 2.0, 1.0
+    u, v = np.meshgrid(_graded(1.1, 1.9, 12, 1.2, "geometric"), _graded(2.2, 3.8, 12, 1.5, "both"), indexing="xy")
+    x = np.sqrt(a * (a - u) * (a - v) / ((a - b) * (a - c)))
+    y = np.sqrt(b * (b - u) * (b - v) / ((b - a) * (b - c)))
+    z = np.sqrt(c * (c - u) * (c - v) / ((c - a) * (c - b)))
+    return _grid_mesh(100.0 * np.stack([x, y, z], -1))
+
+
+def test_c_stays_on_a_graded_torus_patch_and_converges():
+    # before: without the boundary hold the boundary slid off (Pr-Err 1.6e-2) and L-Err stalled at
+    # 1.6e-5 after 330 iterations; with the hold and fixed proximity terms the polish stalled at 6.5e-5
+    result = solve(_graded_torus_patch(), "C")
+    assert result.converged, result.failed
+    assert result.metrics.surface_err_max < 0.5 * DEFAULT_TOLERANCES.surface_err_max
+
+
+def test_cb_on_a_graded_ellipsoid_patch_converges():
+    # before: the solve measured planarity relative to the base mesh's mean edge, so it stopped at
+    # Pl-Err 1.14e-3 by the verification's measure (relative to M's mean edge)
+    result = solve(_graded_ellipsoid_patch(), "CB")
+    assert result.converged, result.failed
+
+
+def test_the_solve_stops_by_the_measure_of_the_verification():
+    problem = build_problem(parse_surface("ellipsoid:n=6"), "CB")
+    state = polish(problem, optimise(problem))
+    result = verified_result(problem, state, 0.0)
+    l_err, planarity = problem.errors(state.x)
+    assert l_err == pytest.approx(result.metrics.l_err, rel=1e-12)
+    assert planarity == pytest.approx(result.metrics.planarity_max, rel=1e-12)
