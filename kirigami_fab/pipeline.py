@@ -29,7 +29,7 @@ from .solver.correspondence import Correspondence, base_correspondence
 from .solver.energies.closure import closure_block
 from .solver.energies.fairness import fairness_block, hole_centre_operator
 from .solver.energies.isometry import isometry_block, unfolding_fit_block
-from .solver.energies.orientation import orientation_block, signed_areas
+from .solver.energies.orientation import corner_areas, corner_orientation_block, orientation_block, signed_areas
 from .solver.energies.planarity import planarity_block
 from .solver.energies.proximity import boundary_edges_of, boundary_proximity_block, proximity_block
 from .solver.initialization import initial_kirigami
@@ -48,6 +48,8 @@ POLISH_ROUNDS, POLISH_ITERATIONS = 10, 10
 POLISH_WEIGHT_DECAY = 0.3
 #: besides the kind's shape terms, the polish re-centres these (they then keep the correction tangential)
 POLISH_RECENTRED = ("proximity", "boundary_proximity")
+#: a corner of an M-bar face is pushed back when its triangle loses more than this share of its initial area
+CORNER_SHARE = 0.1
 
 __all__ = ["LMOptions", "Problem", "SolveOptions", "build_problem", "optimise", "polish", "solve", "verified_result"]
 
@@ -92,10 +94,15 @@ class Problem:
         return edge_length_error(M, Mbar, edges), float(planarity.max())
 
     def satisfied(self, x: np.ndarray) -> bool:
-        """The LM may stop: well inside the tolerances of L-Err and planarity."""
-        l_err, planarity = self.errors(x)
+        """The LM may stop: well inside the tolerances of L-Err and planarity.
+
+        Planarity relative to the base mesh's mean edge, with a margin that covers M's shorter one.
+        """
+        M, Mbar = self.positions(x)
         tolerances = self.options.tolerances
-        return l_err <= 0.1 * tolerances.l_err and planarity <= 0.5 * tolerances.planarity_max
+        if edge_length_error(M, Mbar, self.topology.edges) > 0.1 * tolerances.l_err:
+            return False
+        return float(face_planarity(M, self.topology.faces, self.scale).max()) <= 0.5 * tolerances.planarity_max
 
     def outside_tolerances(self, x: np.ndarray) -> bool:
         """L-Err or planarity beyond its tolerance."""
@@ -236,8 +243,10 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
     scale = base.mean_edge_length
     # faces of M-bar may not flip: pushed back when they lose most of their initial area
     min_area = 0.25 * np.maximum(signed_areas(Mbar0, topology.faces), 0.0)
+    # nor turn a corner reflex while keeping their area (a collapsing box-top edge: a bow-tie)
+    min_corner = CORNER_SHARE * np.maximum(corner_areas(Mbar0, topology.faces), 0.0) if CORNER_SHARE > 0 else None
     inputs = BlockInputs(topology, unknowns, classes, base, scale, options.w_fair, options.w_prox)
-    nonlinear, linear = common_blocks(inputs, options, M_class0, min_area)
+    nonlinear, linear = common_blocks(inputs, options, M_class0, min_area, min_corner)
     reference_object = None
     if options.proximity == "surface":
         # a given reference is the surface to stay on, not the design's own (analytic or base mesh)
@@ -279,8 +288,8 @@ def _class_means(M0: np.ndarray, classes: np.ndarray) -> np.ndarray:
 
 
 def common_blocks(inputs: BlockInputs, options: SolveOptions, M_class0: np.ndarray,
-                  min_area: np.ndarray) -> tuple[list, list]:
-    """The energies of every kind: isometry, planarity, orientation (nonlinear).
+                  min_area: np.ndarray, min_corner: np.ndarray | None = None) -> tuple[list, list]:
+    """The energies of every kind: isometry, planarity, orientation of faces and corners (nonlinear).
 
     Closure, fairness and tangent-plane proximity (linear).
     """
@@ -292,6 +301,9 @@ def common_blocks(inputs: BlockInputs, options: SolveOptions, M_class0: np.ndarr
         nonlinear.append(planarity_block(unknowns, topology.faces, classes, scale, options.w_planarity,
                                          M_initial=M_class0))
     nonlinear.append(orientation_block(unknowns, topology.faces, min_area, scale, options.orientation_weight))
+    if min_corner is not None:
+        nonlinear.append(corner_orientation_block(unknowns, topology.faces, min_corner, scale,
+                                                  options.orientation_weight))
     linear = [
         closure_block(unknowns, topology.closing_pairs, classes, scale),
         fairness_block(unknowns, polyline_triples(base), classes[rep], topology.base_vertex, base.n_vertices,

@@ -41,9 +41,10 @@ CENTRE_WEIGHT = 1e-4
 #: share of the expansion that boxes of the wished height need on their own cell which every box keeps
 #: at least, unless the kind says otherwise (KindSpec.expansion_floor; docs/decisions.md, expansion floor)
 FLOOR_SHARE = 0.1
-#: a box whose fitted expansion falls below DIP_SHARE of the mean of the boxes around it (sharing a
-#: vertex) is refitted with a floor at NEIGHBOUR_FLOOR_SHARE of that mean: a flat box amid tall ones
-#: overlaps them in M-bar, while a region whose expansion is low all over unfolds as it is
+#: where every face carries a box, a box whose fitted expansion falls below DIP_SHARE of the mean of the
+#: boxes around it (sharing a vertex) is refitted with a floor at NEIGHBOUR_FLOOR_SHARE of that mean: a
+#: flat box amid tall ones overlaps them in M-bar, while a region whose expansion is low all over unfolds
+#: as it is
 DIP_SHARE, NEIGHBOUR_FLOOR_SHARE = 0.5, 0.7
 
 
@@ -188,7 +189,9 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     fitted = np.zeros(base.n_faces)
     fitted[box_faces] = unknowns.view(result.x, "eta2")[:, 0]
     around = neighbour_mean(faces, base.n_vertices, has_box, fitted)[box_faces]
-    dips = fitted[box_faces] < DIP_SHARE * around
+    # only where every face carries a box, like the guard: on CB with pyramid boxes (torus 16 x 16) the
+    # refit cost 5 more LM iterations and mended nothing measured (docs/decisions.md, expansion floor)
+    dips = (fitted[box_faces] < DIP_SHARE * around) & has_box.all()
     refit = list(blocks)
     if dips.any():
         floor = np.where(dips, np.maximum(floor, NEIGHBOUR_FLOOR_SHARE * around), floor)

@@ -152,6 +152,32 @@ def test_planarity_and_orientation(base, rng):
     check(block, x, unknowns.size)
 
 
+def test_corner_orientation(base, rng):
+    from kirigami_fab.solver.energies.orientation import corner_areas, corner_orientation_block
+
+    topology, classes, unknowns, x = b_problem(base, rng)
+    corners = corner_areas(unknowns.view(x, "Mbar"), topology.faces)
+    floor = np.abs(corners) * rng.uniform(0.5, 1.5, corners.shape)
+    block = corner_orientation_block(unknowns, topology.faces, floor, base.mean_edge_length)
+    assert 0 < np.count_nonzero(block.evaluate(x).r) < block.n_rows
+    check(block, x, unknowns.size)
+
+
+def test_corner_orientation_pushes_back_a_reflex_corner_the_area_term_lets_pass():
+    from kirigami_fab.solver.energies.orientation import corner_areas, corner_orientation_block, signed_areas
+
+    faces = np.array([[0, 1, 2, 3]])
+    unknowns = Unknowns((("Mbar", 4, 2),))
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    # corner 3 pushed just past the diagonal 2-0: reflex, while the face keeps almost all its area
+    dented = np.array([[0, 0], [1, 0], [1, 1], [0.4, 0.4 - 1e-3]], float)
+    block = corner_orientation_block(unknowns, faces, 0.25 * corner_areas(square, faces), 1.0)
+    assert signed_areas(dented, faces)[0] > 0.25 * signed_areas(square, faces)[0]
+    np.testing.assert_allclose(block.evaluate(unknowns.pack(Mbar=square)).r, 0.0)
+    r = block.evaluate(unknowns.pack(Mbar=dented)).r
+    assert r[3] < 0 and (r[:3] == 0).all()
+
+
 def test_planarity_vanishes_on_planar_faces_only(rng):
     from kirigami_fab.solver.energies.planarity import planarity_block
 

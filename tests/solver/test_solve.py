@@ -252,7 +252,7 @@ def test_cb_on_a_graded_ellipsoid_patch_converges():
     assert result.converged, result.failed
 
 
-def test_the_solve_stops_by_the_measure_of_the_verification():
+def test_the_tolerance_check_of_the_solve_measures_as_the_verification_does():
     problem = build_problem(parse_surface("ellipsoid:n=6"), "CB")
     state = polish(problem, optimise(problem))
     result = verified_result(problem, state, 0.0)
