@@ -259,3 +259,18 @@ def test_the_tolerance_check_of_the_solve_measures_as_the_verification_does():
     l_err, planarity = problem.errors(state.x)
     assert l_err == pytest.approx(result.metrics.l_err, rel=1e-12)
     assert planarity == pytest.approx(result.metrics.planarity_max, rel=1e-12)
+
+
+def _bulge_patch() -> QuadMesh:
+    """The corpus's rev_bulge: meridians and parallels of a surface of revolution with a strong bulge, 12 x 12."""
+    u, v = np.meshgrid(np.linspace(-np.pi / 2, np.pi / 2, 13), np.linspace(-1, 1, 13), indexing="xy")
+    r = 1 + 0.6 * np.cos(np.pi * v)
+    return _grid_mesh(100.0 * np.stack([r * np.cos(u), r * np.sin(u), 1.2 * v], -1))
+
+
+def test_cb_keeps_every_face_of_the_unfolding_convex_on_a_strong_bulge():
+    # before: in the large cells with low boxes a box-top edge collapsed and two corners of the top
+    # and of a side face turned reflex while the faces kept their area: 4 flipped faces
+    result = solve(_bulge_patch(), "CB")
+    assert result.metrics.flipped_faces == 0 and result.metrics.overlapping_pairs == 0
+    assert result.converged, result.failed
