@@ -133,7 +133,7 @@ def test_corner_orientation(base, rng):
     floor = np.abs(corners) * rng.uniform(0.5, 1.5, corners.shape)
     block = corner_orientation_block(unknowns, topology.faces, floor, base.mean_edge_length)
     assert 0 < np.count_nonzero(block.evaluate(x).r) < block.n_rows
-    check(block, x, unknowns.size)
+    check_jacobian(block, x)
 
 
 def test_corner_orientation_pushes_back_a_reflex_corner_the_area_term_lets_pass():
