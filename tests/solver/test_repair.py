@@ -26,10 +26,12 @@ def folded_corner():
     """A converged CB solve whose flat corner face is folded over its diagonal in M and M-bar alike.
 
     The defect of the 50 x 50 and 100 x 100 ellipsoid patches (CB, a flat face at a corner of valence 2),
-    made by hand on a small net: M and M-bar still agree edge for edge.
+    made by hand on a small net: M and M-bar still agree edge for edge. Built without the corner
+    orientation term, which unfolds this fold by itself: the repair must mend what the LM leaves.
     """
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), pytest.MonkeyPatch.context() as patch:
         warnings.simplefilter("ignore")
+        patch.setattr(pipeline, "CORNER_SHARE", 0.0)
         problem = pipeline.build_problem(parse_surface("ellipsoid:n=8"), "CB", SolveOptions())
         state = pipeline.polish(problem, pipeline.optimise(problem))
     topology, base = problem.topology, problem.base
