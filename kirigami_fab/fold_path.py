@@ -23,12 +23,12 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 from scipy.spatial.transform import Rotation
 
 from ._arrays import frozen_array
 from .errors import DesignError
+from .mesh.polygon_arrays import face_adjacency_graph, kept_halfedges
 
 
 def kabsch(source: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -120,16 +120,7 @@ class FoldPath:
         """(parent (F,), levels: list of face index arrays, root first)."""
         f = self.faces
         n_f = len(f)
-        he = np.stack([f, np.roll(f, -1, axis=1)], axis=2).reshape(-1, 2)
-        face_of = np.repeat(np.arange(n_f), 4)
-        keep = he[:, 0] != he[:, 1]
-        he, face_of = he[keep], face_of[keep]
-        n = len(self.flat)
-        key = np.minimum(he[:, 0], he[:, 1]) * n + np.maximum(he[:, 0], he[:, 1])
-        order = np.argsort(key, kind="stable")
-        same = key[order][1:] == key[order][:-1]
-        a, b = face_of[order][:-1][same], face_of[order][1:][same]
-        graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(n_f, n_f)).tocsr()
+        graph = face_adjacency_graph(*kept_halfedges(f), n_f)
         n_comp, label = connected_components(graph, directed=False)
         centroid = self.flat[f].mean(axis=1)
         parent = np.full(n_f, -1, dtype=np.int64)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from ..mesh.polygon_arrays import kept_halfedges, unique_edges
 from ..solver.blocks import Jacobian, NonlinearBlock, linear_block
 from ..solver.energies.isometry import isometry_pairs
 from ..solver.lm import LeastSquaresProblem, levenberg_marquardt
@@ -122,8 +123,5 @@ def unfold(M: np.ndarray, faces: np.ndarray, Mbar0: np.ndarray, *, iterations: i
     problem = LeastSquaresProblem(unknowns.size, [NonlinearBlock("isometry", len(pairs), evaluate)], [gauge])
     lm = levenberg_marquardt(problem, np.asarray(Mbar0, dtype=np.float64).ravel(), max_iterations=iterations)
     Mbar = unknowns.view(lm.x, "Mbar").copy()
-    f = np.asarray(faces)
-    he = np.stack([f, np.roll(f, -1, axis=1)], axis=2).reshape(-1, 2)
-    he = he[he[:, 0] != he[:, 1]]
-    edges = np.unique(np.sort(he, axis=1), axis=0)
+    edges, _, _ = unique_edges(kept_halfedges(np.asarray(faces))[0])
     return Mbar, edge_length_error(M, Mbar, edges)

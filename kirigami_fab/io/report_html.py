@@ -23,13 +23,13 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order
 
 from ..fabrication.folds import fold_lines
 from ..fabrication.labels import face_label_texts
 from ..fabrication.operations import CUT_ORDER, hex_colour
 from ..fold_path import FoldPath
+from ..mesh.polygon_arrays import face_adjacency_graph, face_halfedges
 from ..result import KirigamiResult
 from ..solver.collision import find_collisions
 from ..solver.verify import face_planarity, flipped_faces, overlapping_pairs, surface_distances
@@ -136,15 +136,7 @@ def _base_face_rings(result: KirigamiResult, start: int) -> np.ndarray:
     """(n_base_faces,) BFS ring of every base face from ``start`` over shared base edges (-1: unreached)."""
     faces = np.asarray(result.base.faces)
     n = len(faces)
-    he = np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2)
-    owner = np.repeat(np.arange(n), 4)
-    key = np.sort(he, axis=1)
-    _, inverse = np.unique(key, axis=0, return_inverse=True)
-    inverse = inverse.reshape(-1)
-    order = np.argsort(inverse, kind="stable")
-    same = inverse[order][1:] == inverse[order][:-1]
-    a, b = owner[order][:-1][same], owner[order][1:][same]
-    graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n)).tocsr()
+    graph = face_adjacency_graph(face_halfedges(faces), np.repeat(np.arange(n), faces.shape[1]), n)
     visit, pred = breadth_first_order(graph, start, directed=False, return_predecessors=True)
     ring = np.full(n, -1, dtype=np.int64)
     ring[start] = 0

@@ -9,6 +9,8 @@ from functools import cached_property
 from typing import Callable
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from .._arrays import frozen_array
 from ..errors import DesignError
@@ -64,6 +66,19 @@ def halfedge_twins(halfedges: np.ndarray, halfedge_edge: np.ndarray) -> np.ndarr
     opposite = halfedges[h1, 0] == halfedges[h2, 1]
     twins[h1[opposite]], twins[h2[opposite]] = h2[opposite], h1[opposite]
     return twins
+
+
+def face_adjacency_graph(halfedges: np.ndarray, face_of_halfedge: np.ndarray, n_faces: int):
+    """(n_faces, n_faces) CSR graph of faces that share an edge, for a breadth-first walk.
+
+    An entry a -> b for each two halfedges in a row along one undirected edge (a's halfedge first).
+    """
+    n = int(halfedges.max(initial=-1)) + 1
+    key = np.minimum(halfedges[:, 0], halfedges[:, 1]) * n + np.maximum(halfedges[:, 0], halfedges[:, 1])
+    order = np.argsort(key, kind="stable")
+    same = key[order][1:] == key[order][:-1]
+    a, b = face_of_halfedge[order][:-1][same], face_of_halfedge[order][1:][same]
+    return coo_matrix((np.ones(len(a)), (a, b)), shape=(n_faces, n_faces)).tocsr()
 
 
 def unique_edges(halfedges: np.ndarray):
@@ -213,9 +228,6 @@ class SurfaceTopology(PolygonEdges):
 
     @cached_property
     def n_boundary_loops(self) -> int:
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-
         b = self.edges[self.boundary_edges]
         if len(b) == 0:
             return 0
@@ -226,8 +238,6 @@ class SurfaceTopology(PolygonEdges):
 
     @cached_property
     def face_adjacency_matrix(self):
-        from scipy.sparse import coo_matrix
-
         ef = self.edge_faces
         inner = (ef >= 0).all(axis=1)
         a, b = ef[inner, 0], ef[inner, 1]
@@ -236,8 +246,6 @@ class SurfaceTopology(PolygonEdges):
 
     @cached_property
     def n_components(self) -> int:
-        from scipy.sparse.csgraph import connected_components
-
         return int(connected_components(self.face_adjacency_matrix, directed=False)[0])
 
     @cached_property

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kirigami_fab.mesh.polygon_arrays import halfedge_twins, kept_halfedges, unique_edges
+from kirigami_fab.mesh.polygon_arrays import face_adjacency_graph, halfedge_twins, kept_halfedges, unique_edges
 from kirigami_fab.mesh.trisurface import TriSurface
 from kirigami_fab.mesh.samples import flat_grid
 
@@ -38,3 +38,17 @@ def test_valence_counts_the_edges_at_a_vertex_of_any_surface():
     np.testing.assert_array_equal(grid.valence.reshape(3, 3), [[2, 3, 2], [3, 4, 3], [2, 3, 2]])
     tri = TriSurface(grid.vertices, grid.triangles())
     assert tri.valence[4] == 6 and tri.valence.sum() == 2 * len(tri.edges)
+
+
+def test_face_graph_joins_faces_across_shared_edges_only():
+    # three quads in a row, and a fourth that touches the last one at a vertex only
+    faces = np.array([[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [7, 8, 9, 10]])
+    graph = face_adjacency_graph(*kept_halfedges(faces), len(faces)).toarray()
+    np.testing.assert_array_equal(graph + graph.T, [[0, 1, 0, 0], [1, 0, 1, 0], [0, 1, 0, 0], [0, 0, 0, 0]])
+
+
+def test_face_graph_ignores_collapsed_edges():
+    # two triangles-as-quads whose collapsed edges sit at one apex vertex 4: no shared edge there
+    faces = np.array([[0, 1, 4, 4], [2, 3, 4, 4]])
+    graph = face_adjacency_graph(*kept_halfedges(faces), len(faces))
+    assert graph.nnz == 0
