@@ -2,10 +2,19 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
+from pathlib import Path
 
+from .. import pipeline   # pipeline.solve looked up at call time: tests replace it
+from ..errors import DesignError
+from ..io.sf_map import read_sf_file
+from ..io.solved import solved_output, write_solved
 from ..kinds import all_kinds, defaults_help, get_kind, kind_names
-from .options import add_units_argument, bounded_float, bounded_int
+from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
+from ..scale import solve_at_nominal_scale, warn_implausible_size
+from ..solver.options import LMOptions, SolveOptions
+from .options import UNITS, add_units_argument, bounded_float, bounded_int
 
 
 def kinds_help() -> str:
@@ -68,8 +77,6 @@ def add_design_arguments(parser) -> None:
 
 def kind_name(text: str) -> str:
     """--type value (a name or alias, any case), as the registry spells the kind."""
-    from ..errors import DesignError
-
     try:
         return get_kind(text).name
     except DesignError:
@@ -78,8 +85,6 @@ def kind_name(text: str) -> str:
 
 def sf_value(text: str):
     """--sf: a number from 0 to 1, or the path of a file with one s_f per base face."""
-    from pathlib import Path
-
     try:
         value = float(text)
     except ValueError:
@@ -93,8 +98,6 @@ def sf_value(text: str):
 
 
 def vertex_polyline(text: str) -> list[int]:
-    import re
-
     items = [item for item in text.replace(" ", "").split(",") if item]
     if not items or not all(re.fullmatch(r"[0-9]{1,9}", item) for item in items):
         raise argparse.ArgumentTypeError(f"expected comma-separated base-vertex indices, got {text[:40]!r}")
@@ -143,9 +146,7 @@ def load_input(path, units: str = "mm"):
     A triangle or mixed mesh becomes a generated base mesh whose reference is the input surface
     and whose cuts are the generator's; a quad OBJ brings its ``l`` lines as cuts.
     """
-    from ..io.load import load_design_with_cuts
-    from ..scale import warn_implausible_size
-    from .options import UNITS
+    from ..io.load import load_design_with_cuts   # loads the base-mesh generator: not for --help
 
     loaded = load_design_with_cuts(path, units_per_mm=UNITS[units])
     warn_implausible_size(loaded.mesh.vertices, str(path))
@@ -154,9 +155,6 @@ def load_input(path, units: str = "mm"):
 
 def load_design(args):
     """(design, reference, cuts) named by INPUT or --surface (the default surface when neither)."""
-    from ..errors import DesignError
-    from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
-
     if args.input and args.surface:
         raise DesignError("give either INPUT or --surface, not both")
     if args.input:
@@ -166,12 +164,8 @@ def load_design(args):
 
 def solve_options(args, reference=None, cuts=()):
     """The SolveOptions of the design arguments (an s_f file is read here)."""
-    from ..solver.options import LMOptions, SolveOptions
-
     sf = args.sf
     if isinstance(sf, str):
-        from ..io.sf_map import read_sf_file
-
         sf = read_sf_file(sf)
     return SolveOptions(sf=sf, height=args.height, minimal_height=args.minimal_height, w_fair=args.wfair,
                         w_planarity=args.wplanarity, pyramid=args.pyramid, hexagons=args.hexagons,
@@ -182,14 +176,11 @@ def solve_options(args, reference=None, cuts=()):
 
 
 def solve_from_args(args):
-    from ..pipeline import solve
-    from ..scale import solve_at_nominal_scale
-
     design, reference, file_cuts = load_design(args)
     cuts = list(file_cuts) + list(args.cut or [])
     options = solve_options(args, reference, cuts)
     progress = Progress(args.quiet)
-    result = solve_at_nominal_scale(solve, design, args.type, options, progress=progress)
+    result = solve_at_nominal_scale(pipeline.solve, design, args.type, options, progress=progress)
     progress.done()
     if file_cuts and not args.quiet:        # after the solve: a bad --cut is reported alone
         n = len(file_cuts)
@@ -206,8 +197,6 @@ def input_files(args) -> list:
 
 
 def run(args) -> int:
-    from ..io.solved import solved_output, write_solved
-
     with solved_output(args.out, inputs=input_files(args)) as output:   # refused before the solve
         result = solve_from_args(args)
         write_solved(result, output, preview=not args.no_preview, report=not args.no_report)

@@ -20,6 +20,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import DesignError
+from ..kinds import all_kinds, get_kind
+from ..topology.boxes import uncut_mesh
+from ..topology.model import TOP
+
 
 def corner_angles(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(F, 4) interior angle of every face corner (0 at a collapsed corner)."""
@@ -72,8 +77,6 @@ def top_mesh(result) -> tuple[np.ndarray, np.ndarray]:
     For kinds whose top corners over a base vertex coincide (support, gsupport, C). Faces of T
     are the box tops.
     """
-    from ..topology.model import TOP
-
     t = result.topology
     tops = np.flatnonzero(t.top_face >= 0)
     over = result.base.faces[t.top_face[tops], t.top_corner[tops]]
@@ -88,8 +91,6 @@ def top_gap_angles(result) -> tuple[np.ndarray, np.ndarray]:
 
     Returns (vertices, sum of omega per vertex), from M-bar alone.
     """
-    from ..topology.model import TOP
-
     t = result.topology
     base = result.base
     if len(t.box_faces) != base.n_faces:
@@ -137,10 +138,6 @@ def hole_angle_excess(result) -> np.ndarray:
     releases it, and a positive excess (more angle than the plane has) needs v split in M-bar --
     a slit ending at v would make the sheet overlap itself there.
     """
-    from ..errors import DesignError
-    from ..kinds import all_kinds, get_kind
-    from ..topology.boxes import uncut_mesh
-
     t = result.topology
     per_hole_corner = get_kind(t.kind).hole_corners
     if per_hole_corner is None:

@@ -8,6 +8,7 @@
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,6 +17,7 @@ import numpy as np
 from ..errors import DesignError
 from ..mesh.checks import check_quad_mesh
 from ..mesh.quadmesh import QuadMesh
+from ..mesh.validate import check_coordinate_range, check_enough_faces
 from ..basemesh.remesh import generate_base_mesh
 from .obj import obj_polylines, obj_text, parse_obj, quad_mesh_from_obj
 from .trimesh_reader import SUFFIXES, read_polygons, read_tri_surface
@@ -70,10 +72,6 @@ def scaled_mesh(mesh, units_per_mm: float):
     """
     if units_per_mm == 1.0:
         return mesh
-    import dataclasses
-
-    from ..mesh.validate import check_coordinate_range
-
     vertices = np.asarray(mesh.vertices, dtype=np.float64) * units_per_mm
     check_coordinate_range(vertices, mesh.source)
     return dataclasses.replace(mesh, vertices=vertices)
@@ -81,8 +79,6 @@ def scaled_mesh(mesh, units_per_mm: float):
 
 def read_tri_design(path, units_per_mm: float = 1.0):
     """A triangle surface to generate a base mesh on: validated, in mm, with enough faces."""
-    from ..mesh.validate import check_enough_faces
-
     surface = scaled_mesh(read_tri_surface(path), units_per_mm)
     check_enough_faces(surface.n_faces, str(path), minimum=2, what="triangles to make a base mesh on")
     return surface

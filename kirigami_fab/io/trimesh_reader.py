@@ -7,6 +7,7 @@ soup is welded at 1e-9 of the bounding-box diagonal. Every problem raises a one-
 """
 from __future__ import annotations
 
+import io
 import struct
 from pathlib import Path
 
@@ -41,9 +42,7 @@ def read_polygons(path):
         vertices, polygons, lines = parse_obj(text, str(path))
         polys = [np.asarray(p, dtype=np.int64) for p in polygons]
         return vertices, polys, (lambda i: f" (line {int(lines[i])})")
-    import io
-
-    from trimesh.exchange import ply, stl
+    from trimesh.exchange import ply, stl   # trimesh loads only when a PLY or STL is read
 
     if suffix == ".stl" and not _is_binary_stl(data):
         try:

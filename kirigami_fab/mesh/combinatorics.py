@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components, shortest_path
 
 from .quadmesh import QuadMesh
 
@@ -59,9 +61,6 @@ def polyline_triples(mesh: QuadMesh) -> np.ndarray:
 
 def face_two_colouring(mesh: QuadMesh) -> np.ndarray:
     """(m,) 0/1 checkerboard colouring of faces across edges, or raise ValueError(face)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components, shortest_path
-
     ef = mesh.edge_faces
     inner = (ef >= 0).all(axis=1)
     a, b = ef[inner, 0], ef[inner, 1]

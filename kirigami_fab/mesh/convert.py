@@ -13,6 +13,9 @@ raise :class:`~kirigami_fab.errors.DesignError` naming the face, triangle or gri
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
 from ..errors import DesignError
 from ..vectors import diagonal_cross
@@ -55,10 +58,6 @@ def quad_mesh_from_corners(corners, normals=None, *, tolerance: float = 1e-7, na
     flat = c.reshape(-1, 3)
     diagonal = float(np.linalg.norm(flat.max(axis=0) - flat.min(axis=0)))
     step = max(tolerance * diagonal, 1e-300)
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
-
     n_pts = len(flat)
     pairs = cKDTree(flat).query_pairs(step, output_type="ndarray")
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n_pts, n_pts))
@@ -100,9 +99,6 @@ def orient_consistently(faces, *, source: str = "quads") -> np.ndarray:
 
     Each connected piece keeps the orientation of its lowest-numbered face.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     faces = np.asarray(faces, dtype=np.int64)
     m = len(faces)
     fa, fb, same = _edge_pairs(faces)
@@ -121,9 +117,6 @@ def orient_consistently(faces, *, source: str = "quads") -> np.ndarray:
 
 def _agree_with_normals(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray) -> np.ndarray:
     """Reverse whole connected pieces whose quads mostly disagree with ``normals``."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     m = len(faces)
     fa, fb, _ = _edge_pairs(faces)
     _, piece = connected_components(coo_matrix((np.ones(len(fa)), (fa, fb)), shape=(m, m)), directed=False)

@@ -21,6 +21,7 @@ from __future__ import annotations
 from functools import cached_property
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..vectors import unit
 from .surfaces import DesignSurface
@@ -36,8 +37,6 @@ class TriangleProximity:
 
     @cached_property
     def _tree(self):
-        from scipy.spatial import cKDTree
-
         return cKDTree(self.vertices[self.triangles].mean(axis=1))
 
     @cached_property
@@ -57,8 +56,6 @@ class TriangleProximity:
     @cached_property
     def _radius_groups(self) -> list:
         """[(tree over the group's centroids or None for all, triangle ids, the group's largest radius)]."""
-        from scipy.spatial import cKDTree
-
         r = self._radii
         median = float(np.median(r))
         if not median > 0 or r.max() <= 2.0 * median:

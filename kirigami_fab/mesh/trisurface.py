@@ -10,13 +10,14 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
+from scipy.sparse import coo_matrix, diags
 
 from .._arrays import frozen_array
 from ..errors import DesignError
 from ..linalg import spd_factor
 from ..tolerances import DEFAULT_TOLERANCES
 from .polygon_arrays import SurfaceTopology, check_edges, validated_polygon_arrays
-from .validate import nonmanifold_vertex
+from .validate import check_coordinate_range, check_zero_length_edges, nonmanifold_vertex, safe_norm
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,8 +79,6 @@ class TriSurface(SurfaceTopology):
     @cached_property
     def cotangent_laplacian(self):
         """(n, n) csr, positive semi-definite: sum over edges of w_ij (x_i - x_j)^2 with cot weights."""
-        from scipy.sparse import coo_matrix
-
         p = self.vertices[self.faces]
         rows, cols, vals = [], [], []
         for k in range(3):
@@ -97,8 +96,6 @@ class TriSurface(SurfaceTopology):
     @cached_property
     def gradient_operator(self):
         """(3m, n) csr: the per-face gradient (rows 3f..3f+2 = x, y, z of face f) of a P1 function."""
-        from scipy.sparse import coo_matrix
-
         p = self.vertices[self.faces]
         n = self.face_normals
         twice_area = np.maximum(2 * self.face_areas, 1e-300)[:, None]
@@ -130,8 +127,6 @@ def check_tri_surface(surface: TriSurface, *, face_name=None) -> TriSurface:
 
     def at(face: int) -> str:
         return f"{where}: {face_name(face) if face_name is not None else f'face {face}'}"
-
-    from .validate import check_coordinate_range, check_zero_length_edges, safe_norm
 
     check_coordinate_range(surface.vertices, where)
     f = surface.faces
@@ -170,8 +165,6 @@ def smooth_surface(surface: TriSurface, length: float, weights: str = "cotan", k
     ``keep_shape``: return 2 S(x) - S(S(x)) instead of S(x): the same noise removal with the
     shrinkage cancelled to first order (filter response 1 - O((t lambda)^2) at low frequencies).
     """
-    from scipy.sparse import coo_matrix, diags
-
     if length <= 0:
         return surface
     if weights == "cotan":

@@ -9,6 +9,8 @@ coordinates beyond :data:`COORDINATE_LIMIT` overflow in the squared areas.
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from ..errors import DesignError
 
@@ -73,9 +75,6 @@ def nonmanifold_vertex(mesh) -> int:
     Such fans are faces meeting only in that vertex. ``mesh`` has ``faces`` (m, k), ``edges``, ``edge_faces``, ``n_vertices``
     (QuadMesh, TriSurface).
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     faces = np.asarray(mesh.faces)
     m, k = faces.shape
     corner_v = faces.ravel()
