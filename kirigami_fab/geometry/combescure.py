@@ -39,7 +39,7 @@ def class_positions(result) -> tuple[np.ndarray, np.ndarray]:
     cls = t.closing_classes
     P = np.zeros((int(cls.max()) + 1, 3))
     P[cls] = result.M
-    E = np.unique(np.sort(cls[t.edges], axis=1), axis=0)
+    E, _, _ = unique_edges(cls[t.edges])
     return P, E[E[:, 0] != E[:, 1]]
 
 
