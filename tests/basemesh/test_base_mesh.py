@@ -171,9 +171,9 @@ def test_arap_field_gives_smaller_holes_than_a_plain_field():
     Plain = the guide field along the surface's main axis (what a generic remesher gives).
     Both totals and totals per covered surface area must be smaller (the lattice meshes cover
     slightly different parts of the patch). Low boxes (height 0.15 of the edge) so the holes
-    reflect the distortion rather than the box height (measured: -12 % total, -9 % per area;
-    at height 0.3: -6 % / -2 %). The torus patch is anisotropically distorted; on a sphere cap
-    (sigma1/sigma2 ~ 1) the directions do not matter and the areas agree within 1 %."""
+    reflect the distortion rather than the box height (figures: docs/decisions.md, "Closed surfaces
+    and seamless base meshes"). The torus patch is anisotropically distorted; on a sphere cap
+    (sigma1/sigma2 ~ 1) the directions do not matter."""
     from kirigami_fab import SolveOptions, solve
     from kirigami_fab.basemesh.remesh import generate_base_mesh
 
@@ -190,8 +190,7 @@ def test_arap_field_gives_smaller_holes_than_a_plain_field():
 def test_faces_at_a_valence_6_vertex_keep_their_shape():
     # the monkey saddle (Enneper g = z^2) as a triangulated curvature-line grid: the principal net
     # has a valence-6 vertex on its star umbilic, whose faces have ~60 deg corners there; made to have
-    # equal diagonals like the others they folded (measured: corners 1.7..179.5 deg, 20 faces with
-    # a corner under 30 deg); now 59.8..104 deg
+    # equal diagonals like the others they folded (before and after: docs/decisions.md)
     from kirigami_fab.geometry.gauss_bonnet import corner_angles
     from kirigami_fab.mesh.samples import principal_star_reference
     from kirigami_fab.basemesh.remesh import generate_base_mesh

@@ -1,11 +1,7 @@
 """Cuts that let closed surfaces unfold: B / CB with the generator's cuts (paper Figs. 12, 22).
 
-Measured when written (B, generator cuts, seams="close"):
-  icosphere, 160-250 quads:  quad-mesh ARAP expansion 3.0-3.6 with the one joining cut; extra cuts
-                             bring it to 1.4-1.5 and B converges (box heights <= 1.6 edges)
-  closed torus, 160-250:     shortest handle loops (meridian + inner equator), no more cuts (the
-                             band's expansion 2.2 is even): B converges at 160, 198, 250 (not 230)
-  closed torus, two sheets:  cut along both equators and a meridian, CB converges (160 quads)
+The figures these designs gave when written: docs/decisions.md, "Closed surfaces and seamless base
+meshes (tests/basemesh)".
 """
 from __future__ import annotations
 

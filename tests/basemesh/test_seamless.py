@@ -1,13 +1,7 @@
 """Seamless base meshes: integer transitions across the cuts, watertight quads, cuts for the unfolding.
 
-Reference behaviour (measured when written; 160-256 quads):
-  closed torus, principal:   closed (no boundary), every vertex valence 4, chi 0; transition error ~1e-8
-  icosphere, vertices mode:  closed, chi 2, exactly 8 valence-3 vertices (the 8 +1/4 cones of the field)
-  sphere cap, ARAP field:    slits mode regular everywhere; vertices mode 4 interior valence-3 vertices
-  torus band (an annulus):   watertight annulus and one cut joining its two boundaries; B and CB
-                             solves with the cut converge and close it in M (B on R 80 only since
-                             the flap-crossing test of cut_sides is local) (the one-chart
-                             extraction of the old generator finds no quad on the thin band at all)
+What each design gave when written: docs/decisions.md, "Closed surfaces and seamless base meshes
+(tests/basemesh)".
 """
 from __future__ import annotations
 
