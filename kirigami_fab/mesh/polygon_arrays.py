@@ -9,6 +9,8 @@ from functools import cached_property
 from typing import Callable
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from .._arrays import frozen_array
 from ..errors import DesignError
@@ -70,6 +72,19 @@ def _pair_keys(pairs: np.ndarray) -> tuple[np.ndarray, int]:
     """One int64 per (i, j) pair ordered as the pairs are lexicographically (i * n + j), and n."""
     n = int(pairs.max()) + 1 if len(pairs) else 1
     return pairs[:, 0].astype(np.int64) * n + pairs[:, 1], n
+
+
+def face_adjacency_graph(halfedges: np.ndarray, face_of_halfedge: np.ndarray, n_faces: int):
+    """(n_faces, n_faces) CSR graph of faces that share an edge, for a breadth-first walk.
+
+    An entry a -> b for each two halfedges in a row along one undirected edge (a's halfedge first).
+    """
+    n = int(halfedges.max(initial=-1)) + 1
+    key = np.minimum(halfedges[:, 0], halfedges[:, 1]) * n + np.maximum(halfedges[:, 0], halfedges[:, 1])
+    order = np.argsort(key, kind="stable")
+    same = key[order][1:] == key[order][:-1]
+    a, b = face_of_halfedge[order][:-1][same], face_of_halfedge[order][1:][same]
+    return coo_matrix((np.ones(len(a)), (a, b)), shape=(n_faces, n_faces)).tocsr()
 
 
 def unique_edges(halfedges: np.ndarray):
@@ -224,9 +239,6 @@ class SurfaceTopology(PolygonEdges):
 
     @cached_property
     def n_boundary_loops(self) -> int:
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-
         b = self.edges[self.boundary_edges]
         if len(b) == 0:
             return 0
@@ -237,8 +249,6 @@ class SurfaceTopology(PolygonEdges):
 
     @cached_property
     def face_adjacency_matrix(self):
-        from scipy.sparse import coo_matrix
-
         ef = self.edge_faces
         inner = (ef >= 0).all(axis=1)
         a, b = ef[inner, 0], ef[inner, 1]
@@ -247,8 +257,6 @@ class SurfaceTopology(PolygonEdges):
 
     @cached_property
     def n_components(self) -> int:
-        from scipy.sparse.csgraph import connected_components
-
         return int(connected_components(self.face_adjacency_matrix, directed=False)[0])
 
     @cached_property

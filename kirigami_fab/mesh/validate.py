@@ -9,6 +9,8 @@ coordinates beyond :data:`COORDINATE_LIMIT` overflow in the squared areas.
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from ..errors import DesignError
 
@@ -74,9 +76,6 @@ def corner_fans(mesh) -> np.ndarray:
     single vertex only). ``mesh`` has ``faces`` (m, k), ``edges``, ``edge_faces``, ``n_vertices``
     (QuadMesh, TriSurface) and manifold edges.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     faces = np.asarray(mesh.faces)
     m, k = faces.shape
     corner_v = faces.ravel()

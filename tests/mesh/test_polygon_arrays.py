@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from kirigami_fab.mesh import samples
-from kirigami_fab.mesh.polygon_arrays import face_halfedges, halfedge_twins, kept_halfedges, unique_edges
+from kirigami_fab.mesh.polygon_arrays import (face_adjacency_graph, face_halfedges, halfedge_twins, kept_halfedges,
+                                             unique_edges)
 from kirigami_fab.mesh.trisurface import TriSurface
 from kirigami_fab.mesh.samples import flat_grid
 
@@ -50,3 +51,17 @@ def test_unique_edges_equal_numpy_unique_of_the_rows(surface):
     ref_edges, ref_inverse, ref_counts = np.unique(np.sort(he, axis=1), axis=0, return_inverse=True, return_counts=True)
     assert np.array_equal(edges, ref_edges) and edges.dtype == ref_edges.dtype
     assert np.array_equal(inverse, ref_inverse.reshape(-1)) and np.array_equal(counts, ref_counts)
+
+
+def test_face_graph_joins_faces_across_shared_edges_only():
+    # three quads in a row, and a fourth that touches the last one at a vertex only
+    faces = np.array([[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [7, 8, 9, 10]])
+    graph = face_adjacency_graph(*kept_halfedges(faces), len(faces)).toarray()
+    np.testing.assert_array_equal(graph + graph.T, [[0, 1, 0, 0], [1, 0, 1, 0], [0, 1, 0, 0], [0, 0, 0, 0]])
+
+
+def test_face_graph_ignores_collapsed_edges():
+    # two triangles-as-quads whose collapsed edges sit at one apex vertex 4: no shared edge there
+    faces = np.array([[0, 1, 4, 4], [2, 3, 4, 4]])
+    graph = face_adjacency_graph(*kept_halfedges(faces), len(faces))
+    assert graph.nnz == 0
