@@ -24,6 +24,10 @@ import numpy as np
 from ..errors import DesignError
 from ..mesh.arap import ARAP_ITERATIONS, singular_values, surface_arap
 from ..mesh.trisurface import TriSurface
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import dijkstra
+from scipy.sparse.csgraph import breadth_first_tree, minimum_spanning_tree
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,9 +48,6 @@ class CutSurface:
 
 def split_along_edges(surface: TriSurface, cut: np.ndarray):
     """(TriSurface, origin): duplicate vertices so that ``cut`` (edge mask) edges become boundary."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     cut = np.asarray(cut, bool)
     F = surface.faces
     m = surface.n_faces
@@ -72,7 +73,6 @@ def split_along_edges(surface: TriSurface, cut: np.ndarray):
 
 
 def _edge_graph(surface: TriSurface):
-    from scipy.sparse import coo_matrix
 
     e = surface.edges
     w = surface.edge_lengths
@@ -93,8 +93,6 @@ def shortest_path_to(surface: TriSurface, sources: np.ndarray, target, graph=Non
 
     ``target`` is a vertex, or several: the path starts at the nearest of them.
     """
-    from scipy.sparse.csgraph import dijkstra
-
     graph = _edge_graph(surface) if graph is None else graph
     targets = np.atleast_1d(np.asarray(target, dtype=np.int64))
     src = np.flatnonzero(sources)
@@ -114,9 +112,6 @@ def shortest_path_to(surface: TriSurface, sources: np.ndarray, target, graph=Non
 
 def _tree_cotree_generators(surface: TriSurface) -> np.ndarray:
     """Edge mask of the pruned complement of a dual spanning tree (the handle loops)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import breadth_first_tree, minimum_spanning_tree
-
     m = surface.n_faces
     e = surface.edges
     # primal BFS tree T
@@ -149,9 +144,6 @@ def _shortest_handle_loops(surface, max_roots: int = 400) -> np.ndarray:
     open, the ARAP map overlaps itself (47 face pairs) and B stalls. The shortest basis is a meridian
     and the inner equator (the geodesic of most negative curvature): B gets to Pl-Err 1.3e-3.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import dijkstra, minimum_spanning_tree
-
     n, m = surface.n_vertices, surface.n_faces
     e = surface.edges
     w = surface.edge_lengths
@@ -210,8 +202,6 @@ def cut_graph(surface: TriSurface, terminals=(), *, shortest_handles: bool = Fal
 
     With ``shortest_handles``, closed surfaces' handles are cut along :func:`_shortest_handle_loops`.
     """
-    from scipy.sparse.csgraph import connected_components
-
     if surface.n_components != 1:
         count, label = connected_components(surface.face_adjacency_matrix, directed=False)
         areas = np.bincount(label, getattr(surface, "face_areas", np.ones(surface.n_faces)), minlength=count)

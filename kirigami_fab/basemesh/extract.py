@@ -13,6 +13,11 @@ import numpy as np
 
 from ..errors import DesignError
 from ..mesh.quadmesh import QuadMesh
+from scipy import ndimage
+from scipy.spatial import cKDTree
+from .seamless import ROTATIONS
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 
 def locate_lattice(uv: np.ndarray, triangles: np.ndarray, points3d: np.ndarray, offset=(0.0, 0.0), tol: float = 1e-9):
@@ -95,7 +100,6 @@ def extract_quads(uv: np.ndarray, triangles: np.ndarray, points3d: np.ndarray, *
 
 
 def _clean_cells(cells: np.ndarray) -> np.ndarray:
-    from scipy import ndimage
 
     cells = cells.copy()
     for _ in range(100):
@@ -164,10 +168,6 @@ def trace_quads(seamless, triangles: np.ndarray, points3d: np.ndarray, normals: 
     its tangent plane, give the faces, and the 4-cycles are the quads. Cones (irregular
     vertices) are reached from their neighbours. Triangles inverted by the map hold no points.
     """
-    from scipy.spatial import cKDTree
-
-    from .seamless import ROTATIONS
-
     uv = np.asarray(seamless.uv, float)
     seams = seamless.seams
     off = np.asarray(seamless.offset, float)
@@ -183,8 +183,6 @@ def trace_quads(seamless, triangles: np.ndarray, points3d: np.ndarray, normals: 
         raise DesignError(f"{source}: the parametrisation covers no lattice point; ask for more faces")
     tol = 1e-3 * spacing3d
     # merge the hits of one point (triangle edges and vertices, both sides of a seam)
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
 
     pairs = cKDTree(xyz).query_pairs(tol, output_type="ndarray")
     k = len(xyz)
@@ -322,9 +320,6 @@ def _clean_quads(faces: np.ndarray, n_points: int) -> np.ndarray:
 
     Keep the largest edge-connected piece.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     srt = np.sort(faces, axis=1)
     faces = faces[(srt[:, 1:] != srt[:, :-1]).all(axis=1)]
     for _ in range(100):

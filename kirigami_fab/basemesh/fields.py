@@ -24,6 +24,9 @@ from ..errors import DesignError
 from ..linalg import spd_factor
 from ..mesh.arap import face_jacobians, surface_arap
 from ..mesh.trisurface import TriSurface
+from scipy.sparse import coo_matrix
+from scipy.sparse import diags
+from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 FIELDS = ("principal", "arap", "guide")
 #: ARAP iterations of the map whose distortion directions make the "arap" field
@@ -65,8 +68,6 @@ def curvature_tensor(surface: TriSurface, smoothing: int = 2) -> CurvatureTensor
     Then ``smoothing`` rounds of area-weighted averaging over vertex-neighbouring faces (in 3D
     tensor form, so frames do not matter). Noisy scans want more smoothing.
     """
-    from scipy.sparse import coo_matrix
-
     V, F = surface.vertices, surface.faces
     N = surface.vertex_normals
     fr = surface.face_frames
@@ -160,8 +161,6 @@ def smoothest_field(surface: TriSurface, target: np.ndarray, confidence: np.ndar
     target (m,) complex 4th-power directions, confidence (m,) >= 0 (dimensionless, ~1 where sure).
     ``blocked_edges``: interior edge mask (over surface.edges) across which no smoothness acts.
     """
-    from scipy.sparse import coo_matrix, diags
-
     m = surface.n_faces
     inner, f, g, af, ag = edge_transport(surface)
     if blocked_edges is not None:
@@ -284,9 +283,6 @@ def comb(surface: TriSurface, field: CrossField, blocked_edges: np.ndarray | Non
     ``blocked_edges``. On a disk free of singularities (after cutting through them) every
     interior edge is then consistent.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import breadth_first_order, connected_components
-
     m = surface.n_faces
     inner, f, g, af, ag = edge_transport(surface)
     if blocked_edges is not None:

@@ -13,12 +13,11 @@ import numpy as np
 
 from ..linalg import spd_factor
 from ..mesh.trisurface import TriSurface
+from scipy.sparse import diags
 
 
 def aligned_energy(surface: TriSurface, X: np.ndarray, Y: np.ndarray, beta: float = 20.0):
     """(Mu, Mv, bu, bv): the energy of u is u.Mu.u - 2 bu.u + const, that of v likewise."""
-    from scipy.sparse import diags
-
     G = surface.gradient_operator
     A = surface.face_areas / surface.face_areas.mean()
     GX = sum(diags(X[:, c]) @ G[c::3] for c in range(3)).tocsr()
@@ -32,8 +31,6 @@ def aligned_energy(surface: TriSurface, X: np.ndarray, Y: np.ndarray, beta: floa
 
 def aligned_parametrization(surface: TriSurface, X: np.ndarray, Y: np.ndarray, *, beta: float = 20.0) -> np.ndarray:
     """(n, 2) (u, v) in length units with grad u ~ X and grad v ~ Y (X, Y (m, 3) unit, combed)."""
-    from scipy.sparse import diags
-
     Mu, Mv, bu, bv = aligned_energy(surface, X, Y, beta)
     n = surface.n_vertices
     eps = 1e-9 * Mu.diagonal().mean()

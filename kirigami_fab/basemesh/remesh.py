@@ -41,6 +41,16 @@ from . import extract, fields, param
 from .cut import CutSurface, cut_to_disk
 from .optimize_net import NetWeights, optimize_net
 from .quality import NetQuality, Reference, net_quality
+from scipy.sparse import coo_matrix, diags
+from dataclasses import replace
+from .seamless import LATTICE_OFFSETS, find_seams, seamless_parametrization
+from .cut import _edge_ids, _prune
+from scipy.spatial import cKDTree
+from ..mesh.arap import arap, singular_values
+from ..mesh.quad_cuts import cut_base_mesh
+from .cut import edge_polylines
+from .cut import _edge_graph, shortest_path_to
+from .cut import cut_graph
 
 TARGET_OF_FIELD = {"principal": "principal", "arap": "orthogonal", "guide": "orthogonal"}
 
@@ -109,8 +119,6 @@ def roughness(surface: TriSurface) -> float:
     ring (removes the smooth part due to curvature), rms over the mean edge length. About 1e-3
     on smooth meshes, however coarse; > 0.05 on noisy scans.
     """
-    from scipy.sparse import coo_matrix, diags
-
     e = surface.edges
     n = surface.n_vertices
     W = coo_matrix((np.ones(2 * len(e)), (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])), shape=(n, n)).tocsr()
@@ -124,8 +132,6 @@ def roughness(surface: TriSurface) -> float:
 
 def generate_base_mesh(surface: TriSurface, options: BaseMeshOptions | None = None, **kwargs) -> BaseMeshResult:
     """A quad base mesh on ``surface`` (see the module docstring). Keyword arguments override options."""
-    from dataclasses import replace
-
     opt = replace(options or BaseMeshOptions(), **kwargs)
     if opt.field not in fields.FIELDS:
         raise DesignError(f"unknown field {opt.field!r}; expected one of {', '.join(fields.FIELDS)}")
@@ -303,7 +309,6 @@ def _single_chart_quads(surface, flat, disk, X, Y, points, h, opt):
 
 
 def _seamless_quads(surface, flat, disk, X, Y, cone_copies, cone_path_edges, points, h, opt):
-    from .seamless import LATTICE_OFFSETS, find_seams, seamless_parametrization
 
     seams = find_seams(surface, disk.faces, X, Y)
     if opt.singularities == "slits":
@@ -331,8 +336,6 @@ def _singularity_paths(surface, cut, sing, pre_cut) -> np.ndarray:
     That is what is left after pruning the cut back to the boundary, the handles and the
     low-distortion tips.
     """
-    from .cut import _edge_ids, _prune
-
     work = pre_cut.surface if pre_cut is not None else surface
     cut_mask = np.asarray(cut.cut_edges, bool)
     deg = np.bincount(work.edges[cut_mask].ravel(), minlength=work.n_vertices)
@@ -349,8 +352,6 @@ def _distortion_targets(surface, cut, sing, pre_cut, mesh) -> np.ndarray:
 
     These are the low-distortion cuts of step 2; singular tips became irregular vertices.
     """
-    from scipy.spatial import cKDTree
-
     work = pre_cut.surface if pre_cut is not None else surface
     e = work.edges[cut.cut_edges]
     if len(e) == 0:
@@ -377,10 +378,6 @@ def quad_expansion(mesh: QuadMesh, mask: np.ndarray):
     origin, triangles, per-triangle singular values, expansion p99(sigma1) / p1(sigma2), the ratio
     the boxes must absorb).
     """
-    from ..mesh.arap import arap, singular_values
-    from ..mesh.quad_cuts import cut_base_mesh
-    from .cut import edge_polylines
-
     cut, origin = cut_base_mesh(mesh, edge_polylines(mesh.edges, mask))
     V = np.asarray(cut.vertices)
     T = np.concatenate([cut.triangles(), cut.faces[:, [0, 1, 3]], cut.faces[:, [1, 2, 3]]])
@@ -401,8 +398,6 @@ def expansion_cuts(mesh: QuadMesh, mask: np.ndarray, max_expansion: float, max_c
     3.2 and B-bar needs boxes 2.4 edge lengths high at the most compressed point (M-bar overlaps
     there); three cuts bring it to 1.5 and the boxes to 1.4.
     """
-    from .cut import _edge_graph, shortest_path_to
-
     mask = np.asarray(mask, bool).copy()
     cut, origin, T, s, before = quad_expansion(mesh, mask)
     after, notes = before, []
@@ -456,8 +451,6 @@ def unfolding_cuts(mesh: QuadMesh, terminals=(), *, odd_vertices: bool = False,
     ``max_expansion`` (genus-0 surfaces that are not disks), more cuts while the unfolding
     expands more (:func:`expansion_cuts`; what they did is appended to ``notes``).
     """
-    from .cut import cut_graph, edge_polylines
-
     terminals = np.asarray(terminals, dtype=np.int64)
     if odd_vertices:
         odd = np.flatnonzero((mesh.valence % 2 == 1) & ~mesh.boundary_vertices)

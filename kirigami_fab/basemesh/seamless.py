@@ -23,6 +23,10 @@ import numpy as np
 from .._arrays import frozen_array
 from ..linalg import spd_factor
 from ..mesh.trisurface import TriSurface
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.sparse import block_diag, diags
+from .param import aligned_energy
 
 # R^s: rotation by s quarter turns (counter-clockwise in the (u, v) plane)
 ROTATIONS = np.array([[[1, 0], [0, 1]], [[0, -1], [1, 0]], [[-1, 0], [0, -1]], [[0, 1], [-1, 0]]], dtype=np.int64)
@@ -81,9 +85,6 @@ def find_seams(surface: TriSurface, disk_faces: np.ndarray, X: np.ndarray, Y: np
 
     ``disk_faces`` are the faces of ``surface`` with vertices renumbered by the cut.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     disk_faces = np.asarray(disk_faces)
     ef = surface.edge_faces
     inner = np.flatnonzero((ef >= 0).all(axis=1))
@@ -192,10 +193,6 @@ def seamless_parametrization(disk: TriSurface, X: np.ndarray, Y: np.ndarray, sea
     colours of the cells (:func:`checkerboard_parity`), so the quads can be 2-coloured across
     the seams (CB and C kirigami).
     """
-    from scipy.sparse import block_diag, coo_matrix, diags
-
-    from .param import aligned_energy
-
     n = disk.n_vertices
     A = seams.n_arcs
     Mu, Mv, bu, bv = aligned_energy(disk, X, Y, beta)

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .trisurface import TriSurface
+from .proximity import TriangleProximity
+from scipy.sparse import coo_matrix, diags
 
 #: working triangles per asked quad: a quad edge spans about five triangle edges
 TRIANGLES_PER_QUAD = 48
@@ -109,8 +111,6 @@ def _compact(points: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.
 
 def onto_surface(vertices: np.ndarray, surface: TriSurface) -> np.ndarray:
     """The closest points of ``surface`` to ``vertices`` (n, 3)."""
-    from .proximity import TriangleProximity
-
     feet, _, _ = TriangleProximity(surface.vertices, surface.faces).closest(vertices)
     return feet
 
@@ -120,8 +120,6 @@ def surface_errors(vertices: np.ndarray, surface: TriSurface) -> dict:
 
     Distances to ``surface`` over its bounding-box diagonal.
     """
-    from .proximity import TriangleProximity
-
     _, d, _ = TriangleProximity(surface.vertices, surface.faces).closest(vertices)
     d = d / surface.bbox_diagonal
     return {"surface_err_max": float(d.max()), "surface_err_avg": float(d.mean())}
@@ -133,8 +131,6 @@ def _smoothed_interior(surface: TriSurface, steps: int) -> np.ndarray:
     Alternately toward the 1-ring mean (0.5) and away from it (-0.53): the triangle-scale noise
     goes, the shape does not shrink (a plain Laplacian would flatten a dome by its curvature).
     """
-    from scipy.sparse import coo_matrix, diags
-
     e, n = surface.edges, surface.n_vertices
     ring = coo_matrix((np.ones(2 * len(e)), (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])), shape=(n, n)).tocsr()
     mean = diags(1.0 / np.maximum(np.asarray(ring.sum(axis=1)).ravel(), 1)) @ ring

@@ -18,6 +18,10 @@ from __future__ import annotations
 import numpy as np
 
 from .trisurface import TriSurface
+from .validate import corner_fans
+from scipy.sparse.csgraph import connected_components
+from .trisurface import check_tri_surface
+from .polygon_arrays import check_edges
 
 #: separate pieces smaller than this share of the total area are debris
 DEBRIS_SHARE = 0.05
@@ -37,8 +41,6 @@ def split_nonmanifold_vertices(surface: TriSurface) -> tuple[TriSurface, np.ndar
     The first fan keeps the vertex; each further fan gets a new vertex at the same position
     (appended). Needs manifold edges.
     """
-    from .validate import corner_fans
-
     faces = np.asarray(surface.faces)
     labels = corner_fans(surface).ravel()
     corner_v = faces.ravel()
@@ -67,8 +69,6 @@ def drop_debris(surface: TriSurface) -> tuple[TriSurface, np.ndarray, int, float
     Unchanged when it is one piece, or when two or more pieces are not debris (the caller then
     refuses the surface, naming the pieces).
     """
-    from scipy.sparse.csgraph import connected_components
-
     count, label = connected_components(surface.face_adjacency_matrix, directed=False)
     every = np.arange(surface.n_faces)
     if count == 1:
@@ -98,8 +98,6 @@ def repair_triangles(vertices, faces, *, name: str = "surface", source: str = "<
 
     ``face_name(f)`` names input triangle f in messages and notes (e.g. "face 3 (line 12)").
     """
-    from .trisurface import check_tri_surface
-
     notes = []
     name_of = face_name or (lambda f: f"face {f}")
     faces, dropped = drop_collapsed_triangles(faces)
@@ -109,7 +107,6 @@ def repair_triangles(vertices, faces, *, name: str = "surface", source: str = "<
                      f"twice, first {name_of(int(dropped[0]))})")
     surface = _without_unused(vertices, faces, name, source)
     # the manifold-edge and orientation checks first: splitting needs manifold edges
-    from .polygon_arrays import check_edges
 
     def at(f: int) -> str:
         return f"{source}: {name_of(int(kept_faces[f]))}"

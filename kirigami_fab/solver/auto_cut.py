@@ -23,6 +23,8 @@ from ..mesh.combinatorics import straight_line, vertex_ring
 from ..mesh.quad_cuts import cut_base_mesh
 from ..mesh.quadmesh import QuadMesh
 from ..mesh.arap import singular_values
+from .correspondence import _flatten
+from .verify import flipped_faces, overlapping_pairs
 
 #: the expansion beyond which the checkerboard kinds cut (KindSpec.auto_cut_expansion; docs/decisions.md)
 AUTO_CUT_EXPANSION = 1.6
@@ -86,9 +88,6 @@ def _expansion(stretch: np.ndarray) -> float:
 
 def unfolding_expansion(base: QuadMesh, cuts=(), *, check_overlaps: bool = True) -> Flattening:
     """The flattening of ``base`` cut along ``cuts`` (the correspondence's ARAP start) and its expansion."""
-    from .correspondence import _flatten
-    from .verify import flipped_faces, overlapping_pairs
-
     if cuts:
         mesh, origin = cut_base_mesh(base, list(cuts))
     else:

@@ -26,6 +26,9 @@ from .initialization import expansion_for_height
 from .lm import LeastSquaresProblem, levenberg_marquardt
 from .timings import phase
 from .unknowns import Unknowns
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.sparse import csr_matrix
 
 # how much the least-squares fit may shrink a diagonal of C before it is redone with the expanding
 # guard (docs/decisions.md, shrink guard)
@@ -60,9 +63,6 @@ class Correspondence:
 
 def vertex_pieces(faces: np.ndarray, n: int) -> np.ndarray:
     """(n,) label of the connected piece (faces joined at vertices) every vertex belongs to."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     ring = np.roll(faces, -1, axis=1)
     graph = coo_matrix((np.ones(faces.size), (faces.ravel(), ring.ravel())), shape=(n, n))
     return connected_components(graph, directed=False)[1]
@@ -70,8 +70,6 @@ def vertex_pieces(faces: np.ndarray, n: int) -> np.ndarray:
 
 def neighbour_mean(faces: np.ndarray, n_vertices: int, has_box: np.ndarray, value: np.ndarray) -> np.ndarray:
     """(m,) mean of ``value`` (m,) over the boxes that share a vertex with each face (0 where none do)."""
-    from scipy.sparse import csr_matrix
-
     m = len(faces)
     incidence = csr_matrix((np.ones(faces.size), (np.repeat(np.arange(m), faces.shape[1]), faces.ravel())),
                            shape=(m, n_vertices))

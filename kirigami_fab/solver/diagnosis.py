@@ -23,6 +23,10 @@ import numpy as np
 
 from ..mesh.quadmesh import QuadMesh
 from ..tolerances import Tolerances
+from ..mesh.combinatorics import straight_line, vertex_ring
+from .verify import flipped_faces, overlapping_pairs
+from ..mesh.proximity import as_proximity
+from .verify import surface_distances
 
 #: at most this share of the base faces (and at least 4 faces) at fault is a local defect
 LOCAL_SHARE = 0.03
@@ -60,8 +64,6 @@ def cut_to_boundary(base: QuadMesh, face: int) -> np.ndarray | None:
     As a polyline from the boundary to that corner (a slit ``solve --cut`` opens in M-bar and
     closes in M).
     """
-    from ..mesh.combinatorics import straight_line, vertex_ring
-
     best = None
     boundary = np.asarray(base.boundary_vertices)
     for v in base.faces[face]:
@@ -85,8 +87,6 @@ def diagnose(result, *, tolerances: Tolerances, eta2: np.ndarray | None = None,
     principal-net measure of the base mesh (kinds.needs.principal_net_measure) for the kinds
     that ask for one, ``principal_faces`` the base faces off a principal net (kinds.needs.faces_off_principal).
     """
-    from .verify import flipped_faces, overlapping_pairs
-
     if result.converged:
         return None
     t, base, m = result.topology, result.base, result.metrics
@@ -171,9 +171,6 @@ def attach_diagnosis(result, reference, tolerances: Tolerances, eta2=None, princ
 
     report.json carries it; the preview marks its faces.
     """
-    from ..mesh.proximity import as_proximity
-    from .verify import surface_distances
-
     reference = as_proximity(reference)
     errors = surface_distances(result.B, reference) / reference.bbox_diagonal
     diagnosis = diagnose(result, tolerances=tolerances, eta2=eta2, vertex_surface_error=errors, principal=principal,

@@ -8,6 +8,8 @@ import numpy as np
 
 from .._arrays import frozen_array
 from ..mesh.polygon_arrays import PolygonEdges, kept_halfedges
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 FACE_KINDS = ("top", "side", "flat")
 TOP, SIDE, FLAT = 0, 1, 2
@@ -178,9 +180,6 @@ class KirigamiTopology(PolygonEdges):
     @cached_property
     def closing_classes(self) -> np.ndarray:
         """(V,) class id per vertex: vertices joined by closing pairs share one class."""
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-
         n = self.n_vertices
         p = self.closing_pairs
         graph = coo_matrix((np.ones(len(p)), (p[:, 0], p[:, 1])), shape=(n, n))

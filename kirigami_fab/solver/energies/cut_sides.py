@@ -20,6 +20,7 @@ import numpy as np
 
 from ..blocks import Jacobian, NonlinearBlock
 from ..unknowns import Unknowns
+from ...topology.model import SIDE
 
 #: how far (in lengths of the foot edge, from its midpoint) a foot of the other flap is tested
 REACH = 2.0
@@ -27,8 +28,6 @@ REACH = 2.0
 
 def cut_flap_pairs(topology, base) -> np.ndarray:
     """(k, 4) M-bar vertices (a_f, b_f, a_g, b_g) of the feet of the two flaps over every cut edge."""
-    from ...topology.model import SIDE
-
     origin = topology.options.get("cut_origin")
     if origin is None:
         return np.zeros((0, 4), dtype=np.int64)

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..blocks import Jacobian, NonlinearBlock
 from ..unknowns import Unknowns
+from ...topology.model import SIDE, TOP
 
 
 def flap_corners(topology, classes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -27,8 +28,6 @@ def flap_corners(topology, classes: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     (k, 5) (foot, quad of the other side) and (k,) the corner of that quad that is the shared
     top corner t.
     """
-    from ...topology.model import SIDE, TOP
-
     tops = np.flatnonzero(topology.face_kind == TOP)
     sides = tops[:, None] + 1 + np.arange(4)                 # the box's side faces follow its top
     if not (topology.face_kind[sides] == SIDE).all():

@@ -14,13 +14,12 @@ import numpy as np
 
 from ..blocks import Jacobian, NonlinearBlock
 from ..unknowns import Unknowns
+from ..._arrays import frozen_array
+from ...topology.model import SIDE
 
 
 def hexagon_quads(topology) -> np.ndarray:
     """(k, 6) M-vertex indices (a, b, p_a, p_b, q_a, q_b) of every inner base edge with two side faces."""
-    from ..._arrays import frozen_array
-    from ...topology.model import SIDE
-
     side = np.flatnonzero(topology.face_kind == SIDE)
     edge = topology.face_base_edge[side]
     order = np.argsort(edge, kind="stable")

@@ -13,12 +13,11 @@ import numpy as np
 
 from ..blocks import Jacobian, NonlinearBlock
 from ..unknowns import Unknowns
+from ...topology.model import SIDE, TOP
 
 
 def apex_gaps(topology) -> np.ndarray:
     """(k, 3) M-bar vertices (apex, s_b of side k, s_a of side k + 1) of every apex gap."""
-    from ...topology.model import SIDE, TOP
-
     tops = np.flatnonzero(topology.face_kind == TOP)
     sides = tops[:, None] + 1 + np.arange(4)                 # the box's side faces follow its top
     if not (topology.face_kind[sides] == SIDE).all():
