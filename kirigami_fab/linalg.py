@@ -21,9 +21,7 @@ from .errors import SolverError
 def nested_dissection(lower: sp.csc_matrix) -> np.ndarray | None:
     """METIS nested-dissection fill-reducing ordering of a symmetric pattern (None without pymetis).
 
-    Measured on our normal matrices (B kirigami, torus): CHOLMOD's numeric factorisation drops from
-    0.21 s (AMD) to 0.09 s at |V_M| = 10k and from 2.40 s to 0.67 s at 50k; METIS itself takes
-    0.25 s / 1.5 s once per problem.
+    Cheaper factors than AMD's on our normal matrices (docs/decisions.md, fill-reducing ordering).
     """
     try:
         import pymetis

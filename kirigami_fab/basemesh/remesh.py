@@ -394,9 +394,7 @@ def expansion_cuts(mesh: QuadMesh, mask: np.ndarray, max_expansion: float, max_c
     (mask, expansion before, after, notes).
 
     On the triangle surface (cut.cut_to_disk) this is done before remeshing, but the quad mesh's
-    own cut is what the unfolding sees: measured on the icosphere at 160 quads its expansion is
-    3.2 and B-bar needs boxes 2.4 edge lengths high at the most compressed point (M-bar overlaps
-    there); three cuts bring it to 1.5 and the boxes to 1.4.
+    own cut is what the unfolding sees (docs/decisions.md, cuts of a quad mesh against distortion).
     """
     mask = np.asarray(mask, bool).copy()
     cut, origin, T, s, before = quad_expansion(mesh, mask)

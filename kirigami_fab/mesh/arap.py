@@ -209,9 +209,8 @@ def expanding_flattening(V: np.ndarray, T: np.ndarray, disk: np.ndarray | None =
 
     Started from LSCM and, when ``disk`` (a proper triangulation of the same vertices) is a disk,
     also from its Tutte embedding; the one with the smaller :func:`scale_range` is kept. A two-pin
-    LSCM may have a near-critical point inside (on Enneper's net over [-1, 1]^2 it squeezes cells
-    to 1/60 near the centre) that ARAP keeps (1/18, measured), and no expansion of the cells can
-    undo that.
+    LSCM may have a near-critical point inside that squeezes cells and that ARAP keeps, and no
+    expansion of the cells can undo that (docs/decisions.md, Tutte start).
     """
     best = arap(V, T)
     if singular_values(V, T, best)[:, 1].min() >= SQUEEZE_LIMIT:

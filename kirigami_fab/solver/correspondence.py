@@ -166,9 +166,7 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     blocks.append(eta_floor_block(unknowns, floor, scale))
     linear = [eta_target_block(unknowns, 0.0 * target_eta2 if minimal_height else target_eta2, scale, target_weight)]
     # C-bar's face vertices stay at their cells' centres (else the fit shears B-bar, see face_centre_block).
-    # Only where every face carries a box, like the guard below: C on the 16x16 revolution surface
-    # converges without it only just (L-Err 8.7e-6) and stalls with it (5.1e-4; at 14, 18, 20 it fails
-    # either way); CB and C on the monkey-saddle net converge either way
+    # Only where every face carries a box, like the guard below (docs/decisions.md, face centres of C-bar)
     if has_box.all():
         linear.append(face_centre_block(unknowns, faces, scale, CENTRE_WEIGHT))
     if orientation_share > 0:
