@@ -27,12 +27,39 @@ def _column_search_py(indptr, indices, rows, cols):
     return out
 
 
+def _pair_slots_py(indptr, indices, cols, first, second, slots, factors):
+    """Slots and factors of the pairs (first[p], second[p]) of every Jacobian row, written in place.
+
+    Row i of ``cols`` holds one residual's k unknowns; its pair p lands at (max, min) of
+    (cols[i, first[p]], cols[i, second[p]]) in the lower triangle, at i * len(first) + p of the
+    outputs (slot -1 where absent). An off-diagonal pair that lands on the diagonal stands for both
+    orders (factor 2). One pass, without the (rows x pairs) temporaries of the numpy form.
+    """
+    n_rows, n_pairs = cols.shape[0], len(first)
+    for i in range(n_rows):
+        for p in range(n_pairs):
+            ca, cb = cols[i, first[p]], cols[i, second[p]]
+            r, c = max(ca, cb), min(ca, cb)
+            lo, end = indptr[c], indptr[c + 1]
+            hi = end
+            while lo < hi:
+                mid = (lo + hi) // 2
+                if indices[mid] < r:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            q = i * n_pairs + p
+            slots[q] = lo if lo < end and indices[lo] == r else -1
+            factors[q] = 2.0 if first[p] < second[p] and ca == cb else 1.0
+
+
 _UNSET = object()
 _column_search = _UNSET      # compiled on first use (numba's import is not paid by ``import kirigami_fab``)
+_pair_slots = None
 
 
 def _compiled_column_search():
-    global _column_search
+    global _column_search, _pair_slots
     if _column_search is _UNSET:
         try:
             import numba
@@ -40,6 +67,7 @@ def _compiled_column_search():
             _column_search = None
         else:
             _column_search = numba.njit(cache=True, nogil=True)(_column_search_py)
+            _pair_slots = numba.njit(cache=True, nogil=True)(_pair_slots_py)
     return _column_search
 
 
@@ -64,28 +92,53 @@ class FixedPatternAssembly:
         flat_rows = np.concatenate(structure_rows) if structure_rows else np.zeros(0, np.int64)
         S = sp.csr_matrix((np.ones(len(flat_cols)), (flat_rows, flat_cols)), shape=(offset, n))
         pattern = (S.T @ S).tocsc() + abs(problem.AtA) + sp.identity(n, format="csc")
-        lower = sp.tril(pattern, format="csc")
-        lower.sort_indices()
-        lower.data[:] = 0.0
+        pattern.sort_indices()
+        # the lower triangle by a mask on the canonical CSC (sp.tril goes through COO and back)
+        col_of = np.repeat(np.arange(n, dtype=np.int64), np.diff(pattern.indptr))
+        below = pattern.indices >= col_of
+        col_of = col_of[below]
+        indptr = np.zeros(n + 1, dtype=pattern.indptr.dtype)
+        np.cumsum(np.bincount(col_of, minlength=n), out=indptr[1:])
+        lower = sp.csc_matrix((np.zeros(len(col_of)), pattern.indices[below], indptr), shape=(n, n))
+        lower.has_canonical_format = True
         self.pattern = lower                                    # lower triangle, canonical CSC
-        col_of = np.repeat(np.arange(n, dtype=np.int64), np.diff(lower.indptr))
         self._keys = col_of * n + lower.indices.astype(np.int64)
         self.diagonal = self._lookup(np.arange(n), np.arange(n))
-        slots, factors, self._pairs = [], [], []
-        for c, k, block in zip(cols, self.k, problem.nonlinear, strict=True):
-            a, b = np.triu_indices(k)
-            if block.lagged:
-                a, b = np.arange(k), np.arange(k)
-            self._pairs.append((a, b))
+        self._pairs = []
+        for k, block in zip(self.k, problem.nonlinear, strict=True):
+            self._pairs.append((np.arange(k), np.arange(k)) if block.lagged else np.triu_indices(k))
+        if _compiled_column_search() is not None:
+            self._slots, self._factors = self._compiled_slots(cols)
+        else:
+            self._slots, self._factors = self._numpy_slots(cols)
+        self._cols = cols
+        self._linear_key = None
+        self._linear_data = None
+
+    def _compiled_slots(self, cols):
+        """Slots and factors of all blocks' pairs, filled block by block into one array each."""
+        sizes = [len(c) * len(a) for c, (a, _) in zip(cols, self._pairs, strict=True)]
+        slots, factors = np.empty(sum(sizes), dtype=np.int64), np.empty(sum(sizes))
+        start = 0
+        for c, (a, b), size in zip(cols, self._pairs, sizes, strict=True):
+            if size:
+                _pair_slots(self.pattern.indptr, self.pattern.indices, np.ascontiguousarray(c, dtype=np.int64),
+                            a.astype(np.int64), b.astype(np.int64), slots[start:start + size],
+                            factors[start:start + size])
+            start += size
+        if (slots < 0).any():
+            raise RuntimeError("normal-matrix entry outside the fixed pattern")
+        return slots, factors
+
+    def _numpy_slots(self, cols):
+        slots, factors = [], []
+        for c, (a, b) in zip(cols, self._pairs, strict=True):
             ca, cb = c[:, a], c[:, b]
             slots.append(self._lookup(np.maximum(ca, cb), np.minimum(ca, cb)).ravel())
             # an off-diagonal pair of one row that lands on the diagonal stands for both (a, b) and (b, a)
             factors.append(np.where((a < b)[None, :] & (ca == cb), 2.0, 1.0).ravel())
-        self._slots = np.concatenate(slots) if slots else np.zeros(0, np.int64)
-        self._factors = np.concatenate(factors) if factors else np.zeros(0)
-        self._cols = cols
-        self._linear_key = None
-        self._linear_data = None
+        return (np.concatenate(slots) if slots else np.zeros(0, np.int64),
+                np.concatenate(factors) if factors else np.zeros(0))
 
     def _lookup(self, rows, cols) -> np.ndarray:
         rows, cols = np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
