@@ -31,11 +31,16 @@ def nested_dissection(lower: sp.csc_matrix) -> np.ndarray | None:
         _warn_once("metis", "pymetis is not installed: CHOLMOD orders with AMD, its factorisations "
                             "2-4x slower at |V_M| >= 10k (pip install pymetis)")
         return None
-    structure = lower.copy()
-    structure.data = np.ones_like(structure.data)      # the pattern's values may all be 0
-    graph = (structure + structure.T).tocsr()
-    graph.setdiag(0)
-    graph.eliminate_zeros()
+    # adjacency without the diagonal: the strict lower CSC read as CSR is the upper triangle, plus
+    # its transpose (the pattern's values may all be 0, so structure only)
+    lower = sp.csc_matrix(lower)
+    lower.sort_indices()
+    col_of = np.repeat(np.arange(lower.shape[1]), np.diff(lower.indptr))
+    strict = lower.indices != col_of
+    indptr = np.zeros(lower.shape[1] + 1, dtype=np.int64)
+    np.cumsum(np.bincount(col_of[strict], minlength=lower.shape[1]), out=indptr[1:])
+    upper = sp.csr_matrix((np.ones(int(strict.sum())), lower.indices[strict], indptr), shape=lower.shape[::-1])
+    graph = (upper + upper.T.tocsr()).tocsr()
     graph.sort_indices()
     # METIS dies of SIGFPE on a graph without edges (an unused mesh vertex gives one in LSCM):
     # isolated rows are eliminated first and METIS orders the rest (AMD when nothing is left)
@@ -76,7 +81,7 @@ class CholmodSolver:
         if order is None:   # cvxopt's CHOLMOD has AMD only
             self._factor = cvxopt.cholmod.symbolic(self._A, uplo="L")
         else:
-            self._factor = cvxopt.cholmod.symbolic(self._A, p=cvxopt.matrix([int(v) for v in order]), uplo="L")
+            self._factor = cvxopt.cholmod.symbolic(self._A, p=cvxopt.matrix(order.tolist()), uplo="L")
         self.ordering = "metis" if order is not None else "amd"
 
     def factor(self, data: np.ndarray) -> None:
