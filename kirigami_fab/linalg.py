@@ -33,8 +33,7 @@ def nested_dissection(lower: sp.csc_matrix) -> np.ndarray | None:
         return None
     # adjacency without the diagonal: the strict lower CSC read as CSR is the upper triangle, plus
     # its transpose (the pattern's values may all be 0, so structure only)
-    lower = sp.csc_matrix(lower)
-    lower.sort_indices()
+    lower = sp.csc_matrix(lower)                       # shares a CSC input's arrays: no in-place edits
     col_of = np.repeat(np.arange(lower.shape[1]), np.diff(lower.indptr))
     strict = lower.indices != col_of
     indptr = np.zeros(lower.shape[1] + 1, dtype=np.int64)
