@@ -154,3 +154,45 @@ def test_spd_factor_without_cholmod_says_once_that_it_is_slower(monkeypatch):
     slow = [w for w in caught if issubclass(w.category, linalg.SlowSolverWarning)]
     assert len(slow) == 1 and "slower" in str(slow[0].message)
     assert np.linalg.norm(A @ x - b) <= 1e-10 * np.linalg.norm(b)
+
+
+def test_the_compiled_pair_slots_equal_the_numpy_ones_on_every_cb_block(monkeypatch):
+    # CB has blocks of several widths, a lagged block, and rows naming one merged unknown twice
+    from kirigami_fab import build_problem
+    from kirigami_fab.solver import assembly as assembly_module
+
+    problem = build_problem(parse_surface("torus:n=8"), "CB").least_squares
+    jacobians, _, _ = problem.evaluate_blocks(np.random.default_rng(4).normal(size=problem.n))
+    assert any(block.lagged for block in problem.nonlinear) and len(set(
+        len(j.vals) // block.n_rows for j, block in zip(jacobians, problem.nonlinear, strict=True))) > 2
+    compiled = FixedPatternAssembly(problem, jacobians)
+    monkeypatch.setattr(assembly_module, "_column_search", None)
+    plain = FixedPatternAssembly(problem, jacobians)
+    for name in ("_slots", "_factors", "diagonal"):
+        assert np.array_equal(getattr(compiled, name), getattr(plain, name))
+    assert np.array_equal(compiled.normal_matrix(jacobians), plain.normal_matrix(jacobians))
+
+
+def test_a_row_naming_one_unknown_twice_gets_the_same_factor_2_compiled_and_plain(monkeypatch):
+    from types import SimpleNamespace
+
+    from kirigami_fab.solver import assembly as assembly_module
+
+    cols = np.array([[0, 3, 3], [2, 1, 2], [4, 4, 4]])          # repeated unknowns, as merged classes give
+    problem = SimpleNamespace(n=5, AtA=sp.csc_matrix((5, 5)),
+                              nonlinear=[SimpleNamespace(name="toy", n_rows=3, lagged=False)])
+    jacobians = [SimpleNamespace(rows=np.repeat(np.arange(3), 3), cols=cols.ravel(), vals=np.ones(9))]
+    compiled = FixedPatternAssembly(problem, jacobians)
+    monkeypatch.setattr(assembly_module, "_column_search", None)
+    plain = FixedPatternAssembly(problem, jacobians)
+    assert np.count_nonzero(plain._factors == 2.0) == 1 + 1 + 3    # (3,3), (2,2), and (4,4) thrice
+    assert np.array_equal(compiled._slots, plain._slots) and np.array_equal(compiled._factors, plain._factors)
+
+
+def test_the_metis_graph_of_a_lower_pattern_equals_that_of_the_full_matrix():
+    A = _laplacian_like(60, np.random.default_rng(5))
+    lower = sp.tril(A, format="csc")
+    order = nested_dissection(lower)
+    if order is None:
+        pytest.skip("pymetis is not installed")
+    assert np.array_equal(order, nested_dissection(A.tocsc())) and np.array_equal(np.sort(order), np.arange(60))
