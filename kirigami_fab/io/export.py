@@ -17,6 +17,7 @@ import numpy as np
 from ..errors import ExportError
 from ..fabrication.feasibility import check_features
 from ..fabrication.folds import fold_lines
+from ..fabrication.labels import text_box, text_strokes
 from ..fabrication.materials import Material, load_material
 from ..fabrication.operations import CUT_ORDER, OPERATIONS, OUTPUT_ORDER, THROUGH_CUTS, Operation
 from ..fabrication.sheets import build_layout
@@ -82,34 +83,99 @@ def job_estimate(sheet) -> dict:
             "grbl_settings": grbl_requirements(sheet, paths)}
 
 
-def render_preview(layout, path: Path, dpi: int = 110) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    from matplotlib.collections import LineCollection
-    from matplotlib.figure import Figure
+PREVIEW_BACKGROUND = (255, 255, 255)
+PREVIEW_SHEET = (0xf6, 0xef, 0xe2)
+PREVIEW_EDGE = (0x99, 0x99, 0x99)
+PREVIEW_TEXT = (0x22, 0x22, 0x22)
+_PREVIEW_SUPERSAMPLE = 2          # drawn at twice the size, then box-reduced: smooth lines
+_LEGEND = (  # (operation, what the legend calls it), in the legend's order
+    (Operation.CUT_OUTER, "outer"), (Operation.CUT_INNER, "inner"), (Operation.FOLD_MOUNTAIN, "mountain"),
+    (Operation.FOLD_VALLEY, "valley"), (Operation.HINGE_SLOT, "hinge"), (Operation.ENGRAVE, "engrave"),
+    (Operation.REFERENCE, "reference"))
 
+
+def _draw_text(draw, text: str, x: float, y: float, cap: float, fill, width: int, max_w: float | None = None) -> float:
+    """Hershey ``text`` with its ink box's top-left at (x, y) px, cap height ``cap`` px; returns its width.
+
+    The same single-stroke font as the engraved labels: no font file, the same pixels everywhere.
+    Text wider than ``max_w`` is shrunk to fit, down to 70 %, then cut with "...".
+    """
+    strokes, w, h = text_strokes(text)
+    if max_w is not None and w * cap > max_w:
+        if w * cap * 0.7 <= max_w:
+            cap = max_w / w
+        else:
+            cap *= 0.7
+            keep = len(text)
+            while keep > 1 and text_box(text[:keep] + "...")[0] * cap > max_w:
+                keep -= 1
+            text = text[:keep] + "..."
+            strokes, w, h = text_strokes(text)
+    cx, cy = x + w * cap / 2, y + h * cap / 2
+    for st in strokes:
+        pts = np.column_stack([cx + st[:, 0] * cap, cy - st[:, 1] * cap]).tolist()
+        if len(pts) >= 2:
+            draw.line([tuple(p) for p in pts], fill=fill, width=width, joint="curve")
+    return w * cap
+
+
+def render_preview(layout, path: Path, dpi: int = 110) -> None:
+    """``sheets.png``: every sheet with its paths in their operations' colours, titles and a legend.
+
+    Drawn with Pillow (matplotlib's import alone took longer than the drawing); deterministic:
+    the same layout gives the same bytes. One panel per sheet, up to 3 per row, 4.6 in high at ``dpi``.
+    """
+    from PIL import Image, ImageDraw
+
+    k = _PREVIEW_SUPERSAMPLE
     n = len(layout.sheets)
     cols = min(n, 3)
     rows = math.ceil(n / cols)
     W, H = layout.sheets[0].width, layout.sheets[0].height
-    fig = Figure(figsize=(4.6 * cols * max(W / H, 0.6), 4.6 * rows + 0.4))
+    panel_h = round(4.6 * dpi)
+    panel_w = round(panel_h * max(W / H, 0.6))
+    header, title, margin = round(0.5 * dpi), round(0.2 * dpi), round(0.08 * dpi)
+    img_w, img_h = cols * panel_w, header + rows * panel_h
+    img = Image.new("RGB", (img_w * k, img_h * k), PREVIEW_BACKGROUND)
+    draw = ImageDraw.Draw(img)
+    cap = 0.075 * dpi * k                       # about 8 pt text
+    pad = margin * k
+    _draw_text(draw, f"{layout.material.name}: {n} sheet(s) {W:g} x {H:g} mm", pad, pad, cap, PREVIEW_TEXT, k,
+               max_w=img_w * k - 2 * pad)
+    x, y = pad, pad + 2.2 * cap
+    for op, name in _LEGEND:
+        style = OPERATIONS[op]
+        label = f"{name} {style.lightburn_name}"
+        need = 3 * cap + text_box(label)[0] * cap + 1.5 * cap
+        if x + need > img_w * k - pad and x > pad:
+            x, y = pad, y + 1.8 * cap
+        draw.line([(x, y + cap / 2), (x + 2.4 * cap, y + cap / 2)], fill=style.rgb, width=2 * k)
+        x += 3 * cap + _draw_text(draw, label, x + 3 * cap, y, cap, PREVIEW_TEXT, k) + 1.5 * cap
     for i, sheet in enumerate(layout.sheets):
-        ax = fig.add_subplot(rows, cols, i + 1)
-        ax.add_patch(matplotlib.patches.Rectangle((0, 0), W, H, fill=True, fc="#f6efe2", ec="#999999", lw=0.6))
+        left, top = (i % cols) * panel_w * k, (header + (i // cols) * panel_h) * k
+        _draw_text(draw, f"sheet {sheet.index}: {', '.join(sheet.part_names)}", left + pad, top + pad, cap,
+                   PREVIEW_TEXT, k, max_w=panel_w * k - 2 * pad)
+        box_top = top + (title + margin) * k
+        avail_w, avail_h = (panel_w - 2 * margin) * k, (panel_h - title - 2 * margin) * k
+        scale = min(avail_w / W, avail_h / H)
+        ox = left + pad + (avail_w - W * scale) / 2
+        oy = box_top + (avail_h - H * scale) / 2 + H * scale     # y of the sheet's y = 0 (y up in mm)
+        draw.rectangle([ox, oy - H * scale, ox + W * scale, oy], fill=PREVIEW_SHEET, outline=PREVIEW_EDGE, width=k)
         for op in CUT_ORDER:
-            segs = [np.vstack([it.points, it.points[:1]]) if it.closed else it.points for it in sheet.by_op(op)]
-            if segs:
-                lw = 0.35 if op in (Operation.ENGRAVE, Operation.REFERENCE) else 0.6
-                ax.add_collection(LineCollection(segs, colors=[np.array(OPERATIONS[op].rgb) / 255], linewidths=lw))
-        ax.set_xlim(-2, W + 2)
-        ax.set_ylim(-2, H + 2)
-        ax.set_aspect("equal")
-        ax.set_title(f"sheet {sheet.index}: {', '.join(sheet.part_names)}", fontsize=8)
-        ax.tick_params(labelsize=6)
-    fig.suptitle(f"{layout.material.name}: {n} sheet(s) {W:g} x {H:g} mm  (red outer C02, blue inner C01, "
-                 f"magenta mountain C07, cyan valley C06, yellow hinge C04, green engrave C03, orange T1 reference)", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
+            items = sheet.by_op(op)
+            if not items:
+                continue
+            lw = max(1, k // 2) if op in (Operation.ENGRAVE, Operation.REFERENCE) else k   # 0.5 and 1 px
+            rgb = OPERATIONS[op].rgb
+            for it in items:
+                p = it.points
+                xy = np.column_stack([ox + p[:, 0] * scale, oy - p[:, 1] * scale])
+                if it.closed:
+                    xy = np.vstack([xy, xy[:1]])
+                if len(xy) >= 2:
+                    draw.line(xy.ravel().tolist(), fill=rgb, width=lw)
+    img = img.reduce(k)
+    img.save(path, format="PNG", optimize=False)
 
 
 def _export_files(folder: Path) -> set:
