@@ -112,6 +112,21 @@ class BaseMeshResult:
         }
 
 
+def noise_free_reference(surface: TriSurface, quad_edge: float) -> tuple[TriSurface, str | None]:
+    """(reference, note or None): ``surface`` smoothed over 2 quad edges when it is noisy, as the generator does.
+
+    For a solve of a base mesh made from ``surface`` (``solve B.obj --reference scan.stl``): the
+    base vertices were put on this smoothed copy, and the tangent planes of raw noisy triangles
+    let them slide off the scan.
+    """
+    rough = roughness(surface)
+    if not (rough > 0.04 and not is_faceted(surface)):
+        return surface, None
+    length = 2.0 * quad_edge
+    return (scan_reference(surface, length),
+            f"reference roughness {rough:.3f} (noise); smoothed over {length:.3g} mm, as base does")
+
+
 def roughness(surface: TriSurface) -> float:
     """High-frequency roughness (noise).
 

@@ -6,11 +6,14 @@ import re
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from .. import pipeline   # pipeline.solve looked up at call time: tests replace it
 from ..errors import DesignError
 from ..io.sf_map import read_sf_file
 from ..io.solved import solved_output, write_solved
 from ..kinds import all_kinds, defaults_help, get_kind, kind_names
+from ..mesh.quadmesh import QuadMesh
 from ..mesh.surfaces import DEFAULT_SURFACE, parse_surface
 from ..scale import solve_at_nominal_scale, warn_implausible_size
 from ..solver.options import LMOptions, SolveOptions
@@ -108,6 +111,11 @@ def add_parser(subparsers) -> None:
     p = subparsers.add_parser("solve", help="compute M and its unfolding M-bar, verify them, write OBJ/report/preview",
                               description="Compute a box kirigami from a quad mesh or a built-in surface.")
     p.add_argument("input", nargs="?", metavar="INPUT", help="base mesh (quad OBJ, mm)")
+    p.add_argument("--reference", default=None, metavar="REF",
+                   help="surface the base vertices stay on and Pr-Err is measured against: the STL/OBJ/PLY "
+                        "(triangles or quads) that 'kirigami-fab base' made INPUT from (default: INPUT itself)")
+    p.add_argument("--reference-units", choices=tuple(UNITS), default=None,
+                   help="unit of the reference's coordinates (default: as --units)")
     add_design_arguments(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--no-preview", action="store_true", help="skip preview.png")
@@ -175,8 +183,36 @@ def solve_options(args, reference=None, cuts=()):
                         lm=LMOptions(iterations=args.iterations, backend=args.backend))
 
 
+def read_reference(path, units: str = "mm"):
+    """The --reference mesh file in mm, validated and repaired as ``base`` reads its input."""
+    from ..io.load import scaled_mesh
+    from ..io.trimesh_reader import read_tri_surface_repaired   # trimesh loads only when a reference is read
+
+    try:
+        return scaled_mesh(read_tri_surface_repaired(path)[0], UNITS[units])
+    except DesignError as exc:
+        raise DesignError(f"--reference {exc}") from None
+
+
+def design_reference(surface, design, quiet: bool):
+    """(vertices, triangles) of a --reference for ``design``: noise smoothed as ``base`` smooths it."""
+    from ..basemesh.remesh import noise_free_reference
+
+    quad_edge = float(np.sqrt(np.mean(design.face_areas))) if isinstance(design, QuadMesh) else 0.0
+    if quad_edge > 0:
+        surface, note = noise_free_reference(surface, quad_edge)
+        if note and not quiet:
+            print(f"kirigami-fab: {note}", file=sys.stderr)
+    return np.asarray(surface.vertices), np.asarray(surface.faces)
+
+
 def solve_from_args(args):
+    given_reference = None
+    if getattr(args, "reference", None):      # read first: a bad file is refused before any work
+        given_reference = read_reference(args.reference, args.reference_units or getattr(args, "units", "mm"))
     design, reference, file_cuts = load_design(args)
+    if given_reference is not None:
+        reference = design_reference(given_reference, design, args.quiet)
     cuts = list(file_cuts) + list(args.cut or [])
     options = solve_options(args, reference, cuts)
     progress = Progress(args.quiet)
@@ -191,7 +227,7 @@ def solve_from_args(args):
 
 def input_files(args) -> list:
     """The files a command reads (an output folder must not hold them)."""
-    files = [getattr(args, name, None) for name in ("input", "source")]
+    files = [getattr(args, name, None) for name in ("input", "source", "reference")]
     sf = getattr(args, "sf", None)
     return [f for f in files + [sf if isinstance(sf, str) else None] if f]
 

@@ -49,3 +49,16 @@ def test_a_cad_tessellation_is_not_denoised(make_sample):
     result = generate_base_mesh(part, faces=200)
     assert result.denoised == 0.0 and not any("noise" in note for note in result.notes)
     assert _surface_error(result.mesh.vertices, part) < 1e-3
+
+
+def test_noise_free_reference_smooths_a_scan_as_the_generator_does(make_sample):
+    """What ``solve B.obj --reference scan.stl`` stays on: the scan smoothed (with a note), a clean surface as it is."""
+    from kirigami_fab.basemesh.remesh import noise_free_reference
+
+    noisy = make_sample("noisy_cap")
+    reference, note = noise_free_reference(noisy, 15.0)
+    assert note is not None and "smoothed over 30 mm" in note
+    assert _radial_offset(reference.vertices).std() < 0.6 * _radial_offset(noisy.vertices).std()
+    clean = make_sample("cad_revolve")
+    same, none = noise_free_reference(clean, 15.0)
+    assert none is None and same is clean
