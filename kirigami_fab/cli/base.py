@@ -71,6 +71,7 @@ def add_parser(subparsers) -> None:
 
 def run(args) -> int:
     import json
+    import shlex
     from dataclasses import replace
     from pathlib import Path
 
@@ -134,4 +135,10 @@ def run(args) -> int:
     print(f"{out}: {result.quality.summary()}")
     for note in result.notes:
         print(f"  note: {note}")
+    surface_file = args.input if quads is None else args.reference
+    if surface_file:                 # solve knows only the quads: name the surface Pr-Err is measured on
+        unit_flag = f" --reference-units {args.units}" if args.units != "mm" else ""   # the OBJ is in mm
+        kind = f" --type {args.kind}" if args.kind else ""
+        print(f"  next: kirigami-fab solve {shlex.quote(str(out))} --reference {shlex.quote(str(surface_file))}"
+              f"{unit_flag}{kind} --out DIR")
     return 0

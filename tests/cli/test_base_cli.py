@@ -33,7 +33,9 @@ def test_base_from_stl(tmp_path, torus_stl, capsys):
     assert data["faces"] == mesh.n_faces
     assert data["quality"]["angle_dev_max"] <= 0.5
     assert "orthogonality" in out.read_text().splitlines()[1]
-    assert str(out) in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert str(out) in printed
+    assert f"next: kirigami-fab solve {out} --reference {torus_stl} --out DIR" in printed   # the input surface for Pr-Err
 
 
 def test_guide_and_arap_fields(tmp_path, torus_stl):
