@@ -6,7 +6,8 @@
 
 Every design runs through the command line as a user would: a quad OBJ straight into
 ``kirigami-fab solve``; a triangle surface (closed surfaces, noisy scans, CAD parts) first
-through ``kirigami-fab base --field principal`` (with ``--for CB`` / ``--for C`` for those kinds). Convergence is judged from the WRITTEN files
+through ``kirigami-fab base --field principal`` (with ``--for CB`` / ``--for C`` for those kinds), then
+``kirigami-fab solve B.obj --reference INPUT`` as base's output says. Convergence is judged from the WRITTEN files
 (M.obj, Mbar.obj, B.obj, the closing pairs of report.json), not from the report's verdict:
 L-Err, Pl-Err, closure, Pr-Err (against the design's own surface: the analytic surface, or the
 input triangles), flipped and overlapping faces of M-bar are recomputed; only the collision count
@@ -473,7 +474,7 @@ def run_design(design: Design, kinds, workdir: Path, timeout: float, results_fil
     for kind in kinds:
         start = time.perf_counter()
         row = dict(design=design.name, family=design.family, kind=kind)
-        solve_input = path
+        solve_input, reference_args = path, ()
         try:
             if kind_of_input == "tri":
                 key = kind if base_for and kind != "B" else "B"
@@ -490,9 +491,11 @@ def run_design(design: Design, kinds, workdir: Path, timeout: float, results_fil
                     _emit(rows[-1], results_file)
                     continue
                 solve_input = out_base
+                reference_args = ("--reference", path)     # as base says to: Pr-Err against the input
             out = dwork / f"out_{kind}"
             shutil.rmtree(out, ignore_errors=True)
-            r = cli("solve", solve_input, "--type", kind, "--out", out, "--no-preview", timeout=timeout)
+            r = cli("solve", solve_input, *reference_args, "--type", kind, "--out", out, "--no-preview",
+                    timeout=timeout)
             seconds = time.perf_counter() - start
             if not (out / "M.obj").exists():
                 rows.append({**row, "status": "refused" if r.returncode else "no output",
