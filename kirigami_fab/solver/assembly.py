@@ -11,19 +11,27 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+def _csc_position_py(indptr, indices, r, c):
+    """Position of (r, c) in a canonical CSC structure (binary search in column c), -1 where absent."""
+    lo, end = indptr[c], indptr[c + 1]
+    hi = end
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if indices[mid] < r:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo if lo < end and indices[lo] == r else -1
+
+
+_csc_position = _csc_position_py   # rebound to its compiled form before the kernels below are compiled
+
+
 def _column_search_py(indptr, indices, rows, cols):
     """Position of each (row, col) in a canonical CSC structure, -1 where absent."""
     out = np.empty(len(rows), dtype=np.int64)
     for q in range(len(rows)):
-        lo, hi = indptr[cols[q]], indptr[cols[q] + 1]
-        r = rows[q]
-        while lo < hi:
-            mid = (lo + hi) // 2
-            if indices[mid] < r:
-                lo = mid + 1
-            else:
-                hi = mid
-        out[q] = lo if lo < indptr[cols[q] + 1] and indices[lo] == r else -1
+        out[q] = _csc_position(indptr, indices, rows[q], cols[q])
     return out
 
 
@@ -39,17 +47,8 @@ def _pair_slots_py(indptr, indices, cols, first, second, slots, factors):
     for i in range(n_rows):
         for p in range(n_pairs):
             ca, cb = cols[i, first[p]], cols[i, second[p]]
-            r, c = max(ca, cb), min(ca, cb)
-            lo, end = indptr[c], indptr[c + 1]
-            hi = end
-            while lo < hi:
-                mid = (lo + hi) // 2
-                if indices[mid] < r:
-                    lo = mid + 1
-                else:
-                    hi = mid
             q = i * n_pairs + p
-            slots[q] = lo if lo < end and indices[lo] == r else -1
+            slots[q] = _csc_position(indptr, indices, max(ca, cb), min(ca, cb))
             factors[q] = 2.0 if first[p] < second[p] and ca == cb else 1.0
 
 
@@ -59,13 +58,14 @@ _pair_slots = None
 
 
 def _compiled_column_search():
-    global _column_search, _pair_slots
+    global _column_search, _pair_slots, _csc_position
     if _column_search is _UNSET:
         try:
             import numba
         except ImportError:
             _column_search = None
         else:
+            _csc_position = numba.njit(cache=True, nogil=True)(_csc_position_py)
             _column_search = numba.njit(cache=True, nogil=True)(_column_search_py)
             _pair_slots = numba.njit(cache=True, nogil=True)(_pair_slots_py)
     return _column_search
