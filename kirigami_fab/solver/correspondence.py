@@ -191,8 +191,8 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     fitted = np.zeros(base.n_faces)
     fitted[box_faces] = unknowns.view(result.x, "eta2")[:, 0]
     around = neighbour_mean(faces, base.n_vertices, has_box, fitted)[box_faces]
-    # only where every face carries a box, like the guard: on CB with pyramid boxes (torus 16 x 16) the
-    # refit cost 5 more LM iterations and mended nothing measured (docs/decisions.md, expansion floor)
+    # only where every face carries a box, like the guard: on CB it costs iterations and mends
+    # nothing (docs/decisions.md, expansion floor)
     dips = (fitted[box_faces] < DIP_SHARE * around) & has_box.all()
     refit = list(blocks)
     if dips.any():
