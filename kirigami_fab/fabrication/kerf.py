@@ -43,13 +43,3 @@ def swallowed_edges(segments: np.ndarray, dilated, kerf: float) -> np.ndarray:
     return inside & ~near
 
 
-def shorten(segments: np.ndarray, amount: float) -> tuple[np.ndarray, np.ndarray]:
-    """Shorten (m, 2, 2) segments by ``amount`` at both ends; returns (segments, kept mask)."""
-    if amount <= 0 or len(segments) == 0:
-        return segments, np.ones(len(segments), dtype=bool)
-    d = segments[:, 1] - segments[:, 0]
-    length = np.linalg.norm(d, axis=1)
-    keep = length > 2 * amount + 1e-9
-    u = d / np.maximum(length, 1e-300)[:, None]
-    out = np.stack([segments[:, 0] + amount * u, segments[:, 1] - amount * u], axis=1)
-    return out[keep], keep

@@ -133,18 +133,3 @@ def polygon_rings(geom) -> tuple[list[np.ndarray], list[np.ndarray]]:
     return outer, inner
 
 
-def drop_collinear(ring: np.ndarray, closed: bool = True, tol: float = 1e-9) -> np.ndarray:
-    """Remove vertices that lie on the straight segment between their neighbours (and duplicates)."""
-    if len(ring) < 3:
-        return ring
-    prev = np.roll(ring, 1, axis=0)
-    nxt = np.roll(ring, -1, axis=0)
-    cross = (ring[:, 0] - prev[:, 0]) * (nxt[:, 1] - prev[:, 1]) - (ring[:, 1] - prev[:, 1]) * (nxt[:, 0] - prev[:, 0])
-    scale = np.maximum(np.linalg.norm(nxt - prev, axis=1), 1e-300)
-    dot = np.einsum("ij,ij->i", ring - prev, nxt - ring)
-    redundant = (np.abs(cross) / scale < tol) & (dot >= 0)
-    redundant |= np.linalg.norm(ring - prev, axis=1) < tol
-    if not closed:
-        redundant[0] = redundant[-1] = False
-    out = ring[~redundant]
-    return out if len(out) >= 3 else ring
