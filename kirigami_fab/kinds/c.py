@@ -14,7 +14,9 @@ from ..mesh.combinatorics import polyline_triples
 from ..solver.energies.displacement_fairness import displacement_fairness_block
 from ..solver.energies.vertical_fairness import vertical_fairness_block
 from ..topology.boxes import box_topology, checkerboard_boxes
+from ..solver.blocks import linear_block
 from ..topology.closing import close_kind, copy_pairs, merge_top_corners
+from ..topology.model import SIDE
 from ..solver.auto_cut import AUTO_CUT_EXPANSION
 from .registry import BaseNeeds, KindSpec, SolverDefaults, register
 from .support import top_classes
@@ -45,9 +47,46 @@ def c_shape_blocks(topology, unknowns, classes, base, scale: float, weight: floa
                                             weight), decays=False)]
 
 
+def boundary_corner_pairs(topology) -> np.ndarray:
+    """(k, 2) M-bar vertices: at one base vertex, the base corners of the box sides on its two boundary edges.
+
+    Where a boundary (or a cut) leaves a base vertex with a box on either boundary edge (box, flat,
+    box around it), the flat face that would join the two sides at the rhombic hole of C is missing:
+    the two sides meet at its corner, and nothing else holds them there. Only pairs of two boxes.
+    """
+    sides = np.flatnonzero((topology.face_kind == SIDE) & (topology.face_base_edge >= 0))
+    sides = sides[topology.base_boundary_edge[topology.face_base_edge[sides]]]
+    corners = topology.faces[sides]
+    copies = topology.base_vertex[corners] >= 0
+    vertex = corners[copies]
+    box = np.repeat(topology.face_base[sides], copies.sum(axis=1))
+    at = topology.base_vertex[vertex]
+    order = np.lexsort((box, at))
+    vertex, box, at = vertex[order], box[order], at[order]
+    two_boxes = (at[1:] == at[:-1]) & (box[1:] != box[:-1])
+    return np.column_stack([vertex[:-1][two_boxes], vertex[1:][two_boxes]]).astype(np.int64)
+
+
+def corner_closure_block(unknowns, pairs: np.ndarray, scale: float, weight: float = 1.0):
+    """The two corners of every pair meet in M-bar, as they do in M: r = (p - q) / s.
+
+    The rhombic hole of C closes at a boundary vertex as inside the mesh; left open, the two box
+    sides cross there (docs/decisions.md, C at a boundary vertex between two boxes).
+    """
+    n = len(pairs)
+    rows = np.repeat(np.arange(2 * n).reshape(n, 2), 2, axis=1)
+    cols = np.stack([unknowns.columns("Mbar", pairs[:, 0]), unknowns.columns("Mbar", pairs[:, 1])], axis=2)
+    vals = np.broadcast_to(np.array([1.0, -1.0]) * weight / scale, (n, 2, 2))
+    return linear_block("corner_closure", rows, cols, vals, np.zeros(2 * n), 2 * n, unknowns.size, decays=False)
+
+
 def extra_blocks(inputs):
-    return [], c_shape_blocks(inputs.topology, inputs.unknowns, inputs.classes, inputs.base, inputs.scale,
-                              C_SHAPE_WEIGHT)
+    linear = c_shape_blocks(inputs.topology, inputs.unknowns, inputs.classes, inputs.base, inputs.scale,
+                            C_SHAPE_WEIGHT)
+    corners = boundary_corner_pairs(inputs.topology)
+    if len(corners):
+        linear.append(corner_closure_block(inputs.unknowns, corners, inputs.scale))
+    return [], linear
 
 
 SPEC = register(KindSpec(
