@@ -234,6 +234,22 @@ def cad_fillet_box():
     return cq.Workplane("XY").box(120, 80, 40).edges("|Z or >Z").fillet(15).faces("not(<Z)")
 
 
+def cad_bottle():
+    import cadquery as cq
+    # held out (session 6): a revolved bottle with a shoulder and a neck, half a turn
+    profile = (cq.Workplane("XZ").moveTo(0, 0).lineTo(35, 0).lineTo(35, 60)
+               .spline([(20, 85), (12, 100)], includeCurrent=True).lineTo(12, 115).lineTo(0, 115).close())
+    return profile.revolve(180, (0, 0, 0), (0, 1, 0)).faces("not(%PLANE)")
+
+
+def cad_bowl():
+    import cadquery as cq
+    # held out (session 6): a bowl with a rim, a quarter turn
+    profile = (cq.Workplane("XZ").moveTo(0, 0).lineTo(25, 0)
+               .spline([(50, 20), (60, 45)], includeCurrent=True).lineTo(66, 48).lineTo(0, 48).close())
+    return profile.revolve(90, (0, 0, 0), (0, 1, 0)).faces("not(%PLANE)")
+
+
 def cad_fillet_face():
     import cadquery as cq
     # one of the two fillets (both together are two separate pieces, which `base` refuses)
@@ -359,18 +375,25 @@ def designs() -> list[Design]:
         tri_design("closed_ellipsoid", "closed", _trimesh(
             lambda: __import__("trimesh").creation.icosphere(3).apply_scale([1.6, 1.0, 0.7]))),
         tri_design("closed_capsule", "closed", _trimesh(lambda: __import__("trimesh").creation.capsule(height=1.2, radius=0.5))),
+        # held out (session 6, not tuned on): a prolate spheroid
+        tri_design("closed_spheroid", "closed", _trimesh(
+            lambda: __import__("trimesh").creation.icosphere(3).apply_scale([1.0, 1.0, 1.7]))),
         # noisy scans (noise 0.3 % of the size), through `base`
         tri_design("scan_saddle", "scan", _sample_tri(heightfield(lambda x, y: 0.3 * (x * x - 0.6 * y * y)), -1, 1, -1, 1,
                                                       noise=0.003)),
         tri_design("scan_cap", "scan", _sample_tri(revolution(np.cos, np.sin), 0, 2 * pi, 0.5, 1.45, noise=0.003)),
         tri_design("scan_torus", "scan", _sample_tri(torus(2, 1), 0, pi / 2, -pi / 2, pi / 2, noise=0.003)),
         tri_design("scan_enneper", "scan", _sample_tri(enneper, -0.9, 0.9, -0.9, 0.9, noise=0.003)),
+        # held out (session 6): a noisy scan of an ellipsoid patch
+        tri_design("scan_ellipsoid", "scan", _sample_tri(ellipsoid(4, 2, 1), 1.05, 1.9, 2.1, 3.9, noise=0.003)),
         # CAD parts (cadquery), tessellated, through `base`
         tri_design("cad_loft", "cad", _cadquery(cad_loft)),
         tri_design("cad_sweep", "cad", _cadquery(cad_sweep)),
         tri_design("cad_revolve", "cad", _cadquery(cad_revolve)),
         tri_design("cad_fillet_box", "cad", _cadquery(cad_fillet_box)),
         tri_design("cad_fillet_face", "cad", _cadquery(cad_fillet_face)),
+        tri_design("cad_bottle", "cad", _cadquery(cad_bottle)),
+        tri_design("cad_bowl", "cad", _cadquery(cad_bowl)),
         freecad_bspline(),
     ]
     return out
