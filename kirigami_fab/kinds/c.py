@@ -12,6 +12,7 @@ import numpy as np
 
 from ..mesh.combinatorics import polyline_triples
 from ..solver.energies.displacement_fairness import displacement_fairness_block
+from ..solver.energies.separation import sliding_separation_block
 from ..solver.energies.vertical_fairness import vertical_fairness_block
 from ..topology.boxes import box_topology, checkerboard_boxes
 from ..solver.blocks import linear_block
@@ -23,6 +24,8 @@ from .support import top_classes
 
 #: weight of the shape terms (kept through the solve, re-centred by the polish; docs/decisions.md)
 C_SHAPE_WEIGHT = 1e-4
+#: faces of M-bar that meet at a point of M across a boundary or a cut stay this share of the edge apart
+SEPARATION_MARGIN = 0.002
 #: the shape terms that the polish re-centres (names of their blocks)
 SHAPE_BLOCKS = ("fairness_displacement", "fairness_vertical")
 
@@ -67,6 +70,44 @@ def boundary_corner_pairs(topology) -> np.ndarray:
     return np.column_stack([vertex[:-1][two_boxes], vertex[1:][two_boxes]]).astype(np.int64)
 
 
+def boundary_neighbour_pairs(topology, base, corners: np.ndarray) -> np.ndarray:
+    """(k, 2) faces of M-bar at one cut vertex or boundary bend of the base mesh that share no vertex of M-bar.
+
+    Faces with a copy of the same original base vertex (every copy, across a cut) meet at one point
+    of M; where a cut or a bend of the boundary leaves them unconnected in M-bar, nothing else keeps
+    them from overlapping. Left out: the pairs of sides whose base ``corners`` (boundary_corner_pairs)
+    are closed.
+    """
+    origin = topology.options.get("cut_origin")
+    original = np.arange(base.n_vertices) if origin is None else np.asarray(origin)
+    n_original = int(original.max()) + 1
+    # where a face is missing round the vertex: a cut through it, or a boundary bend (3 or more faces);
+    # a straight boundary (2 faces) or a corner (1) leaves nothing unconnected that met
+    faces_at = np.bincount(np.asarray(base.faces).ravel(), minlength=base.n_vertices)
+    cut = np.bincount(original, minlength=n_original) > 1
+    bend = np.zeros(n_original, dtype=bool)
+    bend[original[np.flatnonzero(base.boundary_vertices & (faces_at >= 3))]] = True
+    on_boundary = cut | bend
+    faces = topology.faces
+    copies = topology.base_vertex[faces]                                   # (F, 4), -1 at top corners
+    face, corner = np.nonzero(copies >= 0)
+    vertex = original[copies[face, corner]]
+    keep = on_boundary[vertex]
+    incidence = np.unique(np.column_stack([vertex[keep], face[keep]]), axis=0)    # sorted by vertex
+    starts = np.flatnonzero(np.r_[True, incidence[1:, 0] != incidence[:-1, 0]])
+    sizes = np.diff(np.r_[starts, len(incidence)])
+    pairs = [np.array(np.triu_indices(n, 1)).T + start for start, n in zip(starts, sizes, strict=True) if n > 1]
+    if not pairs:
+        return np.zeros((0, 2), dtype=np.int64)
+    pairs = np.unique(np.sort(incidence[np.concatenate(pairs), 1], axis=1), axis=0)
+    sharing = (faces[pairs[:, 0]][:, :, None] == faces[pairs[:, 1]][:, None, :]).any(axis=(1, 2))
+    closed = np.zeros(len(pairs), dtype=bool)
+    for p, q in corners:
+        has_p, has_q = (faces[pairs] == p).any(axis=2), (faces[pairs] == q).any(axis=2)
+        closed |= (has_p[:, 0] & has_q[:, 1]) | (has_q[:, 0] & has_p[:, 1])
+    return pairs[~sharing & ~closed]
+
+
 def corner_closure_block(unknowns, pairs: np.ndarray, scale: float, weight: float = 1.0):
     """The two corners of every pair meet in M-bar, as they do in M: r = (p - q) / s.
 
@@ -86,7 +127,10 @@ def extra_blocks(inputs):
     corners = boundary_corner_pairs(inputs.topology)
     if len(corners):
         linear.append(corner_closure_block(inputs.unknowns, corners, inputs.scale))
-    return [], linear
+    neighbours = boundary_neighbour_pairs(inputs.topology, inputs.base, corners)
+    nonlinear = [sliding_separation_block(inputs.unknowns, inputs.topology.faces, neighbours, inputs.scale,
+                                          SEPARATION_MARGIN * inputs.scale)] if len(neighbours) else []
+    return nonlinear, linear
 
 
 SPEC = register(KindSpec(

@@ -66,3 +66,28 @@ def test_c_on_the_notched_patch_converges_without_overlap(notched):
     corners = boundary_corner_pairs(result.topology)[0]
     gap = np.linalg.norm(result.Mbar[corners[0]] - result.Mbar[corners[1]])
     assert gap < 1e-4 * result.base.mean_edge_length
+
+
+def test_faces_that_meet_across_a_cut_are_kept_apart():
+    from kirigami_fab.kinds.c import boundary_neighbour_pairs
+    from kirigami_fab.mesh.surfaces import parse_surface
+    from kirigami_fab.solver.extras import cut_design
+
+    full = parse_surface("ellipsoid:n=6").base_mesh()
+    slit = [3, 10, 17, 24]                            # grid vertices (0..3, 3): from the boundary inwards
+    base, origin = cut_design(full, [slit])
+    t = build_topology(base, "C", cut_origin=origin)
+    pairs = boundary_neighbour_pairs(t, base, boundary_corner_pairs(t))
+    assert len(pairs)
+    faces = t.faces
+    # no pair shares a vertex of M-bar, every pair has copies of one original vertex
+    assert not (faces[pairs[:, 0]][:, :, None] == faces[pairs[:, 1]][:, None, :]).any()
+    original = np.asarray(origin)[np.maximum(t.base_vertex[faces], 0)]
+    original = np.where(t.base_vertex[faces] >= 0, original, -1)
+    assert all(set(original[a][original[a] >= 0]) & set(original[b][original[b] >= 0]) for a, b in pairs)
+    # the two sides of the cut: some pair joins faces of two base faces that share a cut edge in the uncut mesh
+    cut_vertices = set(slit[1:])
+    across = [a for a, b in pairs
+              if t.face_base[a] != t.face_base[b]
+              and len(set(full.faces[t.face_base[a]]) & set(full.faces[t.face_base[b]]) & cut_vertices) >= 1]
+    assert across

@@ -307,3 +307,26 @@ def test_check_jacobian_catches_a_wrong_entry_and_a_flat_point(base, rng):
     floor = eta_floor_block(Unknowns((("eta2", 3, 1),)), np.full(3, 5.0), 1.0)
     with pytest.raises(AssertionError, match="zero at x"):
         check_jacobian(floor, np.full(3, 10.0))                    # above the floor: the guard is flat
+
+
+def test_sliding_separation():
+    from kirigami_fab.solver.energies.separation import sliding_separation_block
+
+    rng = np.random.default_rng(7)
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    # overlapping, touching, and far apart (counter-clockwise faces, no shared vertex)
+    points = np.concatenate([square, square + [0.8, 0.3], square + [0.5, -0.95], square + [3.0, 0.0]])
+    points = points + rng.normal(scale=0.02, size=points.shape)
+    faces = np.arange(16).reshape(4, 4)
+    pairs = np.array([[0, 1], [0, 2], [1, 2], [2, 3], [0, 3]])
+    unknowns = Unknowns((("Mbar", 16, 2),))
+    x = unknowns.pack(Mbar=points)
+    block = sliding_separation_block(unknowns, faces, pairs, 1.0, 0.1)
+    r = block.evaluate(x).r.reshape(len(pairs), 4)
+    assert (r[0] < 0).any() and (r[1] < 0).any()          # the overlapping pairs are pushed apart
+    assert not r[3].any() and not r[4].any()              # the far ones are left alone
+    check_jacobian(block, x)
+    # the line is chosen at x: another x, where a different edge separates, is differentiated too
+    y = x.copy()
+    unknowns.view(y, "Mbar")[4:8] += [-0.5, 0.6]
+    check_jacobian(block, y)
