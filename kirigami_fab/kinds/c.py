@@ -12,7 +12,7 @@ import numpy as np
 
 from ..mesh.combinatorics import polyline_triples
 from ..solver.energies.displacement_fairness import displacement_fairness_block
-from ..solver.energies.separation import sliding_separation_block
+from ..solver.energies.sheet_separation import sheet_separation_block
 from ..solver.energies.vertical_fairness import vertical_fairness_block
 from ..topology.boxes import box_topology, checkerboard_boxes
 from ..solver.blocks import linear_block
@@ -128,8 +128,8 @@ def extra_blocks(inputs):
     if len(corners):
         linear.append(corner_closure_block(inputs.unknowns, corners, inputs.scale))
     neighbours = boundary_neighbour_pairs(inputs.topology, inputs.base, corners)
-    nonlinear = [sliding_separation_block(inputs.unknowns, inputs.topology.faces, neighbours, inputs.scale,
-                                          SEPARATION_MARGIN * inputs.scale)] if len(neighbours) else []
+    nonlinear = [sheet_separation_block(inputs.unknowns, inputs.topology.faces, neighbours, inputs.scale,
+                                        SEPARATION_MARGIN * inputs.scale)] if len(neighbours) else []
     return nonlinear, linear
 
 

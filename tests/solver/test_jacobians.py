@@ -309,8 +309,8 @@ def test_check_jacobian_catches_a_wrong_entry_and_a_flat_point(base, rng):
         check_jacobian(floor, np.full(3, 10.0))                    # above the floor: the guard is flat
 
 
-def test_sliding_separation():
-    from kirigami_fab.solver.energies.separation import sliding_separation_block
+def test_sheet_separation():
+    from kirigami_fab.solver.energies.sheet_separation import sheet_separation_block
 
     rng = np.random.default_rng(7)
     square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
@@ -321,7 +321,7 @@ def test_sliding_separation():
     pairs = np.array([[0, 1], [0, 2], [1, 2], [2, 3], [0, 3]])
     unknowns = Unknowns((("Mbar", 16, 2),))
     x = unknowns.pack(Mbar=points)
-    block = sliding_separation_block(unknowns, faces, pairs, 1.0, 0.1)
+    block = sheet_separation_block(unknowns, faces, pairs, 1.0, 0.1)
     r = block.evaluate(x).r.reshape(len(pairs), 4)
     assert (r[0] < 0).any() and (r[1] < 0).any()          # the overlapping pairs are pushed apart
     assert not r[3].any() and not r[4].any()              # the far ones are left alone

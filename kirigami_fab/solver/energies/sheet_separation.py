@@ -1,4 +1,4 @@
-"""Separation of M-bar faces that must not overlap.
+"""Separation of M-bar faces that must not overlap (solver.energies.separation: boxes of M).
 
 E_iso and the orientation terms see one face at a time: nothing keeps two faces of the sheet apart
 that share no vertex. Where a boundary or a cut leaves faces that meet at one point of M
@@ -16,9 +16,9 @@ from ..blocks import Jacobian, NonlinearBlock
 from ..unknowns import Unknowns
 
 
-def sliding_separation_block(unknowns: Unknowns, faces: np.ndarray, pairs: np.ndarray, scale: float,
-                             margin: float, weight: float = 1.0,
-                             name: str = "separation") -> NonlinearBlock:
+def sheet_separation_block(unknowns: Unknowns, faces: np.ndarray, pairs: np.ndarray, scale: float,
+                           margin: float, weight: float = 1.0,
+                           name: str = "sheet_separation") -> NonlinearBlock:
     """One-sided separation of the face pairs (k, 2) with the separating line chosen again at every x.
 
     The line is chosen again at every ``x`` (the faces move far during the solve): the signed
