@@ -1,6 +1,7 @@
 """solve(): design -> :func:`build_problem` -> :func:`optimise` -> :func:`polish` -> :func:`verified_result`.
 
-A result with flipped or overlapping faces of M-bar goes through :func:`repair` and is verified again.
+A result with flipped or overlapping faces of M-bar (or, for the kinds that ask, colliding boxes of M)
+goes through :func:`repair` and is verified again.
 
 build_problem makes the topology, correspondence, initial M and M-bar and energy blocks.
 
@@ -146,7 +147,8 @@ def solve(design, kind: str = "B", options: SolveOptions | None = None, *,
     state = optimise(problem, progress=progress)
     state = polish(problem, state, progress=progress)
     result = verified_result(problem, state, time.perf_counter() - start)
-    if result.converged or not (result.metrics.flipped_faces or result.metrics.overlapping_pairs):
+    collisions = problem.spec.repair_collisions and result.metrics.colliding_pairs
+    if result.converged or not (result.metrics.flipped_faces or result.metrics.overlapping_pairs or collisions):
         return result
     repaired = repair(problem, state, progress=progress)
     if repaired.x is state.x:                       # nothing to repair, or the repair not kept
@@ -466,7 +468,8 @@ def repair(problem: Problem, state: Iterate, *, progress: ProgressCallback | Non
                                    penalty_decay=lm.penalty_decay, penalty_floor=lm.penalty_floor,
                                    stop_at_start=False)
 
-    x, iterations, note = repair_defects(problem, state.x, run_lm)
+    x, iterations, note = repair_defects(problem, state.x, run_lm,
+                                         collisions=problem.spec.repair_collisions and problem.options.collisions)
     _timings.lap("repair")
     if note is None:
         return state

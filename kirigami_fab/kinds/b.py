@@ -22,4 +22,7 @@ def build(base, cb_parity, origin, hexagons):
 SPEC = register(KindSpec(
     name="B", position=0, build=build, aliases=("boxes",),
     description="a box on every face",
-    user_top_size=True, hole_corners=2))
+    user_top_size=True, hole_corners=2,
+    # every face is a box: a pair that collides (a concave fold, a narrow gap) is pulled apart by the repair
+    # (docs/decisions.md, collision repair)
+    repair_collisions=True))

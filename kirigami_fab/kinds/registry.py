@@ -106,6 +106,7 @@ class KindSpec:
     expansion_floor: float = FLOOR_SHARE        # share of the wished expansion every box keeps (correspondence)
     boundary_proximity: bool = True             # boundary base vertices held across the design's boundary too
     auto_cut_expansion: float | None = None     # cut the base mesh when its unfolding expands more (solver.auto_cut)
+    repair_collisions: bool = False             # the local repair pulls colliding boxes of M apart too (solver.repair)
     shape_blocks: tuple[str, ...] = ()
     extra_blocks: Callable | None = None
     adjust_initial: Callable | None = None

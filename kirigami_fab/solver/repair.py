@@ -7,19 +7,23 @@ flipped get a floor from their area in the initial M (:func:`unfold_flipped_star
 solve, the repair takes the base faces at fault and ``RING`` rings of base faces around them and
 runs the LM again with a stronger orientation floor on the region's faces
 (:func:`repair_orientation_block`) until the region is free of defects and the tolerances hold
-(optionally from the initial unfolding there, :func:`reseed_region`; off by default). The result
+(optionally from the initial unfolding there, :func:`reseed_region`; off by default). For the kinds
+that ask (``KindSpec.repair_collisions``), boxes that collide in M are defects too: each colliding
+pair gets a plane between the two boxes that both must keep to (:func:`separating_planes`). The result
 is kept only when it has fewer defects and no error beyond its tolerance that the solve had not
 (docs/decisions.md, local defect repair).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.sparse import coo_matrix
 
+from .collision import find_collisions
 from .energies.orientation import orientation_block, signed_areas
-from .verify import flipped_faces, overlapping_pairs
+from .energies.separation import separation_block
+from .verify import flipped_faces, overlapping_pairs, surface_distances
 
 #: rings of base faces (sharing a vertex) around the faces at fault that are re-optimised
 RING = 2
@@ -33,6 +37,10 @@ REPAIR_WEIGHT = 100.0
 REPAIR_ITERATIONS = 40
 #: rounds of repair at most (each on the defects the last one left)
 ROUNDS = 3
+#: colliding boxes are pushed this share of the mean base edge apart, each to its side of their plane
+SEPARATION_MARGIN = 0.02
+#: with this weight (the isometry term has 1)
+SEPARATION_WEIGHT = 100.0
 
 
 @dataclass(frozen=True)
@@ -41,22 +49,70 @@ class Defects:
 
     flipped: np.ndarray
     overlapping: np.ndarray          # (k, 2)
+    colliding: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))  # (c, 2) base faces
+    # whose boxes collide in M
 
     @property
     def faces(self) -> np.ndarray:
         return np.unique(np.concatenate([self.flipped, self.overlapping.ravel()])).astype(np.int64)
 
+    def base_faces(self, topology) -> np.ndarray:
+        """The base faces at fault."""
+        return np.unique(np.concatenate([topology.face_base[self.faces], self.colliding.ravel()])).astype(np.int64)
+
     @property
     def count(self) -> int:
-        return len(self.flipped) + len(self.overlapping)
+        return len(self.flipped) + len(self.overlapping) + len(self.colliding)
 
 
-def find_defects(problem, x: np.ndarray) -> Defects:
-    """The flipped faces and overlapping face pairs of M-bar at ``x``, as the verification counts them."""
-    _, Mbar = problem.positions(x)
+def find_defects(problem, x: np.ndarray, collisions: bool = False) -> Defects:
+    """The flipped faces and overlapping face pairs of M-bar at ``x``, as the verification counts them.
+
+    With ``collisions``, also the base faces whose boxes collide in M (the verification's check).
+    """
+    M, Mbar = problem.positions(x)
     faces = problem.topology.faces
     zero = problem.options.tolerances.zero_area * problem.scale**2
-    return Defects(np.flatnonzero(flipped_faces(Mbar, faces, zero)), overlapping_pairs(Mbar, faces))
+    colliding = np.asarray(find_collisions(M, problem.topology).box_pairs, dtype=np.int64).reshape(-1, 2) \
+        if collisions else np.zeros((0, 2), dtype=np.int64)
+    return Defects(np.flatnonzero(flipped_faces(Mbar, faces, zero)), overlapping_pairs(Mbar, faces), colliding)
+
+
+def separating_planes(problem, x: np.ndarray, box_pairs: np.ndarray):
+    """(corners, normals, offsets) keeping every pair of boxes (base faces) on the two sides of a plane.
+
+    The plane of boxes a and b runs through the corners of M they share (their common base edge or
+    vertex), else midway between them along the line from b's centre to a's; its normal is that
+    line, square to the common edge. Each box's other corners are to stay on its side
+    (:func:`kirigami_fab.solver.energies.separation.separation_block`).
+    """
+    topology = problem.topology
+    P = problem.unknowns.view(x, "M")
+    corners, normals, offsets = [], [], []
+    for a, b in np.asarray(box_pairs, dtype=np.int64).reshape(-1, 2):
+        ca = np.unique(problem.classes[topology.faces[topology.face_base == a]])
+        cb = np.unique(problem.classes[topology.faces[topology.face_base == b]])
+        shared = np.intersect1d(ca, cb)
+        own_a, own_b = np.setdiff1d(ca, shared), np.setdiff1d(cb, shared)
+        u = P[own_a].mean(axis=0) - P[own_b].mean(axis=0)
+        if len(shared) >= 2:
+            along = P[shared] - P[shared].mean(axis=0)
+            edge = np.linalg.svd(along, full_matrices=False)[2][0]
+            u = u - (u @ edge) * edge
+        length = np.linalg.norm(u)
+        if not length > 0:
+            continue
+        u = u / length
+        if len(shared):
+            c = float(u @ P[shared].mean(axis=0))
+        else:
+            c = 0.5 * float((P[own_a] @ u).min() + (P[own_b] @ u).max())
+        corners += [own_a, own_b]
+        normals += [np.broadcast_to(u, (len(own_a), 3)), np.broadcast_to(-u, (len(own_b), 3))]
+        offsets += [np.full(len(own_a), c), np.full(len(own_b), -c)]
+    if not corners:
+        return np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros(0)
+    return np.concatenate(corners), np.concatenate(normals), np.concatenate(offsets)
 
 
 def grow_base_faces(base, seeds: np.ndarray, rings: int) -> np.ndarray:
@@ -139,66 +195,96 @@ def repair_orientation_block(problem, region_faces: np.ndarray):
                    name="orientation_repair")
 
 
-def repair_defects(problem, x: np.ndarray, run_lm, *, reseed: bool = False, rounds: int = ROUNDS):
+def repair_defects(problem, x: np.ndarray, run_lm, *, reseed: bool = False, rounds: int = ROUNDS,
+                   collisions: bool = False):
     """Repair a few flipped or overlapping faces of M-bar at ``x``: (x, iterations, note or None).
 
     ``run_lm(x, iterations, stop)`` runs the solve's LM on ``problem.least_squares``. Nothing is done
     (note None) when there are no defects, or too many to be local. Up to ``rounds`` rounds, each
-    on the defects the last one left; the best round is kept when it beats ``x``.
+    on the defects the last one left; the best round is kept when it beats ``x``. With
+    ``collisions``, boxes colliding in M are defects as well, kept apart by planes
+    (:func:`separating_planes`) that accumulate over the rounds.
     """
-    defects = find_defects(problem, x)
+    defects = find_defects(problem, x, collisions)
     if not defects.count:
         return x, 0, None
     topology, base = problem.topology, problem.base
     limit = min(MAX_FAULT_FACES, max(4, MAX_FAULT_SHARE * base.n_faces))
-    start_outside = problem.outside_tolerances(x)
+    start_outside = _outside(problem, x, collisions)
     best, best_count, total, current, current_defects = x, defects.count, 0, x, defects
     first_faults, regions, last_count = None, 0, defects.count
+    planes = []
     for _ in range(rounds):
-        at_fault = np.unique(topology.face_base[current_defects.faces])
+        at_fault = current_defects.base_faces(topology)
         if len(at_fault) > limit:
             break
         first_faults = at_fault if first_faults is None else first_faults
         region_base = grow_base_faces(base, at_fault, RING)
         regions = max(regions, int(region_base.sum()))
+        if len(current_defects.colliding):
+            planes.append(separating_planes(problem, current, current_defects.colliding))
         trial, iterations = _repair_round(problem, current, np.flatnonzero(region_base[topology.face_base]), run_lm,
-                                          reseed)
+                                          reseed, planes)
         total += iterations
-        progress = find_defects(problem, trial)
+        progress = find_defects(problem, trial, collisions)
         last_count = progress.count
-        if progress.count >= current_defects.count:
+        if progress.count >= current_defects.count and progress.count:
             break                         # the round did not help: another one would not either
         current, current_defects = trial, progress
-        if current_defects.count < best_count and (start_outside or not problem.outside_tolerances(trial)):
+        outside = _outside(problem, x=trial, surface=collisions)
+        if current_defects.count < best_count and (start_outside or not outside):
             best, best_count = trial, current_defects.count
-        if not current_defects.count:
-            break
+        if not current_defects.count and not outside:
+            break                         # else the next round goes on from there, the planes kept
     if first_faults is None:
         return x, 0, None
     kept = best is not x
+    what = "flipped or overlapping faces of M-bar" + (" or colliding boxes of M" if collisions else "")
     note = (f"local repair of {len(first_faults)} base faces at fault (up to {regions} re-optimised): "
-            f"{defects.count} flipped or overlapping faces of M-bar -> {best_count if kept else last_count}"
+            f"{defects.count} {what} -> {best_count if kept else last_count}"
             + ("" if kept else " (not kept)"))
     return best, total, note
 
 
-def _repair_round(problem, x, region, run_lm, reseed):
-    """One round: the region re-seeded (or not), then the LM with its orientation floor: (x, iterations)."""
+def _outside(problem, x: np.ndarray, surface: bool) -> bool:
+    """L-Err or planarity beyond its tolerance; with ``surface`` Pr-Err too (pulling boxes apart may lift the base)."""
+    if problem.outside_tolerances(x):
+        return True
+    if not surface:
+        return False
+    M, _ = problem.positions(x)
+    B = M[problem.topology.base_vertex_class]
+    off = surface_distances(B, problem.reference).max() / problem.reference.bbox_diagonal
+    return not off <= problem.options.tolerances.surface_err_max
+
+
+def _repair_round(problem, x, region, run_lm, reseed, planes=()):
+    """One round: the region re-seeded (or not), then the LM with its orientation floor: (x, iterations).
+
+    ``planes``: (corners, normals, offsets) of colliding boxes (:func:`separating_planes`), kept to as well.
+    """
     topology = problem.topology
     least_squares = problem.least_squares
     nonlinear = list(least_squares.nonlinear)
     trial = reseed_region(problem, x, region) if reseed else np.array(x)
     zero = problem.options.tolerances.zero_area * problem.scale**2
     faces = topology.faces[region]
+    extra = [repair_orientation_block(problem, region)]
+    if len(planes):
+        corners, normals, offsets = (np.concatenate(parts) for parts in zip(*planes, strict=True))
+        extra.append(separation_block(problem.unknowns, corners, normals, offsets, SEPARATION_MARGIN * problem.scale,
+                                      problem.scale, SEPARATION_WEIGHT))
 
     def done(y):
         if not problem.satisfied(y):
             return False
         _, Mbar = problem.positions(y)
+        if len(planes) and np.any(extra[-1].evaluate(y).r < 0):
+            return False
         return not flipped_faces(Mbar, faces, zero).any() and not len(overlapping_pairs(Mbar, faces))
 
     # the floor stays on to the end (one-sided: zero once the faces are large enough)
-    least_squares.nonlinear = nonlinear + [repair_orientation_block(problem, region)]
+    least_squares.nonlinear = nonlinear + extra
     least_squares.n_nonlinear_rows = sum(b.n_rows for b in least_squares.nonlinear)
     try:
         lm = run_lm(trial, REPAIR_ITERATIONS, done)

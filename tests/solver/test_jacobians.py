@@ -307,3 +307,18 @@ def test_check_jacobian_catches_a_wrong_entry_and_a_flat_point(base, rng):
     floor = eta_floor_block(Unknowns((("eta2", 3, 1),)), np.full(3, 5.0), 1.0)
     with pytest.raises(AssertionError, match="zero at x"):
         check_jacobian(floor, np.full(3, 10.0))                    # above the floor: the guard is flat
+
+
+def test_separation(base, rng):
+    from kirigami_fab.solver.energies.separation import separation_block
+
+    topology, classes, unknowns, x = b_problem(base, rng)
+    M = unknowns.view(x, "M")
+    corners = np.arange(len(M))
+    normals = rng.normal(size=(len(M), 3))
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    # planes through the corners themselves, half of them a little above: some rows active, some not
+    offsets = (normals * M).sum(axis=1) + rng.uniform(-1.0, 1.0, len(M))
+    block = separation_block(unknowns, corners, normals, offsets, 0.0, base.mean_edge_length)
+    assert 0 < np.count_nonzero(block.evaluate(x).r) < block.n_rows
+    check_jacobian(block, x)

@@ -1,8 +1,9 @@
-"""Repair of local defects (solver.repair): a flipped face the LM leaves alone is unfolded again."""
+"""Repair of local defects (solver.repair): a flipped face the LM leaves alone is unfolded again, colliding boxes pulled apart."""
 from __future__ import annotations
 
 import warnings
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,7 +11,11 @@ import pytest
 from kirigami_fab import SolveOptions, parse_surface
 from kirigami_fab import pipeline
 from kirigami_fab.solver.lm import levenberg_marquardt
-from kirigami_fab.solver.repair import find_defects, grow_base_faces
+from kirigami_fab.io.load import load_design_with_cuts
+from kirigami_fab.kinds import get_kind, registry
+from kirigami_fab.solver.collision import find_collisions
+from kirigami_fab.solver.repair import find_defects, grow_base_faces, separating_planes
+from kirigami_fab.testing import assert_converged
 from kirigami_fab.topology.model import FLAT
 
 
@@ -82,3 +87,51 @@ def test_the_region_grows_by_rings_of_faces_sharing_a_vertex():
     centre = 2 * 6 + 2
     one, two = grow_base_faces(base, np.array([centre]), 1), grow_base_faces(base, np.array([centre]), 2)
     assert one.sum() == 9 and two.sum() == 25 and (two >= one).all() and one[centre]
+
+
+# ---- colliding boxes (B) --------------------------------------------------------------------------
+DATA = Path(__file__).resolve().parents[1] / "data" / "collisions"
+
+
+def _solve_without(name, **spec_changes):
+    """B on a base mesh of the corpus (cut along its own lines), the kind's spec changed as given."""
+    loaded = load_design_with_cuts(DATA / name)
+    with warnings.catch_warnings(), pytest.MonkeyPatch.context() as patch:
+        warnings.simplefilter("ignore")
+        if spec_changes:
+            patch.setitem(registry._KINDS, "B", replace(get_kind("B"), **spec_changes))
+        return pipeline.solve(loaded.mesh, "B", SolveOptions(cuts=tuple(loaded.cuts)))
+
+
+@pytest.mark.parametrize("name", ["sweep_base.obj", "capsule_base.obj"])
+def test_colliding_boxes_are_pulled_apart_and_the_result_verifies(name):
+    """A concave fold of a swept tube (two neighbouring boxes) and the narrow neck of a closed capsule's
+    base mesh (two boxes across it): the LM meets every tolerance and leaves one pair of boxes colliding."""
+    before = _solve_without(name, repair_collisions=False)
+    assert not before.converged and before.metrics.colliding_pairs > 0
+    assert all("intersecting" in f for f in before.failed), before.failed
+    after = _solve_without(name)
+    assert after.converged, after.summary()
+    assert after.metrics.colliding_pairs == 0 and "colliding boxes" in after.parameters["repair"]
+    assert_converged(after)
+
+
+def test_separating_planes_split_two_boxes_that_collide():
+    loaded = load_design_with_cuts(DATA / "sweep_base.obj")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        problem = pipeline.build_problem(loaded.mesh, "B", SolveOptions(cuts=tuple(loaded.cuts)))
+        x = pipeline.optimise(problem).x
+    topology = problem.topology
+    pairs = find_collisions(problem.positions(x)[0], topology).box_pairs
+    assert len(pairs) == 1
+    corners, normals, offsets = separating_planes(problem, x, pairs)
+    side = (normals * problem.unknowns.view(x, "M")[corners]).sum(axis=1) - offsets
+    # the boxes cross their plane, and most of each box's corners are on its own side
+    assert (side < 0).any() and np.mean(side > 0) > 0.5
+    a, b = pairs[0]
+    box_a, box_b = (np.unique(problem.classes[topology.faces[topology.face_base == f]]) for f in (a, b))
+    shared = np.intersect1d(box_a, box_b)
+    assert len(shared) == 2                      # neighbours: the plane runs through their common edge
+    assert not np.isin(shared, corners).any() and len(corners) == len(box_a) + len(box_b) - 4
+    np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0)
