@@ -222,6 +222,13 @@ def cad_sweep():
     return cq.Workplane("XY").circle(15).sweep(path).faces("not(<X or >X)")
 
 
+def cad_elbow():
+    import cadquery as cq
+    # a thinner tube along a tighter S-bend than cad_sweep (held out: added with the collision repair)
+    path = cq.Workplane("XZ").spline([(0, 0), (30, 40), (70, 10), (100, 50)])
+    return cq.Workplane("XY").circle(11).sweep(path).faces("not(<X or >X)")
+
+
 def cad_revolve():
     import cadquery as cq
     profile = (cq.Workplane("XZ").moveTo(0, 0).lineTo(30, 0).spline([(45, 30), (25, 60), (35, 90)], includeCurrent=True)
@@ -372,6 +379,13 @@ def designs() -> list[Design]:
         tri_design("cad_fillet_box", "cad", _cadquery(cad_fillet_box)),
         tri_design("cad_fillet_face", "cad", _cadquery(cad_fillet_face)),
         freecad_bspline(),
+        # held out, added in session 6 after fixing B's collision-only and too-low-box failures (not tuned on;
+        # B only so far: CB and C were not run on them)
+        param_grid("hf_dog_saddle", "heightfield", heightfield(lambda x, y: 0.2 * (x**4 - 6 * x * x * y * y + y**4)),
+                   graded(-1, 1, 12), graded(-1, 1, 12), kinds=("B",)),
+        tri_design("closed_pill", "closed", _trimesh(lambda: __import__("trimesh").creation.capsule(height=2.0, radius=0.4)),
+                   kinds=("B",)),
+        tri_design("cad_elbow", "cad", _cadquery(cad_elbow), kinds=("B",)),
     ]
     return out
 

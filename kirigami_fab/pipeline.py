@@ -1,7 +1,9 @@
 """solve(): design -> :func:`build_problem` -> :func:`optimise` -> :func:`polish` -> :func:`verified_result`.
 
 A result with flipped or overlapping faces of M-bar (or, for the kinds that ask, colliding boxes of M)
-goes through :func:`repair` and is verified again.
+goes through :func:`repair` and is verified again. For kinds with ``KindSpec.retry_height``, a result
+that still fails without collisions is solved once more with boxes that much higher (unless the height
+was given).
 
 build_problem makes the topology, correspondence, initial M and M-bar and energy blocks.
 
@@ -143,6 +145,28 @@ def solve(design, kind: str = "B", options: SolveOptions | None = None, *,
     says which not).
     """
     start = time.perf_counter()
+    result = _solve_once(design, kind, options, progress, start)
+    spec = get_kind(kind)
+    given = SolveOptions() if options is None else options
+    if (result.converged or spec.retry_height is None or given.height is not None
+            or result.metrics.colliding_pairs):
+        return result
+    # boxes too low for the design somewhere (the LM stalls or the sheet folds): all of them taller once
+    height = spec.retry_height * float(result.parameters["height"])
+    retried = _solve_once(design, kind, replace(given, height=height), progress, start)
+    first = "; ".join(result.failed)
+    if retried.converged:
+        retried.parameters["height_retry"] = (f"solved again with boxes {spec.retry_height:g}x as high "
+                                              f"(--height {height:.2g}): at height {result.parameters['height']:g} "
+                                              f"it did not converge ({first})")
+        return replace(retried, iterations=result.iterations + retried.iterations)
+    result.parameters["height_retry"] = (f"tried again with --height {height:.2g}: not converged either "
+                                         f"({'; '.join(retried.failed)})")
+    return replace(result, seconds=time.perf_counter() - start)
+
+
+def _solve_once(design, kind, options, progress, start) -> KirigamiResult:
+    """One solve at the given options: problem, optimisation, polish, verification, repair."""
     problem = build_problem(design, kind, options, progress=progress)
     state = optimise(problem, progress=progress)
     state = polish(problem, state, progress=progress)

@@ -119,6 +119,9 @@ class KirigamiResult:
         repair = self.parameters.get("repair")
         if repair:
             text += f"\n{repair}"
+        retry = self.parameters.get("height_retry")
+        if retry:
+            text += f"\n{retry}"
         return text
 
 

@@ -25,4 +25,6 @@ SPEC = register(KindSpec(
     user_top_size=True, hole_corners=2,
     # every face is a box: a pair that collides (a concave fold, a narrow gap) is pulled apart by the repair
     # (docs/decisions.md, collision repair)
-    repair_collisions=True))
+    repair_collisions=True,
+    # boxes too low for the design somewhere stall the LM: once more, 1.5x as high (docs/decisions.md, height retry)
+    retry_height=1.5))

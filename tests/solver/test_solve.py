@@ -277,3 +277,25 @@ def test_cb_keeps_every_face_of_the_unfolding_convex_on_a_strong_bulge():
     result = solve(_bulge_patch(), "CB")
     assert result.metrics.flipped_faces == 0 and result.metrics.overlapping_pairs == 0
     assert result.converged, result.failed
+
+
+def test_b_solves_again_with_higher_boxes_where_the_default_height_stalls(monkey_saddle):
+    """Boxes of the default height are too low at the middle of one edge of the monkey saddle: the LM
+    stalls on Pl-Err. Without the retry the solve fails; with it the boxes are 1.5x as high and it converges."""
+    from dataclasses import replace as replace_spec
+
+    from kirigami_fab.kinds import get_kind, registry
+
+    design = monkey_saddle
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setitem(registry._KINDS, "B", replace_spec(get_kind("B"), retry_height=None))
+        once = solve(design, "B")
+    assert not once.converged and "height_retry" not in once.parameters
+    assert any(f.startswith("Pl-Err") for f in once.failed) and once.metrics.colliding_pairs == 0
+    result = solve(design, "B")
+    assert_converged(result)
+    assert result.parameters["height"] == pytest.approx(1.5 * once.parameters["height"])
+    assert "--height 0.45" in result.parameters["height_retry"] and result.parameters["height_retry"] in result.summary()
+    # a height the user gives is kept: no retry
+    given = solve(design, "B", SolveOptions(height=0.3))
+    assert not given.converged and "height_retry" not in given.parameters
