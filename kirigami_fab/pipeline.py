@@ -2,8 +2,8 @@
 
 A result with flipped or overlapping faces of M-bar (or, for the kinds that ask, colliding boxes of M)
 goes through :func:`repair` and is verified again. For kinds with ``KindSpec.retry_height``, a result
-that still fails without collisions is solved once more with boxes that much higher (unless the height
-was given).
+that still fails without collisions, with boxes below the wished height, is solved once more with boxes
+that much higher (unless the height was given).
 
 build_problem makes the topology, correspondence, initial M and M-bar and energy blocks.
 
@@ -148,10 +148,11 @@ def solve(design, kind: str = "B", options: SolveOptions | None = None, *,
     result = _solve_once(design, kind, options, progress, start)
     spec = get_kind(kind)
     given = SolveOptions() if options is None else options
+    # boxes too low for the design somewhere (the LM stalls or the sheet folds): all of them taller once.
+    # Not where every box stands at least as high as wished (a slow LM, not low boxes) or boxes collide
     if (result.converged or spec.retry_height is None or given.height is not None
-            or result.metrics.colliding_pairs):
+            or result.metrics.colliding_pairs or not result.metrics.box_height_min < result.parameters["height"]):
         return result
-    # boxes too low for the design somewhere (the LM stalls or the sheet folds): all of them taller once
     height = spec.retry_height * float(result.parameters["height"])
     retried = _solve_once(design, kind, replace(given, height=height), progress, start)
     first = "; ".join(result.failed)

@@ -299,3 +299,10 @@ def test_b_solves_again_with_higher_boxes_where_the_default_height_stalls(monkey
     # a height the user gives is kept: no retry
     given = solve(design, "B", SolveOptions(height=0.3))
     assert not given.converged and "height_retry" not in given.parameters
+
+
+def test_b_is_not_solved_again_where_every_box_stands_as_high_as_wished():
+    """A failure with no box below the wished height is not one of low boxes (here the LM cut short)."""
+    result = solve(parse_surface("ellipsoid:n=8"), "B", SolveOptions.from_settings(iterations=1))
+    assert not result.converged and result.metrics.box_height_min > result.parameters["height"]
+    assert "height_retry" not in result.parameters and result.parameters["height"] == 0.3
