@@ -49,8 +49,8 @@ class Defects:
 
     flipped: np.ndarray
     overlapping: np.ndarray          # (k, 2)
-    colliding: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))  # (c, 2) base faces
-    # whose boxes collide in M
+    # (c, 2) base faces whose boxes collide in M (only when the repair is asked to look at collisions)
+    colliding: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
 
     @property
     def faces(self) -> np.ndarray:
