@@ -200,8 +200,11 @@ def scale_range(V: np.ndarray, T: np.ndarray, uv: np.ndarray) -> float:
     return float(s[:, 0].max() / max(s[:, 1].min(), 1e-300))
 
 
-#: least stretch of a triangle under the LSCM-started ARAP above which the Tutte start is not tried
+#: the Tutte start is tried when the LSCM-started ARAP squeezes a triangle below this stretch ...
 SQUEEZE_LIMIT = 0.5
+#: ... or spreads the stretches wider than this (as much as CB's and C's boxes absorb: beyond it,
+#: every bit of the range matters; docs/decisions.md, Tutte start)
+RANGE_LIMIT = 1.6
 
 
 def expanding_flattening(V: np.ndarray, T: np.ndarray, disk: np.ndarray | None = None) -> np.ndarray:
@@ -213,8 +216,8 @@ def expanding_flattening(V: np.ndarray, T: np.ndarray, disk: np.ndarray | None =
     expansion of the cells can undo that (docs/decisions.md, Tutte start).
     """
     best = arap(V, T)
-    if singular_values(V, T, best)[:, 1].min() >= SQUEEZE_LIMIT:
-        return best                       # no cell squeezed: the second start is not needed
+    if singular_values(V, T, best)[:, 1].min() >= SQUEEZE_LIMIT and scale_range(V, T, best) <= RANGE_LIMIT:
+        return best                       # no cell squeezed, a range boxes absorb: the second start is not needed
     loop = boundary_loop(disk) if disk is not None else None
     if loop is not None:
         other = arap(V, T, initial=scaled_to_area(V, T, tutte(V, disk, loop)))

@@ -57,3 +57,31 @@ def test_a_surface_that_is_no_disk_is_refused_by_name():
                      np.concatenate([tube_faces, tube_faces + grid.n_vertices]), source="two-sheets")
     with pytest.raises(DesignError, match="two-sheets: a map to the plane needs a disk"):
         surface_arap(two)
+
+
+def vase_net(nu: int = 8, nv: int = 14):
+    """Meridians and parallels of a vase (radius 1 + 0.4 sin 2 pi v, a neck and a belly) over a quarter turn."""
+    from kirigami_fab.mesh.quadmesh import QuadMesh
+
+    u, v = np.meshgrid(np.linspace(0, np.pi / 2, nu + 1), np.linspace(-0.5, 0.5, nv + 1), indexing="xy")
+    r = 1 + 0.4 * np.sin(2 * np.pi * v)
+    V = 100.0 * np.stack([r * np.cos(u), r * np.sin(u), 2 * v], -1).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="xy")
+    k = (j * (nu + 1) + i).ravel()
+    return QuadMesh(V, np.column_stack([k, k + 1, k + nu + 2, k + nu + 1]), grid_shape=(nv + 1, nu + 1))
+
+
+def test_the_second_start_is_tried_where_the_range_is_wider_than_boxes_absorb():
+    # the vase's LSCM-started ARAP squeezes no cell (least stretch 0.70) but spreads the stretches
+    # 1.74x; from the Tutte start 1.66x, and CB converges only on that one (docs/decisions.md, Tutte start)
+    from kirigami_fab.mesh.arap import RANGE_LIMIT, boundary_loop, expanding_flattening, scale_range, \
+        scaled_to_area, tutte
+
+    V, T = _soup(vase_net())
+    disk = T[:len(T) // 2]                                  # one split of every quad
+    lscm_started = arap(V, T)
+    tutte_started = arap(V, T, initial=scaled_to_area(V, T, tutte(V, disk, boundary_loop(disk))))
+    assert singular_values(V, T, lscm_started)[:, 1].min() > 0.5 and scale_range(V, T, lscm_started) > RANGE_LIMIT
+    assert scale_range(V, T, tutte_started) < scale_range(V, T, lscm_started) - 0.05
+    chosen = expanding_flattening(V, T, disk)
+    assert scale_range(V, T, chosen) == pytest.approx(scale_range(V, T, tutte_started), rel=1e-9)
