@@ -277,3 +277,50 @@ def test_cb_keeps_every_face_of_the_unfolding_convex_on_a_strong_bulge():
     result = solve(_bulge_patch(), "CB")
     assert result.metrics.flipped_faces == 0 and result.metrics.overlapping_pairs == 0
     assert result.converged, result.failed
+
+
+def _vase_patch() -> QuadMesh:
+    """The corpus's rev_vase: meridians and parallels of a vase (a neck and a belly) over a quarter turn, 8 x 14."""
+    u, v = np.meshgrid(np.linspace(0, np.pi / 2, 9), np.linspace(-0.5, 0.5, 15), indexing="xy")
+    r = 1 + 0.4 * np.sin(2 * np.pi * v)
+    return _grid_mesh(100.0 * np.stack([r * np.cos(u), r * np.sin(u), 2 * v], -1))
+
+
+def test_cb_converges_on_a_vase_whose_unfolding_spreads_wider_than_boxes_absorb(tmp_path):
+    # before: the flattening skipped its Tutte start because no cell was squeezed, kept the LSCM start's
+    # 1.74x range (1.66x from the Tutte start) and CB, given the vase as an OBJ file with 9 digits,
+    # stopped at Pl-Err 7.7e-3, Pr-Err 5.4e-3 (with the exact coordinates it converged by a hair)
+    from kirigami_fab.io.obj import read_quad_obj
+
+    vase = _vase_patch()
+    path = tmp_path / "vase.obj"
+    path.write_text("".join(f"v {x:.9g} {y:.9g} {z:.9g}\n" for x, y, z in vase.vertices)
+                    + "".join("f " + " ".join(str(i + 1) for i in f) + "\n" for f in vase.faces))
+    result = solve(read_quad_obj(path), "CB")
+    assert result.converged, result.failed
+
+
+def _wide_ellipsoid_patch() -> QuadMesh:
+    """The corpus's ellipsoid_wide: a curvature-line patch of the (4, 2, 1) ellipsoid nearly to its umbilics, 12 x 12."""
+    a, b, c = 4.0, 2.0, 1.0
+    u, v = np.meshgrid(np.linspace(1.03, 1.95, 13), np.linspace(2.05, 3.95, 13), indexing="xy")
+    x = np.sqrt(a * (a - u) * (a - v) / ((a - b) * (a - c)))
+    y = np.sqrt(b * (b - u) * (b - v) / ((b - a) * (b - c)))
+    z = np.sqrt(c * (c - u) * (c - v) / ((c - a) * (c - b)))
+    return _grid_mesh(100.0 * np.stack([x, y, z], -1))
+
+
+def _pseudosphere_patch() -> QuadMesh:
+    """The corpus's pseudosphere: meridians and parallels of the tractroid (K = -1) over half a turn, 12 x 10."""
+    u, t = np.meshgrid(np.linspace(0, np.pi, 13), np.linspace(0.3, 2.0, 11), indexing="xy")
+    r = 1 / np.cosh(t)
+    return _grid_mesh(100.0 * np.stack([r * np.cos(u), r * np.sin(u), t - np.tanh(t)], -1))
+
+
+@pytest.mark.parametrize("patch", [_wide_ellipsoid_patch, _pseudosphere_patch], ids=["wide_ellipsoid", "pseudosphere"])
+def test_cb_holds_its_flat_faces_planar_on_wide_patches(patch):
+    # before: at planarity weight 1e-2 the flat faces converged to planarity so slowly that CB stopped
+    # after 350 iterations at Pl-Err 1.6e-3 (wide ellipsoid) and 7.6e-3 (pseudosphere), with Pr-Err
+    # 6e-3 and 1.2e-2 after the rerun without the boundary hold
+    result = solve(patch(), "CB")
+    assert result.converged, result.failed
