@@ -142,18 +142,33 @@ def solve(design, kind: str = "B", options: SolveOptions | None = None, *,
     says which not).
     """
     start = time.perf_counter()
+    problem, result = _solved(design, kind, options, start, progress)
+    if result.converged or problem.distortion_cuts is None or not problem.spec.retry_uncut:
+        return result
+    # the automatic cuts did not lead to a solution: the whole sheet may (KindSpec.retry_uncut)
+    _, uncut = _solved(design, kind, replace(options or SolveOptions(), auto_cuts=False), start, progress)
+    if not uncut.converged:
+        return result
+    uncut.parameters["auto_cuts_dropped"] = (
+        f"{problem.distortion_cuts.line.split(';')[0]}, but cut open it did not converge "
+        f"({'; '.join(result.failed)}); solved as one sheet instead")
+    return uncut
+
+
+def _solved(design, kind, options, start: float, progress) -> tuple[Problem, KirigamiResult]:
+    """The problem and its verified result (repaired where a few faces of M-bar flipped or overlap)."""
     problem = build_problem(design, kind, options, progress=progress)
     state = optimise(problem, progress=progress)
     state = polish(problem, state, progress=progress)
     result = verified_result(problem, state, time.perf_counter() - start)
     if result.converged or not (result.metrics.flipped_faces or result.metrics.overlapping_pairs):
-        return result
+        return problem, result
     repaired = repair(problem, state, progress=progress)
     if repaired.x is state.x:                       # nothing to repair, or the repair not kept
         if repaired.repair is not None:
             result.parameters["repair"] = repaired.repair
-        return result
-    return verified_result(problem, repaired, time.perf_counter() - start)
+        return problem, result
+    return problem, verified_result(problem, repaired, time.perf_counter() - start)
 
 
 # ---- the problem -----------------------------------------------------------------------------------

@@ -116,6 +116,9 @@ class KirigamiResult:
         automatic = self.parameters.get("auto_cuts")
         if automatic:
             text += f"\nautomatic cuts -- {automatic['summary']}"
+        dropped = self.parameters.get("auto_cuts_dropped")
+        if dropped:
+            text += f"\nautomatic cuts -- {dropped}"
         repair = self.parameters.get("repair")
         if repair:
             text += f"\n{repair}"

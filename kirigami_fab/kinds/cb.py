@@ -27,4 +27,7 @@ SPEC = register(KindSpec(
     umbilic_height=0.3,
     # the flat faces cannot take up distortion: cut where the unfolding expands more (solver.auto_cut;
     # docs/decisions.md, automatic cuts)
-    auto_cut_expansion=AUTO_CUT_EXPANSION))
+    auto_cut_expansion=AUTO_CUT_EXPANSION,
+    # on closed and CAD meshes the cuts' sides can overlap in M-bar where the whole sheet converges
+    # (docs/decisions.md, automatic cuts)
+    retry_uncut=True))

@@ -106,6 +106,7 @@ class KindSpec:
     expansion_floor: float = FLOOR_SHARE        # share of the wished expansion every box keeps (correspondence)
     boundary_proximity: bool = True             # boundary base vertices held across the design's boundary too
     auto_cut_expansion: float | None = None     # cut the base mesh when its unfolding expands more (solver.auto_cut)
+    retry_uncut: bool = False                   # a solve the automatic cuts leave unconverged is redone without them
     shape_blocks: tuple[str, ...] = ()
     extra_blocks: Callable | None = None
     adjust_initial: Callable | None = None

@@ -77,3 +77,26 @@ def test_b_does_not_cut():
     assert get_kind("B").auto_cut_expansion is None
     result = _solve("enneper:n=8,u0=-1,u1=1,v0=-1,v1=1", "B")
     assert "auto_cuts" not in result.parameters
+
+
+def test_cb_solves_the_whole_sheet_when_the_cut_one_does_not_converge():
+    # a capsule's principal base mesh (kirigami-fab base --field principal --faces 200 --for CB, as the
+    # corpus makes it) expands 1.88x: cut open, the two sides of a cut overlap in M-bar (2 pairs) while
+    # the whole sheet converges (docs/decisions.md, automatic cuts)
+    from pathlib import Path
+
+    import trimesh
+
+    from kirigami_fab.io.obj import read_quad_obj
+
+    capsule = trimesh.creation.capsule(height=1.2, radius=0.5)
+    V = np.asarray(capsule.vertices, dtype=float)
+    V = (V - V.mean(axis=0)) * (200.0 / float(np.ptp(V, axis=0).max()))
+    base = read_quad_obj(Path(__file__).parent.parent / "data" / "meshes" / "capsule_principal_CB.obj")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = solve(base, "CB", SolveOptions(reference=(V, np.asarray(capsule.faces))))
+    assert result.converged, result.failed
+    assert "auto_cuts" not in result.parameters and "cut open it did not converge" in result.parameters[
+        "auto_cuts_dropped"]
+    assert "automatic cuts -- " in result.summary()
