@@ -372,6 +372,11 @@ def designs() -> list[Design]:
         tri_design("cad_fillet_box", "cad", _cadquery(cad_fillet_box)),
         tri_design("cad_fillet_face", "cad", _cadquery(cad_fillet_face)),
         freecad_bspline(),
+        # held out (session 6): first run after the CB fixes they test were chosen (docs/corpus.md)
+        param_grid("ellipsoid_long", "ellipsoid", ellipsoid(5, 3, 1.5), graded(1.55, 2.95, 11), graded(3.05, 4.9, 13)),
+        param_grid("rev_goblet", "revolution",
+                   revolution(lambda v: 0.9 + 0.35 * np.sin(1.5 * pi * v + 0.3), lambda v: 1.8 * v),
+                   graded(0, 2 * pi / 5, 9), graded(-0.6, 0.6, 12)),
     ]
     return out
 
