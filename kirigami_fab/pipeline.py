@@ -36,7 +36,7 @@ from .solver.energies.orientation import corner_areas, corner_orientation_block,
 from .solver.energies.planarity import planarity_block
 from .solver.energies.proximity import boundary_edges_of, boundary_proximity_block, proximity_block
 from .solver.initialization import initial_kirigami
-from .solver.blocks import LinearBlock
+from .solver.blocks import Jacobian, LinearBlock
 from .solver.lm import LeastSquaresProblem, levenberg_marquardt
 from .solver.options import LMOptions, SolveOptions
 from .solver.unknowns import Unknowns, kirigami_unknowns
@@ -388,7 +388,11 @@ def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> I
     options, unknowns, classes = problem.options, problem.unknowns, problem.classes
     rep = problem.topology.base_vertex_class
     x, total, history, lm = problem.x0, 0, [], None
+    escalate = problem.spec.planarity_escalation is not None
     for round_index in range(max(1, options.reprojection_rounds)):
+        if round_index and escalate and problem.errors(x)[1] > options.tolerances.planarity_max:
+            _weigh_planarity(problem.least_squares, problem.spec.planarity_escalation / max(options.w_planarity, 1e-300))
+            escalate = False
         if round_index:
             feet, normals = closest_points(unknowns.view(x, "M")[classes[rep]], problem.reference)
             problem.least_squares.replace_linear(proximity_block(unknowns, classes[rep], feet, normals, problem.scale,
@@ -417,10 +421,22 @@ def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> I
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history if not history else lm.history[1:])
         off = float(surface_distances(unknowns.view(x, "M")[classes[rep]], problem.reference).max())
-        if off / problem.reference.bbox_diagonal <= 0.5 * options.tolerances.surface_err_max:
+        if off / problem.reference.bbox_diagonal <= 0.5 * options.tolerances.surface_err_max \
+                and not (escalate and problem.errors(x)[1] > options.tolerances.planarity_max):
             break
     _timings.lap("lm")
     return Iterate(x=x, iterations=total, history=tuple(history), lm=lm)
+
+
+def _weigh_planarity(least_squares: LeastSquaresProblem, factor: float) -> None:
+    """The planarity block's weight times ``factor`` (>= 1) from now on (KindSpec.planarity_escalation)."""
+    root = np.sqrt(max(factor, 1.0))
+    for index, block in enumerate(least_squares.nonlinear):
+        if block.name == "planarity":
+            def evaluate(x, _evaluate=block.evaluate):
+                j = _evaluate(x)
+                return Jacobian(root * j.r, j.rows, j.cols, root * j.vals)
+            least_squares.nonlinear[index] = replace(block, evaluate=evaluate)
 
 
 def _recentred_rounds(problem: Problem, x: np.ndarray, names, progress) -> Iterate:

@@ -16,9 +16,11 @@ SPEC = register(KindSpec(
     name="CB", position=1, build=build, aliases=("checkerboard-boxes",),
     description="boxes on a checkerboard, the other faces stay flat",
     # half the faces stay flat, so the boxes take all the distortion: taller boxes give them room;
-    # the fairness term needs its exact Hessian; the flat faces are held planar by the planarity
-    # term at weight 1, as isometry holds them only to second order (docs/decisions.md, CB settings)
-    defaults=SolverDefaults(height=0.5, iterations=100, lag_regularisers=False, w_planarity=1.0),
+    # the fairness term needs its exact Hessian (docs/decisions.md, CB settings)
+    defaults=SolverDefaults(height=0.5, iterations=100, lag_regularisers=False),
+    # isometry holds the flat faces planar only to second order: where the first round leaves them
+    # outside the tolerance, the planarity term weighs 1 from then on (docs/decisions.md, CB settings)
+    planarity_escalation=1.0,
     needs=BaseNeeds(two_colourable=True, even_valence=True, principal_advised=True), checkerboard=True,
     # flat faces sit between the boxes: a tenth of the wished expansion (docs/decisions.md, expansion floor)
     expansion_floor=0.1,

@@ -107,6 +107,8 @@ class KindSpec:
     boundary_proximity: bool = True             # boundary base vertices held across the design's boundary too
     auto_cut_expansion: float | None = None     # cut the base mesh when its unfolding expands more (solver.auto_cut)
     retry_uncut: bool = False                   # a solve the automatic cuts leave unconverged is redone without them
+    planarity_escalation: float | None = None   # planarity weight of the later proximity rounds, where the first
+                                                # leaves planarity outside its tolerance (pipeline.optimise)
     shape_blocks: tuple[str, ...] = ()
     extra_blocks: Callable | None = None
     adjust_initial: Callable | None = None
