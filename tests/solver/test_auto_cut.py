@@ -81,8 +81,8 @@ def test_b_does_not_cut():
 
 def test_cb_solves_the_whole_sheet_when_the_cut_one_does_not_converge():
     # a capsule's principal base mesh (kirigami-fab base --field principal --faces 200 --for CB, as the
-    # corpus makes it) expands 1.88x: cut open, the two sides of a cut overlap in M-bar (2 pairs) while
-    # the whole sheet converges (docs/decisions.md, automatic cuts)
+    # corpus makes it) expands 1.88x: at planarity weight 1, cut open, the two sides of a cut overlap in
+    # M-bar (2 pairs) while the whole sheet converges (docs/decisions.md, automatic cuts)
     from pathlib import Path
 
     import trimesh
@@ -95,7 +95,7 @@ def test_cb_solves_the_whole_sheet_when_the_cut_one_does_not_converge():
     base = read_quad_obj(Path(__file__).parent.parent / "data" / "meshes" / "capsule_principal_CB.obj")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = solve(base, "CB", SolveOptions(reference=(V, np.asarray(capsule.faces))))
+        result = solve(base, "CB", SolveOptions(reference=(V, np.asarray(capsule.faces)), w_planarity=1.0))
     assert result.converged, result.failed
     assert "auto_cuts" not in result.parameters and "cut open it did not converge" in result.parameters[
         "auto_cuts_dropped"]

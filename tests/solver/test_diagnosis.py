@@ -11,7 +11,7 @@ from kirigami_fab import SolveOptions, parse_surface, solve
 def test_a_stopped_solve_says_what_to_change_and_where():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = solve(parse_surface("enneper:n=8,u0=-1,u1=1,v0=-1,v1=1"), "CB", SolveOptions.from_settings(iterations=2))
+        result = solve(parse_surface("enneper:n=8,u0=-1,u1=1,v0=-1,v1=1"), "CB", SolveOptions.from_settings(iterations=2, reprojection_rounds=1))
     assert not result.converged
     diagnosis = result.parameters["diagnosis"]
     assert diagnosis["cause"] in ("distortion", "local defects", "collisions", "off the surface", "flat boxes",
