@@ -383,7 +383,8 @@ def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> I
     (``Problem.boundary_hold``) and the LM goes on. A round the hold leaves outside the L-Err or
     planarity tolerance gets re-centred rounds of the soft terms (:func:`_recentred_rounds`), and where
     they do not reach the tolerances either, it is run again without the hold (on a 110 degree sphere
-    cap it cost B its planarity, Pl-Err 1.6e-2).
+    cap it cost B its planarity, Pl-Err 1.6e-2). A kind with ``planarity_escalation`` weighs planarity
+    that much from the second round on where the first one left it outside its tolerance.
     """
     options, unknowns, classes = problem.options, problem.unknowns, problem.classes
     rep = problem.topology.base_vertex_class
