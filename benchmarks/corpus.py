@@ -379,13 +379,17 @@ def designs() -> list[Design]:
         tri_design("cad_fillet_box", "cad", _cadquery(cad_fillet_box)),
         tri_design("cad_fillet_face", "cad", _cadquery(cad_fillet_face)),
         freecad_bspline(),
-        # held out, added in session 6 after fixing B's collision-only and too-low-box failures (not tuned on;
-        # B only so far: CB and C were not run on them)
+        # held out, added in session 6 after fixing B's collision-only and too-low-box failures (not tuned on,
+        # for any kind)
         param_grid("hf_dog_saddle", "heightfield", heightfield(lambda x, y: 0.2 * (x**4 - 6 * x * x * y * y + y**4)),
                    graded(-1, 1, 12), graded(-1, 1, 12), kinds=("B",)),
-        tri_design("closed_pill", "closed", _trimesh(lambda: __import__("trimesh").creation.capsule(height=2.0, radius=0.4)),
-                   kinds=("B",)),
-        tri_design("cad_elbow", "cad", _cadquery(cad_elbow), kinds=("B",)),
+        tri_design("closed_pill", "closed", _trimesh(lambda: __import__("trimesh").creation.capsule(height=2.0, radius=0.4))),
+        tri_design("cad_elbow", "cad", _cadquery(cad_elbow)),
+        # held out (session 6): first run after the CB fixes they test were chosen (docs/corpus.md)
+        param_grid("ellipsoid_long", "ellipsoid", ellipsoid(5, 3, 1.5), graded(1.55, 2.95, 11), graded(3.05, 4.9, 13)),
+        param_grid("rev_goblet", "revolution",
+                   revolution(lambda v: 0.9 + 0.35 * np.sin(1.5 * pi * v + 0.3), lambda v: 1.8 * v),
+                   graded(0, 2 * pi / 5, 9), graded(-0.6, 0.6, 12)),
     ]
     return out
 

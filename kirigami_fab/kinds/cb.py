@@ -18,6 +18,9 @@ SPEC = register(KindSpec(
     # half the faces stay flat, so the boxes take all the distortion: taller boxes give them room;
     # the fairness term needs its exact Hessian (docs/decisions.md, CB settings)
     defaults=SolverDefaults(height=0.5, iterations=100, lag_regularisers=False),
+    # isometry holds the flat faces planar only to second order: where the first round leaves them
+    # outside the tolerance, the planarity term weighs 1 from then on (docs/decisions.md, CB settings)
+    planarity_escalation=1.0,
     needs=BaseNeeds(two_colourable=True, even_valence=True, principal_advised=True), checkerboard=True,
     # flat faces sit between the boxes: a tenth of the wished expansion (docs/decisions.md, expansion floor)
     expansion_floor=0.1,
@@ -26,4 +29,7 @@ SPEC = register(KindSpec(
     umbilic_height=0.3,
     # the flat faces cannot take up distortion: cut where the unfolding expands more (solver.auto_cut;
     # docs/decisions.md, automatic cuts)
-    auto_cut_expansion=AUTO_CUT_EXPANSION))
+    auto_cut_expansion=AUTO_CUT_EXPANSION,
+    # on closed and CAD meshes the cuts' sides can overlap in M-bar where the whole sheet converges
+    # (docs/decisions.md, automatic cuts)
+    retry_uncut=True))
