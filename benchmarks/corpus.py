@@ -222,6 +222,13 @@ def cad_sweep():
     return cq.Workplane("XY").circle(15).sweep(path).faces("not(<X or >X)")
 
 
+def cad_elbow():
+    import cadquery as cq
+    # a thinner tube along a tighter S-bend than cad_sweep (held out: added with the collision repair)
+    path = cq.Workplane("XZ").spline([(0, 0), (30, 40), (70, 10), (100, 50)])
+    return cq.Workplane("XY").circle(11).sweep(path).faces("not(<X or >X)")
+
+
 def cad_revolve():
     import cadquery as cq
     profile = (cq.Workplane("XZ").moveTo(0, 0).lineTo(30, 0).spline([(45, 30), (25, 60), (35, 90)], includeCurrent=True)
@@ -395,6 +402,17 @@ def designs() -> list[Design]:
         tri_design("cad_bottle", "cad", _cadquery(cad_bottle)),
         tri_design("cad_bowl", "cad", _cadquery(cad_bowl)),
         freecad_bspline(),
+        # held out, added in session 6 after fixing B's collision-only and too-low-box failures (not tuned on,
+        # for any kind)
+        param_grid("hf_dog_saddle", "heightfield", heightfield(lambda x, y: 0.2 * (x**4 - 6 * x * x * y * y + y**4)),
+                   graded(-1, 1, 12), graded(-1, 1, 12), kinds=("B",)),
+        tri_design("closed_pill", "closed", _trimesh(lambda: __import__("trimesh").creation.capsule(height=2.0, radius=0.4))),
+        tri_design("cad_elbow", "cad", _cadquery(cad_elbow)),
+        # held out (session 6): first run after the CB fixes they test were chosen (docs/corpus.md)
+        param_grid("ellipsoid_long", "ellipsoid", ellipsoid(5, 3, 1.5), graded(1.55, 2.95, 11), graded(3.05, 4.9, 13)),
+        param_grid("rev_goblet", "revolution",
+                   revolution(lambda v: 0.9 + 0.35 * np.sin(1.5 * pi * v + 0.3), lambda v: 1.8 * v),
+                   graded(0, 2 * pi / 5, 9), graded(-0.6, 0.6, 12)),
     ]
     return out
 

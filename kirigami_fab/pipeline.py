@@ -1,6 +1,9 @@
 """solve(): design -> :func:`build_problem` -> :func:`optimise` -> :func:`polish` -> :func:`verified_result`.
 
-A result with flipped or overlapping faces of M-bar goes through :func:`repair` and is verified again.
+A result with flipped or overlapping faces of M-bar (or, for the kinds that ask, colliding boxes of M)
+goes through :func:`repair` and is verified again. For kinds with ``KindSpec.retry_height``, a result
+that still fails without collisions, with boxes below the wished height, is solved once more with boxes
+that much higher (unless the height was given).
 
 build_problem makes the topology, correspondence, initial M and M-bar and energy blocks.
 
@@ -36,7 +39,7 @@ from .solver.energies.orientation import corner_areas, corner_orientation_block,
 from .solver.energies.planarity import planarity_block
 from .solver.energies.proximity import boundary_edges_of, boundary_proximity_block, proximity_block
 from .solver.initialization import initial_kirigami
-from .solver.blocks import LinearBlock
+from .solver.blocks import Jacobian, LinearBlock
 from .solver.lm import LeastSquaresProblem, levenberg_marquardt
 from .solver.options import LMOptions, SolveOptions
 from .solver.unknowns import Unknowns, kirigami_unknowns
@@ -142,18 +145,57 @@ def solve(design, kind: str = "B", options: SolveOptions | None = None, *,
     says which not).
     """
     start = time.perf_counter()
+    result = _solve_once(design, kind, options, progress, start)
+    spec = get_kind(kind)
+    given = SolveOptions() if options is None else options
+    # boxes too low for the design somewhere (the LM stalls or the sheet folds): all of them taller once.
+    # Not where every box stands at least as high as wished (a slow LM, not low boxes) or boxes collide
+    if (result.converged or spec.retry_height is None or given.height is not None
+            or result.metrics.colliding_pairs or not result.metrics.box_height_min < result.parameters["height"]):
+        return result
+    height = spec.retry_height * float(result.parameters["height"])
+    retried = _solve_once(design, kind, replace(given, height=height), progress, start)
+    first = "; ".join(result.failed)
+    if retried.converged:
+        retried.parameters["height_retry"] = (f"solved again with boxes {spec.retry_height:g}x as high "
+                                              f"(--height {height:.2g}): at height {result.parameters['height']:g} "
+                                              f"it did not converge ({first})")
+        return replace(retried, iterations=result.iterations + retried.iterations)
+    result.parameters["height_retry"] = (f"tried again with --height {height:.2g}: not converged either "
+                                         f"({'; '.join(retried.failed)})")
+    return replace(result, seconds=time.perf_counter() - start)
+
+
+def _solve_once(design, kind, options, progress, start) -> KirigamiResult:
+    """One solve at the given options, redone as one sheet where the kind asks and its automatic cuts fail."""
+    problem, result = _solved(design, kind, options, start, progress)
+    if result.converged or problem.distortion_cuts is None or not problem.spec.retry_uncut:
+        return result
+    # the automatic cuts did not lead to a solution: the whole sheet may (KindSpec.retry_uncut)
+    _, uncut = _solved(design, kind, replace(options or SolveOptions(), auto_cuts=False), start, progress)
+    if not uncut.converged:
+        return result
+    uncut.parameters["auto_cuts_dropped"] = (
+        f"{problem.distortion_cuts.line.split(';')[0]}, but cut open it did not converge "
+        f"({'; '.join(result.failed)}); solved as one sheet instead")
+    return uncut
+
+
+def _solved(design, kind, options, start: float, progress) -> tuple[Problem, KirigamiResult]:
+    """The problem and its verified result (repaired where a few faces of M-bar flipped or overlap, or boxes collide)."""
     problem = build_problem(design, kind, options, progress=progress)
     state = optimise(problem, progress=progress)
     state = polish(problem, state, progress=progress)
     result = verified_result(problem, state, time.perf_counter() - start)
-    if result.converged or not (result.metrics.flipped_faces or result.metrics.overlapping_pairs):
-        return result
+    collisions = problem.spec.repair_collisions and result.metrics.colliding_pairs
+    if result.converged or not (result.metrics.flipped_faces or result.metrics.overlapping_pairs or collisions):
+        return problem, result
     repaired = repair(problem, state, progress=progress)
     if repaired.x is state.x:                       # nothing to repair, or the repair not kept
         if repaired.repair is not None:
             result.parameters["repair"] = repaired.repair
-        return result
-    return verified_result(problem, repaired, time.perf_counter() - start)
+        return problem, result
+    return problem, verified_result(problem, repaired, time.perf_counter() - start)
 
 
 # ---- the problem -----------------------------------------------------------------------------------
@@ -368,12 +410,17 @@ def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> I
     (``Problem.boundary_hold``) and the LM goes on. A round the hold leaves outside the L-Err or
     planarity tolerance gets re-centred rounds of the soft terms (:func:`_recentred_rounds`), and where
     they do not reach the tolerances either, it is run again without the hold (on a 110 degree sphere
-    cap it cost B its planarity, Pl-Err 1.6e-2).
+    cap it cost B its planarity, Pl-Err 1.6e-2). A kind with ``planarity_escalation`` weighs planarity
+    that much from the second round on where the first one left it outside its tolerance.
     """
     options, unknowns, classes = problem.options, problem.unknowns, problem.classes
     rep = problem.topology.base_vertex_class
     x, total, history, lm = problem.x0, 0, [], None
+    escalate = problem.spec.planarity_escalation is not None
     for round_index in range(max(1, options.reprojection_rounds)):
+        if round_index and escalate and problem.errors(x)[1] > options.tolerances.planarity_max:
+            _weigh_planarity(problem.least_squares, problem.spec.planarity_escalation / max(options.w_planarity, 1e-300))
+            escalate = False
         if round_index:
             feet, normals = closest_points(unknowns.view(x, "M")[classes[rep]], problem.reference)
             problem.least_squares.replace_linear(proximity_block(unknowns, classes[rep], feet, normals, problem.scale,
@@ -402,10 +449,22 @@ def optimise(problem: Problem, *, progress: ProgressCallback | None = None) -> I
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history if not history else lm.history[1:])
         off = float(surface_distances(unknowns.view(x, "M")[classes[rep]], problem.reference).max())
-        if off / problem.reference.bbox_diagonal <= 0.5 * options.tolerances.surface_err_max:
+        if off / problem.reference.bbox_diagonal <= 0.5 * options.tolerances.surface_err_max \
+                and not (escalate and problem.errors(x)[1] > options.tolerances.planarity_max):
             break
     _timings.lap("lm")
     return Iterate(x=x, iterations=total, history=tuple(history), lm=lm)
+
+
+def _weigh_planarity(least_squares: LeastSquaresProblem, factor: float) -> None:
+    """The planarity block's weight times ``factor`` (>= 1) from now on (KindSpec.planarity_escalation)."""
+    root = np.sqrt(max(factor, 1.0))
+    for index, block in enumerate(least_squares.nonlinear):
+        if block.name == "planarity":
+            def evaluate(x, _evaluate=block.evaluate):
+                j = _evaluate(x)
+                return Jacobian(root * j.r, j.rows, j.cols, root * j.vals)
+            least_squares.nonlinear[index] = replace(block, evaluate=evaluate)
 
 
 def _recentred_rounds(problem: Problem, x: np.ndarray, names, progress) -> Iterate:
@@ -466,7 +525,8 @@ def repair(problem: Problem, state: Iterate, *, progress: ProgressCallback | Non
                                    penalty_decay=lm.penalty_decay, penalty_floor=lm.penalty_floor,
                                    stop_at_start=False)
 
-    x, iterations, note = repair_defects(problem, state.x, run_lm)
+    x, iterations, note = repair_defects(problem, state.x, run_lm,
+                                         collisions=problem.spec.repair_collisions and problem.options.collisions)
     _timings.lap("repair")
     if note is None:
         return state

@@ -106,6 +106,12 @@ class KindSpec:
     expansion_floor: float = FLOOR_SHARE        # share of the wished expansion every box keeps (correspondence)
     boundary_proximity: bool = True             # boundary base vertices held across the design's boundary too
     auto_cut_expansion: float | None = None     # cut the base mesh when its unfolding expands more (solver.auto_cut)
+    repair_collisions: bool = False             # the local repair pulls colliding boxes of M apart too (solver.repair)
+    retry_height: float | None = None           # a failed solve without collisions, with boxes below the wished
+    # height, is solved again with boxes this many times higher (when the height was not given; pipeline.solve)
+    retry_uncut: bool = False                   # a solve the automatic cuts leave unconverged is redone without them
+    planarity_escalation: float | None = None   # planarity weight of the later proximity rounds, where the first
+                                                # leaves planarity outside its tolerance (pipeline.optimise)
     shape_blocks: tuple[str, ...] = ()
     extra_blocks: Callable | None = None
     adjust_initial: Callable | None = None

@@ -277,3 +277,87 @@ def test_cb_keeps_every_face_of_the_unfolding_convex_on_a_strong_bulge():
     result = solve(_bulge_patch(), "CB")
     assert result.metrics.flipped_faces == 0 and result.metrics.overlapping_pairs == 0
     assert result.converged, result.failed
+
+
+def test_b_solves_again_with_higher_boxes_where_the_default_height_stalls(monkey_saddle):
+    """Boxes of the default height are too low at the middle of one edge of the monkey saddle: the LM
+    stalls on Pl-Err. Without the retry the solve fails; with it the boxes are 1.5x as high and it converges."""
+    from dataclasses import replace as replace_spec
+
+    from kirigami_fab.kinds import get_kind, registry
+
+    design = monkey_saddle
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setitem(registry._KINDS, "B", replace_spec(get_kind("B"), retry_height=None))
+        once = solve(design, "B")
+    assert not once.converged and "height_retry" not in once.parameters
+    assert any(f.startswith("Pl-Err") for f in once.failed) and once.metrics.colliding_pairs == 0
+    result = solve(design, "B")
+    assert_converged(result)
+    assert result.parameters["height"] == pytest.approx(1.5 * once.parameters["height"])
+    assert "--height 0.45" in result.parameters["height_retry"] and result.parameters["height_retry"] in result.summary()
+    # a height the user gives is kept: no retry
+    given = solve(design, "B", SolveOptions(height=0.3))
+    assert not given.converged and "height_retry" not in given.parameters
+
+
+def test_b_is_not_solved_again_where_every_box_stands_as_high_as_wished():
+    """A failure with no box below the wished height is not one of low boxes (here the LM cut short)."""
+    result = solve(parse_surface("ellipsoid:n=8"), "B", SolveOptions.from_settings(iterations=1))
+    assert not result.converged and result.metrics.box_height_min > result.parameters["height"]
+    assert "height_retry" not in result.parameters and result.parameters["height"] == 0.3
+
+
+def _vase_patch() -> QuadMesh:
+    """The corpus's rev_vase: meridians and parallels of a vase (a neck and a belly) over a quarter turn, 8 x 14."""
+    u, v = np.meshgrid(np.linspace(0, np.pi / 2, 9), np.linspace(-0.5, 0.5, 15), indexing="xy")
+    r = 1 + 0.4 * np.sin(2 * np.pi * v)
+    return _grid_mesh(100.0 * np.stack([r * np.cos(u), r * np.sin(u), 2 * v], -1))
+
+
+def test_cb_converges_on_a_vase_whose_unfolding_spreads_wider_than_boxes_absorb(tmp_path):
+    # before: the flattening skipped its Tutte start because no cell was squeezed, kept the LSCM start's
+    # 1.74x range (1.66x from the Tutte start) and CB, given the vase as an OBJ file with 9 digits,
+    # stopped at Pl-Err 7.7e-3, Pr-Err 5.4e-3 (with the exact coordinates it converged by a hair)
+    from kirigami_fab.io.obj import read_quad_obj
+
+    vase = _vase_patch()
+    path = tmp_path / "vase.obj"
+    path.write_text("".join(f"v {x:.9g} {y:.9g} {z:.9g}\n" for x, y, z in vase.vertices)
+                    + "".join("f " + " ".join(str(i + 1) for i in f) + "\n" for f in vase.faces))
+    result = solve(read_quad_obj(path), "CB")
+    assert result.converged, result.failed
+
+
+def _wide_ellipsoid_patch() -> QuadMesh:
+    """The corpus's ellipsoid_wide: a curvature-line patch of the (4, 2, 1) ellipsoid nearly to its umbilics, 12 x 12."""
+    a, b, c = 4.0, 2.0, 1.0
+    u, v = np.meshgrid(np.linspace(1.03, 1.95, 13), np.linspace(2.05, 3.95, 13), indexing="xy")
+    x = np.sqrt(a * (a - u) * (a - v) / ((a - b) * (a - c)))
+    y = np.sqrt(b * (b - u) * (b - v) / ((b - a) * (b - c)))
+    z = np.sqrt(c * (c - u) * (c - v) / ((c - a) * (c - b)))
+    return _grid_mesh(100.0 * np.stack([x, y, z], -1))
+
+
+def test_cb_holds_its_flat_faces_planar_on_a_wide_patch():
+    # before: at planarity weight 1e-2 the flat faces converged to planarity so slowly that CB stopped
+    # after 350 iterations at Pl-Err 1.6e-3, with Pr-Err 6e-3 after the rerun without the boundary hold
+    result = solve(_wide_ellipsoid_patch(), "CB")
+    assert result.converged, result.failed
+
+
+def test_cb_keeps_the_planarity_weight_where_the_first_round_meets_the_tolerance():
+    # the heavier planarity term only from the second round on, and only where the first one left the
+    # faces outside the tolerance: at weight 1 throughout, CB on the 50 x 50 ellipsoid took 75
+    # iterations instead of 4 (docs/decisions.md, CB settings)
+    problem = build_problem(parse_surface("ellipsoid:n=8"), "CB")
+    weights = [b.evaluate(problem.x0).r for b in problem.least_squares.nonlinear if b.name == "planarity"]
+    state = optimise(problem)
+    after = [b.evaluate(problem.x0).r for b in problem.least_squares.nonlinear if b.name == "planarity"]
+    assert problem.errors(state.x)[1] <= DEFAULT_TOLERANCES.planarity_max
+    np.testing.assert_array_equal(weights[0], after[0])
+    wide = build_problem(_wide_ellipsoid_patch(), "CB")
+    first = wide.least_squares.nonlinear[[b.name for b in wide.least_squares.nonlinear].index("planarity")]
+    optimise(wide)
+    escalated = wide.least_squares.nonlinear[[b.name for b in wide.least_squares.nonlinear].index("planarity")]
+    np.testing.assert_allclose(escalated.evaluate(wide.x0).r, 10.0 * first.evaluate(wide.x0).r)
