@@ -189,6 +189,23 @@ def _trimesh(builder):
     return make
 
 
+def _canonical_order(vertices, triangles):
+    """Vertices sorted by position and triangles by their vertices (each keeps its orientation).
+
+    OpenCASCADE lists the faces of a shape in an order that changes from run to run; sorting makes
+    the tessellated input, and so the base mesh built from it, the same in every run.
+    """
+    vertices = np.asarray(vertices, dtype=np.float64)
+    order = np.lexsort(np.round(vertices, 9).T[::-1])
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    triangles = rank[np.asarray(triangles)]
+    first = np.argmin(triangles, axis=1)
+    triangles = np.take_along_axis(triangles, (first[:, None] + np.arange(3)) % 3, axis=1)
+    triangles = triangles[np.lexsort(triangles.T[::-1])]
+    return vertices[order], triangles
+
+
 def _cadquery(builder, tolerance=0.6, faces_selector=None):
     """Tessellate a cadquery shape (or its faces picked by ``faces_selector``)."""
     def make():
@@ -204,6 +221,8 @@ def _cadquery(builder, tolerance=0.6, faces_selector=None):
         import trimesh
         m = trimesh.Trimesh(np.concatenate(V), np.concatenate(T), process=True)
         m.merge_vertices()
+        vertices, triangles = _canonical_order(m.vertices, m.faces)
+        m = trimesh.Trimesh(vertices, triangles, process=False)
         # CAD tessellations are coarse and uneven: split to about 1/25 of the part's size
         extent = float(np.ptp(m.vertices, axis=0).max())
         vertices, triangles = trimesh.remesh.subdivide_to_size(m.vertices, m.faces, extent / 25)
