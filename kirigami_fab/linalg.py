@@ -18,10 +18,15 @@ import scipy.sparse.linalg as spla
 from .errors import SolverError
 
 
-def nested_dissection(lower: sp.csc_matrix) -> np.ndarray | None:
+def nested_dissection(lower: sp.csc_matrix, points: np.ndarray | None = None) -> np.ndarray | None:
     """METIS nested-dissection fill-reducing ordering of a symmetric pattern (None without pymetis).
 
     Cheaper factors than AMD's on our normal matrices (docs/decisions.md, fill-reducing ordering).
+    ``points[i]`` names the point unknown i is a coordinate of: METIS then orders the graph of the
+    points (each weighted by its coordinates) and the coordinates of a point follow each other. That
+    graph is 2-3x smaller and METIS cannot find it alone where a coordinate's couplings differ from
+    its point's (fairness couples x with x only), so the ordering costs 3-4x less
+    (docs/decisions.md, ordering of the points).
     """
     try:
         import pymetis
@@ -29,16 +34,36 @@ def nested_dissection(lower: sp.csc_matrix) -> np.ndarray | None:
         _warn_once("metis", "pymetis is not installed: CHOLMOD orders with AMD, its factorisations "
                             "2-4x slower at |V_M| >= 10k (pip install pymetis)")
         return None
-    # adjacency without the diagonal: the strict lower CSC read as CSR is the upper triangle, plus
-    # its transpose (the pattern's values may all be 0, so structure only)
     lower = sp.csc_matrix(lower)                       # shares a CSC input's arrays: no in-place edits
-    col_of = np.repeat(np.arange(lower.shape[1]), np.diff(lower.indptr))
-    strict = lower.indices != col_of
-    indptr = np.zeros(lower.shape[1] + 1, dtype=np.int64)
-    np.cumsum(np.bincount(col_of[strict], minlength=lower.shape[1]), out=indptr[1:])
-    upper = sp.csr_matrix((np.ones(int(strict.sum())), lower.indices[strict], indptr), shape=lower.shape[::-1])
+    n = lower.shape[1]
+    col_of = np.repeat(np.arange(n), np.diff(lower.indptr))
+    # adjacency without the diagonal: the strict lower part read as CSR is the upper triangle, plus
+    # its transpose (the pattern's values may all be 0, so structure only)
+    if points is None:
+        weights, n_nodes = None, n
+        strict = lower.indices != col_of
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(col_of[strict], minlength=n), out=indptr[1:])
+        upper = sp.csr_matrix((np.ones(int(strict.sum())), lower.indices[strict], indptr), shape=(n, n))
+    else:
+        points = np.asarray(points, dtype=np.int64)
+        weights = np.bincount(points)
+        n_nodes = len(weights)
+        rows, cols = points[lower.indices], points[col_of]
+        strict = rows != cols
+        upper = sp.csr_matrix((np.ones(int(strict.sum())), (cols[strict], rows[strict])), shape=(n_nodes, n_nodes))
     graph = (upper + upper.T.tocsr()).tocsr()
     graph.sort_indices()
+    order = _metis_order(pymetis, graph, weights)
+    if order is None or points is None:
+        return order
+    rank = np.empty(n_nodes, dtype=np.int64)
+    rank[order] = np.arange(n_nodes)
+    return np.argsort(rank[points], kind="stable")
+
+
+def _metis_order(pymetis, graph: sp.csr_matrix, weights: np.ndarray | None) -> np.ndarray | None:
+    """METIS_NodeND of a graph (canonical CSR, no diagonal), ``weights`` per node or None."""
     # METIS dies of SIGFPE on a graph without edges (an unused mesh vertex gives one in LSCM):
     # isolated rows are eliminated first and METIS orders the rest (AMD when nothing is left)
     isolated = np.diff(graph.indptr) == 0
@@ -49,7 +74,8 @@ def nested_dissection(lower: sp.csc_matrix) -> np.ndarray | None:
         graph = graph[connected][:, connected].tocsr()
         graph.sort_indices()
     adjacency = pymetis.CSRAdjacency(adj_starts=graph.indptr.astype(np.int64), adjacent=graph.indices.astype(np.int64))
-    perm, _ = pymetis.nested_dissection(adjacency=adjacency)   # perm[k]: the original row eliminated k-th
+    extra = {} if weights is None else {"vweights": np.asarray(weights)[connected].tolist()}
+    perm, _ = pymetis.nested_dissection(adjacency=adjacency, **extra)   # perm[k]: the node eliminated k-th
     return np.concatenate([np.flatnonzero(isolated), connected[np.asarray(perm, dtype=np.int64)]])
 
 
@@ -61,7 +87,7 @@ class CholmodSolver:
 
     name = "cholmod"
 
-    def __init__(self, pattern: sp.csc_matrix):
+    def __init__(self, pattern: sp.csc_matrix, points: np.ndarray | None = None):
         import cvxopt
         import cvxopt.cholmod
 
@@ -74,10 +100,14 @@ class CholmodSolver:
         if self._A.V.size[0] != pattern.nnz:
             raise RuntimeError("cvxopt merged entries of the pattern")
         cvxopt.cholmod.options["supernodal"] = 2
-        order = nested_dissection(pattern)
+        order = nested_dissection(pattern, points)
         if order is None:   # cvxopt's CHOLMOD has AMD only
+            cvxopt.cholmod.options.pop("nmethods", None)
             self._factor = cvxopt.cholmod.symbolic(self._A, uplo="L")
         else:
+            # the given order only: CHOLMOD's default would also run AMD to keep the sparser of the two,
+            # which METIS's is on our matrices (docs/decisions.md, ordering of the points)
+            cvxopt.cholmod.options["nmethods"] = 1
             self._factor = cvxopt.cholmod.symbolic(self._A, p=cvxopt.matrix(order.tolist()), uplo="L")
         self.ordering = "metis" if order is not None else "amd"
 
@@ -108,8 +138,8 @@ class SuperLUSolver:
 
     name = "superlu"
 
-    def __init__(self, pattern: sp.csc_matrix):
-        self.pattern = pattern.copy()
+    def __init__(self, pattern: sp.csc_matrix, points: np.ndarray | None = None):
+        self.pattern = pattern.copy()            # SuperLU orders by MMD itself: ``points`` is not needed
 
     def factor(self, data: np.ndarray) -> None:
         self.pattern.data = np.asarray(data, dtype=np.float64)
@@ -155,7 +185,8 @@ def _warn_no_cholmod() -> None:
                           "2-5x slower (pip install cvxopt pymetis)")
 
 
-def make_solver(pattern: sp.csc_matrix, backend: str = "auto"):
+def make_solver(pattern: sp.csc_matrix, backend: str = "auto", points: np.ndarray | None = None):
+    """The analysed solver of a lower-triangle pattern; ``points`` as in :func:`nested_dissection`."""
     if backend == "auto":
         backend = available_backends()[0]
         if backend == "superlu":
@@ -164,7 +195,7 @@ def make_solver(pattern: sp.csc_matrix, backend: str = "auto"):
         raise SolverError(f"unknown linear solver {backend!r}; available: {', '.join(available_backends())}")
     if backend not in available_backends():
         raise SolverError(f"linear solver {backend!r} is not installed (pip install cvxopt)")
-    return BACKENDS[backend](pattern)
+    return BACKENDS[backend](pattern, points)
 
 
 def spd_factor(A):

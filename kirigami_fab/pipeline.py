@@ -276,7 +276,7 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
     if spec.extra_blocks is not None:
         more_nonlinear, more_linear = spec.extra_blocks(inputs)
         nonlinear, linear = nonlinear + list(more_nonlinear), linear + list(more_linear)
-    least_squares = LeastSquaresProblem(unknowns.size, nonlinear, linear, lag_regularisers=lm.lag_regularisers)
+    least_squares = LeastSquaresProblem(unknowns, nonlinear, linear, lag_regularisers=lm.lag_regularisers)
     boundary_hold = None
     if spec.boundary_proximity:
         rep = topology.base_vertex_class
@@ -343,7 +343,7 @@ def prefit_unfolding(topology, M0, Mbar0, min_area, scale, iterations, backend, 
     unknowns = Unknowns((("Mbar", topology.n_vertices, 2),))
     blocks = [unfolding_fit_block(unknowns, topology.faces, M0, scale),
               orientation_block(unknowns, topology.faces, min_area, scale)]
-    problem = LeastSquaresProblem(unknowns.size, blocks, [])
+    problem = LeastSquaresProblem(unknowns, blocks, [])
     lm = levenberg_marquardt(problem, unknowns.pack(Mbar=Mbar0), max_iterations=iterations, backend=backend,
                              progress=progress, relative_decrease_tol=1e-2)
     return unknowns.view(lm.x, "Mbar").copy()

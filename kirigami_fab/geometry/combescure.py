@@ -120,7 +120,7 @@ def unfold(M: np.ndarray, faces: np.ndarray, Mbar0: np.ndarray, *, iterations: i
 
     # one zero row: LeastSquaresProblem needs a linear part (nothing pulls M-bar anywhere)
     gauge = linear_block("none", [0], [0], [0.0], [0.0], 1, unknowns.size)
-    problem = LeastSquaresProblem(unknowns.size, [NonlinearBlock("isometry", len(pairs), evaluate)], [gauge])
+    problem = LeastSquaresProblem(unknowns, [NonlinearBlock("isometry", len(pairs), evaluate)], [gauge])
     lm = levenberg_marquardt(problem, np.asarray(Mbar0, dtype=np.float64).ravel(), max_iterations=iterations)
     Mbar = unknowns.view(lm.x, "Mbar").copy()
     edges, _, _ = unique_edges(kept_halfedges(np.asarray(faces))[0])

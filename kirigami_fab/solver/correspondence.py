@@ -172,7 +172,7 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
     if orientation_share > 0:
         blocks.append(orientation_block(unknowns, faces, orientation_share * np.maximum(signed_areas(Bbar0, faces), 0.0),
                                         scale, unknown="Bbar", name="bbar_orientation"))
-    problem = LeastSquaresProblem(unknowns.size, blocks, linear)
+    problem = LeastSquaresProblem(unknowns, blocks, linear)
     x0 = unknowns.pack(Bbar=Bbar0, Cbar=Cbar0, eta2=eta2_0)
     lm_options = dict(max_iterations=iterations, backend=backend, progress=progress,
                       cost_tol=0.5 * (1e-10) ** 2 * problem.n_nonlinear_rows, relative_decrease_tol=1e-3)
@@ -204,7 +204,7 @@ def base_correspondence(base: QuadMesh, box_faces: np.ndarray, sf: np.ndarray, *
         growth = minimal_growth(base.edge_faces, eta_face, share == 2.0)
         refit.append(expanding_block(unknowns, V, centroids, base.edges, base.edge_faces, growth, scale))
     if shrunk or dips.any():
-        problem = LeastSquaresProblem(unknowns.size, refit, linear)
+        problem = LeastSquaresProblem(unknowns, refit, linear)
         result = levenberg_marquardt(problem, result.x, **lm_options)
         n_iterations, seconds = n_iterations + result.iterations, seconds + result.seconds["total"]
     Bbar = unknowns.view(result.x, "Bbar").copy()

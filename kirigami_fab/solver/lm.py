@@ -14,6 +14,7 @@ import scipy.sparse as sp
 
 from .blocks import LinearBlock, NonlinearBlock
 from .assembly import FixedPatternAssembly
+from .unknowns import Unknowns
 from ..linalg import make_solver
 
 
@@ -34,9 +35,12 @@ class LMResult:
 class LeastSquaresProblem:
     """Sum of squares of nonlinear and linear residual blocks over one unknown vector."""
 
-    def __init__(self, n_unknowns: int, nonlinear: Sequence[NonlinearBlock], linear: Sequence[LinearBlock],
+    def __init__(self, unknowns: Unknowns | int, nonlinear: Sequence[NonlinearBlock], linear: Sequence[LinearBlock],
                  lag_regularisers: bool = False):
         """Set up the sum; ``lag_regularisers`` approximates the decaying blocks in the normal matrix.
+
+        Given the :class:`Unknowns` (not only their number), the fill-reducing ordering works on
+        their points instead of single coordinates (:func:`..linalg.nested_dissection`).
 
         With ``lag_regularisers`` the decaying linear blocks (fairness) enter residual and gradient
         exactly but the normal matrix only by their diagonal. Their couplings (a B-bar vertex is the
@@ -44,7 +48,8 @@ class LeastSquaresProblem:
         (docs/decisions.md, lagged regularisers). The approximate Hessian costs CB on Enneper's
         surface its convergence, so CB keeps the exact one.
         """
-        self.n = n_unknowns
+        self.points = unknowns.points if isinstance(unknowns, Unknowns) else None
+        self.n = unknowns.size if isinstance(unknowns, Unknowns) else int(unknowns)
         self.lag_regularisers = lag_regularisers
         self.nonlinear = list(nonlinear)
         self.n_nonlinear_rows = sum(b.n_rows for b in self.nonlinear)
@@ -127,7 +132,7 @@ class LeastSquaresProblem:
         t0 = time.perf_counter()
         assembly = FixedPatternAssembly(self, jacobians)
         t1 = time.perf_counter()
-        solver = make_solver(assembly.pattern, backend)
+        solver = make_solver(assembly.pattern, backend, self.points)
         self._factor_cache = ([c.copy() for c in cols], tuple(a.copy() for a in structure), backend, assembly, solver)
         return assembly, solver, t1 - t0, time.perf_counter() - t1
 

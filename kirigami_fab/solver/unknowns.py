@@ -25,6 +25,17 @@ class Unknowns:
     def size(self) -> int:
         return sum(count * dim for _, count, dim in self.blocks)
 
+    @cached_property
+    def points(self) -> np.ndarray:
+        """(size,) the point each unknown is a coordinate of, numbered over all blocks (read-only)."""
+        counts = np.array([count for _, count, _ in self.blocks], dtype=np.int64)
+        first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        out = np.concatenate([start + np.repeat(np.arange(count), dim)
+                              for start, (_, count, dim) in zip(first, self.blocks, strict=True)]) \
+            if self.blocks else np.zeros(0, dtype=np.int64)
+        out.flags.writeable = False
+        return out
+
     def view(self, x: np.ndarray, name: str) -> np.ndarray:
         """(count, dim) view of block ``name`` in x."""
         offset, count, dim = self._offsets[name]

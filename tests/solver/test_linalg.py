@@ -196,3 +196,58 @@ def test_the_metis_graph_of_a_lower_pattern_equals_that_of_the_full_matrix():
     if order is None:
         pytest.skip("pymetis is not installed")
     assert np.array_equal(order, nested_dissection(A.tocsc())) and np.array_equal(np.sort(order), np.arange(60))
+
+
+@pytest.fixture(scope="module")
+def assembled_with_points():
+    """A B problem whose unknowns are given by name: M (3 per point) and M-bar (2 per point)."""
+    base = parse_surface("torus:n=10").base_mesh()
+    topology = build_topology(base, "B")
+    classes = topology.closing_classes
+    unknowns = kirigami_unknowns(topology, classes)
+    problem = LeastSquaresProblem(unknowns, [isometry_block(unknowns, topology.faces, classes, 10.0)], [])
+    x = np.random.default_rng(1).normal(size=unknowns.size)
+    jacobians, _, _ = problem.evaluate_blocks(x)
+    assembly = FixedPatternAssembly(problem, jacobians)
+    data = assembly.normal_matrix(jacobians)
+    data[assembly.diagonal] += 1e-3 * data[assembly.diagonal].max()
+    return unknowns, problem, assembly, data
+
+
+def test_the_unknowns_name_the_point_of_every_coordinate():
+    from kirigami_fab.solver.unknowns import Unknowns
+
+    unknowns = Unknowns((("M", 2, 3), ("Mbar", 3, 2), ("eta2", 2, 1)))
+    assert unknowns.points.tolist() == [0, 0, 0, 1, 1, 1, 2, 2, 3, 3, 4, 4, 5, 6]
+    assert unknowns.points[unknowns.columns("Mbar", [1])].tolist() == [[3, 3]]
+    assert not unknowns.points.flags.writeable
+
+
+def test_the_order_of_the_points_keeps_coordinates_together_and_reduces_fill(assembled_with_points):
+    pytest.importorskip("pymetis")
+    unknowns, problem, assembly, data = assembled_with_points
+    assert problem.points is unknowns.points
+    order = nested_dissection(assembly.pattern, unknowns.points)
+    n = unknowns.size
+    assert np.array_equal(np.sort(order), np.arange(n))
+    # a point's coordinates are eliminated one after the other, in their own order
+    points = unknowns.points[order]
+    starts = np.flatnonzero(np.r_[True, points[1:] != points[:-1]])
+    assert len(starts) == points.max() + 1
+    assert np.all(np.diff(order)[points[1:] == points[:-1]] == 1)
+    by_points = _fill(assembly.pattern, data, order)
+    assert by_points < 0.7 * _fill(assembly.pattern, data, None)
+    assert by_points < 1.15 * _fill(assembly.pattern, data, nested_dissection(assembly.pattern))
+
+
+def test_the_solver_ordered_by_points_solves_the_system(assembled_with_points):
+    if "cholmod" not in available_backends():
+        pytest.skip("cholmod not installed")
+    unknowns, _, assembly, data = assembled_with_points
+    solver = make_solver(assembly.pattern, "cholmod", unknowns.points)
+    solver.factor(data)
+    A = assembly.pattern.copy()
+    A.data = data
+    full = (A + A.T - sp.diags(A.diagonal())).tocsr()
+    b = np.random.default_rng(3).normal(size=full.shape[0])
+    assert np.linalg.norm(full @ solver.solve(b) - b) <= 1e-9 * np.linalg.norm(b)
