@@ -60,6 +60,23 @@ def toolpaths(sheet) -> list[ToolPath]:
     return list(cached)
 
 
+#: sheet -> (seconds with acceleration, seconds at constant speed) of its tool paths
+_SHEET_TIMES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def sheet_times(sheet) -> tuple[float, float]:
+    """:func:`motion_time` and :func:`constant_speed_time` of the sheet's :func:`toolpaths`, planned once.
+
+    The G-code header and the job estimate both print them; the plan is a Python pass over every move.
+    """
+    cached = _SHEET_TIMES.get(sheet)
+    if cached is None:
+        m, paths = sheet.material, toolpaths(sheet)
+        cached = _SHEET_TIMES[sheet] = (motion_time(paths, m.travel_speed, m.acceleration, m.junction_deviation),
+                                        constant_speed_time(paths, m.travel_speed))
+    return cached
+
+
 def _toolpaths(sheet) -> list[ToolPath]:
     m = sheet.material
     software = m.kerf_compensation == "software" and m.kerf > 0

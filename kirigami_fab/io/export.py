@@ -21,7 +21,7 @@ from ..fabrication.labels import text_box, text_strokes
 from ..fabrication.materials import Material, load_material
 from ..fabrication.operations import CUT_ORDER, OPERATIONS, OUTPUT_ORDER, THROUGH_CUTS, Operation
 from ..fabrication.sheets import build_layout
-from ..fabrication.toolpath import constant_speed_time, motion_time, path_length, toolpaths
+from ..fabrication.toolpath import path_length, sheet_times, toolpaths
 from .gcode import grbl_requirements
 from .output_set import OutputSet, SetKind
 from .registry import DEFAULT_FORMATS, EXTRA_FORMATS, WRITERS
@@ -57,7 +57,6 @@ def job_estimate(sheet) -> dict:
     ``seconds_lower_bound`` at constant speed. ``toolpath_lengths_mm`` is what the laser runs
     (kerf-offset in software kerf mode).
     """
-    m = sheet.material
     lengths, tool_lengths = {}, {}
     for op in OUTPUT_ORDER:
         items = sheet.by_op(op)
@@ -75,11 +74,11 @@ def job_estimate(sheet) -> dict:
             pos = p.points[-1]
     travel_mm += float(np.linalg.norm(pos))
     through = sum(v for k, v in lengths.items() if Operation(k) in THROUGH_CUTS)
+    seconds, lower_bound = sheet_times(sheet)
     return {"lengths_mm": lengths, "through_cut_mm": round(through, 3),
             "toolpath_lengths_mm": {k: round(v, 3) for k, v in tool_lengths.items()},
             "travel_mm": round(travel_mm, 3),
-            "seconds": round(motion_time(paths, m.travel_speed, m.acceleration, m.junction_deviation), 1),
-            "seconds_lower_bound": round(constant_speed_time(paths, m.travel_speed), 1),
+            "seconds": round(seconds, 1), "seconds_lower_bound": round(lower_bound, 1),
             "grbl_settings": grbl_requirements(sheet, paths)}
 
 

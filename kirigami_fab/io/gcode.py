@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-from ..fabrication.toolpath import constant_speed_time, motion_time, toolpaths
+from ..fabrication.toolpath import sheet_times, toolpaths
 
 
 def _num(v: float) -> str:
@@ -38,8 +38,7 @@ def render_gcode(sheet, *, reproducible: bool = False) -> bytes:
     m = sheet.material
     paths = toolpaths(sheet)
     need = grbl_requirements(sheet, paths)
-    est = motion_time(paths, m.travel_speed, m.acceleration, m.junction_deviation)
-    low = constant_speed_time(paths, m.travel_speed)
+    est, low = sheet_times(sheet)
     if m.kerf_compensation == "software" and m.kerf > 0:
         n = sum(p.compensated for p in paths)
         kerf_line = (f"; kerf {m.kerf:g} mm, mode software: compensated HERE ({n} closed cut loops offset by kerf/2, "

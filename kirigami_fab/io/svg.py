@@ -1,14 +1,16 @@
-"""SVG writer (svgwrite): true millimetre size with a matching viewBox, hairline strokes, one colour per operation.
+"""SVG writer: true millimetre size with a matching viewBox, hairline strokes, one colour per operation.
 
 One group per part and, inside it, one group per layer.
 
 Coordinates are millimetres with y flipped (SVG's y runs down; the sheet's runs up), so a
 100 mm bar measures 100 mm in any viewer that honours ``width="...mm"``. Every path is an
 explicit ``M ... L ... Z`` polyline; no dash styles (laser software ignores them).
+
+The document is written as text, byte for byte what svgwrite writes for the same elements
+(attributes in name order, ElementTree's escaping; a test compares the two): svgwrite's import and
+element tree cost more than the drawing.
 """
 from __future__ import annotations
-
-import svgwrite
 
 from ..fabrication.operations import CUT_ORDER, hex_colour
 
@@ -22,30 +24,35 @@ def _num(v: float) -> str:
 
 def render_svg(sheet, *, reproducible: bool = False) -> bytes:
     W, H = sheet.width, sheet.height
-    dwg = svgwrite.Drawing(size=(f"{_num(W)}mm", f"{_num(H)}mm"), viewBox=f"0 0 {_num(W)} {_num(H)}",
-                           profile="full", debug=False)
-    dwg.set_desc(title=sheet.title, desc=(f"material {sheet.material.name}; thickness {sheet.material.thickness:g} mm; "
-                                          f"kerf {sheet.material.kerf:g} mm ({sheet.material.kerf_compensation}); units mm"))
-    groups = {}
-    for part in dict.fromkeys(it.part for it in sheet.items):
-        groups[part] = dwg.add(dwg.g(id=part))
-    layers, paths = {}, {}
+    m = sheet.material
+    desc = f"material {m.name}; thickness {m.thickness:g} mm; kerf {m.kerf:g} mm ({m.kerf_compensation}); units mm"
+    parts: dict = {part: {} for part in dict.fromkeys(it.part for it in sheet.items)}   # part -> op -> paths
     order = {op: i for i, op in enumerate(CUT_ORDER)}
     for item in sorted(sheet.items, key=lambda it: order[it.op]):   # stable: keeps cutting order in a layer
-        key = (item.part, item.op)
-        if key not in layers:
-            layers[key] = groups[item.part].add(dwg.g(id=f"{item.part}-{item.op.style.layer}", fill="none",
-                                                      stroke=hex_colour(item.op), stroke_width=_num(HAIRLINE)))
-            # one placeholder element per layer: svgwrite's element per path costs more than the drawing
-            paths[key] = []
-            layers[key].add(dwg.path(d=_placeholder(len(paths) - 1)))
         d = "M" + " L".join(f"{_num(x)} {_num(H - y)}" for x, y in item.points.tolist()) + (" Z" if item.closed else "")
-        paths[key].append(f'<path d="{d}" />')     # numbers and M L Z only: nothing to escape
-    text = dwg.tostring()
-    for k, elements in enumerate(paths.values()):
-        text = text.replace(f'<path d="{_placeholder(k)}" />', "".join(elements), 1)
-    return text.encode("utf-8") + b"\n"
+        parts[item.part].setdefault(item.op, []).append(f'<path d="{d}" />')     # numbers and M L Z only
+    out = [f'<svg baseProfile="full" height="{_num(H)}mm" version="1.1" viewBox="0 0 {_num(W)} {_num(H)}" '
+           f'width="{_num(W)}mm" xmlns="http://www.w3.org/2000/svg" xmlns:ev="http://www.w3.org/2001/xml-events" '
+           f'xmlns:xlink="http://www.w3.org/1999/xlink"><title>{_text(sheet.title)}</title>'
+           f'<desc>{_text(desc)}</desc><defs />']
+    for part, layers in parts.items():
+        out.append(f'<g id="{_attribute(part)}">')
+        for op, paths in layers.items():
+            out.append(f'<g fill="none" id="{_attribute(f"{part}-{op.style.layer}")}" stroke="{_attribute(hex_colour(op))}" '
+                       f'stroke-width="{_num(HAIRLINE)}">')
+            out.extend(paths)
+            out.append("</g>")
+        out.append("</g>")
+    out.append("</svg>\n")
+    return "".join(out).encode("utf-8")
 
 
-def _placeholder(k: int) -> str:
-    return f"\ue000{k}\ue000"      # a private-use character: in no title, id or number
+def _text(text: str) -> str:
+    """Character data escaped as ElementTree escapes it."""
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def _attribute(text: str) -> str:
+    """An attribute value escaped as ElementTree escapes it."""
+    return (_text(text).replace('"', "&quot;").replace("\r", "&#13;").replace("\n", "&#10;")
+            .replace("\t", "&#09;"))

@@ -181,3 +181,29 @@ def _svg_through_svgwrite_elements(sheet) -> bytes:
 def test_svg_paths_written_as_text_equal_svgwrite_elements(material):
     for sheet in build_layout(flat_box_kirigami(3, 3, kind="B"), material).sheets:
         assert WRITERS["svg"].render(sheet, reproducible=True) == _svg_through_svgwrite_elements(sheet)
+
+
+def test_the_sheet_is_planned_once_and_both_estimates_print_that_plan(sheet):
+    from kirigami_fab.fabrication.toolpath import constant_speed_time, motion_time, sheet_times, toolpaths
+    from kirigami_fab.io.export import job_estimate
+
+    m, paths = sheet.material, toolpaths(sheet)
+    planned = (motion_time(paths, m.travel_speed, m.acceleration, m.junction_deviation),
+               constant_speed_time(paths, m.travel_speed))
+    assert sheet_times(sheet) == planned and sheet_times(sheet) is sheet_times(sheet)
+    estimate = job_estimate(sheet)
+    assert (estimate["seconds"], estimate["seconds_lower_bound"]) == (round(planned[0], 1), round(planned[1], 1))
+    header = WRITERS["gcode"].render(sheet, reproducible=True).decode()
+    assert f"; estimated time {planned[0]:.1f} s with acceleration" in header
+    assert f"lower bound {planned[1]:.1f} s" in header
+
+
+def test_svg_text_escapes_titles_and_names_as_svgwrite_does():
+    import dataclasses
+
+    sheet = build_layout(flat_box_kirigami(2, 2, kind="B"), "paper300gsm").sheets[0]
+    odd = dataclasses.replace(sheet, title='a & b <c> "d"\tend',
+                              items=tuple(dataclasses.replace(it, part=f'{it.part}&"<x>') for it in sheet.items))
+    text = WRITERS["svg"].render(odd, reproducible=True)
+    assert text == _svg_through_svgwrite_elements(odd)
+    assert b"<title>a &amp; b &lt;c&gt;" in text
