@@ -9,7 +9,9 @@ and, at the smallest size, scipy.optimize.least_squares on the same problem.
 timings (result.timings) so the slow phase is visible; "T LM" is the joint optimisation (lm_*
 phases and the stage's own "lm" time), without correspondence and prefit. The first solve of a
 fresh install also compiles the collision kernel (numba, cached afterwards). Times are wall-clock on whatever machine
-runs it: compare rows of one run, and read them beside the load printed at the top.
+runs it: compare rows of one run, and read them beside the load printed at the top. "CPU" is the
+process's CPU seconds over the solve (all its threads): on a machine shared with other jobs it
+moves less than the wall clock, so compare it between runs at different loads.
 """
 from __future__ import annotations
 
@@ -93,7 +95,7 @@ def main() -> None:
         find_collisions(tiny.M, tiny.topology)
         print(f"collision kernel warm-up (numba import + compile, or cache load): {time.perf_counter() - t:.2f} s, "
               "not in the rows below", flush=True)
-    print(f"{'type':>4} {'surface':>10} {'size':>4} {'|V_M|':>6} {'T total':>8} {'T LM':>6} {'iters':>5} "
+    print(f"{'type':>4} {'surface':>10} {'size':>4} {'|V_M|':>6} {'T total':>8} {'CPU':>6} {'T LM':>6} {'iters':>5} "
           f"{'L-Err':>8} {'Pl-Err':>8} {'Pr-Err':>8} {'conv':>5} | paper: fig, |V_M|, T, L-Err, Pl-Err", flush=True)
     growth = []
     for kind in args.types.split(","):
@@ -102,28 +104,28 @@ def main() -> None:
             for size in sizes:
                 n = SIZES[kind][size]
                 design = parse_surface(f"{surface}:n={n}")
-                t = time.perf_counter()
+                t, cpu = time.perf_counter(), time.process_time()
                 result = solve(design, kind, SolveOptions(collisions=not args.no_collisions))
-                total = time.perf_counter() - t
+                total, cpu = time.perf_counter() - t, time.process_time() - cpu
                 m = result.metrics
                 timings = phase_timings(result)
                 lm = sum(timings.get(k, 0.0) for k in ("lm_setup", "lm_analyse", "lm_assemble", "lm_factor",
                                                        "lm_solve", "lm")) \
                     if "lm_factor" in timings else timings.get("total", float("nan"))
                 fig, pv, pt, pl, pp = PAPER[size]
-                print(f"{kind:>4} {surface:>10} {size:>4} {result.topology.n_vertices:>6} {total:>8.2f} {lm:>6.2f} "
+                print(f"{kind:>4} {surface:>10} {size:>4} {result.topology.n_vertices:>6} {total:>8.2f} {cpu:>6.2f} {lm:>6.2f} "
                       f"{result.iterations:>5} {m.l_err:>8.1e} {m.planarity_max:>8.1e} {m.surface_err_max:>8.1e} "
                       f"{str(result.converged):>5} | {fig}, {pv:.0f}, {pt} s, {pl:.1e}, {pp:.1e}", flush=True)
                 shown = {k: round(timings[k], 2) for k in PHASES if k in timings} or \
                     {k: round(v, 2) for k, v in timings.items()}
                 print(f"{'':>16} backend {result.parameters['backend']}; phases {shown}", flush=True)
-                points.append((result.topology.n_vertices, total))
+                points.append((result.topology.n_vertices, total, cpu))
             if len(points) > 1:
-                exponent = growth_exponent(*zip(*points, strict=False))
-                growth.append((kind, surface, exponent))
-    for kind, surface, exponent in growth:
-        print(f"growth {kind} {surface}: T total ~ |V_M|^{exponent:.2f} over {sizes[0]}..{sizes[-1]} "
-              f"(paper: 3.7 s -> 115 s over 3.9k..50k, ^{np.log(115 / 3.7) / np.log(50 / 3.9):.2f})")
+                counts, totals, cpus = zip(*points, strict=True)
+                growth.append((kind, surface, growth_exponent(counts, totals), growth_exponent(counts, cpus)))
+    for kind, surface, exponent, cpu_exponent in growth:
+        print(f"growth {kind} {surface}: T total ~ |V_M|^{exponent:.2f}, CPU ~ |V_M|^{cpu_exponent:.2f} over "
+              f"{sizes[0]}..{sizes[-1]} (paper: 3.7 s -> 115 s over 3.9k..50k, ^{np.log(115 / 3.7) / np.log(50 / 3.9):.2f})")
     if not args.no_scipy:
         size = sizes[0]
         for kind in args.types.split(","):
