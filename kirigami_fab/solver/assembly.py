@@ -35,13 +35,13 @@ def _column_search_py(indptr, indices, rows, cols):
     return out
 
 
-def _pair_slots_py(indptr, indices, cols, first, second, slots, factors):
-    """Slots and factors of the pairs (first[p], second[p]) of every Jacobian row, written in place.
+def _pair_slots_py(indptr, indices, cols, first, second, slots, doubled):
+    """Slots of the pairs (first[p], second[p]) of every Jacobian row and where they count twice, in place.
 
     Row i of ``cols`` holds one residual's k unknowns; its pair p lands at (max, min) of
     (cols[i, first[p]], cols[i, second[p]]) in the lower triangle, at i * len(first) + p of the
     outputs (slot -1 where absent). An off-diagonal pair that lands on the diagonal stands for both
-    orders (factor 2). One pass, without the (rows x pairs) temporaries of the numpy form.
+    orders (``doubled``, factor 2). One pass, without the (rows x pairs) temporaries of the numpy form.
     """
     n_rows, n_pairs = cols.shape[0], len(first)
     for i in range(n_rows):
@@ -49,7 +49,7 @@ def _pair_slots_py(indptr, indices, cols, first, second, slots, factors):
             ca, cb = cols[i, first[p]], cols[i, second[p]]
             q = i * n_pairs + p
             slots[q] = _csc_position(indptr, indices, max(ca, cb), min(ca, cb))
-            factors[q] = 2.0 if first[p] < second[p] and ca == cb else 1.0
+            doubled[q] = first[p] < second[p] and ca == cb
 
 
 _UNSET = object()
@@ -108,37 +108,39 @@ class FixedPatternAssembly:
         for k, block in zip(self.k, problem.nonlinear, strict=True):
             self._pairs.append((np.arange(k), np.arange(k)) if block.lagged else np.triu_indices(k))
         if _compiled_column_search() is not None:
-            self._slots, self._factors = self._compiled_slots(cols)
+            self._slots, doubled = self._compiled_slots(cols)
         else:
-            self._slots, self._factors = self._numpy_slots(cols)
+            self._slots, doubled = self._numpy_slots(cols)
+        # the few products that count twice, by position (a factor per product would be 8 bytes each)
+        self._doubled = np.flatnonzero(doubled)
         self._cols = cols
         self._linear_key = None
         self._linear_data = None
 
     def _compiled_slots(self, cols):
-        """Slots and factors of all blocks' pairs, filled block by block into one array each."""
+        """Slots and the doubled-pair mask of all blocks' pairs, filled block by block into one array each."""
         sizes = [len(c) * len(a) for c, (a, _) in zip(cols, self._pairs, strict=True)]
-        slots, factors = np.empty(sum(sizes), dtype=np.int64), np.empty(sum(sizes))
+        slots, doubled = np.empty(sum(sizes), dtype=np.int64), np.empty(sum(sizes), dtype=np.bool_)
         start = 0
         for c, (a, b), size in zip(cols, self._pairs, sizes, strict=True):
             if size:
                 _pair_slots(self.pattern.indptr, self.pattern.indices, np.ascontiguousarray(c, dtype=np.int64),
                             a.astype(np.int64), b.astype(np.int64), slots[start:start + size],
-                            factors[start:start + size])
+                            doubled[start:start + size])
             start += size
         if (slots < 0).any():
             raise RuntimeError("normal-matrix entry outside the fixed pattern")
-        return slots, factors
+        return slots, doubled
 
     def _numpy_slots(self, cols):
-        slots, factors = [], []
+        slots, doubled = [], []
         for c, (a, b) in zip(cols, self._pairs, strict=True):
             ca, cb = c[:, a], c[:, b]
             slots.append(self._lookup(np.maximum(ca, cb), np.minimum(ca, cb)).ravel())
             # an off-diagonal pair of one row that lands on the diagonal stands for both (a, b) and (b, a)
-            factors.append(np.where((a < b)[None, :] & (ca == cb), 2.0, 1.0).ravel())
+            doubled.append(((a < b)[None, :] & (ca == cb)).ravel())
         return (np.concatenate(slots) if slots else np.zeros(0, np.int64),
-                np.concatenate(factors) if factors else np.zeros(0))
+                np.concatenate(doubled) if doubled else np.zeros(0, dtype=bool))
 
     def _lookup(self, rows, cols) -> np.ndarray:
         rows, cols = np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
@@ -175,7 +177,8 @@ class FixedPatternAssembly:
         products = [np.take(np.einsum("ni,nj->nij", v, v).reshape(len(v), k * k), a * k + b, axis=1)
                     for v, k, (a, b) in ((jac.vals.reshape(-1, k), k, ab)
                                          for jac, k, ab in zip(jacobians, self.k, self._pairs, strict=True) if k)]
-        values = np.concatenate([p.ravel() for p in products]) * self._factors if products else np.zeros(0)
+        values = np.concatenate([p.ravel() for p in products]) if products else np.zeros(0)
+        values[self._doubled] *= 2.0            # exact, as the factor 1.0 elsewhere was
         return np.bincount(self._slots, weights=values, minlength=len(self._keys)) + self._linear_part()
 
     def gradient(self, jacobians, residuals, r_lin) -> np.ndarray:

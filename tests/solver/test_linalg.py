@@ -156,6 +156,17 @@ def test_spd_factor_without_cholmod_says_once_that_it_is_slower(monkeypatch):
     assert np.linalg.norm(A @ x - b) <= 1e-10 * np.linalg.norm(b)
 
 
+def _with_a_factor_per_product(assembly, jacobians) -> np.ndarray:
+    """The normal matrix as it was built with a dense factor (1 or 2) per product."""
+    factors = np.ones(len(assembly._slots))
+    factors[assembly._doubled] = 2.0
+    products = np.concatenate([np.take(np.einsum("ni,nj->nij", v, v).reshape(len(v), k * k), a * k + b, axis=1).ravel()
+                               for v, k, (a, b) in ((j.vals.reshape(-1, k), k, ab) for j, k, ab
+                                                    in zip(jacobians, assembly.k, assembly._pairs, strict=True) if k)])
+    return np.bincount(assembly._slots, weights=products * factors, minlength=len(assembly._keys)) \
+        + assembly._linear_part()
+
+
 def test_the_compiled_pair_slots_equal_the_numpy_ones_on_every_cb_block(monkeypatch):
     # CB has blocks of several widths, a lagged block, and rows naming one merged unknown twice
     from kirigami_fab import build_problem
@@ -168,9 +179,10 @@ def test_the_compiled_pair_slots_equal_the_numpy_ones_on_every_cb_block(monkeypa
     compiled = FixedPatternAssembly(problem, jacobians)
     monkeypatch.setattr(assembly_module, "_column_search", None)
     plain = FixedPatternAssembly(problem, jacobians)
-    for name in ("_slots", "_factors", "diagonal"):
+    for name in ("_slots", "_doubled", "diagonal"):
         assert np.array_equal(getattr(compiled, name), getattr(plain, name))
     assert np.array_equal(compiled.normal_matrix(jacobians), plain.normal_matrix(jacobians))
+    assert np.array_equal(compiled.normal_matrix(jacobians), _with_a_factor_per_product(compiled, jacobians))
 
 
 def test_a_row_naming_one_unknown_twice_gets_the_same_factor_2_compiled_and_plain(monkeypatch):
@@ -179,14 +191,17 @@ def test_a_row_naming_one_unknown_twice_gets_the_same_factor_2_compiled_and_plai
     from kirigami_fab.solver import assembly as assembly_module
 
     cols = np.array([[0, 3, 3], [2, 1, 2], [4, 4, 4]])          # repeated unknowns, as merged classes give
-    problem = SimpleNamespace(n=5, AtA=sp.csc_matrix((5, 5)),
-                              nonlinear=[SimpleNamespace(name="toy", n_rows=3, lagged=False)])
+    problem = SimpleNamespace(n=5, AtA=sp.csc_matrix((5, 5)), AtA_eff=sp.csc_matrix((5, 5)), linear_version=0,
+                              linear_factor=1.0, nonlinear=[SimpleNamespace(name="toy", n_rows=3, lagged=False)])
     jacobians = [SimpleNamespace(rows=np.repeat(np.arange(3), 3), cols=cols.ravel(), vals=np.ones(9))]
     compiled = FixedPatternAssembly(problem, jacobians)
     monkeypatch.setattr(assembly_module, "_column_search", None)
     plain = FixedPatternAssembly(problem, jacobians)
-    assert np.count_nonzero(plain._factors == 2.0) == 1 + 1 + 3    # (3,3), (2,2), and (4,4) thrice
-    assert np.array_equal(compiled._slots, plain._slots) and np.array_equal(compiled._factors, plain._factors)
+    assert len(plain._doubled) == 1 + 1 + 3    # (3,3), (2,2), and (4,4) thrice
+    assert np.array_equal(compiled._slots, plain._slots) and np.array_equal(compiled._doubled, plain._doubled)
+    # the doubled positions give what a dense factor per product gave, bit for bit
+    jacobians[0].vals = np.random.default_rng(6).normal(size=9)
+    assert np.array_equal(compiled.normal_matrix(jacobians), _with_a_factor_per_product(compiled, jacobians))
 
 
 def test_the_metis_graph_of_a_lower_pattern_equals_that_of_the_full_matrix():
