@@ -52,13 +52,35 @@ def _pair_slots_py(indptr, indices, cols, first, second, slots, doubled):
             doubled[q] = first[p] < second[p] and ca == cb
 
 
+def _add_pair_products_py(vals, k, first, second, slots, q, doubled, d, out):
+    """Adds the pair products of one block's rows (k values each) to ``out`` at their slots.
+
+    Product q (row i, pair p, numbered from the block's first) is vals[i, first[p]] *
+    vals[i, second[p]], doubled where q is the next of the sorted ``doubled``; added in the order
+    of q, as ``np.bincount`` adds them, so the sums are the same bit for bit. Returns the next
+    positions in ``slots`` and ``doubled``.
+    """
+    n_pairs = len(first)
+    for i in range(len(vals) // k):
+        base = i * k
+        for p in range(n_pairs):
+            value = vals[base + first[p]] * vals[base + second[p]]
+            if d < len(doubled) and doubled[d] == q:
+                value *= 2.0
+                d += 1
+            out[slots[q]] += value
+            q += 1
+    return q, d
+
+
 _UNSET = object()
 _column_search = _UNSET      # compiled on first use (numba's import is not paid by ``import kirigami_fab``)
 _pair_slots = None
+_add_pair_products = None
 
 
 def _compiled_column_search():
-    global _column_search, _pair_slots, _csc_position
+    global _column_search, _pair_slots, _csc_position, _add_pair_products
     if _column_search is _UNSET:
         try:
             import numba
@@ -68,6 +90,7 @@ def _compiled_column_search():
             _csc_position = numba.njit(cache=True, nogil=True)(_csc_position_py)
             _column_search = numba.njit(cache=True, nogil=True)(_column_search_py)
             _pair_slots = numba.njit(cache=True, nogil=True)(_pair_slots_py)
+            _add_pair_products = numba.njit(cache=True, nogil=True)(_add_pair_products_py)
     return _column_search
 
 
@@ -172,6 +195,16 @@ class FixedPatternAssembly:
 
     def normal_matrix(self, jacobians) -> np.ndarray:
         """Values (lower CSC data) of J^T J + A^T A."""
+        if _compiled_column_search() is not None:
+            # compiled: each product straight into its slot, without the products' temporaries
+            out = np.zeros(len(self._keys))
+            q, d = 0, 0
+            for jac, k, (a, b) in zip(jacobians, self.k, self._pairs, strict=True):
+                if k:
+                    q, d = _add_pair_products(np.ascontiguousarray(jac.vals, dtype=np.float64), k,
+                                              a.astype(np.int64), b.astype(np.int64), self._slots, q,
+                                              self._doubled, d, out)
+            return out + self._linear_part()
         # outer products per row, then the upper-triangle pairs: einsum + take is ~3x faster than
         # gathering both factors (docs/decisions.md, normal matrix)
         products = [np.take(np.einsum("ni,nj->nij", v, v).reshape(len(v), k * k), a * k + b, axis=1)

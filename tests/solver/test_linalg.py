@@ -177,12 +177,13 @@ def test_the_compiled_pair_slots_equal_the_numpy_ones_on_every_cb_block(monkeypa
     assert any(block.lagged for block in problem.nonlinear) and len(set(
         len(j.vals) // block.n_rows for j, block in zip(jacobians, problem.nonlinear, strict=True))) > 2
     compiled = FixedPatternAssembly(problem, jacobians)
+    summed = compiled.normal_matrix(jacobians)                  # the compiled kernel's sums
     monkeypatch.setattr(assembly_module, "_column_search", None)
     plain = FixedPatternAssembly(problem, jacobians)
     for name in ("_slots", "_doubled", "diagonal"):
         assert np.array_equal(getattr(compiled, name), getattr(plain, name))
-    assert np.array_equal(compiled.normal_matrix(jacobians), plain.normal_matrix(jacobians))
-    assert np.array_equal(compiled.normal_matrix(jacobians), _with_a_factor_per_product(compiled, jacobians))
+    assert np.array_equal(summed, plain.normal_matrix(jacobians))
+    assert np.array_equal(summed, _with_a_factor_per_product(compiled, jacobians))
 
 
 def test_a_row_naming_one_unknown_twice_gets_the_same_factor_2_compiled_and_plain(monkeypatch):
@@ -194,14 +195,16 @@ def test_a_row_naming_one_unknown_twice_gets_the_same_factor_2_compiled_and_plai
     problem = SimpleNamespace(n=5, AtA=sp.csc_matrix((5, 5)), AtA_eff=sp.csc_matrix((5, 5)), linear_version=0,
                               linear_factor=1.0, nonlinear=[SimpleNamespace(name="toy", n_rows=3, lagged=False)])
     jacobians = [SimpleNamespace(rows=np.repeat(np.arange(3), 3), cols=cols.ravel(), vals=np.ones(9))]
+    jacobians[0].vals = np.random.default_rng(6).normal(size=9)
     compiled = FixedPatternAssembly(problem, jacobians)
+    summed = compiled.normal_matrix(jacobians)                  # the compiled kernel's sums
     monkeypatch.setattr(assembly_module, "_column_search", None)
     plain = FixedPatternAssembly(problem, jacobians)
     assert len(plain._doubled) == 1 + 1 + 3    # (3,3), (2,2), and (4,4) thrice
     assert np.array_equal(compiled._slots, plain._slots) and np.array_equal(compiled._doubled, plain._doubled)
-    # the doubled positions give what a dense factor per product gave, bit for bit
-    jacobians[0].vals = np.random.default_rng(6).normal(size=9)
-    assert np.array_equal(compiled.normal_matrix(jacobians), _with_a_factor_per_product(compiled, jacobians))
+    # the doubled positions give what a dense factor per product gave, bit for bit, in both paths
+    assert np.array_equal(summed, _with_a_factor_per_product(compiled, jacobians))
+    assert np.array_equal(summed, plain.normal_matrix(jacobians))
 
 
 def test_the_metis_graph_of_a_lower_pattern_equals_that_of_the_full_matrix():
