@@ -156,6 +156,17 @@ def test_spd_factor_without_cholmod_says_once_that_it_is_slower(monkeypatch):
     assert np.linalg.norm(A @ x - b) <= 1e-10 * np.linalg.norm(b)
 
 
+def _with_a_factor_per_product(assembly, jacobians) -> np.ndarray:
+    """The normal matrix as it was built with a dense factor (1 or 2) per product."""
+    factors = np.ones(len(assembly._slots))
+    factors[assembly._doubled] = 2.0
+    products = np.concatenate([np.take(np.einsum("ni,nj->nij", v, v).reshape(len(v), k * k), a * k + b, axis=1).ravel()
+                               for v, k, (a, b) in ((j.vals.reshape(-1, k), k, ab) for j, k, ab
+                                                    in zip(jacobians, assembly.k, assembly._pairs, strict=True) if k)])
+    return np.bincount(assembly._slots, weights=products * factors, minlength=len(assembly._keys)) \
+        + assembly._linear_part()
+
+
 def test_the_compiled_pair_slots_equal_the_numpy_ones_on_every_cb_block(monkeypatch):
     # CB has blocks of several widths, a lagged block, and rows naming one merged unknown twice
     from kirigami_fab import build_problem
@@ -166,11 +177,13 @@ def test_the_compiled_pair_slots_equal_the_numpy_ones_on_every_cb_block(monkeypa
     assert any(block.lagged for block in problem.nonlinear) and len(set(
         len(j.vals) // block.n_rows for j, block in zip(jacobians, problem.nonlinear, strict=True))) > 2
     compiled = FixedPatternAssembly(problem, jacobians)
+    summed = compiled.normal_matrix(jacobians)                  # the compiled kernel's sums
     monkeypatch.setattr(assembly_module, "_column_search", None)
     plain = FixedPatternAssembly(problem, jacobians)
-    for name in ("_slots", "_factors", "diagonal"):
+    for name in ("_slots", "_doubled", "diagonal"):
         assert np.array_equal(getattr(compiled, name), getattr(plain, name))
-    assert np.array_equal(compiled.normal_matrix(jacobians), plain.normal_matrix(jacobians))
+    assert np.array_equal(summed, plain.normal_matrix(jacobians))
+    assert np.array_equal(summed, _with_a_factor_per_product(compiled, jacobians))
 
 
 def test_a_row_naming_one_unknown_twice_gets_the_same_factor_2_compiled_and_plain(monkeypatch):
@@ -179,14 +192,19 @@ def test_a_row_naming_one_unknown_twice_gets_the_same_factor_2_compiled_and_plai
     from kirigami_fab.solver import assembly as assembly_module
 
     cols = np.array([[0, 3, 3], [2, 1, 2], [4, 4, 4]])          # repeated unknowns, as merged classes give
-    problem = SimpleNamespace(n=5, AtA=sp.csc_matrix((5, 5)),
-                              nonlinear=[SimpleNamespace(name="toy", n_rows=3, lagged=False)])
+    problem = SimpleNamespace(n=5, AtA=sp.csc_matrix((5, 5)), AtA_eff=sp.csc_matrix((5, 5)), linear_version=0,
+                              linear_factor=1.0, nonlinear=[SimpleNamespace(name="toy", n_rows=3, lagged=False)])
     jacobians = [SimpleNamespace(rows=np.repeat(np.arange(3), 3), cols=cols.ravel(), vals=np.ones(9))]
+    jacobians[0].vals = np.random.default_rng(6).normal(size=9)
     compiled = FixedPatternAssembly(problem, jacobians)
+    summed = compiled.normal_matrix(jacobians)                  # the compiled kernel's sums
     monkeypatch.setattr(assembly_module, "_column_search", None)
     plain = FixedPatternAssembly(problem, jacobians)
-    assert np.count_nonzero(plain._factors == 2.0) == 1 + 1 + 3    # (3,3), (2,2), and (4,4) thrice
-    assert np.array_equal(compiled._slots, plain._slots) and np.array_equal(compiled._factors, plain._factors)
+    assert len(plain._doubled) == 1 + 1 + 3    # (3,3), (2,2), and (4,4) thrice
+    assert np.array_equal(compiled._slots, plain._slots) and np.array_equal(compiled._doubled, plain._doubled)
+    # the doubled positions give what a dense factor per product gave, bit for bit, in both paths
+    assert np.array_equal(summed, _with_a_factor_per_product(compiled, jacobians))
+    assert np.array_equal(summed, plain.normal_matrix(jacobians))
 
 
 def test_the_metis_graph_of_a_lower_pattern_equals_that_of_the_full_matrix():
@@ -196,3 +214,58 @@ def test_the_metis_graph_of_a_lower_pattern_equals_that_of_the_full_matrix():
     if order is None:
         pytest.skip("pymetis is not installed")
     assert np.array_equal(order, nested_dissection(A.tocsc())) and np.array_equal(np.sort(order), np.arange(60))
+
+
+@pytest.fixture(scope="module")
+def assembled_with_points():
+    """A B problem whose unknowns are given by name: M (3 per point) and M-bar (2 per point)."""
+    base = parse_surface("torus:n=10").base_mesh()
+    topology = build_topology(base, "B")
+    classes = topology.closing_classes
+    unknowns = kirigami_unknowns(topology, classes)
+    problem = LeastSquaresProblem(unknowns, [isometry_block(unknowns, topology.faces, classes, 10.0)], [])
+    x = np.random.default_rng(1).normal(size=unknowns.size)
+    jacobians, _, _ = problem.evaluate_blocks(x)
+    assembly = FixedPatternAssembly(problem, jacobians)
+    data = assembly.normal_matrix(jacobians)
+    data[assembly.diagonal] += 1e-3 * data[assembly.diagonal].max()
+    return unknowns, problem, assembly, data
+
+
+def test_the_unknowns_name_the_point_of_every_coordinate():
+    from kirigami_fab.solver.unknowns import Unknowns
+
+    unknowns = Unknowns((("M", 2, 3), ("Mbar", 3, 2), ("eta2", 2, 1)))
+    assert unknowns.points.tolist() == [0, 0, 0, 1, 1, 1, 2, 2, 3, 3, 4, 4, 5, 6]
+    assert unknowns.points[unknowns.columns("Mbar", [1])].tolist() == [[3, 3]]
+    assert not unknowns.points.flags.writeable
+
+
+def test_the_order_of_the_points_keeps_coordinates_together_and_reduces_fill(assembled_with_points):
+    pytest.importorskip("pymetis")
+    unknowns, problem, assembly, data = assembled_with_points
+    assert problem.points is unknowns.points
+    order = nested_dissection(assembly.pattern, unknowns.points)
+    n = unknowns.size
+    assert np.array_equal(np.sort(order), np.arange(n))
+    # a point's coordinates are eliminated one after the other, in their own order
+    points = unknowns.points[order]
+    starts = np.flatnonzero(np.r_[True, points[1:] != points[:-1]])
+    assert len(starts) == points.max() + 1
+    assert np.all(np.diff(order)[points[1:] == points[:-1]] == 1)
+    by_points = _fill(assembly.pattern, data, order)
+    assert by_points < 0.7 * _fill(assembly.pattern, data, None)
+    assert by_points < 1.15 * _fill(assembly.pattern, data, nested_dissection(assembly.pattern))
+
+
+def test_the_solver_ordered_by_points_solves_the_system(assembled_with_points):
+    if "cholmod" not in available_backends():
+        pytest.skip("cholmod not installed")
+    unknowns, _, assembly, data = assembled_with_points
+    solver = make_solver(assembly.pattern, "cholmod", unknowns.points)
+    solver.factor(data)
+    A = assembly.pattern.copy()
+    A.data = data
+    full = (A + A.T - sp.diags(A.diagonal())).tocsr()
+    b = np.random.default_rng(3).normal(size=full.shape[0])
+    assert np.linalg.norm(full @ solver.solve(b) - b) <= 1e-9 * np.linalg.norm(b)
