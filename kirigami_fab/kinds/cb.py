@@ -1,15 +1,32 @@
 """CB: boxes on one colour of a checkerboard colouring of the base faces, the others stay flat; each hole is a kite."""
 from __future__ import annotations
 
+import numpy as np
+
+from ..solver.energies.sheet_separation import sheet_separation_block
 from ..topology.boxes import box_topology, checkerboard_boxes
 from ..topology.closing import close_kind, copy_pairs
 from ..solver.auto_cut import AUTO_CUT_EXPANSION
+from .c import SEPARATION_MARGIN, boundary_neighbour_pairs
 from .registry import BaseNeeds, KindSpec, SolverDefaults, register
 
 
 def build(base, cb_parity, origin, hexagons):
     topology = box_topology(base, "CB", checkerboard_boxes(base, cb_parity, origin))
     return close_kind(topology, "CB", [copy_pairs(topology, origin)], origin)
+
+
+def extra_blocks(inputs):
+    """Faces of M-bar that meet at one point of M across a cut or a boundary bend are kept apart, as in C.
+
+    CB's kite holes leave no corners to close there (C's corner closure does not apply), only the
+    separation (docs/decisions.md, CB at cuts and boundary bends).
+    """
+    neighbours = boundary_neighbour_pairs(inputs.topology, inputs.base, np.zeros((0, 2), dtype=np.int64))
+    if not len(neighbours):
+        return [], []
+    return [sheet_separation_block(inputs.unknowns, inputs.topology.faces, neighbours, inputs.scale,
+                                   SEPARATION_MARGIN * inputs.scale)], []
 
 
 SPEC = register(KindSpec(
@@ -32,4 +49,7 @@ SPEC = register(KindSpec(
     auto_cut_expansion=AUTO_CUT_EXPANSION,
     # on closed and CAD meshes the cuts' sides can overlap in M-bar where the whole sheet converges
     # (docs/decisions.md, automatic cuts)
-    retry_uncut=True))
+    retry_uncut=True,
+    # M-bar faces at cuts and boundary bends kept apart; colliding boxes of M pulled apart by the repair
+    # (docs/decisions.md, CB at cuts and boundary bends)
+    extra_blocks=extra_blocks, repair_collisions=True))

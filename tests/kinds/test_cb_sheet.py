@@ -1,0 +1,49 @@
+"""CB on a closed mesh: M-bar faces meeting at a cut or boundary bend kept apart, colliding boxes pulled apart.
+
+The base mesh that ``kirigami-fab base`` writes for the corpus design closed_sphere: without either
+remedy the LM meets every other tolerance and leaves one pair of M-bar faces overlapping and one
+pair of boxes colliding in M.
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from kirigami_fab import SolveOptions, pipeline
+from kirigami_fab.io.load import load_design_with_cuts
+from kirigami_fab.kinds import get_kind, registry
+from kirigami_fab.testing import assert_converged
+
+SPHERE = Path(__file__).resolve().parents[1] / "data" / "collisions" / "sphere_base_CB.obj"
+
+
+def _solve_cb(**spec_changes):
+    loaded = load_design_with_cuts(SPHERE)
+    with warnings.catch_warnings(), pytest.MonkeyPatch.context() as patch:
+        warnings.simplefilter("ignore")
+        if spec_changes:
+            patch.setitem(registry._KINDS, "CB", replace(get_kind("CB"), **spec_changes))
+        return pipeline.solve(loaded.mesh, "CB", SolveOptions(cuts=tuple(loaded.cuts)))
+
+
+def test_without_separation_and_collision_repair_a_pair_overlaps_and_boxes_collide():
+    before = _solve_cb(extra_blocks=None, repair_collisions=False)
+    assert not before.converged
+    assert before.metrics.overlapping_pairs > 0 and before.metrics.colliding_pairs > 0
+    assert all("overlapping" in f or "intersecting" in f for f in before.failed), before.failed
+
+
+def test_the_separation_alone_removes_the_overlap_and_leaves_the_collision():
+    separated = _solve_cb(repair_collisions=False)
+    assert not separated.converged and separated.metrics.overlapping_pairs == 0
+    assert all("intersecting" in f for f in separated.failed), separated.failed
+
+
+def test_cb_keeps_the_faces_at_the_cuts_apart_and_repairs_the_collision():
+    after = _solve_cb()
+    assert after.converged, after.summary()
+    assert after.metrics.overlapping_pairs == 0 and after.metrics.colliding_pairs == 0
+    assert_converged(after)
