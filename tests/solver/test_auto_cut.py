@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from kirigami_fab import SolveOptions, parse_surface, solve
-from kirigami_fab.kinds import get_kind
+from kirigami_fab.kinds import get_kind, registry
 from kirigami_fab.solver.auto_cut import choose_cuts, unfolding_expansion
 
 #: Enneper's curvature-line net over [-0.8, 0.8]^2 at 14 x 14: its unfolding expands 1.76x
@@ -81,8 +81,10 @@ def test_b_does_not_cut():
 
 def test_cb_solves_the_whole_sheet_when_the_cut_one_does_not_converge():
     # a capsule's principal base mesh (kirigami-fab base --field principal --faces 200 --for CB, as the
-    # corpus makes it) expands 1.88x: at planarity weight 1, cut open, the two sides of a cut overlap in
-    # M-bar (2 pairs) while the whole sheet converges (docs/decisions.md, automatic cuts)
+    # corpus makes it) expands 1.88x: at planarity weight 1, cut open without CB's separation at the
+    # cuts, the two sides of a cut overlap in M-bar (2 pairs) while the whole sheet converges
+    # (docs/decisions.md, automatic cuts); with the separation the cut sheet converges itself
+    from dataclasses import replace
     from pathlib import Path
 
     import trimesh
@@ -93,9 +95,13 @@ def test_cb_solves_the_whole_sheet_when_the_cut_one_does_not_converge():
     V = np.asarray(capsule.vertices, dtype=float)
     V = (V - V.mean(axis=0)) * (200.0 / float(np.ptp(V, axis=0).max()))
     base = read_quad_obj(Path(__file__).parent.parent / "data" / "meshes" / "capsule_principal_CB.obj")
-    with warnings.catch_warnings():
+    options = SolveOptions(reference=(V, np.asarray(capsule.faces)), w_planarity=1.0)
+    with warnings.catch_warnings(), pytest.MonkeyPatch.context() as patch:
         warnings.simplefilter("ignore")
-        result = solve(base, "CB", SolveOptions(reference=(V, np.asarray(capsule.faces)), w_planarity=1.0))
+        separated = solve(base, "CB", options)
+        patch.setitem(registry._KINDS, "CB", replace(get_kind("CB"), extra_blocks=None))
+        result = solve(base, "CB", options)
+    assert separated.converged and "auto_cuts" in separated.parameters, separated.failed
     assert result.converged, result.failed
     assert "auto_cuts" not in result.parameters and "cut open it did not converge" in result.parameters[
         "auto_cuts_dropped"]
