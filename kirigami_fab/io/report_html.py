@@ -18,6 +18,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import math
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -338,9 +339,20 @@ def report_data(result: KirigamiResult, *, layout=None, manifest: dict | None = 
     return data
 
 
+def _without_nan(data):
+    """``data`` with every NaN or infinite float as None: JSON has no such numbers, the page shows null as "-"."""
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {key: _without_nan(value) for key, value in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [_without_nan(value) for value in data]
+    return data
+
+
 def _json_for_script(data) -> str:
     # inside <script>: no "</" may appear (it could close the element)
-    return json.dumps(data, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
+    return json.dumps(_without_nan(data), separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
 
 
 def render_report_html(result: KirigamiResult, *, layout=None, manifest: dict | None = None, reference=None,

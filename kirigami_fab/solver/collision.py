@@ -190,6 +190,13 @@ def triangle_pair_depth(a: np.ndarray, b: np.ndarray, shared: np.ndarray, coplan
         inplane = np.cross(n, np.concatenate([ea[c], eb[c]], axis=1))     # (c, 6, 3) edge normals in a's plane
         unit2, usable2 = _unit(inplane, scale2[c])
         depth[c] = _overlap(unit2, usable2, a[c], b[c])
+    # both triangles collapsed to segments or points on one line: no axis above is usable. Their
+    # bounding boxes measure the depth: apart along some axis (< 0) or the overlap along the line
+    degenerate = np.flatnonzero(np.isinf(depth))
+    if len(degenerate):
+        ad, bd = a[degenerate], b[degenerate]
+        per_axis = np.minimum(ad.max(axis=1) - bd.min(axis=1), bd.max(axis=1) - ad.min(axis=1))
+        depth[degenerate] = np.where(per_axis.min(axis=1) < 0, per_axis.min(axis=1), per_axis.max(axis=1))
     return depth, coplanar
 
 

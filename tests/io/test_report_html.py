@@ -119,6 +119,16 @@ def test_faulty_faces_are_listed_and_marked_on_the_sheet():
     assert 'data-layer="FAULTS"' in page
 
 
+def test_a_metric_that_is_not_finite_is_written_as_null():
+    # a non-finite metric (a collision depth of inf, once) made the page refuse to be written
+    from dataclasses import replace
+
+    result, _ = faulty_kirigami()
+    broken = replace(result, metrics=replace(result.metrics, collision_depth_max=float("inf")))
+    data = read_report_data(render_report_html(broken))
+    assert data["report"]["metrics"]["collision_depth_max"] is None
+
+
 def test_page_is_compact(solved):
     """Meshes are stored as binary: beyond three.js (~1 MB) a few hundred bytes per vertex of M."""
     result, folder = solved

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from kirigami_fab import parse_surface, solve
-from kirigami_fab.solver.collision import find_collisions
+from kirigami_fab.solver.collision import find_collisions, triangle_pair_depth
 from kirigami_fab.testing import flat_box_kirigami, random_rigid_motion
 from kirigami_fab.topology.model import SIDE, KirigamiTopology
 
@@ -81,6 +81,16 @@ def test_hand_built_pairs(name):
         moved = find_collisions(M @ R.T + t, topology)
         assert moved.count == expected
         assert moved.depth_max == pytest.approx(found.depth_max, rel=1e-6, abs=1e-9)
+
+
+def test_faces_collapsed_onto_one_line_get_a_finite_depth():
+    # no normal and no edge cross product is usable there; the depth was inf (a report with "depth up to inf")
+    segment = np.array([[0.0, 0, 0], [1, 0, 0], [2, 0, 0]])
+    a = np.stack([segment, segment])
+    b = np.stack([segment + [1.5, 0, 0], segment + [2.5, 0, 0]])
+    depth, _ = triangle_pair_depth(a, b, np.zeros(2, int), 1e-9)
+    assert np.isfinite(depth).all()
+    assert depth[0] == pytest.approx(0.5) and depth[1] <= 0
 
 
 def test_depth_grows_with_the_crossing():
