@@ -50,6 +50,9 @@ from .topology.model import KirigamiTopology
 ProgressCallback = Callable[[str, int, float], None]
 #: the polish of kinds with shape terms (KindSpec.shape_blocks): its rounds and iterations per round
 POLISH_ROUNDS, POLISH_ITERATIONS = 10, 10
+#: past POLISH_ROUNDS the polish of C goes on, up to this many rounds, while a round still cuts the L-Err
+#: to this share or less (a steady descent cut short, not a stall; docs/decisions.md, the polish of C)
+POLISH_CONTINUATION_ROUNDS, POLISH_CONTINUATION_SHARE = 40, 0.95
 #: the weight of the terms the polish re-centres drops by this factor per round
 POLISH_WEIGHT_DECAY = 0.3
 #: besides the kind's shape terms, the polish re-centres these (they then keep the correction tangential)
@@ -467,26 +470,29 @@ def _weigh_planarity(least_squares: LeastSquaresProblem, factor: float) -> None:
             least_squares.nonlinear[index] = replace(block, evaluate=evaluate)
 
 
-def _recentred_rounds(problem: Problem, x: np.ndarray, names, progress) -> Iterate:
+def _recentred_rounds(problem: Problem, x: np.ndarray, names, progress, *, continuation: bool = False) -> Iterate:
     """Iterated Tikhonov on the linear blocks named ``names``.
 
     Re-centred on the current x they only shape the correction, which shrinks round by round, faster
     as their weight drops (POLISH_WEIGHT_DECAY per round). Returns the last x, the iterations, the
     cost history and the last LM result (None when x was satisfied already); the blocks stay as the
-    last round left them.
+    last round left them. With ``continuation`` the rounds go on past POLISH_ROUNDS while the L-Err
+    still falls fast (POLISH_CONTINUATION_ROUNDS, POLISH_CONTINUATION_SHARE).
     """
     least_squares = problem.least_squares
     blocks = [b for b in least_squares.linear if b.name in names]
-    total, history, lm = 0, [], None
-    for round_index in range(POLISH_ROUNDS):
-        if problem.satisfied(x):
+    total, history, lm, falling = 0, [], None, False
+    for round_index in range(POLISH_CONTINUATION_ROUNDS if continuation else POLISH_ROUNDS):
+        if problem.satisfied(x) or (round_index >= POLISH_ROUNDS and not falling):
             break
+        l_err = problem.errors(x)[0]
         weight = POLISH_WEIGHT_DECAY ** (0.5 * round_index)
         for block in blocks:
             least_squares.replace_linear(replace(block, A=weight * block.A, b=weight * (block.A @ x)))
         lm = _run_lm(problem, x, POLISH_ITERATIONS, "polish", progress, stop_at_start=False)
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history[1:])
+        falling = problem.errors(x)[0] <= POLISH_CONTINUATION_SHARE * l_err
     return Iterate(x=x, iterations=total, history=tuple(history), lm=lm)
 
 
@@ -501,7 +507,7 @@ def polish(problem: Problem, state: Iterate, *, progress: ProgressCallback | Non
     least_squares, shape_names = problem.least_squares, problem.spec.shape_blocks
     if not any(b.name in shape_names for b in least_squares.linear):
         return state
-    rounds = _recentred_rounds(problem, state.x, shape_names + POLISH_RECENTRED, progress)
+    rounds = _recentred_rounds(problem, state.x, shape_names + POLISH_RECENTRED, progress, continuation=True)
     x, total = rounds.x, state.iterations + rounds.iterations
     history, lm = list(state.history) + list(rounds.history), rounds.lm or state.lm
     if problem.outside_tolerances(x):
