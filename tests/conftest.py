@@ -38,6 +38,13 @@ def design(request) -> QuadMesh:
     return DESIGNS[request.param]()
 
 
+@pytest.fixture(scope="session")
+def named_design():
+    """A design of the catalogue by name (a test module cannot import this conftest: other test
+    folders have a conftest of their own)."""
+    return lambda name: DESIGNS[name]()
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)

@@ -10,7 +10,6 @@ import warnings
 import numpy as np
 import pytest
 
-from conftest import DESIGNS
 from kirigami_fab import SolveOptions, pipeline
 from kirigami_fab.kinds import build_topology
 from kirigami_fab.kinds.c import boundary_corner_pairs, corner_closure_block
@@ -21,8 +20,8 @@ from kirigami_fab.topology.model import SIDE
 
 
 @pytest.fixture(scope="module")
-def notched():
-    return DESIGNS["ellipsoid6_notched"]()
+def notched(named_design):
+    return named_design("ellipsoid6_notched")
 
 
 def test_the_sides_at_the_concave_corner_are_found(notched):
