@@ -116,15 +116,10 @@ class KirigamiResult:
         automatic = self.parameters.get("auto_cuts")
         if automatic:
             text += f"\nautomatic cuts -- {automatic['summary']}"
-        dropped = self.parameters.get("auto_cuts_dropped")
-        if dropped:
-            text += f"\nautomatic cuts -- {dropped}"
-        repair = self.parameters.get("repair")
-        if repair:
-            text += f"\n{repair}"
-        retry = self.parameters.get("height_retry")
-        if retry:
-            text += f"\n{retry}"
+        lines_after = (("auto_cuts_dropped", "automatic cuts -- "), ("repair", ""), ("height_retry", ""))
+        for key, prefix in lines_after:
+            if self.parameters.get(key):
+                text += f"\n{prefix}{self.parameters[key]}"
         return text
 
 
