@@ -57,6 +57,9 @@ POLISH_CONTINUATION_ROUNDS, POLISH_CONTINUATION_SHARE = 40, 0.95
 POLISH_WEIGHT_DECAY = 0.3
 #: besides the kind's shape terms, the polish re-centres these (they then keep the correction tangential)
 POLISH_RECENTRED = ("proximity", "boundary_proximity")
+#: the polish of C pulls the base to the reference (foot points re-projected each round) at no less than this
+#: weight, so the decaying rounds do not let it drift off (docs/decisions.md, the polish of C)
+POLISH_PROXIMITY_FLOOR = 5e-3
 #: a corner of an M-bar face is pushed back when its triangle loses more than this share of its initial area
 CORNER_SHARE = 0.1
 
@@ -470,7 +473,8 @@ def _weigh_planarity(least_squares: LeastSquaresProblem, factor: float) -> None:
             least_squares.nonlinear[index] = replace(block, evaluate=evaluate)
 
 
-def _recentred_rounds(problem: Problem, x: np.ndarray, names, progress, *, continuation: bool = False) -> Iterate:
+def _recentred_rounds(problem: Problem, x: np.ndarray, names, progress, *, continuation: bool = False,
+                      anchored: bool = False) -> Iterate:
     """Iterated Tikhonov on the linear blocks named ``names``.
 
     Re-centred on the current x they only shape the correction, which shrinks round by round, faster
@@ -488,12 +492,23 @@ def _recentred_rounds(problem: Problem, x: np.ndarray, names, progress, *, conti
         l_err = problem.errors(x)[0]
         weight = POLISH_WEIGHT_DECAY ** (0.5 * round_index)
         for block in blocks:
+            if anchored and block.name == "proximity":
+                block, held = _reprojected_proximity(problem, x), max(weight, POLISH_PROXIMITY_FLOOR)
+                least_squares.replace_linear(replace(block, A=held * block.A, b=held * block.b))
+                continue
             least_squares.replace_linear(replace(block, A=weight * block.A, b=weight * (block.A @ x)))
         lm = _run_lm(problem, x, POLISH_ITERATIONS, "polish", progress, stop_at_start=False)
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history[1:])
         falling = problem.errors(x)[0] <= POLISH_CONTINUATION_SHARE * l_err
     return Iterate(x=x, iterations=total, history=tuple(history), lm=lm)
+
+
+def _reprojected_proximity(problem: Problem, x: np.ndarray) -> LinearBlock:
+    """The proximity block with its foot points re-projected onto the reference from ``x``."""
+    rep = problem.classes[problem.topology.base_vertex_class]
+    feet, normals = closest_points(problem.unknowns.view(x, "M")[rep], problem.reference)
+    return proximity_block(problem.unknowns, rep, feet, normals, problem.scale, problem.options.w_prox)
 
 
 def polish(problem: Problem, state: Iterate, *, progress: ProgressCallback | None = None) -> Iterate:
@@ -507,7 +522,8 @@ def polish(problem: Problem, state: Iterate, *, progress: ProgressCallback | Non
     least_squares, shape_names = problem.least_squares, problem.spec.shape_blocks
     if not any(b.name in shape_names for b in least_squares.linear):
         return state
-    rounds = _recentred_rounds(problem, state.x, shape_names + POLISH_RECENTRED, progress, continuation=True)
+    rounds = _recentred_rounds(problem, state.x, shape_names + POLISH_RECENTRED, progress, continuation=True,
+                               anchored=True)
     x, total = rounds.x, state.iterations + rounds.iterations
     history, lm = list(state.history) + list(rounds.history), rounds.lm or state.lm
     if problem.outside_tolerances(x):

@@ -41,3 +41,38 @@ def test_c_polishes_on_while_the_edge_length_error_still_falls(tmp_path):
     assert report["metrics"]["l_err"] <= 1e-5
     assert report["metrics"]["planarity_max"] <= 1e-3
     assert report["converged"], report.get("failed")
+
+
+def _noisy_cap_scan(path: Path) -> None:
+    """A sphere cap (latitudes 0.5..1.45 rad) sampled as 48 x 48 x 2 triangles, 0.3 % normal noise, 200 mm wide."""
+    import trimesh
+
+    n = 48
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n + 1), np.linspace(0.5, 1.45, n + 1), indexing="xy")
+    P = np.stack([np.cos(v) * np.cos(u), np.cos(v) * np.sin(u), np.sin(v) + 0 * u], -1).reshape(-1, 3)
+    P = P / np.ptp(P, axis=0).max()
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="xy")
+    a = (j * (n + 1) + i).ravel()
+    quads = np.stack([a, a + 1, a + n + 2, a + n + 1], -1)
+    mesh = trimesh.Trimesh(P, np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]]), process=True)
+    mesh.merge_vertices()
+    P = np.array(mesh.vertices)
+    P = P + 0.003 * np.random.default_rng(0).standard_normal(len(P))[:, None] * mesh.vertex_normals
+    P = (P - P.mean(axis=0)) * (200.0 / np.ptp(P, axis=0).max())
+    lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in P]
+    lines += ["f " + " ".join(str(k + 1) for k in f) for f in np.asarray(mesh.faces)]
+    path.write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.slow
+def test_c_polish_keeps_the_base_on_the_reference(tmp_path):
+    # the decaying re-centred rounds let the base drift off the noisy cap (Pr-Err 7.6e-3 with L-Err 9e-7)
+    reference = tmp_path / "cap_scan.obj"
+    _noisy_cap_scan(reference)
+    base = Path(__file__).parent.parent / "data" / "meshes" / "cap_scan_principal_C.obj"
+    out = tmp_path / "out"
+    main(["solve", str(base), "--reference", str(reference), "--type", "C", "--out", str(out), "--no-preview",
+          "--quiet"])
+    report = json.loads((out / "report.json").read_text())
+    assert report["metrics"]["surface_err_max"] <= 5e-3
+    assert report["converged"], report.get("failed")
