@@ -116,20 +116,19 @@ def test_base_writes_the_cuts_and_solve_closes_them(tmp_path, capsys):
 
 
 def test_base_for_cb_writes_a_mesh_cb_accepts(tmp_path):
-    """A closed sphere: the default layout (slits at the field's singularities) cannot be coloured as
-    a checkerboard across its seams, although every vertex has even valence; ``--for CB`` writes one
-    that can be."""
+    """A closed sphere: ``--for CB`` writes a layout that can be coloured as a checkerboard across its
+    seams, at two face counts (the default layout, slits at the field's singularities, may or may not
+    be: that depends on where the seams fall)."""
     from kirigami_fab.io.obj import read_obj_polylines
     from kirigami_fab.kinds.kind_check import kind_problem
 
     s = samples.icosphere(subdivisions=3)
     stl = tmp_path / "sphere.stl"
     trimesh.Trimesh(np.asarray(s.vertices), np.asarray(s.faces), process=False).export(stl)
-    plain, for_cb = tmp_path / "B.obj", tmp_path / "B_cb.obj"
-    assert main(["base", str(stl), "--faces", "300", "--out", str(plain)]) == 0
-    assert "checkerboard" in kind_problem(read_quad_obj(plain), read_obj_polylines(plain), "CB")
-    assert main(["base", str(stl), "--faces", "300", "--for", "CB", "--out", str(for_cb)]) == 0
-    assert kind_problem(read_quad_obj(for_cb), read_obj_polylines(for_cb), "CB") is None
+    for faces in (200, 300):
+        for_cb = tmp_path / f"B_cb_{faces}.obj"
+        assert main(["base", str(stl), "--faces", str(faces), "--for", "CB", "--out", str(for_cb)]) == 0
+        assert kind_problem(read_quad_obj(for_cb), read_obj_polylines(for_cb), "CB") is None
     assert main(["solve", str(for_cb), "--type", "CB", "--iterations", "0", "--out", str(tmp_path / "out"),
                  "--no-preview", "--quiet"]) in (0, 1)       # accepted (not refused with exit 2)
 
