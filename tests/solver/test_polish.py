@@ -8,24 +8,29 @@ import pytest
 from kirigami_fab.cli.main import main
 
 
-def _noisy_saddle_scan(path: Path) -> None:
-    """z = 0.3 (x^2 - 0.6 y^2) sampled as 48 x 48 x 2 triangles, 0.3 % normal noise, 200 mm wide."""
+def _write_noisy_scan(path: Path, P: np.ndarray, quads: np.ndarray, merge: bool = False) -> None:
+    """The grid's quads split into triangles, 0.3 % noise along the normals, 200 mm wide, as OBJ."""
     import trimesh
 
-    n = 48
-    u, v = np.meshgrid(np.linspace(-1, 1, n + 1), np.linspace(-1, 1, n + 1), indexing="xy")
-    P = np.stack([u, v, 0.3 * (u * u - 0.6 * v * v)], -1).reshape(-1, 3)
-    P = P / np.ptp(P, axis=0).max()
-    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-    a = (i * (n + 1) + j).ravel()
-    quads = np.stack([a, a + 1, a + n + 2, a + n + 1], -1)
     mesh = trimesh.Trimesh(P, np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]]), process=True)
+    if merge:
+        mesh.merge_vertices()
     P = np.array(mesh.vertices)
     P = P + 0.003 * np.random.default_rng(0).standard_normal(len(P))[:, None] * mesh.vertex_normals
     P = (P - P.mean(axis=0)) * (200.0 / np.ptp(P, axis=0).max())
     lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in P]
     lines += ["f " + " ".join(str(k + 1) for k in f) for f in np.asarray(mesh.faces)]
     path.write_text("\n".join(lines) + "\n")
+
+
+def _noisy_saddle_scan(path: Path) -> None:
+    """z = 0.3 (x^2 - 0.6 y^2) sampled as 48 x 48 x 2 triangles, 0.3 % normal noise, 200 mm wide."""
+    n = 48
+    u, v = np.meshgrid(np.linspace(-1, 1, n + 1), np.linspace(-1, 1, n + 1), indexing="xy")
+    P = np.stack([u, v, 0.3 * (u * u - 0.6 * v * v)], -1).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    a = (i * (n + 1) + j).ravel()
+    _write_noisy_scan(path, P / np.ptp(P, axis=0).max(), np.stack([a, a + 1, a + n + 2, a + n + 1], -1))
 
 
 @pytest.mark.slow
@@ -45,23 +50,12 @@ def test_c_polishes_on_while_the_edge_length_error_still_falls(tmp_path):
 
 def _noisy_cap_scan(path: Path) -> None:
     """A sphere cap (latitudes 0.5..1.45 rad) sampled as 48 x 48 x 2 triangles, 0.3 % normal noise, 200 mm wide."""
-    import trimesh
-
     n = 48
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n + 1), np.linspace(0.5, 1.45, n + 1), indexing="xy")
     P = np.stack([np.cos(v) * np.cos(u), np.cos(v) * np.sin(u), np.sin(v) + 0 * u], -1).reshape(-1, 3)
-    P = P / np.ptp(P, axis=0).max()
     i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="xy")
     a = (j * (n + 1) + i).ravel()
-    quads = np.stack([a, a + 1, a + n + 2, a + n + 1], -1)
-    mesh = trimesh.Trimesh(P, np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]]), process=True)
-    mesh.merge_vertices()
-    P = np.array(mesh.vertices)
-    P = P + 0.003 * np.random.default_rng(0).standard_normal(len(P))[:, None] * mesh.vertex_normals
-    P = (P - P.mean(axis=0)) * (200.0 / np.ptp(P, axis=0).max())
-    lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in P]
-    lines += ["f " + " ".join(str(k + 1) for k in f) for f in np.asarray(mesh.faces)]
-    path.write_text("\n".join(lines) + "\n")
+    _write_noisy_scan(path, P / np.ptp(P, axis=0).max(), np.stack([a, a + 1, a + n + 2, a + n + 1], -1), merge=True)
 
 
 @pytest.mark.slow
