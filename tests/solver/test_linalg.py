@@ -12,18 +12,25 @@ from kirigami_fab.solver.unknowns import kirigami_unknowns
 from kirigami_fab.kinds import build_topology
 
 
-@pytest.fixture(scope="module")
-def assembled():
+def _torus_isometry_problem(by_name: bool):
+    """The isometry of B on a 10 x 10 torus, its unknowns given by count or by name, assembled at a random x."""
     base = parse_surface("torus:n=10").base_mesh()
     topology = build_topology(base, "B")
     classes = topology.closing_classes
     unknowns = kirigami_unknowns(topology, classes)
-    problem = LeastSquaresProblem(unknowns.size, [isometry_block(unknowns, topology.faces, classes, 10.0)], [])
+    problem = LeastSquaresProblem(unknowns if by_name else unknowns.size,
+                                  [isometry_block(unknowns, topology.faces, classes, 10.0)], [])
     x = np.random.default_rng(1).normal(size=unknowns.size)
     jacobians, _, _ = problem.evaluate_blocks(x)
     assembly = FixedPatternAssembly(problem, jacobians)
     data = assembly.normal_matrix(jacobians)
     data[assembly.diagonal] += 1e-3 * data[assembly.diagonal].max()
+    return unknowns, problem, assembly, data
+
+
+@pytest.fixture(scope="module")
+def assembled():
+    _, _, assembly, data = _torus_isometry_problem(by_name=False)
     return assembly, data
 
 
@@ -219,17 +226,7 @@ def test_the_metis_graph_of_a_lower_pattern_equals_that_of_the_full_matrix():
 @pytest.fixture(scope="module")
 def assembled_with_points():
     """A B problem whose unknowns are given by name: M (3 per point) and M-bar (2 per point)."""
-    base = parse_surface("torus:n=10").base_mesh()
-    topology = build_topology(base, "B")
-    classes = topology.closing_classes
-    unknowns = kirigami_unknowns(topology, classes)
-    problem = LeastSquaresProblem(unknowns, [isometry_block(unknowns, topology.faces, classes, 10.0)], [])
-    x = np.random.default_rng(1).normal(size=unknowns.size)
-    jacobians, _, _ = problem.evaluate_blocks(x)
-    assembly = FixedPatternAssembly(problem, jacobians)
-    data = assembly.normal_matrix(jacobians)
-    data[assembly.diagonal] += 1e-3 * data[assembly.diagonal].max()
-    return unknowns, problem, assembly, data
+    return _torus_isometry_problem(by_name=True)
 
 
 def test_the_unknowns_name_the_point_of_every_coordinate():

@@ -23,6 +23,14 @@ def _write_noisy_scan(path: Path, P: np.ndarray, quads: np.ndarray, merge: bool 
     path.write_text("\n".join(lines) + "\n")
 
 
+def _solve_c(base_name: str, reference: Path, out: Path) -> dict:
+    """``kirigami-fab solve`` of a stored base mesh as C against ``reference``; its report.json."""
+    base = Path(__file__).parent.parent / "data" / "meshes" / base_name
+    main(["solve", str(base), "--reference", str(reference), "--type", "C", "--out", str(out), "--no-preview",
+          "--quiet"])
+    return json.loads((out / "report.json").read_text())
+
+
 def _noisy_saddle_scan(path: Path) -> None:
     """z = 0.3 (x^2 - 0.6 y^2) sampled as 48 x 48 x 2 triangles, 0.3 % normal noise, 200 mm wide."""
     n = 48
@@ -38,11 +46,7 @@ def test_c_polishes_on_while_the_edge_length_error_still_falls(tmp_path):
     # ten re-centred rounds leave L-Err 4e-5 here, falling by ~10 % a round; it converges at round 30
     reference = tmp_path / "saddle_scan.obj"
     _noisy_saddle_scan(reference)
-    base = Path(__file__).parent.parent / "data" / "meshes" / "saddle_scan_principal_C.obj"
-    out = tmp_path / "out"
-    main(["solve", str(base), "--reference", str(reference), "--type", "C", "--out", str(out), "--no-preview",
-          "--quiet"])
-    report = json.loads((out / "report.json").read_text())
+    report = _solve_c("saddle_scan_principal_C.obj", reference, tmp_path / "out")
     assert report["metrics"]["l_err"] <= 1e-5
     assert report["metrics"]["planarity_max"] <= 1e-3
     assert report["converged"], report.get("failed")
@@ -63,10 +67,6 @@ def test_c_polish_keeps_the_base_on_the_reference(tmp_path):
     # the decaying re-centred rounds let the base drift off the noisy cap (Pr-Err 7.6e-3 with L-Err 9e-7)
     reference = tmp_path / "cap_scan.obj"
     _noisy_cap_scan(reference)
-    base = Path(__file__).parent.parent / "data" / "meshes" / "cap_scan_principal_C.obj"
-    out = tmp_path / "out"
-    main(["solve", str(base), "--reference", str(reference), "--type", "C", "--out", str(out), "--no-preview",
-          "--quiet"])
-    report = json.loads((out / "report.json").read_text())
+    report = _solve_c("cap_scan_principal_C.obj", reference, tmp_path / "out")
     assert report["metrics"]["surface_err_max"] <= 5e-3
     assert report["converged"], report.get("failed")

@@ -230,14 +230,19 @@ def _graded_torus_patch() -> QuadMesh:
     return _grid_mesh(100.0 * np.stack([(2 + np.cos(v)) * np.cos(u), (2 + np.cos(v)) * np.sin(u), np.sin(v)], -1))
 
 
-def _graded_ellipsoid_patch() -> QuadMesh:
-    """The corpus's ellipsoid_graded: a curvature-line patch of the (4, 2, 1) ellipsoid on graded confocal coordinates."""
+def _confocal_ellipsoid_patch(u_values, v_values) -> QuadMesh:
+    """The (4, 2, 1) ellipsoid's curvature-line grid at confocal coordinates u (in (1, 2)) and v (in (2, 4)), 100x."""
     a, b, c = 4.0, 2.0, 1.0
-    u, v = np.meshgrid(_graded(1.1, 1.9, 12, 1.2, "geometric"), _graded(2.2, 3.8, 12, 1.5, "both"), indexing="xy")
+    u, v = np.meshgrid(u_values, v_values, indexing="xy")
     x = np.sqrt(a * (a - u) * (a - v) / ((a - b) * (a - c)))
     y = np.sqrt(b * (b - u) * (b - v) / ((b - a) * (b - c)))
     z = np.sqrt(c * (c - u) * (c - v) / ((c - a) * (c - b)))
     return _grid_mesh(100.0 * np.stack([x, y, z], -1))
+
+
+def _graded_ellipsoid_patch() -> QuadMesh:
+    """The corpus's ellipsoid_graded: a curvature-line patch of the (4, 2, 1) ellipsoid on graded confocal coordinates."""
+    return _confocal_ellipsoid_patch(_graded(1.1, 1.9, 12, 1.2, "geometric"), _graded(2.2, 3.8, 12, 1.5, "both"))
 
 
 def test_c_stays_on_a_graded_torus_patch_and_converges():
@@ -331,12 +336,7 @@ def test_cb_converges_on_a_vase_whose_unfolding_spreads_wider_than_boxes_absorb(
 
 def _wide_ellipsoid_patch() -> QuadMesh:
     """The corpus's ellipsoid_wide: a curvature-line patch of the (4, 2, 1) ellipsoid nearly to its umbilics, 12 x 12."""
-    a, b, c = 4.0, 2.0, 1.0
-    u, v = np.meshgrid(np.linspace(1.03, 1.95, 13), np.linspace(2.05, 3.95, 13), indexing="xy")
-    x = np.sqrt(a * (a - u) * (a - v) / ((a - b) * (a - c)))
-    y = np.sqrt(b * (b - u) * (b - v) / ((b - a) * (b - c)))
-    z = np.sqrt(c * (c - u) * (c - v) / ((c - a) * (c - b)))
-    return _grid_mesh(100.0 * np.stack([x, y, z], -1))
+    return _confocal_ellipsoid_patch(np.linspace(1.03, 1.95, 13), np.linspace(2.05, 3.95, 13))
 
 
 def test_cb_holds_its_flat_faces_planar_on_a_wide_patch():
