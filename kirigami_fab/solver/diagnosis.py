@@ -13,7 +13,8 @@ Cause classes (first that applies):
 * ``off the surface``: base vertices leave the design surface (Pr-Err): a finer mesh or
   ``--proximity surface``;
 * ``flat boxes``: boxes of (nearly) zero height: raise the height;
-* ``stalled``: the errors are too large with none of the above: more iterations or a finer mesh.
+* ``stalled``: the errors are too large with none of the above: more iterations when the LM ran
+  out of them, otherwise (it stopped improving) a finer mesh or higher boxes.
 """
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ from ..mesh.combinatorics import straight_line, vertex_ring
 from .verify import flipped_faces, overlapping_pairs
 from ..mesh.proximity import as_proximity
 from .verify import surface_distances
+from .lm import OUT_OF_ITERATIONS
 
 #: at most this share of the base faces (and at least 4 faces) at fault is a local defect
 LOCAL_SHARE = 0.03
@@ -161,8 +163,17 @@ def diagnose(result, *, tolerances: Tolerances, eta2: np.ndarray | None = None,
     return Diagnosis("stalled",
                      f"L-Err {m.l_err:.1e}, Pl-Err {m.planarity_max:.1e} after {result.iterations} iterations"
                      + (f" ({_faces_text(worst)} least planar)" if len(worst) else "")
-                     + f"; allow more iterations (--iterations {2 * iterations}) or use a finer mesh",
+                     + _stalled_remedy(result, iterations, height),
                      tuple(int(f) for f in worst))
+
+
+def _stalled_remedy(result, iterations: int, height: float) -> str:
+    # more iterations help only a fit cut short; one that stopped improving needs another mesh or height
+    message = str(result.parameters.get("lm_message", ""))
+    if not message or message == OUT_OF_ITERATIONS:
+        return f"; allow more iterations (--iterations {2 * iterations}) or use a finer mesh"
+    return (f"; the fit stopped improving ({message}), so more iterations will not help: use a finer mesh "
+            f"there or raise the height (--height {1.5 * height:.2g})")
 
 
 def attach_diagnosis(result, reference, tolerances: Tolerances, eta2=None, principal=None,

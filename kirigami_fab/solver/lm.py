@@ -17,6 +17,8 @@ from .assembly import FixedPatternAssembly
 from .unknowns import Unknowns
 from ..linalg import make_solver
 
+#: LMResult.message of a run that used every iteration it was given
+OUT_OF_ITERATIONS = "maximum number of iterations reached"
 
 
 @dataclass
@@ -192,7 +194,7 @@ def levenberg_marquardt(problem: LeastSquaresProblem, x0: np.ndarray, *, max_ite
     mu_floor = mu_floor * diag_max
     nu = 2.0
     history = [cost]
-    message = "maximum number of iterations reached"
+    message = OUT_OF_ITERATIONS
     converged = False
     iterations = 0
     if stop_at_start and stop is not None and stop(x):

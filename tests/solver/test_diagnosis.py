@@ -37,3 +37,18 @@ def test_cut_to_boundary_runs_along_a_mesh_line_to_the_boundary():
     assert line[-1] in base.faces[centre]
     edges = {tuple(sorted(e)) for e in np.asarray(base.edges).tolist()}
     assert all(tuple(sorted((int(a), int(b)))) in edges for a, b in zip(line[:-1], line[1:], strict=True))
+
+
+def test_a_stall_asks_for_more_iterations_only_when_the_lm_ran_out_of_them():
+    from dataclasses import replace
+
+    from kirigami_fab.solver.diagnosis import diagnose
+    from kirigami_fab.tolerances import Tolerances
+
+    result = solve(parse_surface("torus:n=6"), "B", SolveOptions.from_settings(iterations=1, reprojection_rounds=1))
+    out_of_iterations = diagnose(result, tolerances=Tolerances())
+    assert out_of_iterations.cause == "stalled" and "--iterations 2" in out_of_iterations.remedy
+    stopped = replace(result, parameters={**result.parameters, "lm_message": "cost no longer decreasing"})
+    stopped_improving = diagnose(stopped, tolerances=Tolerances())
+    assert stopped_improving.cause == "stalled" and "--iterations" not in stopped_improving.remedy
+    assert "cost no longer decreasing" in stopped_improving.remedy and "--height" in stopped_improving.remedy
