@@ -10,6 +10,9 @@ faces / vertices at once in one ``coo_matrix`` call:
                  normal there (optionally the interpolated vertex normal: a smooth tangent plane);
                  the full vector x - c where c lies on the reference's boundary
   fairness       per polyline triple  tangential part of (x_a - 2 x_v + x_b) / l, decaying
+  edge floor     per edge  min(0, |e| - s |e_0|) / l, one-sided: no edge shrinks below a share s of
+                 its extracted length (planarity and equal diagonals are met by a quad that
+                 collapses an edge; docs/decisions.md, edge floor of the net optimisation)
 
 Each step solves (J^T W J + eps^2 I) dx = -J^T W r (SPD, sparse).
 """
@@ -38,6 +41,8 @@ class NetWeights:
     fairness_decay: float = 0.7
     fairness_min: float = 0.003
     damping: float = 1e-3
+    edge_floor: float = 1.0        # weight of the edge floor
+    edge_floor_share: float = 0.25 # share of its extracted length below which an edge is pushed back
 
 
 def _orthogonality_block(X, F):
@@ -91,6 +96,9 @@ class _Problem:
         self.regular_face = np.where((target == "principal") & irregular[self.F].any(axis=1), 0.0, 1.0)
         ref_bv = np.asarray(reference.surface.boundary_vertices)
         self.tri_has_boundary = ref_bv[reference.surface.faces].any(axis=1)
+        self.edges = np.asarray(mesh.edges)
+        X0 = np.asarray(mesh.vertices, dtype=float)
+        self.edge_min = weights.edge_floor_share * np.linalg.norm(X0[self.edges[:, 1]] - X0[self.edges[:, 0]], axis=1)
 
     def evaluate(self, X, w_fair, jacobian=True):
         """(r, J or None, names): the stacked weighted residual and its Jacobian."""
@@ -141,6 +149,18 @@ class _Problem:
                     vals.append((w_fair * coef * t / ell).ravel())
                 res.append(w_fair * (second * t).sum(1))
             names.append(("fairness", row, row + 2 * k)); row += 2 * k
+        if w.edge_floor > 0:
+            d = X[self.edges[:, 1]] - X[self.edges[:, 0]]
+            length = np.linalg.norm(d, axis=1)
+            active = length < self.edge_min
+            e = np.flatnonzero(active)
+            k = len(self.edges)
+            u = d[e] / np.maximum(length[e], 1e-300)[:, None]
+            for vert, sign in ((self.edges[e, 0], -1.0), (self.edges[e, 1], 1.0)):
+                rows.append(np.repeat(row + e, 3)); cols.append((3 * vert[:, None] + np.arange(3)).ravel())
+                vals.append((w.edge_floor * sign * u / ell).ravel())
+            res.append(w.edge_floor * np.where(active, length - self.edge_min, 0.0) / ell)
+            names.append(("edge_floor", row, row + k)); row += k
         r = np.concatenate(res)
         J = None
         if jacobian:

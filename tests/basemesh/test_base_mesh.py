@@ -205,3 +205,38 @@ def test_faces_at_a_valence_6_vertex_keep_their_shape():
     corners = np.degrees(corner_angles(mesh.vertices, mesh.faces))
     assert corners.min() > 45.0 and corners.max() < 135.0
     assert principal_net_measure(mesh)["principal"]
+
+
+def test_no_edge_of_a_principal_net_collapses_at_a_crease(make_base):
+    # the bowl's wall meets its rim at a crease: planarity and equal diagonals are met there by quads
+    # that collapse an edge, and the net optimisation shrank a strip of edges to 0.2 % of the mean
+    # edge (slivers on which B's boxes flip, overlap and collide; docs/decisions.md, edge floor)
+    mesh = make_base("cad_bowl", "principal", 200).mesh
+    V = np.asarray(mesh.vertices)
+    lengths = np.linalg.norm(V[mesh.edges[:, 1]] - V[mesh.edges[:, 0]], axis=1)
+    assert lengths.min() > 0.1 * mesh.mean_edge_length
+    assert net_quality(mesh).planarity_max < 2e-2
+
+
+def test_edge_floor_jacobian_matches_finite_differences():
+    from kirigami_fab.basemesh.optimize_net import NetWeights, _Problem
+    from kirigami_fab.basemesh.quality import Reference
+    from kirigami_fab.basemesh.remesh import quad_reference
+
+    mesh = samples.flat_grid(3, 3)
+    problem = _Problem(mesh, Reference(quad_reference(mesh)), "principal", NetWeights())
+    X = np.array(mesh.vertices, dtype=float)
+    X[5] += [17.0, 2.0, 1.0]                  # the edge from vertex 5 to 6 shrinks below a quarter
+    r, J, names = problem.evaluate(X, 0.0)
+    start, stop = next((s, t) for name, s, t in names if name == "edge_floor")
+    assert np.count_nonzero(r[start:stop]) >= 1
+    J = J.toarray()[start:stop]
+    h = 1e-6
+    numeric = np.empty_like(J)
+    for k in range(X.size):
+        dX = np.zeros(X.size)
+        dX[k] = h
+        plus = problem.evaluate(X + dX.reshape(-1, 3), 0.0, jacobian=False)[0][start:stop]
+        minus = problem.evaluate(X - dX.reshape(-1, 3), 0.0, jacobian=False)[0][start:stop]
+        numeric[:, k] = (plus - minus) / (2 * h)
+    np.testing.assert_allclose(J, numeric, atol=1e-6)
