@@ -276,6 +276,14 @@ def cad_bowl():
     return profile.revolve(90, (0, 0, 0), (0, 1, 0)).faces("not(%PLANE)")
 
 
+def cad_lampshade():
+    import cadquery as cq
+    # held out (session 7): a lampshade whose spline wall meets a short conical rim at a crease, a third of a turn
+    profile = (cq.Workplane("XZ").moveTo(0, 0).lineTo(40, 0)
+               .spline([(30, 30), (45, 55)], includeCurrent=True).lineTo(50, 60).lineTo(0, 60).close())
+    return profile.revolve(120, (0, 0, 0), (0, 1, 0)).faces("not(%PLANE)")
+
+
 def cad_fillet_face():
     import cadquery as cq
     # one of the two fillets (both together are two separate pieces, which `base` refuses)
@@ -432,6 +440,8 @@ def designs() -> list[Design]:
         param_grid("rev_goblet", "revolution",
                    revolution(lambda v: 0.9 + 0.35 * np.sin(1.5 * pi * v + 0.3), lambda v: 1.8 * v),
                    graded(0, 2 * pi / 5, 9), graded(-0.6, 0.6, 12)),
+        # held out (session 7, branch b-more): added after the edge floor of the net optimisation, not tuned on
+        tri_design("cad_lampshade", "cad", _cadquery(cad_lampshade)),
     ]
     return out
 
