@@ -34,6 +34,7 @@ class TriangleProximity:
         self.vertices = np.asarray(vertices, dtype=np.float64)
         self.triangles = np.asarray(triangles, dtype=np.int64)
         self._k = int(min(candidates, len(self.triangles)))
+        self._last = None      # (points, (feet, distances, triangles)) of the last query
 
     @cached_property
     def _tree(self):
@@ -85,8 +86,19 @@ class TriangleProximity:
         return best, np.linalg.norm(best - q, axis=-1)
 
     def closest(self, points):
-        """(feet (k, 3), distances (k,), triangle index (k,))."""
+        """(feet (k, 3), distances (k,), triangle index (k,)).
+
+        The last query's answer is kept: a solve asks for the same points twice (the last LM
+        round's check and the verification).
+        """
         q = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        if self._last is not None and self._last[0].shape == q.shape and np.array_equal(self._last[0], q):
+            return tuple(a.copy() for a in self._last[1])
+        foot, dist, tri = self._closest(q)
+        self._last = (q.copy(), (foot.copy(), dist.copy(), tri.copy()))
+        return foot, dist, tri
+
+    def _closest(self, q):
         _, cand = self._tree.query(q, k=self._k)
         cand = np.asarray(cand).reshape(len(q), -1)
         best, d = self._nearest_of(q[:, None, :], cand)

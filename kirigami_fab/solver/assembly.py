@@ -139,6 +139,7 @@ class FixedPatternAssembly:
         self._cols = cols
         self._linear_key = None
         self._linear_data = None
+        self._linear_parts = None       # (linear_version, kept part, decaying part) in the pattern
 
     def _compiled_slots(self, cols):
         """Slots and the doubled-pair mask of all blocks' pairs, filled block by block into one array each."""
@@ -183,15 +184,26 @@ class FixedPatternAssembly:
         return pos_c
 
     def _linear_part(self) -> np.ndarray:
-        """Lower-triangle values of A^T A (for the current penalty factor), cached per factor."""
-        key = (self.problem.linear_version, self.problem.linear_factor)
-        if key != self._linear_key:
-            lower = sp.tril(self.problem.AtA_eff, format="coo")
-            data = np.zeros(len(self._keys))
-            if lower.nnz:
-                np.add.at(data, self._lookup(lower.row, lower.col), lower.data)
-            self._linear_key, self._linear_data = key, data
+        """Lower-triangle values of A^T A (for the current penalty factor), cached per factor.
+
+        The kept and the decaying part are placed in the pattern once per set of linear blocks; per
+        factor f only fixed + f^2 * decaying is summed, as the sparse sum of ``AtA_eff`` sums them.
+        """
+        version, factor = self.problem.linear_version, self.problem.linear_factor
+        if (version, factor) != self._linear_key:
+            if self._linear_parts is None or self._linear_parts[0] != version:
+                self._linear_parts = (version, *(self._lower_values(part) for part in self.problem.linear_normal_parts))
+            _, fixed, decaying = self._linear_parts
+            self._linear_key, self._linear_data = (version, factor), fixed + decaying * factor**2
         return self._linear_data
+
+    def _lower_values(self, matrix) -> np.ndarray:
+        """The lower triangle of a symmetric sparse ``matrix`` as values of the pattern."""
+        lower = sp.tril(matrix, format="coo")
+        data = np.zeros(len(self._keys))
+        if lower.nnz:
+            np.add.at(data, self._lookup(lower.row, lower.col), lower.data)
+        return data
 
     def normal_matrix(self, jacobians) -> np.ndarray:
         """Values (lower CSC data) of J^T J + A^T A."""

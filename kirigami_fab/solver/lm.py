@@ -80,6 +80,12 @@ class LeastSquaresProblem:
         if self.lag_regularisers:
             self._AtA_decay = sp.diags(self._AtA_decay.diagonal(), format="csc")
         self.AtA = (self._AtA_fixed + self._AtA_decay).tocsc()
+        self._A_eff = None                  # (linear_factor, A_eff) of the last factor asked for
+
+    @property
+    def linear_normal_parts(self) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+        """(A^T A of the kept linear rows, of the decaying ones): ``AtA_eff`` is fixed + factor^2 * decaying."""
+        return self._AtA_fixed, self._AtA_decay
 
     @property
     def _row_factor(self):
@@ -87,7 +93,10 @@ class LeastSquaresProblem:
 
     @property
     def A_eff(self):
-        return self._A_fixed + self._A_decay * self.linear_factor
+        # cached per factor: the gradient asks for it at every iteration, and the factor changes only on accepted steps
+        if self._A_eff is None or self._A_eff[0] != self.linear_factor:
+            self._A_eff = (self.linear_factor, self._A_fixed + self._A_decay * self.linear_factor)
+        return self._A_eff[1]
 
     @property
     def AtA_eff(self):

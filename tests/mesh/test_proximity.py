@@ -45,3 +45,17 @@ def test_mesh_reference_stays_on_the_exact_engine():
     np.testing.assert_allclose(np.linalg.norm(direction, axis=1), 1.0, atol=1e-12)
     signed = np.einsum("ij,ij->i", direction, q - foot)
     np.testing.assert_allclose(np.abs(signed), np.linalg.norm(q - foot, axis=1), atol=1e-9)
+
+
+def test_a_repeated_query_answers_as_the_first_and_its_answer_cannot_be_changed_by_the_caller():
+    design = parse_surface("torus:n=6")
+    ref = TriangleProximity(*design.reference_triangles())
+    q = np.asarray(design.base_mesh().vertices) * 1.01
+    first = [a.copy() for a in ref.closest(q)]
+    for a in ref.closest(q):
+        a[...] = 0                                   # a caller scaling the answer in place
+    again = ref.closest(q.copy())
+    assert all(np.array_equal(a, b) for a, b in zip(first, again, strict=True))
+    moved = ref.closest(q * 1.01)[1]                 # other points: computed anew
+    assert not np.array_equal(moved, first[1])
+    np.testing.assert_allclose(moved, TriangleProximity(*design.reference_triangles()).closest(q * 1.01)[1], atol=0)

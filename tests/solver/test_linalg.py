@@ -199,8 +199,8 @@ def test_a_row_naming_one_unknown_twice_gets_the_same_factor_2_compiled_and_plai
     from kirigami_fab.solver import assembly as assembly_module
 
     cols = np.array([[0, 3, 3], [2, 1, 2], [4, 4, 4]])          # repeated unknowns, as merged classes give
-    problem = SimpleNamespace(n=5, AtA=sp.csc_matrix((5, 5)), AtA_eff=sp.csc_matrix((5, 5)), linear_version=0,
-                              linear_factor=1.0, nonlinear=[SimpleNamespace(name="toy", n_rows=3, lagged=False)])
+    problem = SimpleNamespace(n=5, AtA=sp.csc_matrix((5, 5)), linear_normal_parts=(sp.csc_matrix((5, 5)),) * 2,
+                              linear_version=0, linear_factor=1.0, nonlinear=[SimpleNamespace(name="toy", n_rows=3, lagged=False)])
     jacobians = [SimpleNamespace(rows=np.repeat(np.arange(3), 3), cols=cols.ravel(), vals=np.ones(9))]
     jacobians[0].vals = np.random.default_rng(6).normal(size=9)
     compiled = FixedPatternAssembly(problem, jacobians)
@@ -266,3 +266,27 @@ def test_the_solver_ordered_by_points_solves_the_system(assembled_with_points):
     full = (A + A.T - sp.diags(A.diagonal())).tocsr()
     b = np.random.default_rng(3).normal(size=full.shape[0])
     assert np.linalg.norm(full @ solver.solve(b) - b) <= 1e-9 * np.linalg.norm(b)
+
+
+def test_the_linear_part_per_penalty_factor_equals_the_lower_triangle_of_AtA_eff_bit_for_bit():
+    """Placed once per set of linear blocks and summed per factor, as the sparse sum of AtA_eff sums."""
+    from kirigami_fab.pipeline import build_problem
+
+    problem = build_problem(parse_surface("torus:n=8"), "B").least_squares
+    assert problem._AtA_decay.nnz and problem._AtA_fixed.nnz    # both parts present (closure kept, fairness decays)
+    jacobians, _, r_lin = problem.evaluate_blocks(np.random.default_rng(3).normal(size=problem.n))
+    assembly = FixedPatternAssembly(problem, jacobians)
+    for factor in (1.0, 0.3, 0.3**7, 1e-3):
+        problem.linear_factor = factor
+        lower = sp.tril(problem.AtA_eff, format="coo")
+        expected = np.zeros(assembly.pattern.nnz)
+        np.add.at(expected, assembly._lookup(lower.row, lower.col), lower.data)
+        assert np.array_equal(assembly._linear_part(), expected)
+        # the cached A_eff is the factor's
+        A_eff = problem._A_fixed + problem._A_decay * factor
+        assert problem.A_eff is problem.A_eff and (problem.A_eff != A_eff).nnz == 0
+    problem.set_linear(problem.linear[:1])                       # another set of blocks: placed anew
+    lower = sp.tril(problem.AtA_eff, format="coo")
+    expected = np.zeros(assembly.pattern.nnz)
+    np.add.at(expected, assembly._lookup(lower.row, lower.col), lower.data)
+    assert np.array_equal(assembly._linear_part(), expected)
