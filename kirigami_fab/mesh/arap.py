@@ -47,6 +47,21 @@ def _jacobians(G1, G2, uv: np.ndarray) -> np.ndarray:
     return np.stack([np.stack([G1 @ uv[:, 0], G2 @ uv[:, 0]], 1), np.stack([G1 @ uv[:, 1], G2 @ uv[:, 1]], 1)], 1)
 
 
+def nearest_rotations(J: np.ndarray) -> np.ndarray:
+    """(t, 2, 2) the rotation nearest each 2x2 ``J`` (the rotation of its polar decomposition, det +1).
+
+    In closed form: R(theta) maximises tr(R^T J) = cos(theta) (a + d) + sin(theta) (c - b), the
+    same R as U V^T of the SVD with the sign flip, at a tenth of the batched SVD's cost.
+    Where a + d = c - b = 0 every rotation is as near; the identity is taken.
+    """
+    cos, sin = J[:, 0, 0] + J[:, 1, 1], J[:, 1, 0] - J[:, 0, 1]
+    length = np.hypot(cos, sin)
+    degenerate = length == 0
+    cos = np.where(degenerate, 1.0, cos / np.where(degenerate, 1.0, length))
+    sin = np.where(degenerate, 0.0, sin / np.where(degenerate, 1.0, length))
+    return np.stack([np.stack([cos, -sin], axis=1), np.stack([sin, cos], axis=1)], axis=1)
+
+
 def face_jacobians(V: np.ndarray, T: np.ndarray, uv: np.ndarray) -> np.ndarray:
     """(t, 2, 2) Jacobian of the map uv (n, 2) per triangle (face frame -> plane); rows are grad u and grad v."""
     return _jacobians(*frame_gradients(V, T)[:2], uv)
@@ -127,15 +142,14 @@ def arap(V: np.ndarray, T: np.ndarray, initial: np.ndarray | None = None,
     A = diags(areas)
     L = (G1.T @ A @ G1 + G2.T @ A @ G2).tocsr()
     pin, free = 0, np.arange(1, len(V))
-    solve = spd_factor(L[free][:, free].tocsc())
+    L_free = L[free]
+    solve = spd_factor(L_free[:, free].tocsc())
+    pinned = L_free[:, [pin]]                  # the pinned vertex's column, sliced once (not per iteration)
     for _ in range(iterations):
-        U, _, Vt = np.linalg.svd(_jacobians(G1, G2, uv))
-        flip = np.linalg.det(U @ Vt) < 0
-        U[flip, :, 1] *= -1
-        R = U @ Vt
+        R = nearest_rotations(_jacobians(G1, G2, uv))
         for c in range(2):
             rhs = G1.T @ (areas * R[:, c, 0]) + G2.T @ (areas * R[:, c, 1])
-            uv[free, c] = solve(rhs[free] - L[free][:, [pin]] @ uv[[pin], c])
+            uv[free, c] = solve(rhs[free] - pinned @ uv[[pin], c])
     return uv
 
 

@@ -85,3 +85,22 @@ def test_the_second_start_is_tried_where_the_range_is_wider_than_boxes_absorb():
     assert scale_range(V, T, tutte_started) < scale_range(V, T, lscm_started) - 0.05
     chosen = expanding_flattening(V, T, disk)
     assert scale_range(V, T, chosen) == pytest.approx(scale_range(V, T, tutte_started), rel=1e-9)
+
+
+def test_the_nearest_rotations_are_those_of_the_polar_decomposition():
+    from kirigami_fab.mesh.arap import nearest_rotations
+
+    rng = np.random.default_rng(7)
+    J = rng.normal(size=(500, 2, 2))
+    J[:100] = J[:100] @ np.diag([1.0, -1.0])            # reflections among them: det R must stay +1
+    U, _, Vt = np.linalg.svd(J)
+    U[np.linalg.det(U @ Vt) < 0, :, 1] *= -1
+    R = nearest_rotations(J)
+    np.testing.assert_allclose(R, U @ Vt, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-12)
+    # no rotation of a sample of angles is nearer (tr(R^T J) is the largest)
+    angles = np.linspace(0.0, 2 * np.pi, 720, endpoint=False)
+    trial = np.cos(angles)[None] * (J[:, 0, 0] + J[:, 1, 1])[:, None] + \
+        np.sin(angles)[None] * (J[:, 1, 0] - J[:, 0, 1])[:, None]
+    assert (np.einsum("tij,tij->t", R, J)[:, None] >= trial - 1e-12).all()
+    assert np.array_equal(nearest_rotations(np.zeros((1, 2, 2)))[0], np.eye(2))
