@@ -10,7 +10,8 @@ estimated job time, unlabelled faces; then the seconds of each phase: layout (ge
 nesting), each writer (all sheets), the job estimate, the preview PNG, report.html, and
 ``export_sheets`` as the CLI runs it, with the four laser formats only (``files``) and with the
 preview and report too (``all``). A material the design does not suit (features erased by the
-kerf or the hinge slots) is reported and skipped. Times are wall-clock: compare rows of one run.
+kerf or the hinge slots) is reported and skipped. Times are wall-clock: compare rows of one run;
+``--cpu`` prints the process's CPU seconds instead (steadier on a machine shared with other jobs).
 """
 from __future__ import annotations
 
@@ -21,12 +22,13 @@ import time
 from pathlib import Path
 
 FORMATS = ("dxf", "svg", "lbrn2", "gcode")
+CLOCK = [time.perf_counter]     # time.process_time with --cpu
 
 
 def timed(fn, *args, **kwargs):
-    t = time.perf_counter()
+    t = CLOCK[0]()
     out = fn(*args, **kwargs)
-    return out, time.perf_counter() - t
+    return out, CLOCK[0]() - t
 
 
 def main():
@@ -37,7 +39,10 @@ def main():
     ap.add_argument("--bed", default=None, help="override bed WxH to force splits")
     ap.add_argument("--solved", default=None, help="read this solve output folder instead of solving")
     ap.add_argument("--save", default=None, help="write the solved design to this folder")
+    ap.add_argument("--cpu", action="store_true", help="CPU seconds of the process instead of wall-clock")
     args = ap.parse_args()
+    if args.cpu:
+        CLOCK[0] = time.process_time
     print(f"load average {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
 
     from kirigami_fab import parse_surface, solve

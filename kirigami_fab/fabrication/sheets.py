@@ -215,13 +215,31 @@ def build_part(result, material: Material, faces: np.ndarray, name: str, plan: d
         paths.extend((Operation.HINGE_SLOT, s, False) for s in seg[lost])
 
     labels, unlabelled = _part_labels(result, material, faces, mask, plan, joint_id, texts, hole_texts)
-    open_paths = np.array([shapely.linestrings(p) for op, p, closed in paths if not closed], dtype=object)
-    touched = shapely.buffer(open_paths, max(kerf, 1e-3) / 2)
-    # nesting needs only the convex hull: that of the pieces is that of their union, without the overlay
-    footprint = shapely.convex_hull(shapely.geometrycollections([cut_region, *touched]))
+    footprint = _footprint(cut_region, [p for op, p, closed in paths if not closed], max(kerf, 1e-3) / 2)
     joints = tuple(sorted(joint_id[e] for e in joint_id if mask[topo.edge_faces[e]].any()))
     return Part(name=name, faces=np.sort(faces), paths=tuple(paths), labels=tuple(labels), footprint=footprint,
                 joints=joints, unlabelled=tuple(unlabelled))
+
+
+def _footprint(cut_region, open_paths: list, radius: float):
+    """Convex hull of the cut region and of the open paths buffered by ``radius`` (what the laser touches).
+
+    Nesting needs only the convex hull: that of the pieces is that of their union, without the
+    overlay. A path farther than 2 ``radius`` inside the region's own hull cannot add a point to it,
+    so only the others are buffered (most fold lines lie inside).
+    """
+    if open_paths:
+        counts = [len(p) for p in open_paths]
+        lines = shapely.linestrings(np.concatenate(open_paths), indices=np.repeat(np.arange(len(counts)), counts))
+    else:
+        lines = np.array([], dtype=object)
+    hull = shapely.convex_hull(cut_region)
+    if len(lines) and isinstance(hull, shapely.Polygon) and not hull.is_empty:
+        shapely.prepare(hull)
+        inside = shapely.contains_properly(hull, lines) & ~shapely.dwithin(hull.exterior, lines, 2.0 * radius)
+        lines = lines[~inside]
+    touched = shapely.buffer(lines, radius)
+    return shapely.convex_hull(shapely.geometrycollections([cut_region, *touched]))
 
 
 def _part_labels(result, material, faces, mask, plan, joint_id, texts, hole_texts):

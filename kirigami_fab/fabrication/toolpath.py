@@ -196,3 +196,21 @@ def constant_speed_time(paths: list[ToolPath], travel_speed: float) -> float:
 
 def path_length(points: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+
+
+def polyline_lengths(polylines, closed=None) -> list[float]:
+    """:func:`path_length` of each (k, 2) polyline, back to its first point where ``closed[i]``.
+
+    The segment lengths of all in one array operation; each polyline's sum over its own slice, so
+    every length is the same bit for bit as :func:`path_length` of that polyline alone.
+    """
+    polylines = list(polylines)
+    if not polylines:
+        return []
+    closed = [False] * len(polylines) if closed is None else list(closed)
+    chains = [np.concatenate([p, p[:1]]) if c else p for p, c in zip(polylines, closed, strict=True)]
+    ends = np.cumsum([len(c) for c in chains])
+    segments = np.linalg.norm(np.diff(np.concatenate(chains), axis=0), axis=1)
+    starts = np.concatenate([[0], ends[:-1]])
+    # segment j joins point j and j + 1: polyline i's run from starts[i] to ends[i] - 1 (the last joins the next one)
+    return [float(segments[a:b - 1].sum()) for a, b in zip(starts.tolist(), ends.tolist(), strict=True)]

@@ -21,7 +21,7 @@ from ..fabrication.labels import text_box, text_strokes
 from ..fabrication.materials import Material, load_material
 from ..fabrication.operations import CUT_ORDER, OPERATIONS, OUTPUT_ORDER, THROUGH_CUTS, Operation
 from ..fabrication.sheets import build_layout
-from ..fabrication.toolpath import path_length, sheet_times, toolpaths
+from ..fabrication.toolpath import polyline_lengths, sheet_times, toolpaths
 from .gcode import grbl_requirements
 from .output_set import OutputSet, SetKind
 from .registry import DEFAULT_FORMATS, EXTRA_FORMATS, WRITERS
@@ -61,11 +61,12 @@ def job_estimate(sheet) -> dict:
     for op in OUTPUT_ORDER:
         items = sheet.by_op(op)
         if items:
-            lengths[op.style.layer] = round(sum(it.length for it in items), 3)
+            lengths[op.style.layer] = round(sum(polyline_lengths([it.points for it in items],
+                                                                 [it.closed for it in items])), 3)
     paths = toolpaths(sheet)
-    for p in paths:
+    for p, length in zip(paths, polyline_lengths(p.points for p in paths), strict=True):
         key = p.op.style.layer
-        tool_lengths[key] = tool_lengths.get(key, 0.0) + path_length(p.points) * p.passes
+        tool_lengths[key] = tool_lengths.get(key, 0.0) + length * p.passes
     travel_mm = 0.0
     pos = np.zeros(2)
     for p in paths:

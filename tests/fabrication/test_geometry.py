@@ -229,3 +229,24 @@ def test_union_of_overlapping_faces_falls_back_to_the_overlay():
     squares = shapely.polygons(np.array([[[0, 0], [2, 0], [2, 2], [0, 2]], [[1, 1], [3, 1], [3, 3], [1, 3]]], float))
     union = union_of_faces(squares)
     assert union.is_valid and union.area == pytest.approx(7.0)
+
+
+@pytest.mark.parametrize("material", ["paper", "plywood"])
+def test_the_footprint_is_the_hull_of_every_buffered_open_path(box3, material, request):
+    """Leaving out the open paths deep inside the cut region's hull changes no coordinate of the hull."""
+    import shapely
+
+    from kirigami_fab.fabrication.sheets import _footprint, build_layout
+
+    layout = build_layout(box3, request.getfixturevalue(material))
+    for part in layout.parts:
+        open_paths = [p for _, p, closed in part.paths if not closed]
+        cut = shapely.polygons([p for op, p, closed in part.paths if closed and op == Operation.CUT_OUTER][0])
+        radius = 0.05
+        everything = shapely.convex_hull(shapely.geometrycollections(
+            [cut, *shapely.buffer(np.array([shapely.linestrings(p) for p in open_paths], dtype=object), radius)]))
+        fast = _footprint(cut, open_paths, radius)
+        assert np.array_equal(shapely.get_coordinates(fast), shapely.get_coordinates(everything))
+        # a fold line poking out of the region counts
+        poking = [np.array([[-5.0, -5.0], [1.0, 1.0]])]
+        assert _footprint(cut, open_paths + poking, radius).contains(shapely.Point(-5.0, -5.0))

@@ -79,3 +79,17 @@ def test_presets_carry_machine_acceleration_and_bad_values_are_rejected():
     with pytest.raises(MaterialError, match="laser.acceleration"):
         material_from_dict(data, "x.toml")
     assert material_from_dict(m.as_dict(), "x.toml").acceleration == m.acceleration
+
+
+def test_polyline_lengths_are_those_of_each_polyline_alone_bit_for_bit():
+    from kirigami_fab.fabrication.sheets import SheetItem
+    from kirigami_fab.fabrication.toolpath import path_length, polyline_lengths
+
+    rng = np.random.default_rng(11)
+    polylines = [rng.normal(scale=50.0, size=(k, 2)) for k in (2, 3, 9, 17, 130, 2, 300)]
+    closed = [False, True, True, False, True, False, True]
+    lengths = polyline_lengths(polylines, closed)
+    items = [SheetItem("P01", Operation.CUT_OUTER, p, c) for p, c in zip(polylines, closed, strict=True)]
+    assert lengths == [it.length for it in items]
+    assert polyline_lengths(polylines) == [path_length(p) for p in polylines]
+    assert polyline_lengths([]) == []
