@@ -66,7 +66,10 @@ def overlapping_pairs(Mbar: np.ndarray, faces: np.ndarray, relative: float = 1e-
     a, b = index[a], index[b]
     keep = a < b
     a, b = a[keep], b[keep]
-    # neighbours touch along edges: only pairs whose interiors meet can share area (no overlay for the rest)
+    # neighbours touch along edges: only pairs whose interiors meet can share area (no overlay for the
+    # rest); most are told apart by an edge line first, the others by the (slower) exact relate
+    apart = _separated_by_an_edge_line(Mbar[faces[a]], Mbar[faces[b]])
+    a, b = a[~apart], b[~apart]
     inner = shapely.relate_pattern(polys[a], polys[b], "T********")
     a, b = a[inner], b[inner]
     if len(a) == 0:
@@ -74,6 +77,25 @@ def overlapping_pairs(Mbar: np.ndarray, faces: np.ndarray, relative: float = 1e-
     shared = shapely.area(shapely.intersection(polys[a], polys[b], grid_size=None))
     bad = shared > relative * np.minimum(areas[a], areas[b])
     return np.column_stack([a[bad], b[bad]])
+
+
+def _separated_by_an_edge_line(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """(k,) bool: the line through an edge of polygon A[i] (or of B[i]) has the one wholly on one closed side, the other on the other.
+
+    Then their interiors are disjoint (each lies in the convex hull of its corners, so in its
+    half-plane; make_valid keeps that). A corner off the line by a rounding error can only make
+    them share an area of that order, far below the overlap tolerance.
+    """
+    apart = np.zeros(len(A), dtype=bool)
+    for X, Y in ((A, B), (B, A)):
+        for e in range(X.shape[1]):
+            p, d = X[:, e], X[:, (e + 1) % X.shape[1]] - X[:, e]
+            sx = d[:, None, 0] * (X[..., 1] - p[:, None, 1]) - d[:, None, 1] * (X[..., 0] - p[:, None, 0])
+            sy = d[:, None, 0] * (Y[..., 1] - p[:, None, 1]) - d[:, None, 1] * (Y[..., 0] - p[:, None, 0])
+            line = (d != 0).any(axis=1)
+            apart |= line & ((((sx >= 0).all(axis=1)) & (sy <= 0).all(axis=1)) |
+                             ((sx <= 0).all(axis=1) & (sy >= 0).all(axis=1)))
+    return apart
 
 
 def box_heights(M: np.ndarray, topology: KirigamiTopology, base_faces: np.ndarray) -> np.ndarray:

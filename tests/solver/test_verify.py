@@ -28,3 +28,22 @@ def test_overlaps_are_the_pairs_the_overlay_finds():
         assert overlapping_pairs(Mbar, r.topology.faces).tolist() == expected.tolist()
         found_any += len(expected)
     assert found_any > 0
+
+
+def test_pairs_told_apart_by_an_edge_line_share_no_area_and_the_overlaps_stay_those_of_the_overlay():
+    from kirigami_fab.solver.verify import _separated_by_an_edge_line
+
+    r = flat_box_kirigami(6, 5, "B")
+    faces = r.topology.faces
+    rng = np.random.default_rng(8)
+    told_apart = 0
+    for noise in (0.0, 1e-9, 0.02, 0.1, 0.4):          # exact neighbours, rounding-size moves, overlaps, bow-ties
+        Mbar = r.Mbar + noise * 20.0 * rng.standard_normal(r.Mbar.shape)
+        a, b = np.triu_indices(len(faces), 1)
+        apart = _separated_by_an_edge_line(Mbar[faces[a]], Mbar[faces[b]])
+        polys = shapely.make_valid(shapely.polygons(Mbar[faces]))
+        shared = shapely.area(shapely.intersection(polys[a[apart]], polys[b[apart]]))
+        assert (shared <= 1e-12 * shapely.area(polys).max()).all()
+        told_apart += int(apart.sum())
+        assert overlapping_pairs(Mbar, faces).tolist() == _overlay_every_pair(Mbar, faces).tolist()
+    assert told_apart > 0
