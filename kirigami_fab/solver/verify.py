@@ -62,7 +62,7 @@ def overlapping_pairs(Mbar: np.ndarray, faces: np.ndarray, relative: float = 1e-
     valid = areas > 0
     index = np.flatnonzero(valid)
     tree = shapely.STRtree(polys[index])
-    a, b = tree.query(polys[index], predicate="intersects")
+    a, b = tree.query(polys[index])          # boxes that meet; the exact tests below decide (relate implies intersects)
     a, b = index[a], index[b]
     keep = a < b
     a, b = a[keep], b[keep]
