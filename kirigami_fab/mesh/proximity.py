@@ -37,12 +37,21 @@ class TriangleProximity:
         self._last = None      # (points, (feet, distances, triangles)) of the last query
 
     @cached_property
+    def _corners(self) -> np.ndarray:
+        return self.vertices[self.triangles]
+
+    @cached_property
+    def _centroids(self) -> np.ndarray:
+        p = self._corners
+        return (p[:, 0] + p[:, 1] + p[:, 2]) / 3.0         # = p.mean(axis=1), in the same order, without its overhead
+
+    @cached_property
     def _tree(self):
-        return cKDTree(self.vertices[self.triangles].mean(axis=1))
+        return cKDTree(self._centroids)
 
     @cached_property
     def triangle_normals(self) -> np.ndarray:
-        p = self.vertices[self.triangles]
+        p = self._corners
         return unit(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
 
     @cached_property
@@ -51,8 +60,8 @@ class TriangleProximity:
 
     @cached_property
     def _radii(self) -> np.ndarray:
-        p = self.vertices[self.triangles]
-        return np.linalg.norm(p - p.mean(axis=1, keepdims=True), axis=2).max(axis=1)
+        d = self._corners - self._centroids[:, None]
+        return np.sqrt((d * d).sum(axis=2)).max(axis=1)        # np.linalg.norm's sum, in its order
 
     @cached_property
     def _radius_groups(self) -> list:
@@ -62,7 +71,7 @@ class TriangleProximity:
         if not median > 0 or r.max() <= 2.0 * median:
             return [(None, None, float(r.max()))]
         group = np.maximum(np.ceil(np.log2(np.maximum(r, median) / median)), 1).astype(np.int64)
-        centroids = self.vertices[self.triangles].mean(axis=1)
+        centroids = self._centroids
         out = []
         for g in np.unique(group):
             ids = np.flatnonzero(group == g)

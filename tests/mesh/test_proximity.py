@@ -59,3 +59,11 @@ def test_a_repeated_query_answers_as_the_first_and_its_answer_cannot_be_changed_
     moved = ref.closest(q * 1.01)[1]                 # other points: computed anew
     assert not np.array_equal(moved, first[1])
     np.testing.assert_allclose(moved, TriangleProximity(*design.reference_triangles()).closest(q * 1.01)[1], atol=0)
+
+
+def test_centroids_and_radii_are_numpys_mean_and_norm_bit_for_bit():
+    V, T = parse_surface("ellipsoid:n=6").reference_triangles()
+    ref = TriangleProximity(V, T)
+    p = np.asarray(V, dtype=np.float64)[np.asarray(T)]
+    assert np.array_equal(ref._tree.data, p.mean(axis=1))
+    assert np.array_equal(ref._radii, np.linalg.norm(p - p.mean(axis=1, keepdims=True), axis=2).max(axis=1))
