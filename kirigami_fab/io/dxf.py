@@ -19,6 +19,7 @@ import contextlib
 import io
 import logging
 from collections import OrderedDict
+from itertools import repeat
 
 import ezdxf
 import numpy as np
@@ -61,7 +62,7 @@ def drawing_extents(sheet) -> tuple[tuple[float, float], tuple[float, float]]:
     """((xmin, ymin), (xmax, ymax)) of everything on the sheet, as the DXF writes it."""
     if not sheet.items:
         return (0.0, 0.0), (float(sheet.width), float(sheet.height))
-    pts = np.vstack([np.round(it.points, 6) for it in sheet.items])
+    pts = np.round(np.vstack([it.points for it in sheet.items]), 6)     # elementwise: as item by item
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     return (float(lo[0]), float(lo[1])), (float(hi[0]), float(hi[1]))
 
@@ -121,15 +122,25 @@ def _lwpolylines(items, entitydb, owner: str) -> str:
     objects ezdxf creates afterwards keep their handles. The text goes into the (otherwise empty)
     ENTITIES section.
     """
-    out = []
+    out, op, layer_tags = [], None, ""
     for item in items:
-        style = item.op.style
+        if item.op is not op:          # the items come grouped by operation: its tags once per group
+            op, style = item.op, item.op.style
+            layer_tags = (f"\n330\n{owner}\n100\nAcDbEntity\n  8\n{style.layer}\n 62\n{style.aci}\n"
+                          f"420\n{style.true_color}\n100\nAcDbPolyline\n 90\n")
         handle = entitydb.next_handle()
-        points = _rounded_points(item.points)
-        if not points:      # ezdxf skips a polyline without vertices, after giving it a handle
+        coordinates = _flat_rounded(item.points)
+        if not coordinates:      # ezdxf skips a polyline without vertices, after giving it a handle
             continue
-        out.append(f"  0\nLWPOLYLINE\n  5\n{handle}\n330\n{owner}\n100\nAcDbEntity\n  8\n{style.layer}\n"
-                   f" 62\n{style.aci}\n420\n{style.true_color}\n100\nAcDbPolyline\n 90\n{len(points)}\n"
-                   f" 70\n{1 if item.closed else 0}\n")
-        out.append("".join(f" 10\n{x!r}\n 20\n{y!r}\n" for x, y in points))
+        count = len(coordinates) // 2
+        out.append(f"  0\nLWPOLYLINE\n  5\n{handle}{layer_tags}{count}\n 70\n{1 if item.closed else 0}\n")
+        out.append(_VERTEX_TAGS * count % tuple(coordinates))
     return "".join(out)
+
+
+_VERTEX_TAGS = " 10\n%r\n 20\n%r\n"       # %r is repr, as ezdxf writes a float
+
+
+def _flat_rounded(points: np.ndarray) -> list[float]:
+    """x0, y0, x1, ... each as :func:`_rounded_points` rounds it (Python's round, not numpy's)."""
+    return list(map(round, np.asarray(points, dtype=np.float64).ravel().tolist(), repeat(6)))
