@@ -45,10 +45,19 @@ def _pair_slots_py(indptr, indices, cols, first, second, slots, doubled):
     """
     n_rows, n_pairs = cols.shape[0], len(first)
     for i in range(n_rows):
+        last_row, last_col, last = -1, -1, -1
         for p in range(n_pairs):
             ca, cb = cols[i, first[p]], cols[i, second[p]]
+            row, col = max(ca, cb), min(ca, cb)
             q = i * n_pairs + p
-            slots[q] = _csc_position(indptr, indices, max(ca, cb), min(ca, cb))
+            # the next coordinate of a point in the same column is mostly the next entry: no search
+            if (col == last_col and row == last_row + 1 and last >= 0 and last + 1 < indptr[col + 1]
+                    and indices[last + 1] == row):
+                last += 1
+            else:
+                last = _csc_position(indptr, indices, row, col)
+            slots[q] = last
+            last_row, last_col = row, col
             doubled[q] = first[p] < second[p] and ca == cb
 
 
