@@ -213,4 +213,4 @@ def polyline_lengths(polylines, closed=None) -> list[float]:
     segments = np.linalg.norm(np.diff(np.concatenate(chains), axis=0), axis=1)
     starts = np.concatenate([[0], ends[:-1]])
     # segment j joins point j and j + 1: polyline i's run from starts[i] to ends[i] - 1 (the last joins the next one)
-    return [float(segments[a:b - 1].sum()) for a, b in zip(starts.tolist(), ends.tolist(), strict=True)]
+    return [float(segments[a:max(a, b - 1)].sum()) for a, b in zip(starts.tolist(), ends.tolist(), strict=True)]

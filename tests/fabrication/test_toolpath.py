@@ -86,8 +86,8 @@ def test_polyline_lengths_are_those_of_each_polyline_alone_bit_for_bit():
     from kirigami_fab.fabrication.toolpath import path_length, polyline_lengths
 
     rng = np.random.default_rng(11)
-    polylines = [rng.normal(scale=50.0, size=(k, 2)) for k in (2, 3, 9, 17, 130, 2, 300)]
-    closed = [False, True, True, False, True, False, True]
+    polylines = [rng.normal(scale=50.0, size=(k, 2)) for k in (0, 2, 3, 9, 1, 17, 130, 2, 0, 300, 1)]
+    closed = [False, False, True, True, True, False, True, False, True, True, False]
     lengths = polyline_lengths(polylines, closed)
     items = [SheetItem("P01", Operation.CUT_OUTER, p, c) for p, c in zip(polylines, closed, strict=True)]
     assert lengths == [it.length for it in items]
