@@ -34,14 +34,24 @@ class TriangleProximity:
         self.vertices = np.asarray(vertices, dtype=np.float64)
         self.triangles = np.asarray(triangles, dtype=np.int64)
         self._k = int(min(candidates, len(self.triangles)))
+        self._last = None      # (points, (feet, distances, triangles)) of the last query
+
+    @cached_property
+    def _corners(self) -> np.ndarray:
+        return self.vertices[self.triangles]
+
+    @cached_property
+    def _centroids(self) -> np.ndarray:
+        p = self._corners
+        return (p[:, 0] + p[:, 1] + p[:, 2]) / 3.0         # = p.mean(axis=1), in the same order, without its overhead
 
     @cached_property
     def _tree(self):
-        return cKDTree(self.vertices[self.triangles].mean(axis=1))
+        return cKDTree(self._centroids)
 
     @cached_property
     def triangle_normals(self) -> np.ndarray:
-        p = self.vertices[self.triangles]
+        p = self._corners
         return unit(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
 
     @cached_property
@@ -50,8 +60,8 @@ class TriangleProximity:
 
     @cached_property
     def _radii(self) -> np.ndarray:
-        p = self.vertices[self.triangles]
-        return np.linalg.norm(p - p.mean(axis=1, keepdims=True), axis=2).max(axis=1)
+        d = self._corners - self._centroids[:, None]
+        return np.sqrt((d * d).sum(axis=2)).max(axis=1)        # np.linalg.norm's sum, in its order
 
     @cached_property
     def _radius_groups(self) -> list:
@@ -61,7 +71,7 @@ class TriangleProximity:
         if not median > 0 or r.max() <= 2.0 * median:
             return [(None, None, float(r.max()))]
         group = np.maximum(np.ceil(np.log2(np.maximum(r, median) / median)), 1).astype(np.int64)
-        centroids = self.vertices[self.triangles].mean(axis=1)
+        centroids = self._centroids
         out = []
         for g in np.unique(group):
             ids = np.flatnonzero(group == g)
@@ -85,8 +95,19 @@ class TriangleProximity:
         return best, np.linalg.norm(best - q, axis=-1)
 
     def closest(self, points):
-        """(feet (k, 3), distances (k,), triangle index (k,))."""
+        """(feet (k, 3), distances (k,), triangle index (k,)).
+
+        The last query's answer is kept: a solve asks for the same points twice (the last LM
+        round's check and the verification).
+        """
         q = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        if self._last is not None and self._last[0].shape == q.shape and np.array_equal(self._last[0], q):
+            return tuple(a.copy() for a in self._last[1])
+        foot, dist, tri = self._closest(q)
+        self._last = (q.copy(), (foot.copy(), dist.copy(), tri.copy()))
+        return foot, dist, tri
+
+    def _closest(self, q):
         _, cand = self._tree.query(q, k=self._k)
         cand = np.asarray(cand).reshape(len(q), -1)
         best, d = self._nearest_of(q[:, None, :], cand)
