@@ -62,8 +62,12 @@ POLISH_RECENTRED = ("proximity", "boundary_proximity")
 POLISH_PROXIMITY_FLOOR = 5e-3
 #: a corner of an M-bar face is pushed back when its triangle loses more than this share of its initial area
 CORNER_SHARE = 0.1
+#: rounds of the hold on base vertices left off the reference (KindSpec.proximity_escalation), and the share of
+#: the Pr-Err tolerance a vertex may stay off without its weight growing (docs/decisions.md, settling on the reference)
+SETTLE_ROUNDS, SETTLE_TARGET_SHARE = 8, 0.5
 
-__all__ = ["LMOptions", "Problem", "SolveOptions", "build_problem", "optimise", "polish", "solve", "verified_result"]
+__all__ = ["LMOptions", "Problem", "SolveOptions", "build_problem", "optimise", "polish", "settle", "solve",
+           "verified_result"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -192,6 +196,7 @@ def _solved(design, kind, options, start: float, progress) -> tuple[Problem, Kir
     problem = build_problem(design, kind, options, progress=progress)
     state = optimise(problem, progress=progress)
     state = polish(problem, state, progress=progress)
+    state = settle(problem, state, progress=progress)
     result = verified_result(problem, state, time.perf_counter() - start)
     collisions = problem.spec.repair_collisions and result.metrics.colliding_pairs
     if result.converged or not (result.metrics.flipped_faces or result.metrics.overlapping_pairs or collisions):
@@ -398,10 +403,10 @@ def prefit_unfolding(topology, M0, Mbar0, min_area, scale, iterations, backend, 
 
 
 # ---- the stages ------------------------------------------------------------------------------------
-def _run_lm(problem: Problem, x, iterations: int, stage: str, progress, *, stop_at_start: bool):
+def _run_lm(problem: Problem, x, iterations: int, stage: str, progress, *, stop_at_start: bool, stop=None):
     lm = problem.options.lm
     result = levenberg_marquardt(problem.least_squares, x, max_iterations=iterations, backend=lm.backend,
-                                 progress=_stage_progress(progress, stage), stop=problem.satisfied,
+                                 progress=_stage_progress(progress, stage), stop=stop or problem.satisfied,
                                  penalty_decay=lm.penalty_decay, penalty_floor=lm.penalty_floor,
                                  stop_at_start=stop_at_start)
     _timings.add_lm(result.seconds)
@@ -504,11 +509,56 @@ def _recentred_rounds(problem: Problem, x: np.ndarray, names, progress, *, conti
     return Iterate(x=x, iterations=total, history=tuple(history), lm=lm)
 
 
-def _reprojected_proximity(problem: Problem, x: np.ndarray) -> LinearBlock:
-    """The proximity block with its foot points re-projected onto the reference from ``x``."""
+def _reprojected_proximity(problem: Problem, x: np.ndarray, weight=None) -> LinearBlock:
+    """The proximity block with its foot points re-projected onto the reference from ``x`` (at ``weight``: w_prox)."""
     rep = problem.classes[problem.topology.base_vertex_class]
     feet, normals = closest_points(problem.unknowns.view(x, "M")[rep], problem.reference)
-    return proximity_block(problem.unknowns, rep, feet, normals, problem.scale, problem.options.w_prox)
+    return proximity_block(problem.unknowns, rep, feet, normals, problem.scale,
+                           problem.options.w_prox if weight is None else weight)
+
+
+def _base_off(problem: Problem, x: np.ndarray) -> np.ndarray:
+    """(n_base,) distance of every base vertex of M to the reference, relative to its bounding-box diagonal."""
+    rep = problem.classes[problem.topology.base_vertex_class]
+    return surface_distances(problem.unknowns.view(x, "M")[rep], problem.reference) / problem.reference.bbox_diagonal
+
+
+def settle(problem: Problem, state: Iterate, *, progress: ProgressCallback | None = None) -> Iterate:
+    """Base vertices left off the reference (Pr-Err) pulled back, where L-Err and planarity hold.
+
+    Kinds with ``KindSpec.proximity_escalation``: in up to SETTLE_ROUNDS rounds the proximity foot
+    points are re-projected and the weight of every vertex still more than SETTLE_TARGET_SHARE of the
+    tolerance off grows by that factor; the others keep w_prox. Kept only where it ends with a lower
+    Pr-Err inside the L-Err and planarity tolerances (docs/decisions.md, settling on the reference).
+    """
+    factor, tolerance = problem.spec.proximity_escalation, problem.options.tolerances.surface_err_max
+    if factor is None or problem.options.proximity != "plane":
+        return state
+    off = _base_off(problem, state.x)
+    if off.max() <= tolerance or problem.outside_tolerances(state.x):
+        return state
+    target = SETTLE_TARGET_SHARE * tolerance
+    kept = list(problem.least_squares.linear)
+    boost = np.ones(len(off))
+    x, total, history, lm = state.x, 0, [], state.lm
+
+    def near(y):
+        return problem.satisfied(y) and _base_off(problem, y).max() <= target
+    # the first pull costs L-Err and planarity; the later rounds give them back at the weights reached
+    for _ in range(SETTLE_ROUNDS):
+        boost[off > target] *= factor
+        problem.least_squares.replace_linear(_reprojected_proximity(problem, x, problem.options.w_prox * boost))
+        lm = _run_lm(problem, x, POLISH_ITERATIONS, "settle", progress, stop_at_start=False, stop=near)
+        x, total = lm.x, total + lm.iterations
+        history.extend(lm.history[1:])
+        off = _base_off(problem, x)
+        if near(x):
+            break
+    _timings.lap("lm")
+    if off.max() >= _base_off(problem, state.x).max() or problem.outside_tolerances(x):
+        problem.least_squares.set_linear(kept)
+        return state
+    return Iterate(x=x, iterations=state.iterations + total, history=state.history + tuple(history), lm=lm)
 
 
 def polish(problem: Problem, state: Iterate, *, progress: ProgressCallback | None = None) -> Iterate:

@@ -10,6 +10,9 @@ from ..solver.auto_cut import AUTO_CUT_EXPANSION
 from .c import SEPARATION_MARGIN, boundary_neighbour_pairs
 from .registry import BaseNeeds, KindSpec, SolverDefaults, register
 
+#: growth per round of the proximity weight of base vertices still off the reference (pipeline.settle)
+SETTLE_ESCALATION = 10.0
+
 
 def build(base, cb_parity, origin, hexagons):
     topology = box_topology(base, "CB", checkerboard_boxes(base, cb_parity, origin))
@@ -52,4 +55,7 @@ SPEC = register(KindSpec(
     retry_uncut=True,
     # M-bar faces at cuts and boundary bends kept apart; colliding boxes of M pulled apart by the repair
     # (docs/decisions.md, CB at cuts and boundary bends)
-    extra_blocks=extra_blocks, repair_collisions=True))
+    extra_blocks=extra_blocks, repair_collisions=True,
+    # base vertices left off the design where all else holds are pulled back (docs/decisions.md, settling on
+    # the reference)
+    proximity_escalation=SETTLE_ESCALATION))

@@ -116,6 +116,8 @@ class KindSpec:
     extra_blocks: Callable | None = None
     adjust_initial: Callable | None = None
     post_check: Callable | None = None
+    proximity_escalation: float | None = None   # base vertices the solve leaves off the reference are pulled back
+    # in extra rounds, their proximity weight this many times higher each round they are still off (pipeline.settle)
 
     def solver_defaults(self, pyramid: bool = False) -> SolverDefaults:
         """The kind's settings over the common ones; with ``pyramid`` those of pyramid boxes over them."""

@@ -13,13 +13,14 @@ from ...vectors import unit
 
 
 def proximity_block(unknowns: Unknowns, base_vertex_class: np.ndarray, foot_points: np.ndarray,
-                    normals: np.ndarray, scale: float, weight: float) -> LinearBlock:
+                    normals: np.ndarray, scale: float, weight) -> LinearBlock:
+    """``weight`` one number, or one per base vertex (the hold on vertices left off the reference)."""
     n = len(base_vertex_class)
-    w = np.sqrt(weight) / scale
+    w = np.broadcast_to(np.sqrt(np.asarray(weight, dtype=np.float64)) / scale, (n,))
     cols = unknowns.columns("M", base_vertex_class)               # (n, 3)
     rows = np.repeat(np.arange(n)[:, None], 3, axis=1)
     b = w * np.einsum("ij,ij->i", normals, foot_points)
-    return linear_block("proximity", rows, cols, w * normals, b, n, unknowns.size, decays=False)
+    return linear_block("proximity", rows, cols, w[:, None] * normals, b, n, unknowns.size, decays=False)
 
 
 #: the boundary term's weight relative to the tangent-plane term's

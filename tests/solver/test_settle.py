@@ -1,0 +1,59 @@
+"""Settling CB on the reference (pipeline.settle): base vertices left off it are pulled back where all else holds."""
+from __future__ import annotations
+
+import warnings
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from kirigami_fab import pipeline
+from kirigami_fab.kinds import get_kind, registry
+from kirigami_fab.mesh.convert import quad_mesh_from_grid
+from kirigami_fab.solver.energies.proximity import proximity_block
+from kirigami_fab.solver.unknowns import Unknowns
+from kirigami_fab.tolerances import DEFAULT_TOLERANCES
+
+
+def _pseudosphere(size: float = 200.0):
+    """The corpus' pseudosphere: meridians and parallels of r = sech t, z = t - tanh t, half a turn, t in 0.3..2."""
+    u, v = np.meshgrid(np.linspace(0, np.pi, 13), np.linspace(0.3, 2.0, 11), indexing="xy")
+    r = 1 / np.cosh(v)
+    grid = np.stack([r * np.cos(u), r * np.sin(u), v - np.tanh(v)], -1)
+    grid *= size / np.ptp(grid.reshape(-1, 3), axis=0).max()
+    return quad_mesh_from_grid(grid, name="pseudosphere")
+
+
+def _solve_cb(**spec_changes):
+    with warnings.catch_warnings(), pytest.MonkeyPatch.context() as patch:
+        warnings.simplefilter("ignore")
+        if spec_changes:
+            patch.setitem(registry._KINDS, "CB", replace(get_kind("CB"), **spec_changes))
+        return pipeline.solve(_pseudosphere(), "CB")
+
+
+def test_proximity_weights_per_vertex_scale_their_rows():
+    unknowns = Unknowns((("M", 3, 3),))
+    feet = np.array([[0.0, 0, 1], [1, 0, 2], [0, 1, 3]])
+    normals = np.array([[0.0, 0, 1], [0, 1, 0], [1, 0, 0]])
+    weights = np.array([1e-2, 1e-1, 4.0])
+    one = proximity_block(unknowns, np.arange(3), feet, normals, 2.0, 1e-2)
+    each = proximity_block(unknowns, np.arange(3), feet, normals, 2.0, weights)
+    root = np.sqrt(weights / 1e-2)
+    np.testing.assert_allclose(each.A.toarray(), root[:, None] * one.A.toarray())
+    np.testing.assert_allclose(each.b, root * one.b)
+    # one weight for all is the same block as that weight given per vertex
+    np.testing.assert_array_equal(proximity_block(unknowns, np.arange(3), feet, normals, 2.0, np.full(3, 1e-2)).A.toarray(),
+                                  one.A.toarray())
+
+
+@pytest.mark.slow
+def test_cb_pseudosphere_settles_on_its_surface():
+    # without settling: L-Err 8.7e-7 and Pl-Err 4.6e-5, but one vertex of the narrow boundary 7.1e-3 off
+    unsettled = _solve_cb(proximity_escalation=None)
+    assert len(unsettled.failed) == 1 and unsettled.failed[0].startswith("Pr-Err"), unsettled.failed
+    assert unsettled.metrics.surface_err_max > DEFAULT_TOLERANCES.surface_err_max
+    settled = _solve_cb()
+    assert settled.metrics.surface_err_max <= 0.5 * DEFAULT_TOLERANCES.surface_err_max
+    assert settled.metrics.l_err <= DEFAULT_TOLERANCES.l_err
+    assert settled.converged, settled.failed
