@@ -526,39 +526,56 @@ def _base_off(problem: Problem, x: np.ndarray) -> np.ndarray:
 def settle(problem: Problem, state: Iterate, *, progress: ProgressCallback | None = None) -> Iterate:
     """Base vertices left off the reference (Pr-Err) pulled back, where L-Err and planarity hold.
 
-    Kinds with ``KindSpec.proximity_escalation``: in up to SETTLE_ROUNDS rounds the proximity foot
-    points are re-projected and the weight of every vertex still more than SETTLE_TARGET_SHARE of the
-    tolerance off grows by that factor; the others keep w_prox. Kept only where it ends with a lower
-    Pr-Err inside the L-Err and planarity tolerances (docs/decisions.md, settling on the reference).
+    Kinds with ``KindSpec.proximity_escalation`` (:func:`_settle_rounds`). Kept only where it ends with a
+    lower Pr-Err inside the L-Err and planarity tolerances (docs/decisions.md, settling on the reference).
     """
-    factor, tolerance = problem.spec.proximity_escalation, problem.options.tolerances.surface_err_max
-    if factor is None or problem.options.proximity != "plane":
+    if not _settles(problem, state.x):
         return state
-    off = _base_off(problem, state.x)
-    if off.max() <= tolerance or problem.outside_tolerances(state.x):
-        return state
-    target = SETTLE_TARGET_SHARE * tolerance
     kept = list(problem.least_squares.linear)
+    x, iterations, history, lm = _settle_rounds(problem, state.x, problem.satisfied, progress, "settle")
+    _timings.lap("lm")
+    if _base_off(problem, x).max() >= _base_off(problem, state.x).max() or problem.outside_tolerances(x):
+        problem.least_squares.set_linear(kept)
+        return state
+    return Iterate(x=x, iterations=state.iterations + iterations, history=state.history + tuple(history), lm=lm)
+
+
+def _settles(problem: Problem, x: np.ndarray) -> bool:
+    """The kind settles (KindSpec.proximity_escalation) and ``x`` is off the reference inside L-Err and planarity."""
+    if problem.spec.proximity_escalation is None or problem.options.proximity != "plane":
+        return False
+    tolerance = problem.options.tolerances.surface_err_max
+    return _base_off(problem, x).max() > tolerance and not problem.outside_tolerances(x)
+
+
+def _settle_rounds(problem: Problem, x: np.ndarray, satisfied, progress, stage: str):
+    """Up to SETTLE_ROUNDS rounds: foot points re-projected, the proximity weight of the vertices still off grown.
+
+    Every vertex more than SETTLE_TARGET_SHARE of the tolerance off the reference has its weight grow by
+    ``KindSpec.proximity_escalation`` each round; the others keep w_prox. The first pull costs L-Err and
+    planarity, the later rounds give them back at the weights reached. Ends when ``satisfied`` and every
+    vertex is within the share. Returns (x, iterations, cost history, last LM result); the proximity
+    block stays as the last round left it.
+    """
+    factor = problem.spec.proximity_escalation
+    target = SETTLE_TARGET_SHARE * problem.options.tolerances.surface_err_max
+    off = _base_off(problem, x)
     boost = np.ones(len(off))
-    x, total, history, lm = state.x, 0, [], state.lm
+    total, history, lm = 0, [], None
 
     def near(y):
-        return problem.satisfied(y) and _base_off(problem, y).max() <= target
-    # the first pull costs L-Err and planarity; the later rounds give them back at the weights reached
+        return satisfied(y) and _base_off(problem, y).max() <= target
+
     for _ in range(SETTLE_ROUNDS):
         boost[off > target] *= factor
         problem.least_squares.replace_linear(_reprojected_proximity(problem, x, problem.options.w_prox * boost))
-        lm = _run_lm(problem, x, POLISH_ITERATIONS, "settle", progress, stop_at_start=False, stop=near)
+        lm = _run_lm(problem, x, POLISH_ITERATIONS, stage, progress, stop_at_start=False, stop=near)
         x, total = lm.x, total + lm.iterations
         history.extend(lm.history[1:])
         off = _base_off(problem, x)
         if near(x):
             break
-    _timings.lap("lm")
-    if off.max() >= _base_off(problem, state.x).max() or problem.outside_tolerances(x):
-        problem.least_squares.set_linear(kept)
-        return state
-    return Iterate(x=x, iterations=state.iterations + total, history=state.history + tuple(history), lm=lm)
+    return x, total, history, lm
 
 
 def polish(problem: Problem, state: Iterate, *, progress: ProgressCallback | None = None) -> Iterate:
@@ -592,10 +609,21 @@ def repair(problem: Problem, state: Iterate, *, progress: ProgressCallback | Non
 
     def run_lm(x, iterations, stop):
         lm = problem.options.lm
-        return levenberg_marquardt(problem.least_squares, x, max_iterations=iterations, backend=lm.backend,
-                                   progress=_stage_progress(progress, "repair"), stop=stop,
-                                   penalty_decay=lm.penalty_decay, penalty_floor=lm.penalty_floor,
-                                   stop_at_start=False)
+        result = levenberg_marquardt(problem.least_squares, x, max_iterations=iterations, backend=lm.backend,
+                                     progress=_stage_progress(progress, "repair"), stop=stop,
+                                     penalty_decay=lm.penalty_decay, penalty_floor=lm.penalty_floor,
+                                     stop_at_start=False)
+        if not _settles(problem, result.x):
+            return result
+        # pulling boxes apart may lift the base off the reference: settled with the repair's terms on
+        y, iterations_more, _, settled = _settle_rounds(problem, result.x, stop, progress, "repair")
+        if problem.spec.shape_blocks and problem.outside_tolerances(y):
+            # the stiff kind (C) gives the L-Err back only as the polish does: its terms re-centred, decaying
+            kept = list(problem.least_squares.linear)
+            rounds = _recentred_rounds(problem, y, problem.spec.shape_blocks + POLISH_RECENTRED, progress)
+            problem.least_squares.set_linear(kept)
+            y, iterations_more = rounds.x, iterations_more + rounds.iterations
+        return replace(settled, x=y, iterations=result.iterations + iterations_more)
 
     x, iterations, note = repair_defects(problem, state.x, run_lm,
                                          collisions=problem.spec.repair_collisions and problem.options.collisions)

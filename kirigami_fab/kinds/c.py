@@ -28,6 +28,8 @@ C_SHAPE_WEIGHT = 1e-4
 SEPARATION_MARGIN = 0.002
 #: the shape terms that the polish re-centres (names of their blocks)
 SHAPE_BLOCKS = ("fairness_displacement", "fairness_vertical")
+#: growth per round of the proximity weight of base vertices still off the reference (CB and C; pipeline.settle)
+SETTLE_ESCALATION = 10.0
 
 
 def build(base, cb_parity, origin, hexagons):
@@ -150,4 +152,7 @@ SPEC = register(KindSpec(
     shape_blocks=SHAPE_BLOCKS, extra_blocks=extra_blocks,
     # the flat faces cannot take up distortion: cut where the unfolding expands more (solver.auto_cut;
     # docs/decisions.md, automatic cuts)
-    auto_cut_expansion=AUTO_CUT_EXPANSION))
+    auto_cut_expansion=AUTO_CUT_EXPANSION,
+    # colliding boxes pulled apart by the repair, the base then pulled back onto the design and the L-Err
+    # polished away (docs/decisions.md, settling on the reference)
+    repair_collisions=True, proximity_escalation=SETTLE_ESCALATION))

@@ -7,11 +7,8 @@ from ..solver.energies.sheet_separation import sheet_separation_block
 from ..topology.boxes import box_topology, checkerboard_boxes
 from ..topology.closing import close_kind, copy_pairs
 from ..solver.auto_cut import AUTO_CUT_EXPANSION
-from .c import SEPARATION_MARGIN, boundary_neighbour_pairs
+from .c import SEPARATION_MARGIN, SETTLE_ESCALATION, boundary_neighbour_pairs
 from .registry import BaseNeeds, KindSpec, SolverDefaults, register
-
-#: growth per round of the proximity weight of base vertices still off the reference (pipeline.settle)
-SETTLE_ESCALATION = 10.0
 
 
 def build(base, cb_parity, origin, hexagons):

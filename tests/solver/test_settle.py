@@ -3,11 +3,13 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from kirigami_fab import pipeline
+from kirigami_fab import SolveOptions, pipeline
+from kirigami_fab.io.load import load_design_with_cuts
 from kirigami_fab.kinds import get_kind, registry
 from kirigami_fab.mesh.convert import quad_mesh_from_grid
 from kirigami_fab.solver.energies.proximity import proximity_block
@@ -57,3 +59,41 @@ def test_cb_pseudosphere_settles_on_its_surface():
     assert settled.metrics.surface_err_max <= 0.5 * DEFAULT_TOLERANCES.surface_err_max
     assert settled.metrics.l_err <= DEFAULT_TOLERANCES.l_err
     assert settled.converged, settled.failed
+
+
+SPHERE_C = Path(__file__).resolve().parents[1] / "data" / "collisions" / "sphere_base_C.obj"
+
+
+def _sphere_reference(size: float = 200.0):
+    """The corpus' closed_sphere input: trimesh's icosphere(3), centred, 200 mm across."""
+    import trimesh
+
+    sphere = trimesh.creation.icosphere(3)
+    vertices = np.asarray(sphere.vertices)
+    vertices = (vertices - vertices.mean(axis=0)) * (size / np.ptp(vertices, axis=0).max())
+    return vertices, np.asarray(sphere.faces)
+
+
+def _solve_c_sphere(**spec_changes):
+    loaded = load_design_with_cuts(SPHERE_C)
+    with warnings.catch_warnings(), pytest.MonkeyPatch.context() as patch:
+        warnings.simplefilter("ignore")
+        if spec_changes:
+            patch.setitem(registry._KINDS, "C", replace(get_kind("C"), **spec_changes))
+        return pipeline.solve(loaded.mesh, "C", SolveOptions(cuts=tuple(loaded.cuts) or None,
+                                                             reference=_sphere_reference()))
+
+
+@pytest.mark.slow
+def test_c_sphere_collision_repair_settles_and_polishes():
+    # main's C: no collision repair; the LM leaves two pairs of boxes colliding, all else in tolerance
+    before = _solve_c_sphere(repair_collisions=False, proximity_escalation=None)
+    assert before.metrics.colliding_pairs > 0
+    assert all("intersecting" in f for f in before.failed), before.failed
+    # the repair alone pulls them apart but lifts the base off the sphere (Pr-Err 1.5e-2): not kept
+    unsettled = _solve_c_sphere(proximity_escalation=None)
+    assert unsettled.metrics.colliding_pairs > 0 and "not kept" in unsettled.parameters["repair"]
+    after = _solve_c_sphere()
+    assert after.metrics.colliding_pairs == 0
+    assert after.metrics.surface_err_max <= DEFAULT_TOLERANCES.surface_err_max
+    assert after.converged, after.failed
