@@ -213,3 +213,24 @@ def clean_exit_problem(code: int, err: str) -> str | None:
     if code == 2 and (len(lines) != 1 or not lines[0].startswith("kirigami-fab: error: ")):
         return "exit 2 without exactly one error line"
     return None
+
+
+def solve_with_kind_changes(design, kind: str, options=None, **changes) -> KirigamiResult:
+    """``pipeline.solve`` with the kind's :class:`~kirigami_fab.kinds.KindSpec` fields ``changes`` for this call.
+
+    To compare a solve with and without one of the kind's settings; warnings silenced.
+    """
+    import warnings
+    from dataclasses import replace
+
+    from . import pipeline
+    from .kinds import registry
+
+    spec = get_kind(kind)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        registry._KINDS[spec.name] = replace(spec, **changes)
+        try:
+            return pipeline.solve(design, spec.name, options)
+        finally:
+            registry._KINDS[spec.name] = spec

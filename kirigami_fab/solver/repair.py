@@ -212,6 +212,7 @@ def repair_defects(problem, x: np.ndarray, run_lm, *, reseed: bool = False, roun
     limit = min(MAX_FAULT_FACES, max(4, MAX_FAULT_SHARE * base.n_faces))
     start_outside = _outside(problem, x, collisions)
     best, best_count, total, current, current_defects = x, defects.count, 0, x, defects
+    best_outside = start_outside
     first_faults, regions, last_count = None, 0, defects.count
     planes = []
     for _ in range(rounds):
@@ -232,8 +233,12 @@ def repair_defects(problem, x: np.ndarray, run_lm, *, reseed: bool = False, roun
             break                         # the round did not help: another one would not either
         current, current_defects = trial, progress
         outside = _outside(problem, x=trial, surface=collisions)
-        if current_defects.count < best_count and (start_outside or not outside):
-            best, best_count = trial, current_defects.count
+        # kept with no error beyond its tolerance that the solve had not, and fewer defects or as few with fewer
+        # errors (C's cad_sweep of the corpus: a round without collisions but with L-Err and planarity lost, where
+        # only Pr-Err had been, was kept and then barred the converged round after it)
+        fewer = current_defects.count < best_count or (current_defects.count == best_count and outside < best_outside)
+        if fewer and outside <= start_outside:
+            best, best_count, best_outside = trial, current_defects.count, outside
         if not current_defects.count and not outside:
             break                         # else the next round goes on from there, the planes kept
     if first_faults is None:
@@ -246,16 +251,23 @@ def repair_defects(problem, x: np.ndarray, run_lm, *, reseed: bool = False, roun
     return best, total, note
 
 
-def _outside(problem, x: np.ndarray, surface: bool) -> bool:
-    """L-Err or planarity beyond its tolerance; with ``surface`` Pr-Err too (pulling boxes apart may lift the base)."""
-    if problem.outside_tolerances(x):
-        return True
-    if not surface:
-        return False
-    M, _ = problem.positions(x)
-    B = M[problem.topology.base_vertex_class]
-    off = surface_distances(B, problem.reference).max() / problem.reference.bbox_diagonal
-    return not off <= problem.options.tolerances.surface_err_max
+def _outside(problem, x: np.ndarray, surface: bool) -> frozenset:
+    """The errors of L-Err, planarity and, with ``surface``, Pr-Err beyond their tolerance.
+
+    Pr-Err with ``surface``: pulling boxes apart may lift the base.
+    """
+    tolerances = problem.options.tolerances
+    l_err, planarity = problem.errors(x)
+    errors = {"L-Err"} if not l_err <= tolerances.l_err else set()
+    if not planarity <= tolerances.planarity_max:
+        errors.add("Pl-Err")
+    if surface:
+        M, _ = problem.positions(x)
+        B = M[problem.topology.base_vertex_class]
+        if not surface_distances(B, problem.reference).max() / problem.reference.bbox_diagonal \
+                <= tolerances.surface_err_max:
+            errors.add("Pr-Err")
+    return frozenset(errors)
 
 
 def _repair_round(problem, x, region, run_lm, reseed, planes=()):

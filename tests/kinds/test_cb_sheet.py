@@ -6,27 +6,18 @@ pair of boxes colliding in M.
 """
 from __future__ import annotations
 
-import warnings
-from dataclasses import replace
 from pathlib import Path
 
-import pytest
-
-from kirigami_fab import SolveOptions, pipeline
+from kirigami_fab import SolveOptions
 from kirigami_fab.io.load import load_design_with_cuts
-from kirigami_fab.kinds import get_kind, registry
-from kirigami_fab.testing import assert_converged
+from kirigami_fab.testing import assert_converged, solve_with_kind_changes
 
 SPHERE = Path(__file__).resolve().parents[1] / "data" / "collisions" / "sphere_base_CB.obj"
 
 
 def _solve_cb(**spec_changes):
     loaded = load_design_with_cuts(SPHERE)
-    with warnings.catch_warnings(), pytest.MonkeyPatch.context() as patch:
-        warnings.simplefilter("ignore")
-        if spec_changes:
-            patch.setitem(registry._KINDS, "CB", replace(get_kind("CB"), **spec_changes))
-        return pipeline.solve(loaded.mesh, "CB", SolveOptions(cuts=tuple(loaded.cuts)))
+    return solve_with_kind_changes(loaded.mesh, "CB", SolveOptions(cuts=tuple(loaded.cuts)), **spec_changes)
 
 
 def test_without_separation_and_collision_repair_a_pair_overlaps_and_boxes_collide():

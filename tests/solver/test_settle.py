@@ -1,19 +1,17 @@
 """Settling CB on the reference (pipeline.settle): base vertices left off it are pulled back where all else holds."""
 from __future__ import annotations
 
-import warnings
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from kirigami_fab import SolveOptions, pipeline
+from kirigami_fab import SolveOptions
 from kirigami_fab.io.load import load_design_with_cuts
-from kirigami_fab.kinds import get_kind, registry
 from kirigami_fab.mesh.convert import quad_mesh_from_grid
 from kirigami_fab.solver.energies.proximity import proximity_block
 from kirigami_fab.solver.unknowns import Unknowns
+from kirigami_fab.testing import solve_with_kind_changes
 from kirigami_fab.tolerances import DEFAULT_TOLERANCES
 
 
@@ -24,14 +22,6 @@ def _pseudosphere(size: float = 200.0):
     grid = np.stack([r * np.cos(u), r * np.sin(u), v - np.tanh(v)], -1)
     grid *= size / np.ptp(grid.reshape(-1, 3), axis=0).max()
     return quad_mesh_from_grid(grid, name="pseudosphere")
-
-
-def _solve_cb(**spec_changes):
-    with warnings.catch_warnings(), pytest.MonkeyPatch.context() as patch:
-        warnings.simplefilter("ignore")
-        if spec_changes:
-            patch.setitem(registry._KINDS, "CB", replace(get_kind("CB"), **spec_changes))
-        return pipeline.solve(_pseudosphere(), "CB")
 
 
 def test_proximity_weights_per_vertex_scale_their_rows():
@@ -52,10 +42,10 @@ def test_proximity_weights_per_vertex_scale_their_rows():
 @pytest.mark.slow
 def test_cb_pseudosphere_settles_on_its_surface():
     # without settling: L-Err 8.7e-7 and Pl-Err 4.6e-5, but one vertex of the narrow boundary 7.1e-3 off
-    unsettled = _solve_cb(proximity_escalation=None)
+    unsettled = solve_with_kind_changes(_pseudosphere(), "CB", proximity_escalation=None)
     assert len(unsettled.failed) == 1 and unsettled.failed[0].startswith("Pr-Err"), unsettled.failed
     assert unsettled.metrics.surface_err_max > DEFAULT_TOLERANCES.surface_err_max
-    settled = _solve_cb()
+    settled = solve_with_kind_changes(_pseudosphere(), "CB")
     assert settled.metrics.surface_err_max <= 0.5 * DEFAULT_TOLERANCES.surface_err_max
     assert settled.metrics.l_err <= DEFAULT_TOLERANCES.l_err
     assert settled.converged, settled.failed
@@ -76,12 +66,8 @@ def _sphere_reference(size: float = 200.0):
 
 def _solve_c_sphere(**spec_changes):
     loaded = load_design_with_cuts(SPHERE_C)
-    with warnings.catch_warnings(), pytest.MonkeyPatch.context() as patch:
-        warnings.simplefilter("ignore")
-        if spec_changes:
-            patch.setitem(registry._KINDS, "C", replace(get_kind("C"), **spec_changes))
-        return pipeline.solve(loaded.mesh, "C", SolveOptions(cuts=tuple(loaded.cuts) or None,
-                                                             reference=_sphere_reference()))
+    options = SolveOptions(cuts=tuple(loaded.cuts) or None, reference=_sphere_reference())
+    return solve_with_kind_changes(loaded.mesh, "C", options, **spec_changes)
 
 
 @pytest.mark.slow
@@ -97,3 +83,29 @@ def test_c_sphere_collision_repair_settles_and_polishes():
     assert after.metrics.colliding_pairs == 0
     assert after.metrics.surface_err_max <= DEFAULT_TOLERANCES.surface_err_max
     assert after.converged, after.failed
+
+
+SWEEP_C = Path(__file__).resolve().parents[1] / "data" / "collisions" / "sweep_base_C.obj"
+SWEEP_INPUT = Path(__file__).resolve().parents[1] / "data" / "collisions" / "sweep_input.obj"
+
+
+def _triangles(path: Path):
+    lines = path.read_text().splitlines()
+    vertices = np.array([[float(t) for t in s.split()[1:4]] for s in lines if s.startswith("v ")])
+    return vertices, np.array([[int(t) - 1 for t in s.split()[1:4]] for s in lines if s.startswith("f ")])
+
+
+def _error_classes(result) -> set:
+    return {f.split()[0] for f in result.failed} & {"L-Err", "Pl-Err", "Pr-Err"}
+
+
+@pytest.mark.slow
+def test_c_repair_keeps_no_error_the_solve_had_not():
+    # the swept tube of the corpus: the LM leaves collisions and Pr-Err 6.3e-3; the repair pulls the boxes apart
+    # at L-Err 4e-4 and Pl-Err 2.8e-3, which is no better a result
+    loaded = load_design_with_cuts(SWEEP_C)
+    options = SolveOptions(cuts=tuple(loaded.cuts) or None, reference=_triangles(SWEEP_INPUT))
+    unrepaired = solve_with_kind_changes(loaded.mesh, "C", options, repair_collisions=False)
+    assert not unrepaired.converged and unrepaired.metrics.colliding_pairs > 0
+    repaired = solve_with_kind_changes(loaded.mesh, "C", options)
+    assert _error_classes(repaired) <= _error_classes(unrepaired), (repaired.failed, unrepaired.failed)
