@@ -432,6 +432,12 @@ def designs() -> list[Design]:
         param_grid("rev_goblet", "revolution",
                    revolution(lambda v: 0.9 + 0.35 * np.sin(1.5 * pi * v + 0.3), lambda v: 1.8 * v),
                    graded(0, 2 * pi / 5, 9), graded(-0.6, 0.6, 12)),
+        # held out (session 7): added after CB's settling on the reference (a narrowing revolution, as
+        # pseudosphere) and C's collision repair (a sphere tessellated by latitudes, as closed_sphere by
+        # an icosphere); first run then, not tuned on
+        param_grid("rev_horn", "revolution", revolution(lambda v: 1 / v, lambda v: v), graded(0, pi, 12),
+                   graded(1.0, 3.0, 10)),
+        tri_design("closed_uvsphere", "closed", _trimesh(lambda: __import__("trimesh").creation.uv_sphere(count=[32, 32]))),
     ]
     return out
 
