@@ -7,7 +7,7 @@ from ..solver.energies.sheet_separation import sheet_separation_block
 from ..topology.boxes import box_topology, checkerboard_boxes
 from ..topology.closing import close_kind, copy_pairs
 from ..solver.auto_cut import AUTO_CUT_EXPANSION
-from .c import SEPARATION_MARGIN, boundary_neighbour_pairs
+from .c import SEPARATION_MARGIN, SETTLE_ESCALATION, boundary_neighbour_pairs
 from .registry import BaseNeeds, KindSpec, SolverDefaults, register
 
 
@@ -52,4 +52,7 @@ SPEC = register(KindSpec(
     retry_uncut=True,
     # M-bar faces at cuts and boundary bends kept apart; colliding boxes of M pulled apart by the repair
     # (docs/decisions.md, CB at cuts and boundary bends)
-    extra_blocks=extra_blocks, repair_collisions=True))
+    extra_blocks=extra_blocks, repair_collisions=True,
+    # base vertices left off the design where all else holds are pulled back (docs/decisions.md, settling on
+    # the reference)
+    proximity_escalation=SETTLE_ESCALATION))
