@@ -291,7 +291,8 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
     lm = options.lm
     corr = base_correspondence(base, topology.box_faces, sf, height=options.height,
                                minimal_height=options.minimal_height, floor_share=spec.expansion_floor,
-                               orientation_share=CUT_ORIENTATION_SHARE if distortion is not None else 0.0,
+                               orientation_share=CUT_ORIENTATION_SHARE
+                               if distortion is not None or spec.bbar_orientation else 0.0,
                                backend=lm.backend,
                                progress=_stage_progress(progress, "correspondence"))
     _timings.lap("correspondence")

@@ -150,4 +150,7 @@ SPEC = register(KindSpec(
     shape_blocks=SHAPE_BLOCKS, extra_blocks=extra_blocks,
     # the flat faces cannot take up distortion: cut where the unfolding expands more (solver.auto_cut;
     # docs/decisions.md, automatic cuts)
-    auto_cut_expansion=AUTO_CUT_EXPANSION))
+    auto_cut_expansion=AUTO_CUT_EXPANSION,
+    # (4)-(5) alone crush or flip cells of B-bar where the cells shrink towards one side, cut or not
+    # (enneper_offcentre: 3 flipped; docs/decisions.md, B-bar orientation)
+    bbar_orientation=True))

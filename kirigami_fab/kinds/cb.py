@@ -50,6 +50,9 @@ SPEC = register(KindSpec(
     # on closed and CAD meshes the cuts' sides can overlap in M-bar where the whole sheet converges
     # (docs/decisions.md, automatic cuts)
     retry_uncut=True,
+    # (4)-(5) alone crush or flip cells of B-bar where the cells shrink towards one side, cut or not
+    # (enneper_offcentre: 3 flipped; docs/decisions.md, B-bar orientation)
+    bbar_orientation=True,
     # M-bar faces at cuts and boundary bends kept apart; colliding boxes of M pulled apart by the repair
     # (docs/decisions.md, CB at cuts and boundary bends)
     extra_blocks=extra_blocks, repair_collisions=True))
