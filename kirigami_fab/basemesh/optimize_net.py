@@ -10,6 +10,9 @@ faces / vertices at once in one ``coo_matrix`` call:
                  normal there (optionally the interpolated vertex normal: a smooth tangent plane);
                  the full vector x - c where c lies on the reference's boundary
   fairness       per polyline triple  tangential part of (x_a - 2 x_v + x_b) / l, decaying
+  corner floor   per face corner  (s A0 - A) / A0 where A = |(p_prev - p) x (p_next - p)| fell below
+                 the share s of its start A0, else 0: equal diagonals and planarity both hold for a
+                 quad crushed to a triangle (an edge of length 0 or a corner of 180 degrees)
 
 Each step solves (J^T W J + eps^2 I) dx = -J^T W r (SPD, sparse).
 """
@@ -38,6 +41,8 @@ class NetWeights:
     fairness_decay: float = 0.7
     fairness_min: float = 0.003
     damping: float = 1e-3
+    corner_floor: float = 1.0          # weight of the corner floor (0: off)
+    corner_floor_share: float = 0.2    # share of its start area a corner keeps at least
 
 
 def _orthogonality_block(X, F):
@@ -63,6 +68,27 @@ def _planarity_block(X, F):
     g3 = np.cross(a, b) / scale[:, None]
     grads = np.stack([-(g1 + g2 + g3), g1, g2, g3], axis=1)
     return r, grads
+
+
+def _corner_cross(X, F):
+    """(c, u, v), each (m, 4, 3): at corner k of every face u = p[k-1] - p[k], v = p[k+1] - p[k], c = u x v."""
+    p = X[F]
+    u, v = np.roll(p, 1, axis=1) - p, np.roll(p, -1, axis=1) - p
+    return np.cross(u, v), u, v
+
+
+def _corner_floor_block(X, F, start, share, weight):
+    """One-sided residual per corner (m*4,) and its gradients (m*4, 3 vertices, 3) on (prev, corner, next)."""
+    c, u, v = _corner_cross(X, F)
+    area = np.linalg.norm(c, axis=2)
+    floor = np.maximum(start, 1e-300)
+    low = area < share * floor
+    r = np.where(low, weight * (share * floor - area) / floor, 0.0)
+    chat = c / np.maximum(area, 1e-300)[..., None]
+    scale = np.where(low, -weight / floor, 0.0)[..., None]
+    d_prev, d_next = scale * np.cross(v, chat), scale * np.cross(chat, u)
+    grads = np.stack([d_prev, -(d_prev + d_next), d_next], axis=2)      # (m, 4, 3, 3)
+    return r.reshape(-1), grads.reshape(-1, 3, 3)
 
 
 def _face_rows(r, grads, F, weight, row0):
@@ -91,6 +117,7 @@ class _Problem:
         self.regular_face = np.where((target == "principal") & irregular[self.F].any(axis=1), 0.0, 1.0)
         ref_bv = np.asarray(reference.surface.boundary_vertices)
         self.tri_has_boundary = ref_bv[reference.surface.faces].any(axis=1)
+        self.corner_start = np.linalg.norm(_corner_cross(np.asarray(mesh.vertices, dtype=float), self.F)[0], axis=2)
 
     def evaluate(self, X, w_fair, jacobian=True):
         """(r, J or None, names): the stacked weighted residual and its Jacobian."""
@@ -141,6 +168,13 @@ class _Problem:
                     vals.append((w_fair * coef * t / ell).ravel())
                 res.append(w_fair * (second * t).sum(1))
             names.append(("fairness", row, row + 2 * k)); row += 2 * k
+        if w.corner_floor > 0:
+            r, g = _corner_floor_block(X, F, self.corner_start, w.corner_floor_share, w.corner_floor)
+            corners = np.stack([np.roll(F, 1, axis=1), F, np.roll(F, -1, axis=1)], axis=2).reshape(-1, 3)
+            rr = np.broadcast_to((row + np.arange(len(r)))[:, None, None], g.shape)
+            rows.append(rr.ravel()); cols.append((3 * corners[:, :, None] + np.arange(3)).ravel())
+            vals.append(g.ravel()); res.append(r)
+            names.append(("corner_floor", row, row + len(r))); row += len(r)
         r = np.concatenate(res)
         J = None
         if jacobian:

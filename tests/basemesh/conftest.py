@@ -20,18 +20,15 @@ def noisy_cap(noise: float = 0.003, seed: int = 1):
                       source="sample noisy_cap")
 
 
-def cad_revolve():
-    """A cadquery part of revolution (spline profile), tessellated and split to 1/25 of its size, as a CAD export."""
+def _tessellated(shape, name: str, source: str):
+    """The faces of a cadquery ``shape`` tessellated and split to 1/25 of its size, as a CAD export."""
     import numpy as np
 
-    cq = pytest.importorskip("cadquery")
     trimesh = pytest.importorskip("trimesh")
     from kirigami_fab.mesh.trisurface import TriSurface
 
-    profile = (cq.Workplane("XZ").moveTo(0, 0).lineTo(30, 0)
-               .spline([(45, 30), (25, 60), (35, 90)], includeCurrent=True).lineTo(0, 90).close())
     V, T, offset = [], [], 0
-    for face in profile.revolve(180, (0, 0, 0), (0, 1, 0)).faces("not(%PLANE)").vals():
+    for face in shape.vals():
         points, triangles = face.tessellate(0.6, 0.3)
         V.append([(p.x, p.y, p.z) for p in points])
         T.append(np.asarray(triangles) + offset)
@@ -39,7 +36,23 @@ def cad_revolve():
     mesh = trimesh.Trimesh(np.concatenate(V), np.concatenate(T), process=True)
     mesh.merge_vertices()
     vertices, faces = trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, np.ptp(mesh.vertices, axis=0).max() / 25)
-    return TriSurface(vertices, faces, name="cad_revolve", source="cadquery revolve")
+    return TriSurface(vertices, faces, name=name, source=source)
+
+
+def cad_revolve():
+    """A cadquery part of revolution (spline profile)."""
+    cq = pytest.importorskip("cadquery")
+    profile = (cq.Workplane("XZ").moveTo(0, 0).lineTo(30, 0)
+               .spline([(45, 30), (25, 60), (35, 90)], includeCurrent=True).lineTo(0, 90).close())
+    return _tessellated(profile.revolve(180, (0, 0, 0), (0, 1, 0)).faces("not(%PLANE)"), "cad_revolve",
+                        "cadquery revolve")
+
+
+def cad_loft():
+    """The side of a cadquery loft from a square to a circle (a ring, nearly developable)."""
+    cq = pytest.importorskip("cadquery")
+    loft = cq.Workplane("XY").rect(80, 80).workplane(offset=60).circle(30).loft(combine=True)
+    return _tessellated(loft.faces("not(<Z or >Z)"), "cad_loft", "cadquery loft")
 
 
 SURFACES = {
@@ -48,6 +61,7 @@ SURFACES = {
     "noisy_scan": lambda: samples.noisy_scan(),
     "noisy_cap": noisy_cap,
     "cad_revolve": cad_revolve,
+    "cad_loft": cad_loft,
 }
 
 

@@ -205,3 +205,21 @@ def test_faces_at_a_valence_6_vertex_keep_their_shape():
     corners = np.degrees(corner_angles(mesh.vertices, mesh.faces))
     assert corners.min() > 45.0 and corners.max() < 135.0
     assert principal_net_measure(mesh)["principal"]
+
+
+def test_the_net_optimisation_does_not_crush_quads(make_sample):
+    # equal diagonals and planarity both hold for a quad crushed to a triangle: on the loft's ring the
+    # principal net's optimisation shrank edges to 0.00-0.05 of the mean edge and opened corners to
+    # 180 deg, and those cells alone made its unfolding expand 2.2x (docs/decisions.md, corner floor)
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
+    from kirigami_fab.geometry.gauss_bonnet import corner_angles
+    from kirigami_fab.solver.auto_cut import AUTO_CUT_EXPANSION, unfolding_expansion
+
+    result = generate_base_mesh(make_sample("cad_loft"), field="principal", faces=200)
+    mesh = result.mesh
+    V, F = np.asarray(mesh.vertices), mesh.faces
+    edges = np.linalg.norm(V[np.roll(F, -1, axis=1)] - V[F], axis=2)
+    assert edges.min() > 0.1 * mesh.mean_edge_length
+    corners = np.degrees(corner_angles(mesh.vertices, mesh.faces))
+    assert corners.min() > 10.0 and corners.max() < 170.0
+    assert unfolding_expansion(mesh, list(result.cuts)).expansion < AUTO_CUT_EXPANSION
