@@ -235,6 +235,13 @@ def cad_loft():
     return cq.Workplane("XY").rect(80, 80).workplane(offset=60).circle(30).loft(combine=True).faces("not(<Z or >Z)")
 
 
+def cad_loft_oval():
+    import cadquery as cq
+    # held out (session 7, added after the corner floor of `base`): a loft from a rectangle to an ellipse
+    return cq.Workplane("XY").rect(100, 60).workplane(offset=50).ellipse(35, 20).loft(combine=True) \
+        .faces("not(<Z or >Z)")
+
+
 def cad_sweep():
     import cadquery as cq
     path = cq.Workplane("XZ").spline([(0, 0), (40, 30), (90, 20), (130, 60)])
@@ -432,6 +439,8 @@ def designs() -> list[Design]:
         param_grid("rev_goblet", "revolution",
                    revolution(lambda v: 0.9 + 0.35 * np.sin(1.5 * pi * v + 0.3), lambda v: 1.8 * v),
                    graded(0, 2 * pi / 5, 9), graded(-0.6, 0.6, 12)),
+        # held out (session 7): first run after the B-bar orientation floor and base's corner floor
+        tri_design("cad_loft_oval", "cad", _cadquery(cad_loft_oval)),
     ]
     return out
 
