@@ -43,8 +43,8 @@ from .solver.blocks import Jacobian, LinearBlock
 from .solver.lm import LeastSquaresProblem, levenberg_marquardt
 from .solver.options import LMOptions, SolveOptions
 from .solver.unknowns import Unknowns, kirigami_unknowns
-from .solver.verify import (closest_points, edge_length_error, face_planarity, mean_edge_length, surface_distances,
-                            verify)
+from .solver.verify import (closest_points, edge_length_error, face_planarity, flipped_faces, mean_edge_length,
+                            overlapping_pairs, surface_distances, verify)
 from .topology.model import KirigamiTopology
 
 ProgressCallback = Callable[[str, int, float], None]
@@ -252,12 +252,14 @@ def _stage_progress(progress: ProgressCallback | None, stage: str):
 
 
 def build_problem(design, kind: str = "B", options: SolveOptions | None = None, *,
-                  progress: ProgressCallback | None = None) -> Problem:
+                  progress: ProgressCallback | None = None, bbar_floor: bool = False) -> Problem:
     """The kind's topology over the design's base mesh (cut open where asked or needed), the base correspondence.
 
-    The initial M and M-bar (prefitted) and the energy blocks, at ``x0``.
+    The initial M and M-bar (prefitted) and the energy blocks, at ``x0``. ``bbar_floor``: B-bar's cells
+    kept from flipping as on a cut sheet (see ``KindSpec.bbar_orientation``).
     """
     spec = get_kind(kind)
+    given = options
     options = SolveOptions() if options is None else options
     if not isinstance(options, SolveOptions):
         raise DesignError(f"options must be SolveOptions, got {type(options).__name__}")
@@ -291,8 +293,7 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
     lm = options.lm
     corr = base_correspondence(base, topology.box_faces, sf, height=options.height,
                                minimal_height=options.minimal_height, floor_share=spec.expansion_floor,
-                               orientation_share=CUT_ORIENTATION_SHARE
-                               if distortion is not None or spec.bbar_orientation else 0.0,
+                               orientation_share=CUT_ORIENTATION_SHARE if distortion is not None or bbar_floor else 0.0,
                                backend=lm.backend,
                                progress=_stage_progress(progress, "correspondence"))
     _timings.lap("correspondence")
@@ -338,11 +339,28 @@ def build_problem(design, kind: str = "B", options: SolveOptions | None = None, 
         Mbar0 = prefit_unfolding(topology, M_class0[classes], Mbar0, min_area, scale, options.prefit_iterations,
                                  lm.backend, _stage_progress(progress, "unfolding"))
         _timings.lap("prefit")
-    return Problem(spec=spec, options=options, design=design, original_base=original_base, base=base,
-                   topology=topology, sf=sf, cuts=cuts, auto_cuts=auto_cuts, origin=origin, principal=principal,
-                   correspondence=corr, classes=classes, unknowns=unknowns, scale=scale,
-                   least_squares=least_squares, reference=reference, x0=unknowns.pack(M=M_class0, Mbar=Mbar0),
-                   boundary_hold=boundary_hold, distortion_cuts=distortion)
+    problem = Problem(spec=spec, options=options, design=design, original_base=original_base, base=base,
+                      topology=topology, sf=sf, cuts=cuts, auto_cuts=auto_cuts, origin=origin, principal=principal,
+                      correspondence=corr, classes=classes, unknowns=unknowns, scale=scale,
+                      least_squares=least_squares, reference=reference, x0=unknowns.pack(M=M_class0, Mbar=Mbar0),
+                      boundary_hold=boundary_hold, distortion_cuts=distortion)
+    # (4)-(5) flipped cells of B-bar and the prefitted M-bar folds over: built again with the floor the
+    # automatic cuts use, kept when that start has fewer such faces (KindSpec.bbar_orientation)
+    if bbar_floor or distortion is not None or not spec.bbar_orientation \
+            or not flipped_faces(corr.Bbar, base.faces, 0.0).any():
+        return problem
+    defects = _start_defects(problem)
+    if not defects:
+        return problem
+    floored = build_problem(design, kind, given, progress=progress, bbar_floor=True)
+    return floored if _start_defects(floored) < defects else problem
+
+
+def _start_defects(problem: Problem) -> int:
+    """Flipped faces and overlapping face pairs of the problem's initial M-bar."""
+    _, Mbar = problem.positions(problem.x0)
+    faces = problem.topology.faces
+    return int(flipped_faces(Mbar, faces, 0.0).sum()) + len(overlapping_pairs(Mbar, faces))
 
 
 def _class_means(M0: np.ndarray, classes: np.ndarray) -> np.ndarray:

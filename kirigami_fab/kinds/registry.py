@@ -112,8 +112,8 @@ class KindSpec:
     retry_uncut: bool = False                   # a solve the automatic cuts leave unconverged is redone without them
     planarity_escalation: float | None = None   # planarity weight of the later proximity rounds, where the first
                                                 # leaves planarity outside its tolerance (pipeline.optimise)
-    bbar_orientation: bool = False              # B-bar's cells kept from flipping on every solve, not only on a
-                                                # cut one (solver.correspondence orientation_share)
+    bbar_orientation: bool = False              # a B-bar with flipped cells whose prefitted M-bar folds over is built
+                                                # again with the floor the automatic cuts use (pipeline.build_problem)
     shape_blocks: tuple[str, ...] = ()
     extra_blocks: Callable | None = None
     adjust_initial: Callable | None = None
