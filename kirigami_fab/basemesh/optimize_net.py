@@ -11,8 +11,9 @@ faces / vertices at once in one ``coo_matrix`` call:
                  the full vector x - c where c lies on the reference's boundary
   fairness       per polyline triple  tangential part of (x_a - 2 x_v + x_b) / l, decaying
   corner floor   per face corner  (s A0 - A) / A0 where A = |(p_prev - p) x (p_next - p)| fell below
-                 the share s of its start A0, else 0: equal diagonals and planarity both hold for a
-                 quad crushed to a triangle (an edge of length 0 or a corner of 180 degrees)
+                 the share s of its start A0, else 0 (principal mode only): equal diagonals and
+                 planarity both hold for a quad crushed to a triangle (an edge of length 0 or a
+                 corner of 180 degrees)
 
 Each step solves (J^T W J + eps^2 I) dx = -J^T W r (SPD, sparse).
 """
@@ -168,7 +169,8 @@ class _Problem:
                     vals.append((w_fair * coef * t / ell).ravel())
                 res.append(w_fair * (second * t).sum(1))
             names.append(("fairness", row, row + 2 * k)); row += 2 * k
-        if w.corner_floor > 0:
+        # principal nets only: there planarity too holds for a crushed quad (orthogonal nets: as before)
+        if w.corner_floor > 0 and self.target == "principal":
             r, g = _corner_floor_block(X, F, self.corner_start, w.corner_floor_share, w.corner_floor)
             corners = np.stack([np.roll(F, 1, axis=1), F, np.roll(F, -1, axis=1)], axis=2).reshape(-1, 3)
             rr = np.broadcast_to((row + np.arange(len(r)))[:, None, None], g.shape)

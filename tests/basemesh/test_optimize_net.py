@@ -35,10 +35,14 @@ def _finite_differences(problem: _Problem, X: np.ndarray, step: float = 1e-6) ->
 
 def test_corner_floor_is_active_and_matches_finite_differences():
     # (the closeness rows hold the closest point fixed, a Gauss-Newton model: not compared)
-    for target in ("orthogonal", "principal"):
-        problem, X = _problem(target)
-        r, J, names = problem.evaluate(X, 0.1)
-        start, stop = next((s, t) for name, s, t in names if name == "corner_floor")
-        assert (r[start:stop] > 0).sum() >= 4          # the floor acts on the crushed corners
-        numeric = _finite_differences(problem, X)[start:stop]
-        np.testing.assert_allclose(J.toarray()[start:stop], numeric, atol=1e-6 * np.abs(numeric).max())
+    problem, X = _problem("principal")
+    r, J, names = problem.evaluate(X, 0.1)
+    start, stop = next((s, t) for name, s, t in names if name == "corner_floor")
+    assert (r[start:stop] > 0).sum() >= 4          # the floor acts on the crushed corners
+    numeric = _finite_differences(problem, X)[start:stop]
+    np.testing.assert_allclose(J.toarray()[start:stop], numeric, atol=1e-6 * np.abs(numeric).max())
+
+
+def test_orthogonal_nets_have_no_corner_floor():
+    problem, X = _problem("orthogonal")
+    assert "corner_floor" not in [name for name, _, _ in problem.evaluate(X, 0.1)[2]]
