@@ -67,9 +67,10 @@ def test_the_cut_closes_in_M_and_opens_in_Mbar(cut_result):
     assert min(gap_Mbar) > 0.1 * scale
 
 
-def test_switched_off_the_same_design_does_not_converge():
+def test_switched_off_the_sheet_stays_whole():
+    # (it converges uncut too since B-bar's orientation floor applies without a cut: docs/decisions.md,
+    # B-bar orientation floor without a cut)
     result = _solve(WIDE_ENNEPER, "CB", auto_cuts=False)
-    assert not result.converged
     assert "auto_cuts" not in result.parameters and "cut_origin" not in result.parameters
 
 
