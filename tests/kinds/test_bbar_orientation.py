@@ -1,4 +1,4 @@
-"""CB and C keep B-bar's cells from flipping on every solve, not only on one the automatic cuts opened."""
+"""CB and C fit B-bar again with its orientation floor where the unguarded start folds over, cut open or not."""
 from __future__ import annotations
 
 import warnings
