@@ -189,23 +189,6 @@ def _trimesh(builder):
     return make
 
 
-def _canonical_order(vertices, triangles):
-    """Vertices sorted by position and triangles by their vertices (each keeps its orientation).
-
-    OpenCASCADE lists the faces of a shape in an order that changes from run to run; sorting makes
-    the tessellated input, and so the base mesh built from it, the same in every run.
-    """
-    vertices = np.asarray(vertices, dtype=np.float64)
-    order = np.lexsort(np.round(vertices, 9).T[::-1])
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    triangles = rank[np.asarray(triangles)]
-    first = np.argmin(triangles, axis=1)
-    triangles = np.take_along_axis(triangles, (first[:, None] + np.arange(3)) % 3, axis=1)
-    triangles = triangles[np.lexsort(triangles.T[::-1])]
-    return vertices[order], triangles
-
-
 def _cadquery(builder, tolerance=0.6, faces_selector=None):
     """Tessellate a cadquery shape (or its faces picked by ``faces_selector``)."""
     def make():
@@ -219,9 +202,12 @@ def _cadquery(builder, tolerance=0.6, faces_selector=None):
             T.append(np.array(ts) + off)
             off += len(vs)
         import trimesh
+
+        from kirigami_fab.mesh.trisurface import canonical_order
+
         m = trimesh.Trimesh(np.concatenate(V), np.concatenate(T), process=True)
         m.merge_vertices()
-        vertices, triangles = _canonical_order(m.vertices, m.faces)
+        vertices, triangles = canonical_order(m.vertices, m.faces)
         m = trimesh.Trimesh(vertices, triangles, process=False)
         # CAD tessellations are coarse and uneven: split to about 1/25 of the part's size
         extent = float(np.ptp(m.vertices, axis=0).max())
@@ -233,6 +219,13 @@ def _cadquery(builder, tolerance=0.6, faces_selector=None):
 def cad_loft():
     import cadquery as cq
     return cq.Workplane("XY").rect(80, 80).workplane(offset=60).circle(30).loft(combine=True).faces("not(<Z or >Z)")
+
+
+def cad_loft_oval():
+    import cadquery as cq
+    # held out (session 7, added after the corner floor of `base`): a loft from a rectangle to an ellipse
+    return cq.Workplane("XY").rect(100, 60).workplane(offset=50).ellipse(35, 20).loft(combine=True) \
+        .faces("not(<Z or >Z)")
 
 
 def cad_sweep():
@@ -448,6 +441,8 @@ def designs() -> list[Design]:
         param_grid("rev_horn", "revolution", revolution(lambda v: 1 / v, lambda v: v), graded(0, pi, 12),
                    graded(1.0, 3.0, 10)),
         tri_design("closed_uvsphere", "closed", _trimesh(lambda: __import__("trimesh").creation.uv_sphere(count=[32, 32]))),
+        # held out (session 7): first run after the B-bar orientation floor and base's corner floor
+        tri_design("cad_loft_oval", "cad", _cadquery(cad_loft_oval)),
     ]
     return out
 

@@ -155,4 +155,7 @@ SPEC = register(KindSpec(
     auto_cut_expansion=AUTO_CUT_EXPANSION,
     # colliding boxes pulled apart by the repair, the base then pulled back onto the design and the L-Err
     # polished away (docs/decisions.md, settling on the reference)
-    repair_collisions=True, proximity_escalation=SETTLE_ESCALATION))
+    repair_collisions=True, proximity_escalation=SETTLE_ESCALATION,
+    # (4)-(5) alone crush or flip cells of B-bar where the cells shrink towards one side, cut or not
+    # (enneper_offcentre: 3 flipped; docs/decisions.md, B-bar orientation)
+    bbar_orientation=True))

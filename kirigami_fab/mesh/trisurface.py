@@ -115,6 +115,23 @@ class TriSurface(SurfaceTopology):
         return TriSurface(vertices, self.faces, name=self.name, source=self.source)
 
 
+def canonical_order(vertices, triangles) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices sorted by position and triangles by their vertices (each keeps its orientation).
+
+    OpenCASCADE lists the faces of a shape in an order that changes from run to run; sorting makes
+    a tessellated part, and so the base mesh built from it, the same in every run.
+    """
+    vertices = np.asarray(vertices, dtype=np.float64)
+    order = np.lexsort(np.round(vertices, 9).T[::-1])
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    triangles = rank[np.asarray(triangles)]
+    first = np.argmin(triangles, axis=1)
+    triangles = np.take_along_axis(triangles, (first[:, None] + np.arange(3)) % 3, axis=1)
+    triangles = triangles[np.lexsort(triangles.T[::-1])]
+    return vertices[order], triangles
+
+
 def check_tri_surface(surface: TriSurface, *, face_name=None) -> TriSurface:
     """Raise :class:`DesignError` for the first problem, naming the face.
 

@@ -20,12 +20,12 @@ def noisy_cap(noise: float = 0.003, seed: int = 1):
                       source="sample noisy_cap")
 
 
-def _cad_part(shape, name: str, source: str):
-    """The faces of a cadquery shape, tessellated and split to 1/25 of its size, as a CAD export."""
+def _tessellated(shape, name: str, source: str):
+    """The faces of a cadquery ``shape`` tessellated and split to 1/25 of its size, as a CAD export."""
     import numpy as np
 
     trimesh = pytest.importorskip("trimesh")
-    from kirigami_fab.mesh.trisurface import TriSurface
+    from kirigami_fab.mesh.trisurface import TriSurface, canonical_order
 
     V, T, offset = [], [], 0
     for face in shape.vals():
@@ -35,7 +35,8 @@ def _cad_part(shape, name: str, source: str):
         offset += len(points)
     mesh = trimesh.Trimesh(np.concatenate(V), np.concatenate(T), process=True)
     mesh.merge_vertices()
-    vertices, faces = trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, np.ptp(mesh.vertices, axis=0).max() / 25)
+    vertices, faces = canonical_order(mesh.vertices, mesh.faces)      # OpenCASCADE's face order varies by run
+    vertices, faces = trimesh.remesh.subdivide_to_size(vertices, faces, np.ptp(vertices, axis=0).max() / 25)
     return TriSurface(vertices, faces, name=name, source=source)
 
 
@@ -44,7 +45,8 @@ def cad_revolve():
     cq = pytest.importorskip("cadquery")
     profile = (cq.Workplane("XZ").moveTo(0, 0).lineTo(30, 0)
                .spline([(45, 30), (25, 60), (35, 90)], includeCurrent=True).lineTo(0, 90).close())
-    return _cad_part(profile.revolve(180, (0, 0, 0), (0, 1, 0)).faces("not(%PLANE)"), "cad_revolve", "cadquery revolve")
+    return _tessellated(profile.revolve(180, (0, 0, 0), (0, 1, 0)).faces("not(%PLANE)"), "cad_revolve",
+                        "cadquery revolve")
 
 
 def cad_bowl():
@@ -52,7 +54,14 @@ def cad_bowl():
     cq = pytest.importorskip("cadquery")
     profile = (cq.Workplane("XZ").moveTo(0, 0).lineTo(25, 0)
                .spline([(50, 20), (60, 45)], includeCurrent=True).lineTo(66, 48).lineTo(0, 48).close())
-    return _cad_part(profile.revolve(90, (0, 0, 0), (0, 1, 0)).faces("not(%PLANE)"), "cad_bowl", "cadquery bowl")
+    return _tessellated(profile.revolve(90, (0, 0, 0), (0, 1, 0)).faces("not(%PLANE)"), "cad_bowl", "cadquery bowl")
+
+
+def cad_loft():
+    """The side of a cadquery loft from a square to a circle (a ring, nearly developable)."""
+    cq = pytest.importorskip("cadquery")
+    loft = cq.Workplane("XY").rect(80, 80).workplane(offset=60).circle(30).loft(combine=True)
+    return _tessellated(loft.faces("not(<Z or >Z)"), "cad_loft", "cadquery loft")
 
 
 SURFACES = {
@@ -62,6 +71,7 @@ SURFACES = {
     "noisy_cap": noisy_cap,
     "cad_revolve": cad_revolve,
     "cad_bowl": cad_bowl,
+    "cad_loft": cad_loft,
 }
 
 

@@ -240,3 +240,21 @@ def test_edge_floor_jacobian_matches_finite_differences():
         minus = problem.evaluate(X - dX.reshape(-1, 3), 0.0, jacobian=False)[0][start:stop]
         numeric[:, k] = (plus - minus) / (2 * h)
     np.testing.assert_allclose(J, numeric, atol=1e-6)
+
+
+def test_the_net_optimisation_does_not_crush_quads(make_sample):
+    # equal diagonals and planarity both hold for a quad crushed to a triangle: on the loft's ring the
+    # principal net's optimisation shrank edges to 0.00-0.05 of the mean edge and opened corners to
+    # 180 deg, and those cells alone made its unfolding expand 2.2x (docs/decisions.md, corner floor)
+    from kirigami_fab.basemesh.remesh import generate_base_mesh
+    from kirigami_fab.geometry.gauss_bonnet import corner_angles
+    from kirigami_fab.solver.auto_cut import AUTO_CUT_EXPANSION, unfolding_expansion
+
+    result = generate_base_mesh(make_sample("cad_loft"), field="principal", faces=200)
+    mesh = result.mesh
+    V, F = np.asarray(mesh.vertices), mesh.faces
+    edges = np.linalg.norm(V[np.roll(F, -1, axis=1)] - V[F], axis=2)
+    assert edges.min() > 0.1 * mesh.mean_edge_length
+    corners = np.degrees(corner_angles(mesh.vertices, mesh.faces))
+    assert corners.min() > 10.0 and corners.max() < 170.0
+    assert unfolding_expansion(mesh, list(result.cuts)).expansion < AUTO_CUT_EXPANSION
