@@ -100,9 +100,11 @@ def base_mesh_for_kind(surface, options, kind: str):
 
 
 def _better_net(result, surface, options, kind: str):
-    """``result``, or the base mesh made with ``options`` when it serves ``kind`` and is the better net.
+    """The base mesh made with ``options`` (one chart, open slits) when it serves ``kind``, else ``result``.
 
-    Better: a smaller largest planarity error (the principal net CB and C solve for).
+    Not chosen by a net measure: on the corpus's closed surfaces and handles CB converged on every
+    one-chart mesh and failed on the seamed mesh of 4 of 9, whichever had the smaller largest,
+    mean or 95th-percentile planarity error (docs/decisions.md, layout choice of base --for).
     """
     from dataclasses import replace
 
@@ -112,12 +114,12 @@ def _better_net(result, surface, options, kind: str):
         candidate = generate_base_mesh(surface, options)
     except (DesignError, ValueError):
         return result
-    if kind_problem(candidate.mesh, candidate.cuts, kind) is not None \
-            or not candidate.quality.planarity_max < result.quality.planarity_max:
+    if kind_problem(candidate.mesh, candidate.cuts, kind) is not None:
         return result
     return replace(candidate, notes=tuple(candidate.notes) + (
-        f"for {kind}: seams {options.seams}, singularities {options.singularities} (a better principal net: "
-        f"planarity {candidate.quality.planarity_max:.2e} against {result.quality.planarity_max:.2e})",))
+        f"for {kind}: seams {options.seams}, singularities {options.singularities} (no seams to keep the "
+        f"colours across; planarity {candidate.quality.planarity_max:.2e} against the seamed mesh's "
+        f"{result.quality.planarity_max:.2e})",))
 
 
 def base_mesh_from_triangles(vertices, triangles, kind: str, faces: int = 200, *, name: str = "surface",
