@@ -47,7 +47,7 @@ class NetWeights:
     damping: float = 1e-3
     edge_floor: float = 1.0            # weight of the edge floor (0: off)
     edge_floor_share: float = 0.25     # share of its extracted length below which an edge is pushed back
-    corner_floor: float = 1.0          # weight of the corner floor (0: off)
+    corner_floor: float = 0.0          # weight of the corner floor (0: off; docs/decisions.md, corner floor)
     corner_floor_share: float = 0.2    # share of its start area a corner keeps at least
 
 

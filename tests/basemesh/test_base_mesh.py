@@ -242,7 +242,7 @@ def test_edge_floor_jacobian_matches_finite_differences():
     np.testing.assert_allclose(J, numeric, atol=1e-6)
 
 
-def test_the_net_optimisation_does_not_crush_quads(make_sample):
+def test_the_corner_floor_keeps_the_net_optimisation_from_crushing_quads(make_sample):
     # equal diagonals and planarity both hold for a quad crushed to a triangle: on the loft's ring the
     # principal net's optimisation shrank edges to 0.00-0.05 of the mean edge and opened corners to
     # 180 deg, and those cells alone made its unfolding expand 2.2x (docs/decisions.md, corner floor)
@@ -250,7 +250,9 @@ def test_the_net_optimisation_does_not_crush_quads(make_sample):
     from kirigami_fab.geometry.gauss_bonnet import corner_angles
     from kirigami_fab.solver.auto_cut import AUTO_CUT_EXPANSION, unfolding_expansion
 
-    result = generate_base_mesh(make_sample("cad_loft"), field="principal", faces=200)
+    from kirigami_fab.basemesh.optimize_net import NetWeights
+
+    result = generate_base_mesh(make_sample("cad_loft"), field="principal", faces=200, weights=NetWeights(corner_floor=1.0))
     mesh = result.mesh
     V, F = np.asarray(mesh.vertices), mesh.faces
     edges = np.linalg.norm(V[np.roll(F, -1, axis=1)] - V[F], axis=2)

@@ -13,7 +13,7 @@ def _problem(target: str) -> tuple[_Problem, np.ndarray]:
     grid = flat_grid(3, 3)
     V = np.asarray(grid.vertices)
     reference = Reference(TriSurface(V, grid.triangles()))
-    problem = _Problem(grid, reference, target, NetWeights())
+    problem = _Problem(grid, reference, target, NetWeights(corner_floor=1.0))
     # a bent, uneven grid with the inner vertices pushed towards a corner: corners crushed below the floor
     X = V + np.random.default_rng(7).normal(scale=2.0, size=V.shape)
     inner = ~np.asarray(grid.boundary_vertices)
